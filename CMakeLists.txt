@@ -1,0 +1,86 @@
+cmake_minimum_required(VERSION 3.22)
+project(probeplace VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_package(OpenCL REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(OpenImageIO REQUIRED)
+find_package(glm REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(assimp REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Catch2 2 REQUIRED)
+
+# Kernels: kernels/*.cl are embedded into the binary at build time, with their
+# #include "probeplace/..." lines resolved against include/, so the program
+# runs from anywhere and the sources it builds are exactly the files here.
+file(GLOB PP_KERNELS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
+file(GLOB PP_SHARED_HEADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/include/probeplace/*.h)
+set(PP_EMBEDDED ${CMAKE_BINARY_DIR}/generated/embedded_kernels.cpp)
+add_custom_command(
+  OUTPUT ${PP_EMBEDDED}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${PP_EMBEDDED} -DFUNC=embeddedKernels
+          -DINCLUDE_DIR=${CMAKE_SOURCE_DIR}/include "-DFILES=${PP_KERNELS}"
+          -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  DEPENDS ${PP_KERNELS} ${PP_SHARED_HEADERS} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  COMMENT "Embedding OpenCL kernels")
+# The shipped scenes travel inside the binary too: `probeplace place` with no
+# scene runs the embedded station.json.
+file(GLOB PP_SCENES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scenes/*.json)
+set(PP_EMBEDDED_SCENES ${CMAKE_BINARY_DIR}/generated/embedded_scenes.cpp)
+add_custom_command(
+  OUTPUT ${PP_EMBEDDED_SCENES}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${PP_EMBEDDED_SCENES} -DFUNC=embeddedScenes "-DFILES=${PP_SCENES}"
+          -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  DEPENDS ${PP_SCENES} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  COMMENT "Embedding shipped scenes")
+
+# Everything but main() goes into one library that the CLI, the tests and the
+# benchmarks link; host/<stage>/ folders are the stages of DESIGN.md §1.
+file(GLOB_RECURSE PP_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
+list(FILTER PP_HOST_SOURCES EXCLUDE REGEX ".*/host/cli/main\\.cpp$")
+add_library(probeplace_lib STATIC ${PP_HOST_SOURCES} ${PP_EMBEDDED} ${PP_EMBEDDED_SCENES})
+target_include_directories(probeplace_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
+target_compile_definitions(probeplace_lib PUBLIC
+  CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS
+  GLM_FORCE_XYZW_ONLY PROBEPLACE_VERSION="${PROJECT_VERSION}"
+  PROBEPLACE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_options(probeplace_lib PUBLIC -Wall -Wextra -Wno-ignored-attributes -Wno-deprecated-declarations)
+target_link_libraries(probeplace_lib PUBLIC OpenCL::OpenCL embree OpenImageIO::OpenImageIO glm::glm
+  nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads)
+
+add_executable(probeplace host/cli/main.cpp)
+target_link_libraries(probeplace PRIVATE probeplace_lib)
+
+# Benchmarks are programs, not tests (STYLE.md §12).
+file(GLOB PP_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
+foreach(src ${PP_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE probeplace_lib)
+endforeach()
+
+# Tests: one Catch2 binary; every case runs through ctest twice, on the OpenCL
+# CPU device (PoCL) and on the float64 reference.
+enable_testing()
+file(GLOB_RECURSE PP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
+add_executable(probeplace_tests ${PP_TEST_SOURCES})
+target_link_libraries(probeplace_tests PRIVATE probeplace_lib Catch2::Catch2)
+target_compile_definitions(probeplace_tests PRIVATE
+  PROBEPLACE_BINARY="$<TARGET_FILE:probeplace>"
+  PROBEPLACE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
+add_dependencies(probeplace_tests probeplace)
+include(Catch)
+catch_discover_tests(probeplace_tests TEST_SUFFIX " (cpu)"
+  PROPERTIES ENVIRONMENT "PROBEPLACE_DEVICE=cpu")
+# Only the cases tagged [device] depend on the device, so only they run twice.
+catch_discover_tests(probeplace_tests TEST_SPEC "[device]" TEST_SUFFIX " (reference)"
+  PROPERTIES ENVIRONMENT "PROBEPLACE_DEVICE=reference")

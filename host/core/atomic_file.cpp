@@ -1,0 +1,39 @@
+#include "core/atomic_file.hpp"
+
+#include <fstream>
+#include <stdexcept>
+#include <unistd.h>
+
+namespace pp {
+
+AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)) {
+    if (target_.has_parent_path()) std::filesystem::create_directories(target_.parent_path());
+    temp_ = target_;
+    // Keep the extension last: OpenImageIO picks the format from it.
+    temp_.replace_filename("." + target_.stem().string() + ".tmp" + std::to_string(::getpid()) +
+                           target_.extension().string());
+}
+
+AtomicFile::~AtomicFile() {
+    if (!committed_) {
+        std::error_code ec;
+        std::filesystem::remove(temp_, ec);
+    }
+}
+
+void AtomicFile::commit() {
+    std::filesystem::rename(temp_, target_);
+    committed_ = true;
+}
+
+void writeFileAtomic(const std::filesystem::path& file, const std::string& text) {
+    AtomicFile out(file);
+    {
+        std::ofstream f(out.temporary(), std::ios::binary);
+        f << text;
+        if (!f) throw std::runtime_error(file.string() + ": cannot write");
+    }
+    out.commit();
+}
+
+} // namespace pp

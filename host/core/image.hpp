@@ -1,0 +1,33 @@
+// HDR images in the planar layout the kernels read (R plane, G plane, B plane,
+// rows from the top), and their EXR I/O through OpenImageIO.
+#pragma once
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace pp {
+
+/// A linear-radiance RGB image, planar: pixels[c * width * height + j * width + i].
+struct PlanarImage {
+    int width = 0, height = 0;
+    std::vector<float> pixels;
+
+    float* plane(int c) { return pixels.data() + size_t(c) * width * height; }
+    const float* plane(int c) const { return pixels.data() + size_t(c) * width * height; }
+};
+
+/// Reads any image OpenImageIO reads (RGB or RGBA, any size; alpha is dropped, one channel is
+/// grey). Throws InputError naming the file when it is missing, unreadable or holds NaN or Inf
+/// (with the number of such pixels). Negative values are clamped to 0 and counted in *clamped.
+PlanarImage readImage(const std::filesystem::path& file, size_t* clamped = nullptr);
+
+/// Writes an equirect probe as a float RGB EXR, atomically (temporary name, then rename), with
+/// the mapping of DESIGN.md §2 and any extra attributes in its metadata.
+void writeProbeExr(const std::filesystem::path& file, const PlanarImage& image,
+                   const std::map<std::string, std::string>& attributes = {});
+
+/// Number of NaN or Inf values in a float array.
+size_t countNonFinite(const float* values, size_t n);
+
+} // namespace pp
