@@ -11,7 +11,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 find_package(OpenCL REQUIRED)
 find_package(embree 3 REQUIRED)
-find_package(OpenImageIO REQUIRED)
+# OpenImageIO's CMake package on Debian 12 names /usr/include/opencv4 even when
+# OpenCV is absent; its pkg-config file has no such problem.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(glm REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -23,25 +26,28 @@ find_package(Catch2 2 REQUIRED)
 # #include "probeplace/..." lines resolved against include/, so the program
 # runs from anywhere and the sources it builds are exactly the files here.
 file(GLOB PP_KERNELS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
+# The file lists travel to the script joined by ",": a ";" would split the command.
 file(GLOB PP_SHARED_HEADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/include/probeplace/*.h)
+string(REPLACE ";" "," PP_KERNELS_ARG "${PP_KERNELS}")
 set(PP_EMBEDDED ${CMAKE_BINARY_DIR}/generated/embedded_kernels.cpp)
 add_custom_command(
   OUTPUT ${PP_EMBEDDED}
   COMMAND ${CMAKE_COMMAND} -DOUT=${PP_EMBEDDED} -DFUNC=embeddedKernels
-          -DINCLUDE_DIR=${CMAKE_SOURCE_DIR}/include "-DFILES=${PP_KERNELS}"
+          -DINCLUDE_DIR=${CMAKE_SOURCE_DIR}/include "-DFILES=${PP_KERNELS_ARG}"
           -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
   DEPENDS ${PP_KERNELS} ${PP_SHARED_HEADERS} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
-  COMMENT "Embedding OpenCL kernels")
+  COMMENT "Embedding OpenCL kernels" VERBATIM)
 # The shipped scenes travel inside the binary too: `probeplace place` with no
 # scene runs the embedded station.json.
 file(GLOB PP_SCENES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scenes/*.json)
+string(REPLACE ";" "," PP_SCENES_ARG "${PP_SCENES}")
 set(PP_EMBEDDED_SCENES ${CMAKE_BINARY_DIR}/generated/embedded_scenes.cpp)
 add_custom_command(
   OUTPUT ${PP_EMBEDDED_SCENES}
-  COMMAND ${CMAKE_COMMAND} -DOUT=${PP_EMBEDDED_SCENES} -DFUNC=embeddedScenes "-DFILES=${PP_SCENES}"
+  COMMAND ${CMAKE_COMMAND} -DOUT=${PP_EMBEDDED_SCENES} -DFUNC=embeddedScenes "-DFILES=${PP_SCENES_ARG}"
           -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
   DEPENDS ${PP_SCENES} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
-  COMMENT "Embedding shipped scenes")
+  COMMENT "Embedding shipped scenes" VERBATIM)
 
 # Everything but main() goes into one library that the CLI, the tests and the
 # benchmarks link; host/<stage>/ folders are the stages of DESIGN.md §1.
@@ -54,7 +60,7 @@ target_compile_definitions(probeplace_lib PUBLIC
   GLM_FORCE_XYZW_ONLY PROBEPLACE_VERSION="${PROJECT_VERSION}"
   PROBEPLACE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(probeplace_lib PUBLIC -Wall -Wextra -Wno-ignored-attributes -Wno-deprecated-declarations)
-target_link_libraries(probeplace_lib PUBLIC OpenCL::OpenCL embree OpenImageIO::OpenImageIO glm::glm
+target_link_libraries(probeplace_lib PUBLIC OpenCL::OpenCL embree PkgConfig::OIIO glm::glm
   nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads)
 
 add_executable(probeplace host/cli/main.cpp)
@@ -77,7 +83,6 @@ target_link_libraries(probeplace_tests PRIVATE probeplace_lib Catch2::Catch2)
 target_compile_definitions(probeplace_tests PRIVATE
   PROBEPLACE_BINARY="$<TARGET_FILE:probeplace>"
   PROBEPLACE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
-add_dependencies(probeplace_tests probeplace)
 include(Catch)
 catch_discover_tests(probeplace_tests TEST_SUFFIX " (cpu)"
   PROPERTIES ENVIRONMENT "PROBEPLACE_DEVICE=cpu")

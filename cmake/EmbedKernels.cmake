@@ -2,6 +2,7 @@
 # text. Every #include "probeplace/X" line is replaced by INCLUDE_DIR/probeplace/X
 # (one level: the shared headers include nothing of ours), so an embedded
 # kernel is self-contained.
+string(REPLACE "," ";" FILES "${FILES}")
 set(body "")
 foreach(path ${FILES})
   get_filename_component(name ${path} NAME)

@@ -1,0 +1,204 @@
+// OpenCL platform/device discovery, selection and the program cache.
+#include "device/device.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdlib>
+
+#include "core/embedded.hpp"
+#include "core/errors.hpp"
+
+namespace pp {
+namespace {
+
+const char* kInstallHint =
+    "no usable OpenCL device. Install PoCL's CPU device with `apt-get install pocl-opencl-icd "
+    "ocl-icd-libopencl1` (scripts/setup does this), or run with --device reference to use the "
+    "float64 C++ reference without OpenCL";
+
+std::string lower(std::string s) {
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return s;
+}
+
+// FNV-1a: a stable hash of the kernel source for the program cache key.
+uint64_t fnv1a(const std::string& s) {
+    uint64_t h = 1469598103934665603ull;
+    for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+    return h;
+}
+
+struct Found {
+    DeviceInfo info;
+    cl::Device device;
+};
+
+std::vector<Found> enumerate() {
+    std::vector<Found> out;
+    std::vector<cl::Platform> platforms;
+    try {
+        cl::Platform::get(&platforms);
+    } catch (const cl::Error&) {
+        return out; // no ICD loader target, no platform: an empty list
+    }
+    for (auto& p : platforms) {
+        std::vector<cl::Device> devices;
+        try {
+            p.getDevices(CL_DEVICE_TYPE_ALL, &devices);
+        } catch (const cl::Error&) {
+            continue;
+        }
+        for (auto& d : devices) {
+            DeviceInfo i;
+            i.index = int(out.size());
+            i.platform = p.getInfo<CL_PLATFORM_NAME>();
+            i.name = d.getInfo<CL_DEVICE_NAME>();
+            i.vendor = d.getInfo<CL_DEVICE_VENDOR>();
+            i.version = d.getInfo<CL_DEVICE_VERSION>();
+            i.driver = d.getInfo<CL_DRIVER_VERSION>();
+            auto type = d.getInfo<CL_DEVICE_TYPE>();
+            i.isGpu = type & CL_DEVICE_TYPE_GPU;
+            i.isCpu = type & CL_DEVICE_TYPE_CPU;
+            i.computeUnits = d.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>();
+            i.globalMemory = d.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
+            i.fp64 = d.getInfo<CL_DEVICE_EXTENSIONS>().find("cl_khr_fp64") != std::string::npos;
+            // Trim the NUL that some drivers leave in strings.
+            for (auto* s : {&i.platform, &i.name, &i.vendor, &i.version, &i.driver})
+                s->erase(std::find(s->begin(), s->end(), '\0'), s->end());
+            out.push_back({i, d});
+        }
+    }
+    return out;
+}
+
+} // namespace
+
+std::vector<DeviceInfo> listDevices() {
+    std::vector<DeviceInfo> out;
+    for (auto& f : enumerate()) out.push_back(f.info);
+    return out;
+}
+
+std::shared_ptr<Device> Device::open(const std::string& requested) {
+    std::string selector = requested;
+    if (selector.empty())
+        if (const char* env = std::getenv("PROBEPLACE_DEVICE")) selector = env;
+    selector = lower(selector);
+
+    std::shared_ptr<Device> dev(new Device());
+    if (selector == "reference") {
+        dev->reference_ = true;
+        dev->info_.name = "reference";
+        return dev;
+    }
+
+    auto all = enumerate();
+    if (all.empty()) throw DeviceError(kInstallHint);
+
+    const Found* pick = nullptr;
+    auto firstWhere = [&](auto pred) -> const Found* {
+        for (auto& f : all)
+            if (pred(f.info)) return &f;
+        return nullptr;
+    };
+    if (selector.empty()) {
+        pick = firstWhere([](const DeviceInfo& i) { return i.isGpu; });
+        if (!pick) pick = &all.front();
+    } else if (selector == "cpu" || selector == "gpu") {
+        bool gpu = selector == "gpu";
+        pick = firstWhere([&](const DeviceInfo& i) { return gpu ? i.isGpu : i.isCpu; });
+        if (!pick)
+            throw DeviceError("--device " + selector + ": no OpenCL " + selector + " device (" +
+                              std::to_string(all.size()) + " device(s) found; see `probeplace devices`)");
+    } else if (std::all_of(selector.begin(), selector.end(), ::isdigit)) {
+        size_t k = std::stoul(selector);
+        if (k >= all.size())
+            throw DeviceError("--device " + selector + ": expected an index below " +
+                              std::to_string(all.size()) + " (see `probeplace devices`)");
+        pick = &all[k];
+    } else {
+        pick = firstWhere([&](const DeviceInfo& i) {
+            return lower(i.name).find(selector) != std::string::npos ||
+                   lower(i.platform).find(selector) != std::string::npos;
+        });
+        if (!pick)
+            throw DeviceError("--device " + selector +
+                              ": expected cpu, gpu, reference, an index or part of a device name; "
+                              "no device matches (see `probeplace devices`)");
+    }
+
+    dev->info_ = pick->info;
+    dev->device_ = pick->device;
+    try {
+        dev->context_ = cl::Context(dev->device_);
+        dev->queue_ = cl::CommandQueue(dev->context_, dev->device_);
+    } catch (const cl::Error& e) {
+        throw DeviceError(std::string("cannot open OpenCL device ") + pick->info.name + ": " + e.what() +
+                          " (error " + std::to_string(e.err()) + ")");
+    }
+    return dev;
+}
+
+std::string Device::description() const {
+    if (reference_) return "reference (float64 C++ twins, no OpenCL)";
+    return info_.name + " (" + info_.platform + ", " + info_.version + ")";
+}
+
+cl::Kernel Device::kernel(const std::string& file, const std::string& name, const std::string& options) {
+    if (reference_) throw std::logic_error("kernel() called on the reference device");
+    const auto& sources = embeddedKernels();
+    auto it = sources.find(file);
+    if (it == sources.end()) throw std::logic_error("no embedded kernel file " + file);
+    const std::string fullOptions = "-cl-std=CL1.2 " + options;
+    const std::string key = std::to_string(fnv1a(it->second)) + "|" + fullOptions + "|" + info_.name + "|" +
+                            info_.driver;
+    auto cached = programs_.find(key);
+    if (cached == programs_.end()) {
+        cl::Program program(context_, it->second);
+        try {
+            program.build(std::vector<cl::Device>{device_}, fullOptions.c_str());
+        } catch (const cl::Error&) {
+            std::string log;
+            try {
+                log = program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(device_);
+            } catch (const cl::Error&) {
+            }
+            throw DeviceError("kernels/" + file + " does not build on " + info_.name + " with options \"" +
+                              fullOptions + "\"; build log:\n" + log);
+        }
+        cached = programs_.emplace(key, program).first;
+    }
+    try {
+        return cl::Kernel(cached->second, name.c_str());
+    } catch (const cl::Error& e) {
+        throw DeviceError("kernels/" + file + ": no kernel " + name + " (" + e.what() + ")");
+    }
+}
+
+cl::Buffer Device::upload(const void* data, size_t bytes) {
+    // A zero-sized buffer is invalid in OpenCL; callers may have nothing to upload.
+    size_t n = std::max<size_t>(bytes, 4);
+    cl::Buffer b(context_, CL_MEM_READ_ONLY, n);
+    if (bytes) queue_.enqueueWriteBuffer(b, CL_TRUE, 0, bytes, data);
+    return b;
+}
+
+cl::Buffer Device::allocate(size_t bytes) {
+    return cl::Buffer(context_, CL_MEM_READ_WRITE, std::max<size_t>(bytes, 4));
+}
+
+void Device::download(const cl::Buffer& buffer, void* data, size_t bytes) {
+    if (bytes) queue_.enqueueReadBuffer(buffer, CL_TRUE, 0, bytes, data);
+}
+
+void Device::run(cl::Kernel& kernel, size_t n, size_t localSize) {
+    if (n == 0) return;
+    if (localSize) {
+        size_t global = (n + localSize - 1) / localSize * localSize;
+        queue_.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global), cl::NDRange(localSize));
+    } else {
+        queue_.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(n), cl::NullRange);
+    }
+}
+
+} // namespace pp

@@ -1,0 +1,140 @@
+/* features.cl — the features of DESIGN.md §3 for a batch of probes.
+ * In:  images, planar RGB per probe (probe k at k*imageStride: R plane, G plane,
+ *      B plane, rows from the top), padded by PP_FEATURE_VECTOR_WIDTH floats at the end;
+ *      colTable (per column: cos/sin(2π kx i/W) for kx = 0..K, cos φ, sin φ, mask;
+ *      each a row of paddedWidth floats) and rowTable (per row: sin θ, cos θ, ΔΩ,
+ *      cos/sin(2π ky j/H) for ky = 0..K), both computed in float64 on the host.
+ * Out: light (fx, fy, fz, Σ Y ΔΩ), lumHist [LUM_BINS], hueHist [HUE_BINS] and
+ *      fftMag [FFT_COUNT] per probe; the coefficient order is that of fftCoefficients().
+ * NDRange: 1-D, one work-item per probe; each walks its rows 8 pixels at a time
+ *      in float8, so that a CPU device gets its SIMD lanes from the vector type.
+ * Twin: featuresTwin() in host/features/features.cpp. */
+#include "probeplace/shared_types.h"
+
+#define FFT_COUNT (FFT_ORDER * FFT_ORDER + FFT_ORDER + 1)
+#define ROW_STRIDE (3 + 2 * (FFT_ORDER + 1))
+
+__kernel void features(__global const float* images, __global const float* colTable,
+                       __global const float* rowTable, const PpFeatureParams p,
+                       __global float4* light, __global float* lumHist,
+                       __global float* hueHist, __global float* fftMag) {
+    const uint probe = get_global_id(0);
+    if (probe >= p.probeCount) return;
+    const int W = p.width, H = p.height, PW = p.paddedWidth;
+    __global const float* R = images + (size_t)probe * p.imageStride;
+    __global const float* G = R + W * H;
+    __global const float* B = G + W * H;
+    __global const float* phiCos = colTable + 2 * (FFT_ORDER + 1) * PW;
+    __global const float* phiSin = phiCos + PW;
+    __global const float* mask = phiSin + PW;
+
+    float lum[LUM_BINS];
+    float hue[HUE_BINS];
+    float2 coef[FFT_COUNT];
+    for (int b = 0; b < LUM_BINS; ++b) lum[b] = 0.0f;
+    for (int b = 0; b < HUE_BINS; ++b) hue[b] = 0.0f;
+    for (int c = 0; c < FFT_COUNT; ++c) coef[c] = (float2)(0.0f, 0.0f);
+    float fx = 0.0f, fy = 0.0f, fz = 0.0f, flux = 0.0f, sumY = 0.0f, greyMass = 0.0f;
+
+    for (int j = 0; j < H; ++j) {
+        __global const float* row = rowTable + j * ROW_STRIDE;
+        const float sinT = row[0], cosT = row[1], dOmega = row[2];
+        float8 accCos[FFT_ORDER + 1], accSin[FFT_ORDER + 1];
+        for (int k = 0; k <= FFT_ORDER; ++k) accCos[k] = accSin[k] = (float8)(0.0f);
+        float8 accPhiCos = (float8)(0.0f), accPhiSin = (float8)(0.0f), accMin = (float8)(0.0f);
+
+        for (int i = 0; i < W; i += PP_FEATURE_VECTOR_WIDTH) {
+            const int o = j * W + i;
+            const float8 m = vload8(0, mask + i);
+            const int8 live = m > 0.0f;
+            /* Lanes past the row end read the next row (or the padding): select them away. */
+            const float8 r = select((float8)(0.0f), vload8(0, R + o), live);
+            const float8 g = select((float8)(0.0f), vload8(0, G + o), live);
+            const float8 b = select((float8)(0.0f), vload8(0, B + o), live);
+            const float8 y = 0.2126f * r + 0.7152f * g + 0.0722f * b;
+
+            /* Light vector and the row DFT for kx = 0..K (kx = 0 is Σ Y). */
+            accPhiCos += y * vload8(0, phiCos + i);
+            accPhiSin += y * vload8(0, phiSin + i);
+            for (int k = 0; k <= FFT_ORDER; ++k) {
+                accCos[k] += y * vload8(0, colTable + (2 * k) * PW + i);
+                accSin[k] += y * vload8(0, colTable + (2 * k + 1) * PW + i);
+            }
+
+            /* Luminance bin: log2 Y on the fixed range, Y = 0 in the first bin. */
+            const float8 l2 = log2(fmax(y, (float8)(FLT_MIN)));
+            int8 lb = convert_int8_sat_rtn((l2 - p.lumMinLog2) * p.lumInvBinWidth);
+            lb = select(lb, (int8)(0), y <= 0.0f);
+            lb = clamp(lb, 0, LUM_BINS - 1);
+
+            /* Hue in sextants [0, 6): chroma goes to its bin, the grey rest is spread later. */
+            const float8 mx = fmax(r, fmax(g, b));
+            const float8 mn = fmin(r, fmin(g, b));
+            const float8 chroma = mx - mn;
+            const float8 inv = select((float8)(0.0f), 1.0f / chroma, chroma > FLT_MIN);
+            float8 h = select(select((r - g) * inv + 4.0f, (b - r) * inv + 2.0f, mx == g),
+                              (g - b) * inv, mx == r);
+            h = select(h, h + 6.0f, h < 0.0f);
+            int8 hb = convert_int8_sat_rtn(h * p.hueBinsPerUnit);
+            hb = clamp(hb, 0, HUE_BINS - 1);
+            accMin += mn * m;
+
+            float lw[PP_FEATURE_VECTOR_WIDTH], cw[PP_FEATURE_VECTOR_WIDTH];
+            int lumIdx[PP_FEATURE_VECTOR_WIDTH], hueIdx[PP_FEATURE_VECTOR_WIDTH];
+            vstore8(m * dOmega, 0, lw);
+            vstore8(chroma * dOmega, 0, cw);
+            vstore8(lb, 0, lumIdx);
+            vstore8(hb, 0, hueIdx);
+            for (int l = 0; l < PP_FEATURE_VECTOR_WIDTH; ++l) {
+                lum[lumIdx[l]] += lw[l];
+                hue[hueIdx[l]] += cw[l];
+            }
+        }
+
+        /* Row sums, then the column DFT: F(kx,ky) += R_j(kx) e^{-2πi ky j/H}. */
+        float rc[FFT_ORDER + 1], rs[FFT_ORDER + 1];
+        for (int k = 0; k <= FFT_ORDER; ++k) {
+            rc[k] = dot(accCos[k].lo, (float4)(1.0f)) + dot(accCos[k].hi, (float4)(1.0f));
+            rs[k] = dot(accSin[k].lo, (float4)(1.0f)) + dot(accSin[k].hi, (float4)(1.0f));
+        }
+        const float rowY = rc[0];
+        const float pc = dot(accPhiCos.lo, (float4)(1.0f)) + dot(accPhiCos.hi, (float4)(1.0f));
+        const float ps = dot(accPhiSin.lo, (float4)(1.0f)) + dot(accPhiSin.hi, (float4)(1.0f));
+        fx += dOmega * sinT * pc;
+        fy += dOmega * cosT * rowY;
+        fz += dOmega * sinT * ps;
+        flux += dOmega * rowY;
+        sumY += rowY;
+        greyMass += dOmega * (dot(accMin.lo, (float4)(1.0f)) + dot(accMin.hi, (float4)(1.0f)));
+
+        int c = 0;
+        for (int ky = 0; ky <= FFT_ORDER; ++ky) {
+            const float cy = row[3 + 2 * ky], sy = row[4 + 2 * ky];
+            const int kmax = FFT_ORDER - ky;
+            for (int kx = (ky == 0 ? 0 : -kmax); kx <= kmax; ++kx, ++c) {
+                const int a = abs(kx);
+                /* R_j(kx) = Σ y e^{-2πi kx i/W} = rc - i rs; negative kx is its conjugate. */
+                const float re = rc[a], im = kx < 0 ? rs[a] : -rs[a];
+                coef[c] += (float2)(re * cy + im * sy, im * cy - re * sy);
+            }
+        }
+    }
+
+    /* Normalise: histograms to mass 1, the DFT by Σ Y (that is, of Y/mean(Y) over W·H). */
+    float lumMass = 0.0f, hueMass = greyMass;
+    for (int b = 0; b < LUM_BINS; ++b) lumMass += lum[b];
+    for (int b = 0; b < HUE_BINS; ++b) hueMass += hue[b];
+    __global float* lo = lumHist + (size_t)probe * LUM_BINS;
+    for (int b = 0; b < LUM_BINS; ++b) lo[b] = lum[b] / lumMass;
+    __global float* ho = hueHist + (size_t)probe * HUE_BINS;
+    if (hueMass > 0.0f) {
+        const float grey = greyMass / HUE_BINS;
+        for (int b = 0; b < HUE_BINS; ++b) ho[b] = (hue[b] + grey) / hueMass;
+    } else {
+        for (int b = 0; b < HUE_BINS; ++b) ho[b] = 1.0f / HUE_BINS;
+    }
+    __global float* fo = fftMag + (size_t)probe * FFT_COUNT;
+    const float invY = sumY > 0.0f ? 1.0f / sumY : 0.0f;
+    for (int c = 0; c < FFT_COUNT; ++c) fo[c] = hypot(coef[c].x, coef[c].y) * invY;
+    light[probe] = (float4)(fx, fy, fz, flux);
+}
