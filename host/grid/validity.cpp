@@ -1,0 +1,231 @@
+// Grid layout and validity (DESIGN.md §7); see validity.hpp.
+#include "grid/validity.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <queue>
+#include <thread>
+
+#include "core/errors.hpp"
+#include "core/progress.hpp"
+
+namespace pp {
+
+std::vector<glm::vec3> fibonacciDirections(int n) {
+    std::vector<glm::vec3> d(size_t(std::max(n, 0)));
+    const double golden = 3.14159265358979323846 * (3.0 - std::sqrt(5.0));
+    for (int k = 0; k < n; ++k) {
+        const double y = 1.0 - (2.0 * k + 1.0) / n;
+        const double r = std::sqrt(std::max(0.0, 1.0 - y * y));
+        const double phi = golden * k;
+        d[size_t(k)] = glm::vec3(float(r * std::cos(phi)), float(y), float(r * std::sin(phi)));
+    }
+    return d;
+}
+
+const char* stateName(PointState s) {
+    switch (s) {
+    case PointState::Valid: return "valid";
+    case PointState::InsideGeometry: return "inside_geometry";
+    case PointState::TooClose: return "too_close";
+    case PointState::Excluded: return "excluded";
+    case PointState::OutsideImportance: return "outside_importance";
+    case PointState::Unreachable: return "unreachable";
+    }
+    return "unknown";
+}
+
+GridCounts countStates(const Grid& g) {
+    GridCounts c;
+    c.total = g.state.size();
+    for (PointState s : g.state) {
+        switch (s) {
+        case PointState::Valid: ++c.valid; break;
+        case PointState::InsideGeometry: ++c.insideGeometry; break;
+        case PointState::TooClose: ++c.tooClose; break;
+        case PointState::Excluded: ++c.excluded; break;
+        case PointState::OutsideImportance: ++c.outsideImportance; break;
+        case PointState::Unreachable: ++c.unreachable; break;
+        }
+    }
+    return c;
+}
+
+Grid gridLayout(const Scene& scene, const GridOptions& options) {
+    const GridSpec& spec = scene.grid;
+    const glm::vec3 extent = spec.max - spec.min;
+    for (int a = 0; a < 3; ++a)
+        if (!(extent[a] >= 0.0f))
+            throw InputError("grid: max must not be below min on any axis (axis " + std::string(1, "xyz"[a]) + ")");
+    if (!(options.densityScale > 0.0f) || !std::isfinite(options.densityScale))
+        throw InputError("--density-scale: expected a positive number");
+
+    Grid g;
+    const bool useDims = !options.spacing && !spec.spacing && spec.dims;
+    if (useDims && options.densityScale == 1.0f) {
+        // The scene's dims, as given; the spacing is the widest of the axes' spacings.
+        const glm::ivec3 d = *spec.dims;
+        if (d.x < 1 || d.y < 1 || d.z < 1) throw InputError("grid.dims: expected at least 1 point per axis");
+        float s = 0.0f;
+        for (int a = 0; a < 3; ++a)
+            if (d[a] > 1) s = std::max(s, extent[a] / float(d[a] - 1));
+        g.spacing = s > 0.0f ? s : 1.0f;
+        g.dims = d;
+    } else {
+        float s;
+        if (options.spacing)
+            s = *options.spacing;
+        else if (spec.spacing)
+            s = *spec.spacing;
+        else if (spec.dims) {
+            const glm::ivec3 d = *spec.dims;
+            s = 0.0f;
+            for (int a = 0; a < 3; ++a)
+                if (d[a] > 1) s = std::max(s, extent[a] / float(d[a] - 1));
+            if (!(s > 0.0f)) s = std::max(extent.x, std::max(extent.y, extent.z));
+        } else
+            throw InputError("grid: expected spacing or dims");
+        if (!(s > 0.0f) || !std::isfinite(s))
+            throw InputError(std::string(options.spacing ? "--spacing" : "grid.spacing") +
+                             ": expected a positive number of metres");
+        s /= options.densityScale;
+        g.spacing = s;
+        for (int a = 0; a < 3; ++a) {
+            const double n = std::floor(double(extent[a]) / s + 1e-4) + 1.0;
+            if (n > 1e6) throw InputError("grid: more than a million points along one axis; raise the spacing");
+            g.dims[a] = int(n);
+        }
+    }
+    const double total = double(g.dims.x) * g.dims.y * g.dims.z;
+    if (total > 2e8)
+        throw InputError("grid: " + std::to_string(size_t(total)) + " points; at most 200 million, raise the spacing");
+    // Centre the points in [min, max]: what does not divide evenly is split between both ends.
+    g.min = spec.min + 0.5f * (extent - g.spacing * glm::vec3(g.dims - 1));
+    g.state.assign(g.size(), PointState::Valid);
+    return g;
+}
+
+namespace {
+
+bool insideAny(const std::vector<Box>& boxes, const glm::vec3& p) {
+    for (const Box& b : boxes)
+        if (b.contains(p)) return true;
+    return false;
+}
+
+// Most of the rays that hit something hit a back face: the point is inside a solid (or outside
+// a room). Rays that escape vote for nothing, so an open sky does not make a point invalid.
+bool insideGeometry(const EmbreeScene& embree, const glm::vec3& p, const std::vector<glm::vec3>& dirs) {
+    int front = 0, back = 0;
+    Ray16Input rays;
+    Hit hits[16];
+    for (size_t b = 0; b < dirs.size(); b += 16) {
+        const size_t n = std::min<size_t>(16, dirs.size() - b);
+        for (size_t k = 0; k < 16; ++k) {
+            const glm::vec3& d = dirs[b + std::min(k, n - 1)];
+            rays.valid[k] = k < n ? -1 : 0;
+            rays.ox[k] = p.x;
+            rays.oy[k] = p.y;
+            rays.oz[k] = p.z;
+            rays.dx[k] = d.x;
+            rays.dy[k] = d.y;
+            rays.dz[k] = d.z;
+            rays.tnear[k] = 0.0f;
+            rays.tfar[k] = std::numeric_limits<float>::infinity();
+        }
+        embree.intersect16(rays, hits, false, MaskSurfaces);
+        for (size_t k = 0; k < n; ++k) {
+            if (!hits[k].valid()) continue;
+            if (glm::dot(dirs[b + k], embree.normal(hits[k].prim)) > 0.0f)
+                ++back;
+            else
+                ++front;
+        }
+    }
+    return back > front;
+}
+
+} // namespace
+
+Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions& options) {
+    Grid g = gridLayout(scene, options);
+    const size_t N = g.size();
+    const auto dirs = fibonacciDirections(InsideTestRays);
+    const float clearance = scene.grid.minClearance;
+
+    // Step 1: the per-point rules, in parallel over chunks of points.
+    std::atomic<size_t> next{0};
+    constexpr size_t Chunk = 256;
+    Progress progress("grid", N, options.progress);
+    auto worker = [&] {
+        for (size_t c0; (c0 = next.fetch_add(Chunk)) < N;) {
+            const size_t c1 = std::min(N, c0 + Chunk);
+            for (size_t i = c0; i < c1; ++i) {
+                const glm::vec3 p = g.position(i);
+                PointState s = PointState::Valid;
+                if (insideAny(scene.exclude, p))
+                    s = PointState::Excluded;
+                else if (scene.onlyImportance &&
+                         std::none_of(scene.importance.begin(), scene.importance.end(),
+                                      [&](const ImportanceVolume& v) { return v.box.contains(p); }))
+                    s = PointState::OutsideImportance;
+                else if (insideGeometry(embree, p, dirs))
+                    s = PointState::InsideGeometry;
+                else if (clearance > 0.0f && embree.surfaceWithin(p, clearance))
+                    s = PointState::TooClose;
+                g.state[i] = s;
+            }
+            progress.advance(c1 - c0);
+        }
+    };
+    const int hw = std::max(1u, std::thread::hardware_concurrency());
+    const int nt = int(std::max<size_t>(1, std::min<size_t>(options.threads > 0 ? options.threads : hw, N / Chunk + 1)));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < nt; ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& t : pool) t.join();
+    progress.finish();
+
+    // Step 2: reachability from the player starts, 6-neighbourhood flood fill through valid points.
+    if (!scene.playerStarts.empty()) {
+        std::vector<uint8_t> reached(N, 0);
+        std::queue<size_t> queue;
+        for (const glm::vec3& start : scene.playerStarts) {
+            size_t best = N;
+            float bestD = std::numeric_limits<float>::infinity();
+            for (size_t i = 0; i < N; ++i) {
+                if (!g.valid(i)) continue;
+                const glm::vec3 d = g.position(i) - start;
+                const float d2 = glm::dot(d, d);
+                if (d2 < bestD) { // strict: ties keep the lowest index
+                    bestD = d2;
+                    best = i;
+                }
+            }
+            if (best < N && !reached[best]) {
+                reached[best] = 1;
+                queue.push(best);
+            }
+        }
+        while (!queue.empty()) {
+            const size_t i = queue.front();
+            queue.pop();
+            const glm::ivec3 c = g.coords(i);
+            static const glm::ivec3 steps[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+            for (const glm::ivec3& s : steps) {
+                const glm::ivec3 q = c + s;
+                if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= g.dims.x || q.y >= g.dims.y || q.z >= g.dims.z) continue;
+                const size_t j = g.index(q.x, q.y, q.z);
+                if (reached[j] || !g.valid(j)) continue;
+                reached[j] = 1;
+                queue.push(j);
+            }
+        }
+        for (size_t i = 0; i < N; ++i)
+            if (g.valid(i) && !reached[i]) g.state[i] = PointState::Unreachable;
+    }
+    return g;
+}
+
+} // namespace pp

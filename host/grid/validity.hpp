@@ -1,0 +1,46 @@
+// The dense grid of candidate probe positions and which of its points are
+// rendered (DESIGN.md §7). docs/renderer.md lists the rules and their choices.
+#pragma once
+#include <cstddef>
+#include <optional>
+#include <string>
+
+#include "grid/grid.hpp"
+#include "render/embree_scene.hpp"
+#include "scene/scene.hpp"
+
+namespace pp {
+
+struct GridOptions {
+    std::optional<float> spacing; ///< --spacing: metres, overrides the scene's spacing or dims
+    float densityScale = 1.0f;    ///< --density-scale K: divides the spacing, K times the points per axis
+    int threads = 0;              ///< 0: all hardware threads
+    bool progress = false;        ///< a progress bar on stderr (when it is a terminal)
+};
+
+/// How many points of a grid are in each state.
+struct GridCounts {
+    size_t total = 0, valid = 0, insideGeometry = 0, tooClose = 0, excluded = 0, outsideImportance = 0,
+           unreachable = 0;
+};
+
+/// The grid of the scene (spacing from the options, else the scene's spacing or dims, divided by
+/// the density scale; the points centred in [grid.min, grid.max]) and the state of every point.
+/// Throws InputError for a grid that is empty, inverted or too large.
+Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions& options = {});
+
+/// Only the layout (min, spacing, dims) of buildGrid, every point Valid; no rays.
+Grid gridLayout(const Scene& scene, const GridOptions& options = {});
+
+GridCounts countStates(const Grid& grid);
+
+/// "inside_geometry" etc., for messages and JSON.
+const char* stateName(PointState s);
+
+/// The fixed ray directions of the inside test: a spherical Fibonacci set of n unit vectors.
+std::vector<glm::vec3> fibonacciDirections(int n);
+
+/// Number of rays of the inside test.
+constexpr int InsideTestRays = 48;
+
+} // namespace pp

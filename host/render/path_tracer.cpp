@@ -1,0 +1,537 @@
+// Unidirectional path tracer for equirect probes; see path_tracer.hpp and
+// docs/renderer.md. Everything random is a hash of (probe seed, pixel, sample,
+// dimension), so a probe's bits depend on nothing but its inputs.
+#include "render/path_tracer.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "core/errors.hpp"
+#include "core/progress.hpp"
+
+namespace pp {
+
+namespace {
+
+constexpr float Pi = 3.14159265358979323846f;
+constexpr float InvPi = 1.0f / Pi;
+// Sample dimensions: two for the pixel jitter, then DimsPerVertex per path vertex.
+constexpr uint32_t DimsPerVertex = 7;
+enum VertexDim : uint32_t { DimSelect = 0, DimLight0, DimLight1, DimTriangle, DimBsdf0, DimBsdf1, DimRoulette };
+
+inline uint64_t mix64(uint64_t z) {
+    // splitmix64's finaliser: a bijective, well-avalanched 64-bit hash.
+    z += 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+}
+
+/// A uniform float in [0,1) for one dimension of one path: a pure function of its inputs.
+inline float rnd(uint64_t key, uint32_t dim) {
+    return float(mix64(key ^ (uint64_t(dim) * 0xd1b54a32d192ed03ull)) >> 40) * 0x1p-24f;
+}
+
+inline uint64_t pathKey(uint64_t seed, uint64_t pixel, uint64_t sample) {
+    return mix64(seed ^ mix64((pixel << 24) ^ sample ^ 0x632be59bd9b4e019ull));
+}
+
+inline float luminance(const glm::vec3& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
+inline float maxComponent(const glm::vec3& c) { return std::max(c.x, std::max(c.y, c.z)); }
+
+inline float powerHeuristic(float a, float b) {
+    const float a2 = a * a, b2 = b * b;
+    return a2 + b2 > 0.0f ? a2 / (a2 + b2) : 0.0f;
+}
+
+/// An orthonormal basis around unit n (Duff et al. 2017).
+inline void basis(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
+    const float s = std::copysign(1.0f, n.z);
+    const float a = -1.0f / (s + n.z);
+    const float c = n.x * n.y * a;
+    t = glm::vec3(1.0f + s * n.x * n.x * a, s * c, -s * n.x);
+    b = glm::vec3(c, s + n.y * n.y * a, -n.y);
+}
+
+inline glm::vec3 cosineSample(const glm::vec3& n, float u1, float u2, float& cosTheta) {
+    const float r = std::sqrt(u1), phi = 2.0f * Pi * u2;
+    cosTheta = std::sqrt(std::max(0.0f, 1.0f - u1));
+    glm::vec3 t, b;
+    basis(n, t, b);
+    return glm::normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) + n * cosTheta);
+}
+
+inline float smoothstep01(float x) {
+    x = std::clamp(x, 0.0f, 1.0f);
+    return x * x * (3.0f - 2.0f * x);
+}
+
+} // namespace
+
+uint64_t probeSeed(uint64_t renderSeed, uint64_t probeId) {
+    return mix64(mix64(renderSeed) ^ (probeId * 0x9e3779b97f4a7c15ull + 0x2545f4914f6cdd1dull));
+}
+
+RenderOptions renderOptionsFrom(const RenderSettings& s) {
+    RenderOptions o;
+    o.width = s.width;
+    o.height = s.height;
+    o.spp = s.spp;
+    o.bounces = s.bounces;
+    o.seed = s.seed;
+    return o;
+}
+
+ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : scene_(scene), embree_(embree) {
+    // Step 1: analytic lights, in Scene::lights order; quad q of EmbreeScene maps to its entry.
+    std::vector<int> entryOfLight(scene.lights.size(), -1);
+    for (size_t k = 0; k < scene.lights.size(); ++k) {
+        const Light& l = scene.lights[k];
+        LightEntry e{};
+        switch (l.type) {
+        case LightType::Point:
+            e.kind = Kind::Point;
+            e.position = l.position;
+            e.color = l.intensity;
+            break;
+        case LightType::Spot: {
+            e.kind = Kind::Spot;
+            e.position = l.position;
+            e.axis = glm::normalize(l.direction);
+            e.color = l.intensity;
+            e.outer = glm::radians(std::clamp(l.angleDeg, 0.01f, 180.0f));
+            e.inner = e.outer * (1.0f - std::clamp(l.blend, 0.0f, 1.0f));
+            e.cosOuter = std::cos(e.outer);
+            break;
+        }
+        case LightType::Sun: {
+            e.kind = Kind::Sun;
+            e.axis = -glm::normalize(l.direction);
+            e.color = l.radiance;
+            // A zero diameter would make radiance meaningless; the sun is never smaller than 0.01°.
+            const float half = 0.5f * glm::radians(std::max(l.angleDeg, 0.01f));
+            const float s = std::sin(0.5f * half);
+            e.cosOuter = std::cos(half);
+            e.sinOuter = std::sin(half);
+            e.solidAngle = 2.0f * Pi * 2.0f * s * s; // 2π(1 − cos half), without cancellation
+            break;
+        }
+        case LightType::Quad: {
+            e.kind = Kind::Quad;
+            e.corner = l.corner;
+            e.u = l.u;
+            e.v = l.v;
+            const glm::vec3 c = glm::cross(l.u, l.v);
+            e.area = glm::length(c);
+            e.normal = e.area > 0.0f ? c / e.area : glm::vec3(0, -1, 0);
+            e.color = l.radiance;
+            e.position = l.corner + 0.5f * (l.u + l.v);
+            break;
+        }
+        }
+        e.lum = luminance(e.color);
+        if (e.kind == Kind::Sun) suns_.push_back(uint32_t(lights_.size()));
+        if (e.kind == Kind::Quad && e.area > 0.0f && e.lum > 0.0f) hasAreaLights_ = true;
+        entryOfLight[k] = int(lights_.size());
+        lights_.push_back(e);
+    }
+    quadEntry_.resize(embree.quadLightCount());
+    for (size_t q = 0; q < embree.quadLightCount(); ++q) quadEntry_[q] = uint32_t(entryOfLight[embree.quadLight(q)]);
+
+    // Step 2: emissive triangles form one group, a triangle picked by its power inside it.
+    const auto& em = embree.emissiveTriangles();
+    emissiveOfPrim_.assign(embree.triangleCount(), -1);
+    if (!em.empty()) {
+        double total = 0.0, lumArea = 0.0;
+        emissiveCdf_.resize(em.size());
+        emissiveProb_.resize(em.size());
+        emissiveMin_ = glm::vec3(std::numeric_limits<float>::max());
+        emissiveMax_ = glm::vec3(-std::numeric_limits<float>::max());
+        for (size_t k = 0; k < em.size(); ++k) {
+            const double p = double(luminance(em[k].emission)) * em[k].area;
+            total += p;
+            lumArea += em[k].area;
+            emissiveCdf_[k] = float(total);
+            emissiveOfPrim_[em[k].prim] = int32_t(k);
+            for (const glm::vec3& c : {em[k].p0, em[k].p0 + em[k].e1, em[k].p0 + em[k].e2}) {
+                emissiveMin_ = glm::min(emissiveMin_, c);
+                emissiveMax_ = glm::max(emissiveMax_, c);
+            }
+        }
+        if (total > 0.0) {
+            for (size_t k = 0; k < em.size(); ++k) {
+                emissiveProb_[k] = float(double(luminance(em[k].emission)) * em[k].area / total);
+                emissiveCdf_[k] = float(double(emissiveCdf_[k]) / total);
+            }
+            emissiveCdf_.back() = 1.0f;
+            LightEntry e{};
+            e.kind = Kind::Emissive;
+            e.lum = float(total);
+            e.area = float(lumArea);
+            emissiveGroup_ = int(lights_.size());
+            emissiveArea_ = float(lumArea);
+            lights_.push_back(e);
+            hasAreaLights_ = true;
+        }
+    }
+}
+
+// Selection weights of the lights at x: a cheap estimate of each light's unshadowed contribution,
+// exactly zero only where the light cannot reach x's hemisphere, so that picking one light by
+// them is unbiased and the light of the room one stands in wins over the lights of other rooms.
+void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights,
+                                     Selection& sel) const {
+    sel.weights.resize(lights_.size());
+    float total = 0.0f;
+    for (size_t k = 0; k < lights_.size(); ++k) {
+        const LightEntry& e = lights_[k];
+        float w = 0.0f;
+        switch (e.kind) {
+        case Kind::Point:
+        case Kind::Spot: {
+            const glm::vec3 d = e.position - x;
+            const float d2 = glm::dot(d, d);
+            if (glm::dot(d, n) <= 0.0f || d2 <= 0.0f) break;
+            if (e.kind == Kind::Spot && glm::dot(-d, e.axis) <= e.cosOuter * std::sqrt(d2)) break;
+            w = e.lum / d2;
+            break;
+        }
+        case Kind::Sun:
+            if (glm::dot(e.axis, n) > -e.sinOuter) w = e.lum * e.solidAngle;
+            break;
+        case Kind::Quad: {
+            if (!areaLights || e.area <= 0.0f) break;
+            if (glm::dot(x - e.corner, e.normal) <= 0.0f) break; // behind its emitting side
+            const glm::vec3 c[4] = {e.corner, e.corner + e.u, e.corner + e.u + e.v, e.corner + e.v};
+            bool above = false;
+            for (const auto& p : c) above |= glm::dot(p - x, n) > 0.0f;
+            if (!above) break;
+            const glm::vec3 d = e.position - x;
+            w = e.lum * e.area / (glm::dot(d, d) + e.area);
+            break;
+        }
+        case Kind::Emissive: {
+            if (!areaLights) break;
+            const glm::vec3 q = glm::clamp(x, emissiveMin_, emissiveMax_);
+            const glm::vec3 d = q - x;
+            w = e.lum / (glm::dot(d, d) + e.area);
+            break;
+        }
+        }
+        sel.weights[k] = w;
+        total += w;
+    }
+    sel.total = total;
+}
+
+// One light sample at x (normal n facing the incoming side): radiance times cosine over π, over
+// the sampling density, MIS-weighted for area lights; the caller multiplies by the albedo.
+glm::vec3 ProbeRenderer::directLight(const glm::vec3& x, const glm::vec3& n, uint64_t key, uint32_t dim,
+                                     const Selection& sel, Counters& c) const {
+    if (!(sel.total > 0.0f)) return glm::vec3(0.0f);
+    // Step 1: pick a light by its weight.
+    const float target = rnd(key, dim + DimSelect) * sel.total;
+    size_t k = 0;
+    float acc = 0.0f;
+    for (; k + 1 < lights_.size(); ++k) {
+        acc += sel.weights[k];
+        if (target < acc) break;
+    }
+    while (sel.weights[k] <= 0.0f && k > 0) --k; // rounding at the end of the walk
+    const float pSel = sel.weights[k] / sel.total;
+    if (!(pSel > 0.0f)) return glm::vec3(0.0f);
+    const LightEntry& e = lights_[k];
+    const glm::vec3 o = x + n * embree_.epsilon();
+    const float u1 = rnd(key, dim + DimLight0), u2 = rnd(key, dim + DimLight1);
+
+    // Step 2: a point or direction on it, and its unoccluded contribution.
+    switch (e.kind) {
+    case Kind::Point:
+    case Kind::Spot: {
+        const glm::vec3 d = e.position - o;
+        const float d2 = glm::dot(d, d);
+        const float dist = std::sqrt(d2);
+        const glm::vec3 wi = d / dist;
+        const float cosT = glm::dot(n, wi);
+        if (cosT <= 0.0f) return glm::vec3(0.0f);
+        float falloff = 1.0f;
+        if (e.kind == Kind::Spot) {
+            const float a = std::acos(std::clamp(glm::dot(-wi, e.axis), -1.0f, 1.0f));
+            if (a >= e.outer) return glm::vec3(0.0f);
+            falloff = e.outer > e.inner ? smoothstep01((e.outer - a) / (e.outer - e.inner)) : 1.0f;
+        }
+        ++c.rays;
+        if (embree_.occluded(o, wi, 0.0f, dist * (1.0f - 1e-4f))) return glm::vec3(0.0f);
+        return e.color * (falloff * cosT * InvPi / (d2 * pSel));
+    }
+    case Kind::Sun: {
+        const float cosA = 1.0f - u1 * (1.0f - e.cosOuter);
+        const float sinA = std::sqrt(std::max(0.0f, 1.0f - cosA * cosA));
+        const float phi = 2.0f * Pi * u2;
+        glm::vec3 t, b;
+        basis(e.axis, t, b);
+        const glm::vec3 wi = glm::normalize(t * (sinA * std::cos(phi)) + b * (sinA * std::sin(phi)) + e.axis * cosA);
+        const float cosT = glm::dot(n, wi);
+        if (cosT <= 0.0f) return glm::vec3(0.0f);
+        ++c.rays;
+        if (embree_.occluded(o, wi, 0.0f, std::numeric_limits<float>::infinity())) return glm::vec3(0.0f);
+        return e.color * (cosT * InvPi * e.solidAngle / pSel);
+    }
+    case Kind::Quad:
+    case Kind::Emissive: {
+        glm::vec3 y, ln, radiance;
+        float area, pInside = 1.0f;
+        if (e.kind == Kind::Quad) {
+            y = e.corner + u1 * e.u + u2 * e.v;
+            ln = e.normal;
+            area = e.area;
+            radiance = e.color;
+        } else {
+            const float ut = rnd(key, dim + DimTriangle);
+            const size_t t = std::min(size_t(std::upper_bound(emissiveCdf_.begin(), emissiveCdf_.end(), ut) -
+                                             emissiveCdf_.begin()),
+                                      emissiveCdf_.size() - 1);
+            const EmissiveTriangle& tri = embree_.emissiveTriangles()[t];
+            const float su = std::sqrt(u1);
+            y = tri.p0 + (1.0f - su) * tri.e1 + (u2 * su) * tri.e2;
+            ln = tri.normal;
+            area = tri.area;
+            radiance = tri.emission;
+            pInside = emissiveProb_[t];
+        }
+        const glm::vec3 d = y - o;
+        const float d2 = glm::dot(d, d);
+        const float dist = std::sqrt(d2);
+        if (!(dist > 0.0f)) return glm::vec3(0.0f);
+        const glm::vec3 wi = d / dist;
+        const float cosT = glm::dot(n, wi), cosL = -glm::dot(ln, wi);
+        if (cosT <= 0.0f || cosL <= 0.0f) return glm::vec3(0.0f);
+        const float pdfLight = pSel * pInside * d2 / (cosL * area);
+        const float pdfBsdf = cosT * InvPi;
+        ++c.rays;
+        if (embree_.occluded(o, wi, 0.0f, dist * (1.0f - 1e-4f))) return glm::vec3(0.0f);
+        return radiance * (cosT * InvPi * powerHeuristic(pdfLight, pdfBsdf) / pdfLight);
+    }
+    }
+    return glm::vec3(0.0f);
+}
+
+glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key,
+                                   const RenderOptions& o, Selection& sel, Counters& c) const {
+    glm::vec3 radiance(0.0f), beta(1.0f), rayOrigin = origin;
+    const bool areaLights = hasAreaLights_ && !o.bsdfOnly;
+    float pdfBsdf = 0.0f; // density of the direction that led to this hit; 0 for the camera ray
+    const int lastVertex = o.bounces + 1;
+    for (int depth = 0;; ++depth) {
+        const uint32_t dim = 2 + uint32_t(depth) * DimsPerVertex;
+        // Step 1: escaped rays see the sky, and camera rays the sun's disc (elsewhere it is NEE only).
+        if (!hit.valid()) {
+            radiance += beta * scene_.sky;
+            if (depth == 0)
+                for (uint32_t s : suns_)
+                    if (glm::dot(dir, lights_[s].axis) >= lights_[s].cosOuter) radiance += lights_[s].color;
+            break;
+        }
+        // Step 2: emitters hit by this ray, MIS-weighted against the NEE of the previous vertex.
+        if (hit.quadLight) {
+            const LightEntry& e = lights_[quadEntry_[hit.prim]];
+            const float cosL = -glm::dot(e.normal, dir);
+            if (cosL > 0.0f) {
+                float w = 1.0f;
+                if (depth > 0 && areaLights && sel.total > 0.0f) {
+                    const float pdfLight = sel.weights[quadEntry_[hit.prim]] / sel.total * hit.t * hit.t / (cosL * e.area);
+                    w = powerHeuristic(pdfBsdf, pdfLight);
+                }
+                radiance += beta * e.color * w;
+            }
+            break; // quad lights are black and opaque
+        }
+        const glm::vec3 x = rayOrigin + hit.t * dir;
+        const glm::vec3 ng = embree_.normal(hit.prim);
+        const Material& m = scene_.materials[embree_.material(hit.prim)];
+        const bool front = glm::dot(dir, ng) < 0.0f;
+        const glm::vec3 n = front ? ng : -ng;
+        if (front && emissiveOfPrim_[hit.prim] >= 0 && emissiveGroup_ >= 0) {
+            float w = 1.0f;
+            if (depth > 0 && areaLights && sel.total > 0.0f) {
+                const int32_t t = emissiveOfPrim_[hit.prim];
+                const float cosL = -glm::dot(ng, dir);
+                const float pdfLight = sel.weights[emissiveGroup_] / sel.total * emissiveProb_[t] * hit.t * hit.t /
+                                       (cosL * embree_.emissiveTriangles()[t].area);
+                w = powerHeuristic(pdfBsdf, pdfLight);
+            }
+            radiance += beta * m.emission * w;
+        }
+        if (depth == lastVertex || maxComponent(m.albedo) <= 0.0f) break;
+
+        // Step 3: next-event estimation at x.
+        selectionWeights(x, n, areaLights, sel);
+        radiance += beta * m.albedo * directLight(x, n, key, dim, sel, c);
+
+        // Step 4: continue with a cosine-weighted direction; f cos / pdf is the albedo.
+        float cosT;
+        const glm::vec3 wi = cosineSample(n, rnd(key, dim + DimBsdf0), rnd(key, dim + DimBsdf1), cosT);
+        pdfBsdf = cosT * InvPi;
+        beta *= m.albedo;
+        if (depth >= 2) { // Russian roulette after two bounces, unbiased
+            const float q = std::min(1.0f, maxComponent(beta));
+            if (rnd(key, dim + DimRoulette) >= q) break;
+            beta /= q;
+        }
+        // The last ray only looks for emitters and sky: skip it when there are none.
+        if (depth + 1 == lastVertex && !hasAreaLights_ && maxComponent(scene_.sky) <= 0.0f) break;
+        rayOrigin = x + n * embree_.epsilon();
+        dir = wi;
+        ++c.rays;
+        hit = embree_.intersect(rayOrigin, dir);
+        if (!(pdfBsdf > 0.0f)) break;
+    }
+    return radiance;
+}
+
+void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1,
+                               float* out, Counters& c) const {
+    const int W = o.width, H = o.height;
+    const size_t plane = size_t(W) * H;
+    Selection sel;
+    sel.weights.reserve(lights_.size());
+    Ray16Input rays;
+    Hit hits[16];
+    glm::vec3 dirs[16];
+    for (int j = row0; j < row1; ++j) {
+        const float c0 = std::cos(Pi * float(j) / float(H)), c1 = std::cos(Pi * float(j + 1) / float(H));
+        for (int i0 = 0; i0 < W; i0 += 16) {
+            const int n = std::min(16, W - i0);
+            glm::vec3 sum[16];
+            for (int k = 0; k < 16; ++k) sum[k] = glm::vec3(0.0f);
+            for (int s = 0; s < o.spp; ++s) {
+                // Step 1: a packet of camera rays, jittered uniformly in solid angle inside each pixel.
+                for (int k = 0; k < 16; ++k) {
+                    rays.valid[k] = k < n ? -1 : 0;
+                    const int i = i0 + std::min(k, n - 1);
+                    const uint64_t key = pathKey(seed, uint64_t(j) * W + i, uint64_t(s));
+                    const float phi = 2.0f * Pi * (float(i) + rnd(key, 0)) / float(W);
+                    const float cosT = c0 + rnd(key, 1) * (c1 - c0);
+                    const float sinT = std::sqrt(std::max(0.0f, 1.0f - cosT * cosT));
+                    dirs[k] = glm::vec3(sinT * std::cos(phi), cosT, sinT * std::sin(phi));
+                    rays.ox[k] = p.x;
+                    rays.oy[k] = p.y;
+                    rays.oz[k] = p.z;
+                    rays.dx[k] = dirs[k].x;
+                    rays.dy[k] = dirs[k].y;
+                    rays.dz[k] = dirs[k].z;
+                    rays.tnear[k] = 0.0f;
+                    rays.tfar[k] = std::numeric_limits<float>::infinity();
+                }
+                embree_.intersect16(rays, hits, true);
+                c.rays += uint64_t(n);
+                // Step 2: each path on its own from its first hit.
+                for (int k = 0; k < n; ++k) {
+                    const uint64_t key = pathKey(seed, uint64_t(j) * W + (i0 + k), uint64_t(s));
+                    const glm::vec3 v = tracePath(p, dirs[k], hits[k], key, o, sel, c);
+                    ++c.samples;
+                    if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z))
+                        sum[k] += v;
+                    else
+                        ++c.nonFinite;
+                }
+            }
+            const float inv = 1.0f / float(o.spp);
+            for (int k = 0; k < n; ++k) {
+                const size_t px = size_t(j) * W + (i0 + k);
+                out[px] = sum[k].x * inv;
+                out[plane + px] = sum[k].y * inv;
+                out[2 * plane + px] = sum[k].z * inv;
+            }
+        }
+    }
+}
+
+namespace {
+void validate(const RenderOptions& o) {
+    if (o.width <= 0 || o.height <= 0)
+        throw InputError("render: resolution " + std::to_string(o.width) + "x" + std::to_string(o.height) +
+                         ": expected positive width and height");
+    if (o.spp <= 0) throw InputError("render: spp " + std::to_string(o.spp) + ": expected at least 1");
+    if (o.bounces < 0) throw InputError("render: bounces " + std::to_string(o.bounces) + ": expected 0 or more");
+}
+int threadCount(int requested, size_t work) {
+    const int hw = std::max(1u, std::thread::hardware_concurrency());
+    const int t = requested > 0 ? requested : hw;
+    return int(std::max<size_t>(1, std::min<size_t>(size_t(t), work)));
+}
+} // namespace
+
+void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
+                           const RenderOptions& o, float* out, RenderStats* stats) const {
+    validate(o);
+    if (positions.size() != probeIds.size())
+        throw std::invalid_argument("ProbeRenderer::render: " + std::to_string(positions.size()) + " positions but " +
+                                    std::to_string(probeIds.size()) + " probe ids");
+    const auto start = std::chrono::steady_clock::now();
+    const size_t probeSize = size_t(3) * o.width * o.height;
+    std::atomic<size_t> next{0};
+    std::atomic<uint64_t> rays{0}, samples{0}, nonFinite{0};
+    Progress progress("render", positions.size(), o.progress);
+    auto worker = [&] {
+        Counters c;
+        for (size_t k; (k = next.fetch_add(1)) < positions.size();) {
+            renderRows(positions[k], probeSeed(o.seed, probeIds[k]), o, 0, o.height, out + k * probeSize, c);
+            progress.advance(1);
+        }
+        rays += c.rays;
+        samples += c.samples;
+        nonFinite += c.nonFinite;
+    };
+    const int nt = threadCount(o.threads, positions.size());
+    std::vector<std::thread> pool;
+    for (int t = 1; t < nt; ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& t : pool) t.join();
+    progress.finish();
+    if (stats) {
+        stats->rays += rays;
+        stats->samples += samples;
+        stats->nonFiniteSamples += nonFinite;
+        stats->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+}
+
+PlanarImage ProbeRenderer::renderOne(glm::vec3 position, uint64_t probeId, const RenderOptions& o,
+                                     RenderStats* stats) const {
+    validate(o);
+    const auto start = std::chrono::steady_clock::now();
+    PlanarImage img{o.width, o.height, std::vector<float>(size_t(3) * o.width * o.height)};
+    const uint64_t seed = probeSeed(o.seed, probeId);
+    std::atomic<int> nextRow{0};
+    std::atomic<uint64_t> rays{0}, samples{0}, nonFinite{0};
+    Progress progress("render", size_t(o.height), o.progress);
+    auto worker = [&] {
+        Counters c;
+        for (int j; (j = nextRow.fetch_add(1)) < o.height;) {
+            renderRows(position, seed, o, j, j + 1, img.pixels.data(), c);
+            progress.advance(1);
+        }
+        rays += c.rays;
+        samples += c.samples;
+        nonFinite += c.nonFinite;
+    };
+    const int nt = threadCount(o.threads, size_t(o.height));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < nt; ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& t : pool) t.join();
+    progress.finish();
+    if (stats) {
+        stats->rays += rays;
+        stats->samples += samples;
+        stats->nonFiniteSamples += nonFinite;
+        stats->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+    return img;
+}
+
+} // namespace pp

@@ -1,0 +1,99 @@
+// The probe renderer: a unidirectional path tracer with next-event estimation
+// and multiple importance sampling that writes equirect HDR probes in the
+// mapping of DESIGN.md §2. docs/renderer.md explains the choices.
+#pragma once
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/image.hpp"
+#include "render/embree_scene.hpp"
+#include "scene/scene.hpp"
+
+namespace pp {
+
+struct RenderOptions {
+    int width = 128, height = 64;
+    int spp = 16;
+    int bounces = 3;       ///< diffuse bounces after the first hit, Cycles' counting: 0 = direct only
+    uint64_t seed = 1;     ///< render seed; each probe's seed is a hash of it and the probe id
+    int threads = 0;       ///< 0: all hardware threads
+    bool progress = false; ///< a progress bar on stderr (when it is a terminal)
+    bool bsdfOnly = false; ///< debug: no next-event estimation for area lights (delta lights keep it)
+};
+
+/// Settings of the scene file as render options.
+RenderOptions renderOptionsFrom(const RenderSettings& settings);
+
+struct RenderStats {
+    uint64_t rays = 0;            ///< camera, bounce and shadow rays traced
+    uint64_t samples = 0;         ///< path samples (pixels x spp)
+    uint64_t nonFiniteSamples = 0;///< samples dropped because they were NaN or Inf
+    double seconds = 0.0;
+};
+
+/// The seed of one probe: a hash of the render seed and the probe id (its grid index).
+uint64_t probeSeed(uint64_t renderSeed, uint64_t probeId);
+
+/// Renders probes of one scene; thread-safe, holds no per-render state.
+class ProbeRenderer {
+public:
+    /// Both must outlive the renderer.
+    ProbeRenderer(const Scene& scene, const EmbreeScene& embree);
+
+    /// Renders one probe per position into out (planar, probe k at out + k*3*W*H, the layout of
+    /// PlanarImage). Each probe is a pure function of the scene, its position, probeSeed(seed,
+    /// id) and the options: the bits do not depend on the thread count or the batch.
+    void render(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
+                const RenderOptions& options, float* out, RenderStats* stats = nullptr) const;
+
+    /// One probe, its rows spread over the threads; the same bits as render() gives it.
+    PlanarImage renderOne(glm::vec3 position, uint64_t probeId, const RenderOptions& options,
+                          RenderStats* stats = nullptr) const;
+
+private:
+    enum class Kind : uint8_t { Point, Spot, Sun, Quad, Emissive };
+    struct LightEntry {
+        Kind kind;
+        glm::vec3 position{0.0f}, axis{0.0f}; ///< point/spot position; spot axis, sun: towards the sun
+        glm::vec3 color{0.0f};                ///< intensity (point, spot) or radiance (sun, quad)
+        float lum = 0.0f;                     ///< luminance of color (or of the group's power)
+        float cosOuter = -1.0f, outer = 0.0f, inner = 0.0f; ///< spot cone; sun: cosOuter = cos(half-angle)
+        float solidAngle = 0.0f, sinOuter = 0.0f;           ///< sun
+        glm::vec3 corner{0.0f}, u{0.0f}, v{0.0f}, normal{0.0f}; ///< quad
+        float area = 0.0f;
+    };
+    struct Counters {
+        uint64_t rays = 0, samples = 0, nonFinite = 0;
+    };
+    /// Per-vertex light selection state, kept for the MIS weight of the next hit.
+    struct Selection {
+        std::vector<float> weights;
+        float total = 0.0f;
+    };
+
+    void renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1, float* out,
+                    Counters& c) const;
+    glm::vec3 tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key, const RenderOptions& o,
+                        Selection& sel, Counters& c) const;
+    void selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights, Selection& sel) const;
+    glm::vec3 directLight(const glm::vec3& x, const glm::vec3& n, uint64_t key, uint32_t dim,
+                          const Selection& sel, Counters& c) const;
+
+    const Scene& scene_;
+    const EmbreeScene& embree_;
+    std::vector<LightEntry> lights_;     ///< point, spot, sun, quad lights, then the emissive-mesh group
+    std::vector<uint32_t> quadEntry_;    ///< quad light q of EmbreeScene -> index into lights_
+    std::vector<float> emissiveCdf_;     ///< over EmbreeScene::emissiveTriangles, by power
+    std::vector<float> emissiveProb_;    ///< probability of each emissive triangle inside the group
+    std::vector<int32_t> emissiveOfPrim_;///< surface triangle -> emissive index, or -1
+    glm::vec3 emissiveMin_{0.0f}, emissiveMax_{0.0f};
+    float emissiveArea_ = 0.0f;
+    int emissiveGroup_ = -1;             ///< index into lights_ of the emissive group, -1 if none
+    bool hasAreaLights_ = false;
+    std::vector<uint32_t> suns_;         ///< indices into lights_ of the suns, for camera rays
+};
+
+} // namespace pp

@@ -1,0 +1,297 @@
+// The path tracer against analytic answers: furnace, point, spot, sun and
+// quad lights, NEE+MIS against BSDF sampling, the equirect mapping and
+// thread-count independence.
+#include <cstring>
+
+#include <catch2/catch.hpp>
+
+#include "probe_math.hpp"
+#include "render/embree_scene.hpp"
+#include "render/path_tracer.hpp"
+#include "render/shapes.hpp"
+
+using namespace pp;
+using namespace pp::test;
+
+namespace {
+
+RenderOptions options(int w, int h, int spp, int bounces, uint64_t seed = 7) {
+    RenderOptions o;
+    o.width = w;
+    o.height = h;
+    o.spp = spp;
+    o.bounces = bounces;
+    o.seed = seed;
+    return o;
+}
+
+double meanRadiance(const PlanarImage& img, int c) { return weightedSum(img, c, [](auto&) { return 1.0; }) / (4 * Pi); }
+
+// A huge floor at y = 0, front side up.
+Scene floorScene(float albedo) {
+    Scene s;
+    const uint32_t m = shapes::addMaterial(s, "floor", glm::vec3(albedo));
+    shapes::addRectangle(s, {-100, 0, -100}, {0, 0, 200}, {200, 0, 0}, m);
+    return s;
+}
+
+} // namespace
+
+TEST_CASE("white furnace: emitting walls of albedo a give E times the truncated series", "[render]") {
+    Scene s;
+    const float a = 0.5f, E = 1.0f;
+    const uint32_t m = shapes::addMaterial(s, "glow", glm::vec3(a), glm::vec3(E));
+    shapes::addBox(s, glm::vec3(-1), glm::vec3(1), m, true);
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    for (int bounces : {0, 3, 200}) {
+        // Camera sees E; the first hit's direct light adds E a; each bounce one more power of a.
+        double expected = 0;
+        for (int k = 0; k <= bounces + 1; ++k) expected += E * std::pow(a, k);
+        RenderStats stats;
+        const PlanarImage img = r.renderOne({0.1f, -0.2f, 0.3f}, 1, options(32, 16, 64, bounces), &stats);
+        INFO("bounces " << bounces << " expected " << expected);
+        CHECK(countNonFinite(img.pixels.data(), img.pixels.size()) == 0);
+        CHECK(stats.nonFiniteSamples == 0);
+        for (int c = 0; c < 3; ++c) CHECK(meanRadiance(img, c) == Approx(expected).epsilon(0.01));
+        // Per pixel: 64 paths each, so only a loose bound; the mean above is the tight check.
+        double worst = 0;
+        for (float v : img.pixels) worst = std::max(worst, std::abs(v / expected - 1));
+        INFO("worst pixel off by " << worst);
+        CHECK(worst < (bounces == 0 ? 0.1 : bounces < 10 ? 0.2 : 0.3));
+    }
+}
+
+TEST_CASE("point light over a diffuse floor: L = albedo/pi I cos / r^2", "[render]") {
+    Scene s = floorScene(0.5f);
+    Light l;
+    l.type = LightType::Point;
+    l.position = {0, 2, 0};
+    l.intensity = glm::vec3(10, 5, 2);
+    s.lights.push_back(l);
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    const glm::dvec3 p(0.5, 1, 0.3);
+    const int W = 32, H = 16;
+    const int spp = 64;
+    const PlanarImage img = r.renderOne(glm::vec3(p), 3, options(W, H, spp, 0));
+    auto floorRadiance = [&](const glm::dvec3& d) {
+        if (d.y >= 0) return 0.0;
+        const glm::dvec3 x = p + d * (-p.y / d.y);
+        if (std::abs(x.x) > 100 || std::abs(x.z) > 100) return 0.0;
+        const glm::dvec3 toLight = glm::dvec3(0, 2, 0) - x;
+        const double r2 = glm::dot(toLight, toLight);
+        return 0.5 / Pi * 10.0 * (toLight.y / std::sqrt(r2)) / r2;
+    };
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            const float v = img.plane(0)[j * W + i];
+            if (j < H / 2) {
+                REQUIRE(v == 0.0f); // the light itself is not visible, the sky is black
+            } else if (j > H / 2) {
+                // The only noise is where the jitter falls in the pixel: allow 5 sigma of it.
+                const double expected = pixelAverage(i, j, W, H, floorRadiance);
+                const double second = pixelAverage(i, j, W, H, [&](const glm::dvec3& d) {
+                    const double f = floorRadiance(d);
+                    return f * f;
+                });
+                const double sigma = std::sqrt(std::max(0.0, second - expected * expected) / spp);
+                INFO("pixel " << i << "," << j << " sigma " << sigma);
+                REQUIRE(std::abs(v - expected) <= 5 * sigma + 1e-3 * expected);
+                REQUIRE(img.plane(1)[j * W + i] == Approx(0.5 * v).epsilon(1e-4));
+            }
+        }
+}
+
+TEST_CASE("spot light: a point light inside its cone, nothing outside", "[render]") {
+    Scene s = floorScene(0.8f);
+    Light l;
+    l.type = LightType::Spot;
+    l.position = {0, 2, 0};
+    l.direction = {0, -1, 0};
+    l.angleDeg = 30;
+    l.blend = 0.2f;
+    l.intensity = glm::vec3(20);
+    s.lights.push_back(l);
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    const int W = 32, H = 16;
+    const PlanarImage img = r.renderOne({0, 1, 0}, 0, options(W, H, 16, 0));
+    // Straight down the floor point is on the axis: full intensity, cos = 1, r = 2.
+    double bottom = 0;
+    for (int i = 0; i < W; ++i) bottom += img.plane(0)[(H - 1) * W + i] / W;
+    CHECK(bottom == Approx(0.8 / Pi * 20 / 4).epsilon(0.02));
+    // Just below the horizon the floor is far outside the 30° cone.
+    for (int i = 0; i < W; ++i) CHECK(img.plane(0)[(H / 2) * W + i] == 0.0f);
+}
+
+TEST_CASE("sun: its disc holds L times its solid angle, the floor sees albedo/pi L Omega cos", "[render]") {
+    Scene s = floorScene(0.5f);
+    Light l;
+    l.type = LightType::Sun;
+    l.direction = glm::normalize(glm::vec3(0.3f, -1, 0.1f));
+    l.radiance = glm::vec3(100);
+    l.angleDeg = 8;
+    s.lights.push_back(l);
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    const PlanarImage img = r.renderOne({0, 1, 0}, 0, options(64, 32, 256, 0));
+    const double omega = 2 * Pi * (1 - std::cos(glm::radians(4.0)));
+    const double disc = weightedSum(img, 0, [](const glm::dvec3& d) { return d.y > 0 ? 1.0 : 0.0; });
+    CHECK(disc == Approx(100 * omega).epsilon(0.04));
+    const double cosSun = -l.direction.y;
+    double bottom = 0;
+    for (int i = 0; i < 64; ++i) bottom += img.plane(0)[31 * 64 + i] / 64;
+    CHECK(bottom == Approx(0.5 / Pi * 100 * omega * cosSun).epsilon(0.01));
+}
+
+TEST_CASE("quad light: upper hemisphere irradiance and floor radiance match the form factor", "[render]") {
+    Scene s = floorScene(0.5f);
+    const float L = 5;
+    shapes::addQuadLight(s, {-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, glm::vec3(L));
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    const int W = 64, H = 32;
+    RenderStats stats;
+    const PlanarImage img = r.renderOne({0, 1, 0}, 11, options(W, H, 16, 0), &stats);
+    // The probe 1 m under the centre of the 2 m square sees its radiance directly.
+    const double up = weightedSum(img, 0, [](const glm::dvec3& d) { return std::max(0.0, d.y); });
+    CHECK(up == Approx(L * Pi * 4 * formFactorCorner(1, 1, 1)).epsilon(0.01));
+    // The floor 2 m under it: L_floor = albedo/pi E, E = L pi F; the bottom row looks straight down.
+    double bottom = 0;
+    for (int i = 0; i < W; ++i) bottom += img.plane(0)[(H - 1) * W + i] / W;
+    CHECK(bottom == Approx(0.5 * L * 4 * formFactorCorner(1, 1, 2)).epsilon(0.03));
+    CHECK(stats.rays > 0);
+    CHECK(stats.samples == uint64_t(W) * H * 16);
+}
+
+TEST_CASE("NEE with MIS and BSDF-only sampling agree on area lights", "[render]") {
+    Scene s;
+    const uint32_t wall = shapes::addMaterial(s, "wall", glm::vec3(0.6f, 0.5f, 0.4f));
+    const uint32_t glow = shapes::addMaterial(s, "glow", glm::vec3(0.3f), glm::vec3(2, 4, 1));
+    shapes::addBox(s, {-2, 0, -2}, {2, 3, 2}, wall, true);
+    shapes::addBox(s, {1, 0, 1}, {1.8f, 0.6f, 1.8f}, glow, false);
+    shapes::addQuadLight(s, {-1, 2.99f, -1}, {1.5f, 0, 0}, {0, 0, 1.5f}, glm::vec3(6, 6, 5));
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    // Measured spread of the probe mean over seeds: 0.3 % (MIS, 2048 spp), 0.2 % (BSDF, 8192 spp).
+    RenderOptions mis = options(16, 8, 2048, 1);
+    RenderOptions bsdf = mis;
+    bsdf.bsdfOnly = true;
+    bsdf.spp = 8192;
+    const PlanarImage a = r.renderOne({-0.5f, 1.2f, 0.3f}, 5, mis);
+    const PlanarImage b = r.renderOne({-0.5f, 1.2f, 0.3f}, 5, bsdf);
+    for (int c = 0; c < 3; ++c) {
+        INFO("channel " << c);
+        CHECK(meanRadiance(a, c) == Approx(meanRadiance(b, c)).epsilon(0.015));
+    }
+}
+
+TEST_CASE("equirect mapping: the +X wall is at phi = 0 (columns 0 and W-1), theta = pi/2", "[render]") {
+    Scene s;
+    const uint32_t black = shapes::addMaterial(s, "black", glm::vec3(0.0f));
+    const uint32_t glow = shapes::addMaterial(s, "glow", glm::vec3(0.0f), glm::vec3(3.0f));
+    shapes::addBox(s, glm::vec3(-1), glm::vec3(1), black, true);
+    shapes::addRectangle(s, {0.999f, -1, -1}, {0, 0, 2}, {0, 2, 0}, glow); // front towards -X
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    const int W = 32, H = 16;
+    const PlanarImage img = r.renderOne({0, 0, 0}, 0, options(W, H, 4, 2));
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            const glm::dvec3 d = pixelDirection(i, j, W, H);
+            INFO("pixel " << i << "," << j);
+            if (d.x > 0.85) REQUIRE(img.plane(0)[j * W + i] == 3.0f);
+            if (d.x < -0.1) REQUIRE(img.plane(0)[j * W + i] == 0.0f);
+        }
+    CHECK(img.plane(0)[(H / 2) * W + 0] == 3.0f);
+    CHECK(img.plane(0)[(H / 2) * W + W - 1] == 3.0f);
+    CHECK(img.plane(0)[(H / 2) * W + W / 2] == 0.0f);
+}
+
+TEST_CASE("probes are bit-identical for any thread count and batch", "[render]") {
+    const Scene s = shapes::proceduralLevel(3);
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    const std::vector<glm::vec3> pos = {{2, 1.5f, 3}, {10, 1, 2}, {20, 2, 4}};
+    const std::vector<uint64_t> ids = {4, 17, 99};
+    RenderOptions o = options(32, 16, 2, 2);
+    const size_t n = size_t(3) * 32 * 16;
+    std::vector<float> one(3 * n), two(3 * n);
+    o.threads = 1;
+    r.render(pos, ids, o, one.data());
+    o.threads = 2;
+    r.render(pos, ids, o, two.data());
+    CHECK(std::memcmp(one.data(), two.data(), one.size() * sizeof(float)) == 0);
+    const PlanarImage single = r.renderOne(pos[1], ids[1], o);
+    CHECK(std::memcmp(single.pixels.data(), one.data() + n, n * sizeof(float)) == 0);
+    // Another seed gives another picture.
+    o.seed = 2;
+    const PlanarImage other = r.renderOne(pos[1], ids[1], o);
+    CHECK(std::memcmp(other.pixels.data(), one.data() + n, n * sizeof(float)) != 0);
+    CHECK(countNonFinite(one.data(), one.size()) == 0);
+}
+
+TEST_CASE("EmbreeScene: counts, normals, materials and queries", "[render]") {
+    Scene s;
+    const uint32_t wall = shapes::addMaterial(s, "wall", glm::vec3(0.5f));
+    const uint32_t glow = shapes::addMaterial(s, "glow", glm::vec3(0.5f), glm::vec3(1.0f));
+    shapes::addBox(s, glm::vec3(0), glm::vec3(4), wall, true);
+    shapes::addBox(s, glm::vec3(1), glm::vec3(2), glow, false);
+    shapes::addQuadLight(s, {0, 3.9f, 0}, {1, 0, 0}, {0, 0, 1}, glm::vec3(1));
+    const EmbreeScene e(s);
+    CHECK(e.triangleCount() == 24);
+    CHECK(e.quadLightCount() == 1);
+    REQUIRE(e.emissiveTriangles().size() == 12);
+    double area = 0;
+    for (const auto& t : e.emissiveTriangles()) area += t.area;
+    CHECK(area == Approx(6.0));
+    // Down from the centre of the top of the small box: its +Y face, front side up.
+    const Hit h = e.intersect({1.5f, 3, 1.5f}, {0, -1, 0});
+    REQUIRE(h.valid());
+    CHECK_FALSE(h.quadLight);
+    CHECK(h.t == Approx(1.0f));
+    CHECK(e.material(h.prim) == glow);
+    CHECK(e.normal(h.prim).y == Approx(1.0f));
+    // Up from beside it: the quad light, then with surfaces only the ceiling behind it.
+    const Hit q = e.intersect({0.5f, 1, 0.5f}, {0, 1, 0});
+    REQUIRE(q.valid());
+    CHECK(q.quadLight);
+    CHECK(q.t == Approx(2.9f));
+    const Hit c = e.intersect({0.5f, 1, 0.5f}, {0, 1, 0}, 0, 1e30f, MaskSurfaces);
+    CHECK_FALSE(c.quadLight);
+    CHECK(c.t == Approx(3.0f));
+    CHECK(e.normal(c.prim).y == Approx(-1.0f)); // the room's ceiling faces inward
+    CHECK(e.occluded({0.5f, 1, 0.5f}, {0, 1, 0}, 0, 10));
+    CHECK_FALSE(e.occluded({0.5f, 1, 0.5f}, {0, 1, 0}, 0, 2.5f));
+    CHECK(e.surfaceWithin({3.5f, 3.5f, 3.5f}, 0.6f));
+    CHECK_FALSE(e.surfaceWithin({3, 3, 3}, 0.9f));
+    CHECK(e.closestSurfaceDistance({2.5f, 1.5f, 1.5f}, 10) == Approx(0.5f));
+    Ray16Input rays;
+    for (int k = 0; k < 16; ++k) {
+        rays.valid[k] = k < 15 ? -1 : 0;
+        rays.ox[k] = 0.55f + 0.1f * k;
+        rays.oy[k] = 1.5f;
+        rays.oz[k] = 3.5f;
+        rays.dx[k] = 0;
+        rays.dy[k] = 0;
+        rays.dz[k] = -1;
+        rays.tnear[k] = 0;
+        rays.tfar[k] = 1e30f;
+    }
+    Hit hits[16];
+    bool occ[16];
+    e.intersect16(rays, hits, true);
+    e.occluded16(rays, occ);
+    for (int k = 0; k < 16; ++k) {
+        INFO("lane " << k);
+        const float x = 0.55f + 0.1f * k;
+        if (k == 15) {
+            CHECK_FALSE(hits[k].valid());
+            CHECK_FALSE(occ[k]);
+        } else {
+            CHECK(hits[k].t == Approx(x > 1 && x < 2 ? 1.5f : 3.5f));
+            CHECK(occ[k]);
+        }
+    }
+}
