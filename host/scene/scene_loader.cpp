@@ -1,0 +1,857 @@
+// Scene JSON (DESIGN.md §10) to pp::Scene. Strict on purpose: every object
+// lists the keys it accepts, so a typo is an error that names the field
+// rather than a silently ignored setting. The defaults, units and choices are
+// written down in docs/scene-format.md; keep the two in step.
+#include "scene/scene_loader.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <assimp/Importer.hpp>
+#include <assimp/light.h>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <glm/gtc/matrix_transform.hpp>
+#include <nlohmann/json.hpp>
+
+#include "core/embedded.hpp"
+#include "core/errors.hpp"
+
+namespace pp {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+/// Luminous efficacy used to turn photometric glTF lights (candela, lux) into W/sr and W/m^2:
+/// the 683 lm/W of the SI definition, the convention of glTF tools such as Blender's importer.
+constexpr double kLumensPerWatt = 683.0;
+/// Albedos read from mesh files are clamped to this, so that no surface reflects all it gets.
+constexpr float kMaxFileAlbedo = 0.99f;
+
+// ---- messages -------------------------------------------------------------------------------
+
+std::string fmtNumber(double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+}
+
+/// "a string", "an array of 2 elements", "the number 3": what a value is, for "got ..." messages.
+std::string describe(const json& j) {
+    switch (j.type()) {
+    case json::value_t::null: return "null";
+    case json::value_t::boolean: return j.get<bool>() ? "true" : "false";
+    case json::value_t::string: return "a string";
+    case json::value_t::array:
+        return j.size() == 1 ? "an array of 1 element" : "an array of " + std::to_string(j.size()) + " elements";
+    case json::value_t::object: return "an object";
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned:
+    case json::value_t::number_float: return "the number " + j.dump();
+    default: return "an unsupported value";
+    }
+}
+
+std::string child(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
+std::string item(const std::string& path, size_t i) { return path + "[" + std::to_string(i) + "]"; }
+
+struct Ctx {
+    std::string label;
+    fs::path baseDir;
+    SceneWarnings* warnings = nullptr;
+    float scale = 1.0f; ///< top-level "scale": file units to metres
+
+    [[noreturn]] void fail(const std::string& path, const std::string& what) const {
+        throw InputError(label + ": " + (path.empty() ? "" : path + ": ") + what);
+    }
+    void warn(const std::string& what) const {
+        std::string msg = label + ": " + what;
+        if (warnings)
+            warnings->push_back(msg);
+        else
+            std::fprintf(stderr, "probeplace: warning: %s\n", msg.c_str());
+    }
+};
+
+// ---- typed access ---------------------------------------------------------------------------
+
+/// Checks that j is an object whose keys are all in `allowed`.
+void checkObject(const Ctx& c, const json& j, const std::string& path, std::initializer_list<const char*> allowed) {
+    if (!j.is_object()) c.fail(path, "expected an object, got " + describe(j));
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        bool ok = false;
+        for (const char* a : allowed) ok = ok || it.key() == a;
+        if (!ok) {
+            std::string list;
+            for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+            c.fail(child(path, it.key()), "unknown field (expected one of: " + list + ")");
+        }
+    }
+}
+
+const json* find(const json& obj, const char* key) {
+    auto it = obj.find(key);
+    return it == obj.end() ? nullptr : &*it;
+}
+
+double number(const Ctx& c, const json& j, const std::string& path) {
+    if (!j.is_number()) c.fail(path, "expected a number, got " + describe(j));
+    double v = j.get<double>();
+    if (!std::isfinite(v) || std::fabs(v) > double(std::numeric_limits<float>::max()))
+        c.fail(path, "expected a finite number, got " + j.dump());
+    return v;
+}
+
+/// A number with lo <= v (or lo < v when openLo) and v <= hi (or v < hi when openHi).
+double numberIn(const Ctx& c, const json& j, const std::string& path, double lo, double hi, bool openLo = false,
+                bool openHi = false) {
+    double v = number(c, j, path);
+    bool ok = (openLo ? v > lo : v >= lo) && (openHi ? v < hi : v <= hi);
+    if (!ok) {
+        std::string range;
+        if (hi == std::numeric_limits<double>::infinity())
+            range = std::string(openLo ? "> " : ">= ") + fmtNumber(lo);
+        else
+            range = std::string("in ") + (openLo ? "(" : "[") + fmtNumber(lo) + ", " + fmtNumber(hi) + (openHi ? ")" : "]");
+        c.fail(path, "expected a number " + range + ", got " + j.dump());
+    }
+    return v;
+}
+
+int64_t integer(const Ctx& c, const json& j, const std::string& path, int64_t lo, int64_t hi) {
+    if (!j.is_number_integer()) c.fail(path, "expected an integer, got " + describe(j));
+    if (j.is_number_unsigned() && j.get<uint64_t>() > uint64_t(std::numeric_limits<int64_t>::max()))
+        c.fail(path, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + j.dump());
+    int64_t v = j.get<int64_t>();
+    if (v < lo || v > hi)
+        c.fail(path, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + j.dump());
+    return v;
+}
+
+bool boolean(const Ctx& c, const json& j, const std::string& path) {
+    if (!j.is_boolean()) c.fail(path, "expected true or false, got " + describe(j));
+    return j.get<bool>();
+}
+
+std::string string(const Ctx& c, const json& j, const std::string& path) {
+    if (!j.is_string()) c.fail(path, "expected a string, got " + describe(j));
+    return j.get<std::string>();
+}
+
+const json& array(const Ctx& c, const json& j, const std::string& path) {
+    if (!j.is_array()) c.fail(path, "expected an array, got " + describe(j));
+    return j;
+}
+
+glm::vec3 vec3(const Ctx& c, const json& j, const std::string& path) {
+    if (!j.is_array() || j.size() != 3) c.fail(path, "expected an array of 3 numbers, got " + describe(j));
+    glm::vec3 v;
+    for (int k = 0; k < 3; ++k) {
+        if (!j[k].is_number())
+            c.fail(path, "expected an array of 3 numbers, but element " + std::to_string(k) + " is " + describe(j[k]));
+        v[k] = float(number(c, j[k], item(path, k)));
+    }
+    return v;
+}
+
+/// An RGB triple with every channel >= 0 (and < hiExclusive when given).
+glm::vec3 colour(const Ctx& c, const json& j, const std::string& path, float hiExclusive = 0.0f) {
+    glm::vec3 v = vec3(c, j, path);
+    for (int k = 0; k < 3; ++k) {
+        if (v[k] < 0.0f || (hiExclusive > 0.0f && v[k] >= hiExclusive)) {
+            std::string range = hiExclusive > 0.0f ? "in [0, " + fmtNumber(hiExclusive) + ")" : ">= 0";
+            c.fail(path, "expected every channel " + range + ", got " + j.dump());
+        }
+    }
+    return v;
+}
+
+glm::vec3 direction(const Ctx& c, const json& j, const std::string& path) {
+    glm::vec3 v = vec3(c, j, path);
+    float len = glm::length(v);
+    if (!(len > 1e-12f)) c.fail(path, "expected a non-zero direction, got " + j.dump());
+    return v / len;
+}
+
+glm::vec3 position(const Ctx& c, const json& j, const std::string& path) { return c.scale * vec3(c, j, path); }
+
+/// {"min": [..], "max": [..]} with min < max on every axis; extra keys are the caller's.
+Box box(const Ctx& c, const json& j, const std::string& path) {
+    const json* mn = find(j, "min");
+    const json* mx = find(j, "max");
+    if (!mn) c.fail(child(path, "min"), "required field is missing (expected an array of 3 numbers)");
+    if (!mx) c.fail(child(path, "max"), "required field is missing (expected an array of 3 numbers)");
+    Box b{position(c, *mn, child(path, "min")), position(c, *mx, child(path, "max"))};
+    for (int k = 0; k < 3; ++k)
+        if (!(b.min[k] < b.max[k]))
+            c.fail(path, "expected min < max on every axis, got min " + mn->dump() + " and max " + mx->dump());
+    return b;
+}
+
+const json& required(const Ctx& c, const json& obj, const char* key, const std::string& path, const char* what) {
+    const json* v = find(obj, key);
+    if (!v) c.fail(child(path, key), std::string("required field is missing (expected ") + what + ")");
+    return *v;
+}
+
+// ---- materials ------------------------------------------------------------------------------
+
+struct Materials {
+    std::vector<Material>* list;
+    std::map<std::string, uint32_t> byName;
+
+    uint32_t add(Material m) {
+        list->push_back(std::move(m));
+        return uint32_t(list->size() - 1);
+    }
+    /// The scene's "default" material (grey 0.5), created when first needed.
+    uint32_t fallback() {
+        auto it = byName.find("default");
+        if (it != byName.end()) return it->second;
+        uint32_t id = add(Material{"default", glm::vec3(0.5f), glm::vec3(0.0f)});
+        byName["default"] = id;
+        return id;
+    }
+    uint32_t lookup(const Ctx& c, const json* j, const std::string& path) {
+        if (!j) return fallback();
+        std::string name = string(c, *j, path);
+        auto it = byName.find(name);
+        if (it != byName.end()) return it->second;
+        if (name == "default") return fallback();
+        std::string known;
+        for (auto& [n, id] : byName) known += (known.empty() ? "" : ", ") + n;
+        c.fail(path, "unknown material \"" + name + "\" (the scene defines: " + (known.empty() ? "none" : known) + ")");
+    }
+};
+
+void readMaterials(const Ctx& c, const json& j, Materials& mats) {
+    const std::string path = "materials";
+    if (!j.is_object()) c.fail(path, "expected an object mapping names to materials, got " + describe(j));
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        std::string p = child(path, it.key());
+        checkObject(c, it.value(), p, {"albedo", "emission"});
+        Material m;
+        m.name = it.key();
+        if (auto* a = find(it.value(), "albedo")) m.albedo = colour(c, *a, child(p, "albedo"), 1.0f);
+        if (auto* e = find(it.value(), "emission")) m.emission = colour(c, *e, child(p, "emission"));
+        mats.byName[m.name] = mats.add(m);
+    }
+}
+
+// ---- analytic shapes ------------------------------------------------------------------------
+
+void appendQuad(TriangleMesh& mesh, const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v, uint32_t material) {
+    glm::vec3 n = glm::normalize(glm::cross(u, v));
+    uint32_t base = uint32_t(mesh.positions.size());
+    for (const glm::vec3& p : {corner, corner + u, corner + u + v, corner + v}) {
+        mesh.positions.push_back(p);
+        mesh.normals.push_back(n);
+    }
+    mesh.triangles.push_back({base, base + 1, base + 2});
+    mesh.triangles.push_back({base, base + 2, base + 3});
+    mesh.materialIds.push_back(material);
+    mesh.materialIds.push_back(material);
+}
+
+} // namespace
+
+void appendBox(TriangleMesh& mesh, const Box& b, bool inward, uint32_t material, const std::vector<Box>& openings) {
+    for (int a = 0; a < 3; ++a) {
+        const int i = (a + 1) % 3, k = (a + 2) % 3; // e_i x e_k = e_a
+        for (int side = 0; side < 2; ++side) {
+            const float plane = side ? b.max[a] : b.min[a];
+            const bool normalPlus = (side == 1) != inward; // outward normal of the max face is +e_a
+            // Step 1: the openings that cut this face, as rectangles in (i, k).
+            struct Rect { float i0, i1, k0, k1; };
+            std::vector<Rect> holes;
+            for (const Box& o : openings) {
+                if (o.min[a] > plane || o.max[a] < plane) continue;
+                Rect r{std::max(o.min[i], b.min[i]), std::min(o.max[i], b.max[i]), std::max(o.min[k], b.min[k]),
+                       std::min(o.max[k], b.max[k])};
+                if (r.i0 < r.i1 && r.k0 < r.k1) holes.push_back(r);
+            }
+            // Step 2: cut the face along the hole edges and keep the cells outside every hole.
+            std::vector<float> is{b.min[i], b.max[i]}, ks{b.min[k], b.max[k]};
+            for (const Rect& r : holes) {
+                is.insert(is.end(), {r.i0, r.i1});
+                ks.insert(ks.end(), {r.k0, r.k1});
+            }
+            std::sort(is.begin(), is.end());
+            is.erase(std::unique(is.begin(), is.end()), is.end());
+            std::sort(ks.begin(), ks.end());
+            ks.erase(std::unique(ks.begin(), ks.end()), ks.end());
+            for (size_t x = 0; x + 1 < is.size(); ++x) {
+                for (size_t y = 0; y + 1 < ks.size(); ++y) {
+                    float ci = 0.5f * (is[x] + is[x + 1]), ck = 0.5f * (ks[y] + ks[y + 1]);
+                    bool open = false;
+                    for (const Rect& r : holes) open = open || (ci > r.i0 && ci < r.i1 && ck > r.k0 && ck < r.k1);
+                    if (open) continue;
+                    glm::vec3 corner(0.0f), du(0.0f), dv(0.0f);
+                    corner[a] = plane;
+                    corner[i] = is[x];
+                    corner[k] = ks[y];
+                    du[i] = is[x + 1] - is[x];
+                    dv[k] = ks[y + 1] - ks[y];
+                    // Step 3: wind it so that du x dv is the wanted normal.
+                    if (normalPlus)
+                        appendQuad(mesh, corner, du, dv, material);
+                    else
+                        appendQuad(mesh, corner, dv, du, material);
+                }
+            }
+        }
+    }
+}
+
+namespace {
+
+// ---- mesh files -----------------------------------------------------------------------------
+
+glm::mat4 toGlm(const aiMatrix4x4& m) {
+    // assimp is row-major (a1..a4 is the first row), glm column-major.
+    return glm::mat4(m.a1, m.b1, m.c1, m.d1, m.a2, m.b2, m.c2, m.d2, m.a3, m.b3, m.c3, m.d3, m.a4, m.b4, m.c4, m.d4);
+}
+
+/// The glTF JSON of a .gltf or .glb file, or null when it cannot be read (assimp then reports why).
+json readGltfJson(const fs::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    try {
+        if (bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0) {
+            uint32_t len = 0, type = 0;
+            std::memcpy(&len, bytes.data() + 12, 4);
+            std::memcpy(&type, bytes.data() + 16, 4);
+            if (type != 0x4E4F534Au || size_t(len) + 20 > bytes.size()) return nullptr;
+            return json::parse(bytes.substr(20, len));
+        }
+        return json::parse(bytes);
+    } catch (const json::exception&) {
+        return nullptr;
+    }
+}
+
+struct MeshTransform {
+    glm::mat4 world{1.0f}; ///< JSON scale, rotate_deg, translate and the scene's scale, after the file's nodes
+};
+
+void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scene& scene, Materials& mats) {
+    checkObject(c, shape, path, {"type", "file", "scale", "translate", "rotate_deg", "material"});
+    const std::string fileField = child(path, "file");
+    std::string name = string(c, required(c, shape, "file", path, "a mesh file path"), fileField);
+    if (name.empty()) c.fail(fileField, "expected a mesh file path, got an empty string");
+    fs::path file = fs::path(name).is_absolute() ? fs::path(name) : c.baseDir / name;
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) c.fail(fileField, "mesh file not found: " + file.lexically_normal().string());
+
+    // Step 1: the JSON transform, p' = sceneScale * (T + R (S p)), R = Rz Ry Rx (XYZ Euler).
+    glm::vec3 s(1.0f), t(0.0f), r(0.0f);
+    if (auto* j = find(shape, "scale")) {
+        if (j->is_number()) {
+            s = glm::vec3(float(number(c, *j, child(path, "scale"))));
+        } else {
+            s = vec3(c, *j, child(path, "scale"));
+        }
+        for (int k = 0; k < 3; ++k)
+            if (s[k] == 0.0f) c.fail(child(path, "scale"), "expected a non-zero scale, got " + j->dump());
+    }
+    if (auto* j = find(shape, "translate")) t = vec3(c, *j, child(path, "translate"));
+    if (auto* j = find(shape, "rotate_deg")) r = vec3(c, *j, child(path, "rotate_deg"));
+    glm::mat4 m(1.0f);
+    m = glm::scale(m, glm::vec3(c.scale));
+    m = glm::translate(m, t);
+    m = glm::rotate(m, glm::radians(r.z), glm::vec3(0, 0, 1));
+    m = glm::rotate(m, glm::radians(r.y), glm::vec3(0, 1, 0));
+    m = glm::rotate(m, glm::radians(r.x), glm::vec3(1, 0, 0));
+    m = glm::scale(m, s);
+    const uint32_t fallback = mats.lookup(c, find(shape, "material"), child(path, "material"));
+
+    // Step 2: import. Normals are generated only where the file has none; points and lines and
+    // zero-area triangles are dropped below (living_room.glb: 3,520 of its 5,088 repeat a vertex).
+    // No assimp logger is created, so it prints nothing.
+    Assimp::Importer importer;
+    importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+    importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 45.0f);
+    const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals | aiProcess_JoinIdenticalVertices |
+                           aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+    const aiScene* ai = importer.ReadFile(file.string(), flags);
+    if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
+        c.fail(fileField, "cannot read mesh file " + file.string() + ": " + importer.GetErrorString());
+
+    std::string ext = file.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+    const bool gltf = ext == ".gltf" || ext == ".glb";
+
+    // Step 3: materials. glTF puts assimp's default material after its own ones; OBJ names it.
+    json gj = gltf ? readGltfJson(file) : json();
+    size_t gltfMaterials = gj.is_object() && gj.contains("materials") && gj["materials"].is_array() ? gj["materials"].size() : 0;
+    std::vector<uint32_t> matIds(ai->mNumMaterials, fallback);
+    std::set<std::string> missingTextures;
+    const std::string stem = file.filename().string();
+    for (unsigned i = 0; i < ai->mNumMaterials; ++i) {
+        const aiMaterial* am = ai->mMaterials[i];
+        aiString aname;
+        am->Get(AI_MATKEY_NAME, aname);
+        std::string mname = aname.C_Str();
+        bool isDefault = mname == AI_DEFAULT_MATERIAL_NAME || (gltf && i == gltfMaterials);
+        for (aiTextureType tt : {aiTextureType_DIFFUSE, aiTextureType_BASE_COLOR, aiTextureType_EMISSIVE,
+                                 aiTextureType_SPECULAR, aiTextureType_NORMALS, aiTextureType_HEIGHT,
+                                 aiTextureType_OPACITY, aiTextureType_AMBIENT}) {
+            for (unsigned k = 0; k < am->GetTextureCount(tt); ++k) {
+                aiString tp;
+                if (am->GetTexture(tt, k, &tp) != AI_SUCCESS || tp.length == 0 || tp.C_Str()[0] == '*') continue;
+                std::string tex = tp.C_Str();
+                if (tex.rfind("data:", 0) == 0) continue;
+                fs::path tpath = fs::path(tex).is_absolute() ? fs::path(tex) : file.parent_path() / tex;
+                if (!fs::exists(tpath, ec)) missingTextures.insert(tex);
+            }
+        }
+        if (isDefault) continue;
+        Material pm;
+        pm.name = stem + "/" + (mname.empty() ? "material" + std::to_string(i) : mname);
+        aiColor4D base;
+        aiColor3D kd(0.5f, 0.5f, 0.5f), ke(0.0f, 0.0f, 0.0f);
+        if (am->Get(AI_MATKEY_BASE_COLOR, base) == AI_SUCCESS)
+            kd = aiColor3D(base.r, base.g, base.b);
+        else
+            am->Get(AI_MATKEY_COLOR_DIFFUSE, kd);
+        am->Get(AI_MATKEY_COLOR_EMISSIVE, ke);
+        float strength = 1.0f;
+        am->Get(AI_MATKEY_EMISSIVE_INTENSITY, strength);
+        if (gltf && i < gltfMaterials) {
+            const json& gm = gj["materials"][i];
+            if (gm.is_object() && gm.contains("extensions") && gm["extensions"].is_object()) {
+                const json& ext2 = gm["extensions"];
+                auto es = ext2.find("KHR_materials_emissive_strength");
+                if (es != ext2.end() && es->is_object() && es->contains("emissiveStrength") &&
+                    (*es)["emissiveStrength"].is_number())
+                    strength = (*es)["emissiveStrength"].get<float>();
+            }
+        }
+        for (int k = 0; k < 3; ++k) {
+            float v = std::isfinite(kd[k]) ? kd[k] : 0.5f;
+            pm.albedo[k] = std::clamp(v, 0.0f, kMaxFileAlbedo);
+            float e = ke[k] * strength;
+            pm.emission[k] = std::isfinite(e) ? std::max(e, 0.0f) : 0.0f;
+        }
+        matIds[i] = mats.add(pm);
+    }
+    if (!missingTextures.empty())
+        c.warn(stem + ": " + std::to_string(missingTextures.size()) + " texture file" +
+               (missingTextures.size() == 1 ? " is" : "s are") + " missing (first: " + *missingTextures.begin() +
+               "); textures are not used, the materials' colours (Kd / base colour) are");
+
+    // Step 4: walk the node tree, applying node transforms, then the JSON transform.
+    TriangleMesh out;
+    out.source = fileField + " (" + file.filename().string() + ")";
+    struct Walk {
+        const aiScene* ai;
+        TriangleMesh& out;
+        const std::vector<uint32_t>& matIds;
+        void operator()(const aiNode* node, const glm::mat4& parent) {
+            glm::mat4 g = parent * toGlm(node->mTransformation);
+            glm::mat3 nm = glm::transpose(glm::inverse(glm::mat3(g)));
+            bool flip = glm::determinant(glm::mat3(g)) < 0.0f;
+            for (unsigned mi = 0; mi < node->mNumMeshes; ++mi) {
+                const aiMesh* mesh = ai->mMeshes[node->mMeshes[mi]];
+                if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+                uint32_t base = uint32_t(out.positions.size());
+                for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
+                    const aiVector3D& p = mesh->mVertices[v];
+                    out.positions.push_back(glm::vec3(g * glm::vec4(p.x, p.y, p.z, 1.0f)));
+                    glm::vec3 n(0.0f);
+                    if (mesh->mNormals) n = nm * glm::vec3(mesh->mNormals[v].x, mesh->mNormals[v].y, mesh->mNormals[v].z);
+                    float len = glm::length(n);
+                    out.normals.push_back(std::isfinite(len) && len > 1e-20f ? n / len : glm::vec3(0.0f));
+                }
+                uint32_t mat = mesh->mMaterialIndex < matIds.size() ? matIds[mesh->mMaterialIndex] : matIds.back();
+                for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+                    const aiFace& face = mesh->mFaces[f];
+                    if (face.mNumIndices != 3) continue;
+                    glm::uvec3 tri(base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]);
+                    glm::vec3 e1 = out.positions[tri.y] - out.positions[tri.x], e2 = out.positions[tri.z] - out.positions[tri.x];
+                    if (!(glm::length(glm::cross(e1, e2)) > 1e-7f * glm::dot(e1, e1) + 1e-7f * glm::dot(e2, e2))) continue;
+                    if (flip) std::swap(tri.y, tri.z);
+                    out.triangles.push_back(tri);
+                    out.materialIds.push_back(mat);
+                }
+            }
+            for (unsigned ci = 0; ci < node->mNumChildren; ++ci) (*this)(node->mChildren[ci], g);
+        }
+    };
+    if (matIds.empty()) matIds.push_back(fallback);
+    Walk{ai, out, matIds}(ai->mRootNode, m);
+
+    // Step 5: any vertex still without a normal gets the area-weighted normal of its faces.
+    std::vector<glm::vec3> acc(out.positions.size(), glm::vec3(0.0f));
+    bool needed = false;
+    for (auto& n : out.normals) needed = needed || n == glm::vec3(0.0f);
+    if (needed) {
+        for (auto& tri : out.triangles) {
+            glm::vec3 fn = glm::cross(out.positions[tri.y] - out.positions[tri.x], out.positions[tri.z] - out.positions[tri.x]);
+            for (int k = 0; k < 3; ++k) acc[tri[k]] += fn;
+        }
+        for (size_t v = 0; v < out.normals.size(); ++v)
+            if (out.normals[v] == glm::vec3(0.0f) && glm::length(acc[v]) > 0.0f) out.normals[v] = glm::normalize(acc[v]);
+    }
+    if (out.triangles.empty()) c.warn(fileField + ": " + file.filename().string() + " has no triangles");
+    scene.meshes.push_back(std::move(out));
+
+    // Step 6: lights of the file. glTF's KHR_lights_punctual are photometric (candela, lux).
+    for (unsigned li = 0; li < ai->mNumLights; ++li) {
+        const aiLight* al = ai->mLights[li];
+        if (!gltf) {
+            c.warn(fileField + ": the light \"" + std::string(al->mName.C_Str()) + "\" in " + stem +
+                   " is ignored (only glTF KHR_lights_punctual lights are read)");
+            continue;
+        }
+        const aiNode* node = ai->mRootNode->FindNode(al->mName);
+        glm::mat4 g = m;
+        if (node) {
+            std::vector<const aiNode*> chain;
+            for (const aiNode* n = node; n; n = n->mParent) chain.push_back(n);
+            for (auto it = chain.rbegin(); it != chain.rend(); ++it) g = g * toGlm((*it)->mTransformation);
+        }
+        glm::vec3 colour(al->mColorDiffuse.r, al->mColorDiffuse.g, al->mColorDiffuse.b);
+        Light l;
+        glm::vec3 pos = glm::vec3(g * glm::vec4(al->mPosition.x, al->mPosition.y, al->mPosition.z, 1.0f));
+        glm::vec3 dir = glm::mat3(g) * glm::vec3(al->mDirection.x, al->mDirection.y, al->mDirection.z);
+        dir = glm::length(dir) > 0.0f ? glm::normalize(dir) : glm::vec3(0.0f, -1.0f, 0.0f);
+        switch (al->mType) {
+        case aiLightSource_POINT:
+            l.type = LightType::Point;
+            l.position = pos;
+            l.intensity = colour / float(kLumensPerWatt);
+            break;
+        case aiLightSource_SPOT: {
+            l.type = LightType::Spot;
+            l.position = pos;
+            l.direction = dir;
+            l.intensity = colour / float(kLumensPerWatt);
+            float outer = std::clamp(al->mAngleOuterCone, 1e-4f, float(M_PI / 2));
+            float inner = std::clamp(al->mAngleInnerCone, 0.0f, outer);
+            l.angleDeg = glm::degrees(outer);
+            l.blend = 1.0f - inner / outer;
+            break;
+        }
+        case aiLightSource_DIRECTIONAL: {
+            l.type = LightType::Sun;
+            l.direction = dir;
+            l.angleDeg = 0.53f;
+            double halfAngle = glm::radians(0.5 * l.angleDeg);
+            double solidAngle = 2.0 * M_PI * (1.0 - std::cos(halfAngle));
+            l.radiance = colour / float(kLumensPerWatt * solidAngle);
+            break;
+        }
+        default:
+            c.warn(fileField + ": the light \"" + std::string(al->mName.C_Str()) + "\" in " + stem +
+                   " has an unsupported type and is ignored");
+            continue;
+        }
+        scene.lights.push_back(l);
+    }
+}
+
+void readShape(const Ctx& c, const json& j, const std::string& path, Scene& scene, Materials& mats) {
+    if (!j.is_object()) c.fail(path, "expected an object, got " + describe(j));
+    const std::string type = string(c, required(c, j, "type", path, "\"room\", \"box\", \"quad\" or \"mesh\""), child(path, "type"));
+    TriangleMesh mesh;
+    mesh.source = path + " (" + type + ")";
+    if (type == "room" || type == "box") {
+        if (type == "room")
+            checkObject(c, j, path, {"type", "min", "max", "material", "openings"});
+        else
+            checkObject(c, j, path, {"type", "min", "max", "material"});
+        Box b = box(c, j, path);
+        std::vector<Box> openings;
+        if (auto* o = find(j, "openings")) {
+            const std::string op = child(path, "openings");
+            for (size_t k = 0; k < array(c, *o, op).size(); ++k) {
+                checkObject(c, (*o)[k], item(op, k), {"min", "max"});
+                openings.push_back(box(c, (*o)[k], item(op, k)));
+            }
+        }
+        uint32_t mat = mats.lookup(c, find(j, "material"), child(path, "material"));
+        appendBox(mesh, b, type == "room", mat, openings);
+    } else if (type == "quad") {
+        checkObject(c, j, path, {"type", "corner", "u", "v", "material"});
+        glm::vec3 corner = position(c, required(c, j, "corner", path, "an array of 3 numbers"), child(path, "corner"));
+        glm::vec3 u = c.scale * vec3(c, required(c, j, "u", path, "an array of 3 numbers"), child(path, "u"));
+        glm::vec3 v = c.scale * vec3(c, required(c, j, "v", path, "an array of 3 numbers"), child(path, "v"));
+        if (!(glm::length(glm::cross(u, v)) > 1e-9f * glm::length(u) * glm::length(v)) || glm::length(u) == 0.0f)
+            c.fail(path, "expected u and v to be non-zero and not parallel");
+        uint32_t mat = mats.lookup(c, find(j, "material"), child(path, "material"));
+        appendQuad(mesh, corner, u, v, mat);
+    } else if (type == "mesh") {
+        loadMeshFile(c, j, path, scene, mats);
+        return;
+    } else {
+        c.fail(child(path, "type"), "unknown shape type \"" + type + "\" (expected \"room\", \"box\", \"quad\" or \"mesh\")");
+    }
+    scene.meshes.push_back(std::move(mesh));
+}
+
+void readLight(const Ctx& c, const json& j, const std::string& path, Scene& scene) {
+    if (!j.is_object()) c.fail(path, "expected an object, got " + describe(j));
+    const std::string type = string(c, required(c, j, "type", path, "\"point\", \"spot\", \"quad\" or \"sun\""), child(path, "type"));
+    Light l;
+    l.angleDeg = 0.0f;
+    if (type == "point" || type == "spot") {
+        if (type == "point") {
+            checkObject(c, j, path, {"type", "position", "intensity"});
+            l.type = LightType::Point;
+        } else {
+            checkObject(c, j, path, {"type", "position", "intensity", "direction", "angle_deg", "blend"});
+            l.type = LightType::Spot;
+            l.angleDeg = 45.0f;
+            if (auto* d = find(j, "direction")) l.direction = direction(c, *d, child(path, "direction"));
+            if (auto* a = find(j, "angle_deg")) l.angleDeg = float(numberIn(c, *a, child(path, "angle_deg"), 0.0, 90.0, true));
+            if (auto* b = find(j, "blend")) l.blend = float(numberIn(c, *b, child(path, "blend"), 0.0, 1.0));
+        }
+        l.position = position(c, required(c, j, "position", path, "an array of 3 numbers"), child(path, "position"));
+        l.intensity = glm::vec3(1.0f);
+        if (auto* i = find(j, "intensity")) l.intensity = colour(c, *i, child(path, "intensity"));
+    } else if (type == "quad") {
+        checkObject(c, j, path, {"type", "corner", "u", "v", "radiance"});
+        l.type = LightType::Quad;
+        l.corner = position(c, required(c, j, "corner", path, "an array of 3 numbers"), child(path, "corner"));
+        l.u = c.scale * vec3(c, required(c, j, "u", path, "an array of 3 numbers"), child(path, "u"));
+        l.v = c.scale * vec3(c, required(c, j, "v", path, "an array of 3 numbers"), child(path, "v"));
+        if (!(glm::length(glm::cross(l.u, l.v)) > 1e-9f * glm::length(l.u) * glm::length(l.v)) || glm::length(l.u) == 0.0f)
+            c.fail(path, "expected u and v to be non-zero and not parallel");
+        l.radiance = glm::vec3(1.0f);
+        if (auto* r = find(j, "radiance")) l.radiance = colour(c, *r, child(path, "radiance"));
+    } else if (type == "sun") {
+        checkObject(c, j, path, {"type", "direction", "radiance", "angle_deg"});
+        l.type = LightType::Sun;
+        l.angleDeg = 0.53f;
+        l.radiance = glm::vec3(1.0f);
+        if (auto* d = find(j, "direction")) l.direction = direction(c, *d, child(path, "direction"));
+        if (auto* r = find(j, "radiance")) l.radiance = colour(c, *r, child(path, "radiance"));
+        if (auto* a = find(j, "angle_deg")) l.angleDeg = float(numberIn(c, *a, child(path, "angle_deg"), 0.0, 90.0));
+    } else {
+        c.fail(child(path, "type"), "unknown light type \"" + type + "\" (expected \"point\", \"spot\", \"quad\" or \"sun\")");
+    }
+    scene.lights.push_back(l);
+}
+
+std::vector<glm::vec3> points(const Ctx& c, const json& j, const std::string& path) {
+    std::vector<glm::vec3> out;
+    for (size_t k = 0; k < array(c, j, path).size(); ++k) out.push_back(position(c, j[k], item(path, k)));
+    return out;
+}
+
+/// Parses JSON text with line and column in the error, and rejects duplicate keys.
+json parseStrict(const Ctx& c, const std::string& text) {
+    std::vector<std::set<std::string>> keys;
+    std::string duplicate;
+    auto cb = [&](int, json::parse_event_t ev, json& parsed) {
+        if (ev == json::parse_event_t::object_start) keys.emplace_back();
+        if (ev == json::parse_event_t::object_end && !keys.empty()) keys.pop_back();
+        if (ev == json::parse_event_t::key && !keys.empty() && duplicate.empty()) {
+            std::string k = parsed.get<std::string>();
+            if (!keys.back().insert(k).second) duplicate = k;
+        }
+        return true;
+    };
+    try {
+        json j = json::parse(text, cb);
+        if (!duplicate.empty()) c.fail("", "the key \"" + duplicate + "\" appears twice in one object");
+        return j;
+    } catch (const json::parse_error& e) {
+        size_t line = 1, col = 1;
+        for (size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
+            if (text[i] == '\n') {
+                ++line;
+                col = 1;
+            } else {
+                ++col;
+            }
+        }
+        std::string what = e.what();
+        auto pos = what.find("syntax error");
+        c.fail("", "invalid JSON at line " + std::to_string(line) + ", column " + std::to_string(col) + ": " +
+                       (pos == std::string::npos ? what : what.substr(pos)));
+    }
+}
+
+Scene readScene(const Ctx& base, const json& root) {
+    Ctx c = base;
+    Scene scene;
+    checkObject(c, root, "", {"name", "notes", "scale", "materials", "shapes", "lights", "sky", "grid", "render",
+                              "placement", "importance", "exclude", "only_importance", "cluster_scale",
+                              "player_starts", "existing_probes"});
+    if (auto* s = find(root, "scale")) c.scale = float(numberIn(c, *s, "scale", 0.0, std::numeric_limits<double>::infinity(), true));
+    if (auto* n = find(root, "name")) scene.name = string(c, *n, "name");
+    if (auto* n = find(root, "notes")) {
+        if (n->is_array()) {
+            for (size_t k = 0; k < n->size(); ++k) string(c, (*n)[k], item("notes", k));
+        } else {
+            string(c, *n, "notes");
+        }
+    }
+
+    // Step 1: materials, then the geometry that names them.
+    Materials mats{&scene.materials, {}};
+    if (auto* m = find(root, "materials")) readMaterials(c, *m, mats);
+    if (auto* s = find(root, "shapes"))
+        for (size_t k = 0; k < array(c, *s, "shapes").size(); ++k) readShape(c, (*s)[k], item("shapes", k), scene, mats);
+    if (auto* l = find(root, "lights"))
+        for (size_t k = 0; k < array(c, *l, "lights").size(); ++k) readLight(c, (*l)[k], item("lights", k), scene);
+    if (auto* s = find(root, "sky")) {
+        checkObject(c, *s, "sky", {"radiance"});
+        if (auto* r = find(*s, "radiance")) scene.sky = colour(c, *r, "sky.radiance");
+    }
+
+    // Step 2: the grid; its box defaults to the geometry's bounds, half a spacing inside.
+    GridSpec& g = scene.grid;
+    const json* gj = find(root, "grid");
+    if (gj) checkObject(c, *gj, "grid", {"min", "max", "spacing", "dims", "min_clearance"});
+    const json empty = json::object();
+    const json& gr = gj ? *gj : empty;
+    if (auto* s = find(gr, "spacing")) g.spacing = c.scale * float(numberIn(c, *s, "grid.spacing", 0.0, std::numeric_limits<double>::infinity(), true));
+    if (auto* d = find(gr, "dims")) {
+        if (g.spacing) c.fail("grid", "give either spacing or dims, not both");
+        if (!d->is_array() || d->size() != 3) c.fail("grid.dims", "expected an array of 3 integers, got " + describe(*d));
+        glm::ivec3 dims;
+        for (int k = 0; k < 3; ++k) dims[k] = int(integer(c, (*d)[k], item("grid.dims", k), 1, 100000));
+        g.dims = dims;
+    }
+    if (!g.spacing && !g.dims) g.spacing = 0.5f;
+    if (auto* cl = find(gr, "min_clearance"))
+        g.minClearance = c.scale * float(numberIn(c, *cl, "grid.min_clearance", 0.0, std::numeric_limits<double>::infinity()));
+    const json* gmin = find(gr, "min");
+    const json* gmax = find(gr, "max");
+    if (gmin) g.min = position(c, *gmin, "grid.min");
+    if (gmax) g.max = position(c, *gmax, "grid.max");
+    if (!gmin || !gmax) {
+        glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+        for (auto& m : scene.meshes)
+            for (auto& p : m.positions) {
+                lo = glm::min(lo, p);
+                hi = glm::max(hi, p);
+            }
+        if (lo.x > hi.x) c.fail(gmin ? "grid.max" : "grid.min", "required when the scene has no geometry (expected an array of 3 numbers)");
+        float inset = g.spacing ? 0.5f * *g.spacing : 0.25f;
+        if (!gmin) g.min = glm::min(lo + inset, 0.5f * (lo + hi));
+        if (!gmax) g.max = glm::max(hi - inset, 0.5f * (lo + hi));
+    }
+    for (int k = 0; k < 3; ++k)
+        if (!(g.min[k] <= g.max[k])) c.fail("grid", "expected min <= max on every axis");
+
+    // Step 3: render and placement settings.
+    if (auto* r = find(root, "render")) {
+        checkObject(c, *r, "render", {"resolution", "spp", "bounces", "seed"});
+        if (auto* res = find(*r, "resolution")) {
+            if (!res->is_array() || res->size() != 2)
+                c.fail("render.resolution", "expected an array of 2 integers [width, height], got " + describe(*res));
+            scene.render.width = int(integer(c, (*res)[0], "render.resolution[0]", 1, 16384));
+            scene.render.height = int(integer(c, (*res)[1], "render.resolution[1]", 1, 16384));
+        }
+        if (auto* s = find(*r, "spp")) scene.render.spp = int(integer(c, *s, "render.spp", 1, 1 << 20));
+        if (auto* b = find(*r, "bounces")) scene.render.bounces = int(integer(c, *b, "render.bounces", 0, 64));
+        if (auto* s = find(*r, "seed")) {
+            if (!s->is_number_integer() || (s->is_number_integer() && !s->is_number_unsigned() && s->get<int64_t>() < 0))
+                c.fail("render.seed", "expected a non-negative integer, got " + describe(*s));
+            scene.render.seed = s->get<uint64_t>();
+        }
+    }
+    if (auto* p = find(root, "placement")) {
+        checkObject(c, *p, "placement", {"aggressiveness", "max_probes"});
+        if (auto* a = find(*p, "aggressiveness"))
+            scene.placement.aggressiveness =
+                float(numberIn(c, *a, "placement.aggressiveness", 0.0, std::numeric_limits<double>::infinity(), true));
+        if (auto* m = find(*p, "max_probes"); m && !m->is_null())
+            scene.placement.maxProbes = int(integer(c, *m, "placement.max_probes", 1, std::numeric_limits<int>::max()));
+    }
+
+    // Step 4: control volumes and points.
+    if (auto* v = find(root, "importance")) {
+        for (size_t k = 0; k < array(c, *v, "importance").size(); ++k) {
+            std::string p = item("importance", k);
+            checkObject(c, (*v)[k], p, {"min", "max", "weight"});
+            ImportanceVolume iv{box(c, (*v)[k], p), 1.0f};
+            if (auto* w = find((*v)[k], "weight"))
+                iv.weight = float(numberIn(c, *w, child(p, "weight"), 0.0, std::numeric_limits<double>::infinity(), true));
+            scene.importance.push_back(iv);
+        }
+    }
+    if (auto* v = find(root, "exclude")) {
+        for (size_t k = 0; k < array(c, *v, "exclude").size(); ++k) {
+            checkObject(c, (*v)[k], item("exclude", k), {"min", "max"});
+            scene.exclude.push_back(box(c, (*v)[k], item("exclude", k)));
+        }
+    }
+    if (auto* o = find(root, "only_importance")) scene.onlyImportance = boolean(c, *o, "only_importance");
+    if (scene.onlyImportance && scene.importance.empty())
+        c.fail("only_importance", "is true but the scene has no importance volumes");
+    if (auto* v = find(root, "cluster_scale")) {
+        for (size_t k = 0; k < array(c, *v, "cluster_scale").size(); ++k) {
+            std::string p = item("cluster_scale", k);
+            checkObject(c, (*v)[k], p, {"min", "max", "scale"});
+            ClusterScaleVolume cs{box(c, (*v)[k], p), 1.0f};
+            if (auto* s = find((*v)[k], "scale"))
+                cs.scale = float(numberIn(c, *s, child(p, "scale"), 0.0, std::numeric_limits<double>::infinity(), true));
+            scene.clusterScale.push_back(cs);
+        }
+    }
+    if (auto* v = find(root, "player_starts")) scene.playerStarts = points(c, *v, "player_starts");
+    if (auto* v = find(root, "existing_probes")) scene.existingProbes = points(c, *v, "existing_probes");
+    return scene;
+}
+
+} // namespace
+
+Scene loadSceneText(const std::string& text, const std::filesystem::path& baseDir, const std::string& label,
+                    SceneWarnings* warnings) {
+    Ctx c{label, baseDir, warnings, 1.0f};
+    json root = parseStrict(c, text);
+    Scene scene = readScene(c, root);
+    if (scene.name.empty()) {
+        std::string stem = fs::path(label).stem().string();
+        scene.name = stem.empty() ? "scene" : stem;
+    }
+    return scene;
+}
+
+Scene loadScene(const std::filesystem::path& file, SceneWarnings* warnings) {
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) throw InputError(file.string() + ": scene file not found");
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw InputError(file.string() + ": cannot open the scene file");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    fs::path dir = file.parent_path();
+    Scene scene = loadSceneText(text, dir.empty() ? fs::path(".") : dir, file.string(), warnings);
+    if (scene.name.empty() || scene.name == "scene") scene.name = file.stem().string();
+    scene.file = fs::absolute(file, ec);
+    if (ec) scene.file = file;
+    return scene;
+}
+
+std::vector<std::string> embeddedSceneNames() {
+    std::vector<std::string> names;
+    for (auto& [file, text] : embeddedScenes()) names.push_back(fs::path(file).stem().string());
+    return names;
+}
+
+Scene loadEmbeddedScene(const std::string& name, SceneWarnings* warnings) {
+    std::string file = name.size() > 5 && name.compare(name.size() - 5, 5, ".json") == 0 ? name : name + ".json";
+    auto& all = embeddedScenes();
+    auto it = all.find(file);
+    if (it == all.end()) {
+        std::string known;
+        for (auto& n : embeddedSceneNames()) known += (known.empty() ? "" : ", ") + n;
+        throw InputError("no built-in scene named \"" + name + "\" (built in: " + known + ")");
+    }
+    return loadSceneText(it->second, fs::path(PROBEPLACE_SOURCE_DIR) / "scenes", file + " (embedded)", warnings);
+}
+
+} // namespace pp
