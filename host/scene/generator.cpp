@@ -1,0 +1,322 @@
+// The level generator of `probeplace generate`. Rooms sit in the slots of a
+// coarse square lattice, grown from one slot as a random spanning tree (plus a
+// few loops); neighbouring rooms are joined by a corridor along the line
+// between the slot centres. Walls are the faces of `room` shapes (normals
+// inward), so everything outside the rooms counts as inside geometry for the
+// grid; a doorway is a short `room` through the 0.2 m gap between two spaces,
+// with `openings` cut in both faces it joins.
+#include "scene/generator.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/errors.hpp"
+
+namespace pp {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+constexpr double kSlot = 15.0;       ///< lattice pitch, metres
+constexpr double kGap = 0.2;         ///< wall thickness between two spaces
+constexpr double kDoorWidth = 1.2, kDoorHeight = 2.2;
+constexpr double kCorridorWidth = 2.0, kCorridorHeight = 2.6;
+
+/// Deterministic mappings from the 64-bit output of mt19937_64 (whose sequence the standard
+/// fixes), since std::uniform_*_distribution differ between standard libraries.
+struct Rng {
+    std::mt19937_64 gen;
+    explicit Rng(uint64_t seed) : gen(seed) {}
+    /// Uniform in [0, 1) from the top 53 bits.
+    double uniform() { return double(gen() >> 11) * (1.0 / 9007199254740992.0); }
+    double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+    /// Uniform integer in [0, n), by rejection, so exactly uniform.
+    uint64_t below(uint64_t n) {
+        uint64_t limit = UINT64_MAX - UINT64_MAX % n;
+        uint64_t x;
+        do x = gen(); while (x >= limit);
+        return x % n;
+    }
+    bool chance(double p) { return uniform() < p; }
+};
+
+/// Rounds to centimetres, so that the file reads cleanly and parses back to the same floats.
+double cm(double v) { return std::round(v * 100.0) / 100.0; }
+Json vec(double x, double y, double z) { return Json::array({cm(x), cm(y), cm(z)}); }
+Json colour(double r, double g, double b) {
+    auto q = [](double v) { return std::round(v * 1000.0) / 1000.0; };
+    return Json::array({q(r), q(g), q(b)});
+}
+
+struct Space {
+    double x0 = 0, x1 = 0, z0 = 0, z1 = 0, h = 0; ///< floor at y = 0
+    std::vector<Json> openings;
+    std::vector<std::array<double, 3>> doors; ///< (wall 0:z0 1:z1 2:x0 3:x1, from, to) along the wall
+    double volume() const { return (x1 - x0) * (z1 - z0) * h; }
+};
+
+Space space(double x0, double x1, double z0, double z1, double h) {
+    Space s;
+    s.x0 = x0, s.x1 = x1, s.z0 = z0, s.z1 = z1, s.h = h;
+    return s;
+}
+
+Json openingBox(double x0, double y0, double z0, double x1, double y1, double z1) {
+    return Json{{"min", vec(x0, y0, z0)}, {"max", vec(x1, y1, z1)}};
+}
+
+struct Accent {
+    const char* name;
+    double r, g, b;
+};
+constexpr Accent kAccents[] = {{"accent_red", 9.0, 1.2, 0.8},   {"accent_cyan", 0.8, 6.0, 8.0},
+                               {"accent_green", 1.0, 8.0, 2.0}, {"accent_magenta", 7.0, 1.0, 7.0},
+                               {"accent_amber", 9.0, 5.0, 0.8}, {"accent_blue", 1.0, 2.0, 10.0}};
+
+/// One line, with a space after every ':' and ','.
+std::string dumpFlat(const Json& j) {
+    if (!j.is_structured()) return j.dump();
+    std::string out = j.is_object() ? "{" : "[";
+    bool firstItem = true;
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        out += firstItem ? "" : ", ";
+        firstItem = false;
+        if (j.is_object()) out += Json(it.key()).dump() + ": ";
+        out += dumpFlat(*it);
+    }
+    return out + (j.is_object() ? "}" : "]");
+}
+
+/// Multi-line where the one-line form would pass `width` columns.
+std::string dumpCompact(const Json& j, int indent, int lead, int width) {
+    std::string flat = dumpFlat(j);
+    if (!j.is_structured() || j.empty() || lead + int(flat.size()) <= width) return flat;
+    std::string pad(size_t(indent + 2), ' ');
+    std::string out = j.is_object() ? "{\n" : "[\n";
+    size_t n = 0;
+    for (auto it = j.begin(); it != j.end(); ++it, ++n) {
+        std::string key = j.is_object() ? Json(it.key()).dump() + ": " : "";
+        out += pad + key + dumpCompact(*it, indent + 2, indent + 2 + int(key.size()) + 1, width);
+        out += n + 1 < j.size() ? ",\n" : "\n";
+    }
+    return out + std::string(size_t(indent), ' ') + (j.is_object() ? "}" : "]");
+}
+
+} // namespace
+
+std::string formatSceneJson(const std::string& text) { return dumpCompact(Json::parse(text), 0, 0, 110) + "\n"; }
+
+GeneratedLevel generateLevel(const GeneratorOptions& o) {
+    if (o.rooms < 1 || o.rooms > 100000) throw InputError("generate: --rooms: expected an integer in [1, 100000], got " + std::to_string(o.rooms));
+    if (!(o.spacing > 0.0f) || !std::isfinite(o.spacing))
+        throw InputError("generate: --spacing: expected a number > 0, got " + std::to_string(o.spacing));
+    Rng rng(o.seed);
+    GeneratedLevel level;
+
+    // Step 1: the layout, a random spanning tree over lattice slots, plus a few loops.
+    using Slot = std::pair<int, int>;
+    std::vector<Slot> slots{{0, 0}};
+    std::map<Slot, int> index{{{0, 0}, 0}};
+    std::set<std::pair<int, int>> edges; // (a, b) with a < b
+    const int dx[4] = {1, -1, 0, 0}, dz[4] = {0, 0, 1, -1};
+    while (int(slots.size()) < o.rooms) {
+        int from = int(rng.below(slots.size()));
+        int d = int(rng.below(4));
+        Slot next{slots[size_t(from)].first + dx[d], slots[size_t(from)].second + dz[d]};
+        if (index.count(next)) continue;
+        index[next] = int(slots.size());
+        slots.push_back(next);
+        edges.insert({from, int(slots.size()) - 1});
+    }
+    for (size_t a = 0; a < slots.size(); ++a) {
+        for (int d : {0, 2}) {
+            auto it = index.find({slots[a].first + dx[d], slots[a].second + dz[d]});
+            if (it == index.end()) continue;
+            std::pair<int, int> e{std::min(int(a), it->second), std::max(int(a), it->second)};
+            if (!edges.count(e) && rng.chance(0.15)) edges.insert(e);
+        }
+    }
+
+    // Step 2: rooms, each covering at least its slot centre +-2.5 m so that corridors meet it.
+    std::vector<Space> rooms;
+    for (auto& s : slots) {
+        double cx = s.first * kSlot, cz = s.second * kSlot;
+        double hx = cm(rng.uniform(2.5, 5.5)), hz = cm(rng.uniform(2.5, 5.5));
+        double ox = cm(rng.uniform(-0.4, 0.4) * (hx - 2.5)), oz = cm(rng.uniform(-0.4, 0.4) * (hz - 2.5));
+        rooms.push_back(space(cm(cx + ox - hx), cm(cx + ox + hx), cm(cz + oz - hz), cm(cz + oz + hz), cm(rng.uniform(3.0, 4.5))));
+    }
+
+    // Step 3: corridors and doorways. A corridor runs between the facing walls of two rooms,
+    // kGap short of each; a doorway room fills each gap, its end faces cut away.
+    std::vector<Space> corridors, doorways;
+    for (auto [a, b] : edges) {
+        bool alongX = slots[size_t(a)].second == slots[size_t(b)].second;
+        if (alongX && slots[size_t(a)].first > slots[size_t(b)].first) std::swap(a, b);
+        if (!alongX && slots[size_t(a)].second > slots[size_t(b)].second) std::swap(a, b);
+        Space& A = rooms[size_t(a)];
+        Space& B = rooms[size_t(b)];
+        double centre = alongX ? slots[size_t(a)].second * kSlot : slots[size_t(a)].first * kSlot;
+        double c = cm(centre + rng.uniform(-1.0, 1.0));
+        double w0 = cm(c - kCorridorWidth / 2), w1 = cm(c + kCorridorWidth / 2);
+        double d0 = cm(c - kDoorWidth / 2), d1 = cm(c + kDoorWidth / 2);
+        double s0 = alongX ? A.x1 : A.z1, s1 = alongX ? B.x0 : B.z0; // the two facing walls
+        Space corridor = alongX ? space(cm(s0 + kGap), cm(s1 - kGap), w0, w1, kCorridorHeight)
+                                : space(w0, w1, cm(s0 + kGap), cm(s1 - kGap), kCorridorHeight);
+        for (double wall : {s0, cm(s0 + kGap), cm(s1 - kGap), s1}) {
+            Json cut = alongX ? openingBox(wall - 0.05, 0.0, d0, wall + 0.05, kDoorHeight, d1)
+                              : openingBox(d0, 0.0, wall - 0.05, d1, kDoorHeight, wall + 0.05);
+            if (wall == s0) A.openings.push_back(cut);
+            if (wall == s1) B.openings.push_back(cut);
+            if (wall != s0 && wall != s1) corridor.openings.push_back(cut);
+        }
+        for (auto [g0, g1] : {std::pair{s0, cm(s0 + kGap)}, std::pair{cm(s1 - kGap), s1}}) {
+            Space door = alongX ? space(g0, g1, d0, d1, kDoorHeight) : space(d0, d1, g0, g1, kDoorHeight);
+            door.openings.push_back(alongX ? openingBox(g0 - 0.05, 0.0, d0, g0 + 0.05, kDoorHeight, d1)
+                                           : openingBox(d0, 0.0, g0 - 0.05, d1, kDoorHeight, g0 + 0.05));
+            door.openings.push_back(alongX ? openingBox(g1 - 0.05, 0.0, d0, g1 + 0.05, kDoorHeight, d1)
+                                           : openingBox(d0, 0.0, g1 - 0.05, d1, kDoorHeight, g1 + 0.05));
+            doorways.push_back(door);
+        }
+        A.doors.push_back({alongX ? 3.0 : 1.0, d0, d1});
+        B.doors.push_back({alongX ? 2.0 : 0.0, d0, d1});
+        corridors.push_back(corridor);
+    }
+
+    // Step 4: the scene: materials, shapes, lights.
+    Json materials = Json::object();
+    materials["wall"] = Json{{"albedo", colour(0.62, 0.63, 0.65)}};
+    materials["corridor"] = Json{{"albedo", colour(0.45, 0.47, 0.5)}};
+    materials["crate"] = Json{{"albedo", colour(0.35, 0.3, 0.22)}};
+    materials["lamp_housing"] = Json{{"albedo", colour(0.1, 0.1, 0.1)}};
+    for (const Accent& a : kAccents) materials[a.name] = Json{{"emission", colour(a.r, a.g, a.b)}};
+    Json shapes = Json::array(), lights = Json::array();
+    auto addSpace = [&](const Space& s, const char* material) {
+        Json j{{"type", "room"}, {"min", vec(s.x0, 0.0, s.z0)}, {"max", vec(s.x1, s.h, s.z1)}, {"material", material}};
+        if (!s.openings.empty()) j["openings"] = s.openings;
+        shapes.push_back(j);
+        level.interiorVolume += s.volume();
+    };
+    for (size_t r = 0; r < rooms.size(); ++r) {
+        const Space& s = rooms[r];
+        addSpace(s, "wall");
+        // Warm ceiling panels on a regular pattern, about one per 20 m^2.
+        double sx = s.x1 - s.x0, sz = s.z1 - s.z0;
+        int nx = std::max(1, int(std::lround(sx / 4.5))), nz = std::max(1, int(std::lround(sz / 4.5)));
+        double warm = rng.uniform(0.0, 1.0);
+        for (int i = 0; i < nx; ++i) {
+            for (int k = 0; k < nz; ++k) {
+                double px = s.x0 + sx * (i + 0.5) / nx, pz = s.z0 + sz * (k + 0.5) / nz;
+                lights.push_back(Json{{"type", "quad"}, {"corner", vec(px - 0.5, s.h - 0.01, pz - 0.3)},
+                                      {"u", vec(1.0, 0.0, 0.0)}, {"v", vec(0.0, 0.0, 0.6)},
+                                      {"radiance", colour(10.0, 8.8 - 1.2 * warm, 7.0 - 2.5 * warm)}});
+            }
+        }
+        // Obstacles: a few crates, kept 1.5 m clear of the walls so that doors stay open.
+        int crates = int(rng.below(3));
+        for (int k = 0; k < crates && sx > 4.0 && sz > 4.0; ++k) {
+            double w = cm(rng.uniform(0.6, 1.4)), d = cm(rng.uniform(0.6, 1.4)), h = cm(rng.uniform(0.5, 1.6));
+            double x = cm(rng.uniform(s.x0 + 1.5, s.x1 - 1.5 - w)), z = cm(rng.uniform(s.z0 + 1.5, s.z1 - 1.5 - d));
+            double mx = 0.5 * (s.x0 + s.x1), mz = 0.5 * (s.z0 + s.z1);
+            if (r == 0 && x < mx + 1.0 && x + w > mx - 1.0 && z < mz + 1.0 && z + d > mz - 1.0) continue; // the player start
+            shapes.push_back(Json{{"type", "box"}, {"min", vec(x, 0.0, z)}, {"max", vec(x + w, h, z + d)}, {"material", "crate"}});
+            level.interiorVolume -= w * d * h;
+        }
+        // An occasional coloured accent lamp: an emissive face on a dark housing, on a wall.
+        if (rng.chance(0.4)) {
+            const Accent& a = kAccents[rng.below(std::size(kAccents))];
+            double y = cm(rng.uniform(1.4, std::min(2.4, s.h - 0.5)));
+            int wall = int(rng.below(4));
+            double t = cm(rng.uniform(0.25, 0.75));
+            double x = cm(s.x0 + 0.5 + t * (sx - 1.0)), z = cm(s.z0 + 0.5 + t * (sz - 1.0));
+            bool blocksDoor = false;
+            for (auto& door : s.doors)
+                if (int(door[0]) == wall && (wall < 2 ? x : z) + 0.5 > door[1] && (wall < 2 ? x : z) - 0.5 < door[2]) blocksDoor = true;
+            if (blocksDoor) continue;
+            // housing 0.4 wide, 0.3 tall, 0.12 deep; the glowing face 1 cm proud of it, facing the room
+            if (wall < 2) {
+                double zw = wall == 0 ? s.z0 : s.z1, inward = wall == 0 ? 1.0 : -1.0;
+                double za = zw, zb = cm(zw + inward * 0.12);
+                shapes.push_back(Json{{"type", "box"}, {"min", vec(x - 0.2, y, std::min(za, zb))},
+                                      {"max", vec(x + 0.2, y + 0.3, std::max(za, zb))}, {"material", "lamp_housing"}});
+                double zf = cm(zb + inward * 0.01);
+                // corner + u x v must face the room: u = +x, v = +y gives +z
+                Json quad = inward > 0 ? Json{{"type", "quad"}, {"corner", vec(x - 0.18, y + 0.02, zf)}, {"u", vec(0.36, 0, 0)}, {"v", vec(0, 0.26, 0)}}
+                                       : Json{{"type", "quad"}, {"corner", vec(x - 0.18, y + 0.02, zf)}, {"u", vec(0, 0.26, 0)}, {"v", vec(0.36, 0, 0)}};
+                quad["material"] = a.name;
+                shapes.push_back(quad);
+                level.interiorVolume -= 0.4 * 0.3 * 0.12;
+            } else {
+                double xw = wall == 2 ? s.x0 : s.x1, inward = wall == 2 ? 1.0 : -1.0;
+                double xa = xw, xb = cm(xw + inward * 0.12);
+                shapes.push_back(Json{{"type", "box"}, {"min", vec(std::min(xa, xb), y, z - 0.2)},
+                                      {"max", vec(std::max(xa, xb), y + 0.3, z + 0.2)}, {"material", "lamp_housing"}});
+                double xf = cm(xb + inward * 0.01);
+                // u = +y, v = +z gives +x
+                Json quad = inward > 0 ? Json{{"type", "quad"}, {"corner", vec(xf, y + 0.02, z - 0.18)}, {"u", vec(0, 0.26, 0)}, {"v", vec(0, 0, 0.36)}}
+                                       : Json{{"type", "quad"}, {"corner", vec(xf, y + 0.02, z - 0.18)}, {"u", vec(0, 0, 0.36)}, {"v", vec(0, 0.26, 0)}};
+                quad["material"] = a.name;
+                shapes.push_back(quad);
+                level.interiorVolume -= 0.4 * 0.3 * 0.12;
+            }
+        }
+    }
+    for (const Space& s : corridors) {
+        addSpace(s, "corridor");
+        // Cool strip lights every 4 m or so along the corridor.
+        bool alongX = (s.x1 - s.x0) > (s.z1 - s.z0);
+        double len = alongX ? s.x1 - s.x0 : s.z1 - s.z0;
+        int n = std::max(1, int(std::lround(len / 4.0)));
+        for (int i = 0; i < n; ++i) {
+            double t = (i + 0.5) / n;
+            double px = alongX ? s.x0 + t * len : 0.5 * (s.x0 + s.x1), pz = alongX ? 0.5 * (s.z0 + s.z1) : s.z0 + t * len;
+            lights.push_back(Json{{"type", "quad"}, {"corner", vec(px - 0.2, s.h - 0.01, pz - 0.2)}, {"u", vec(0.4, 0.0, 0.0)},
+                                  {"v", vec(0.0, 0.0, 0.4)}, {"radiance", colour(6.0, 7.0, 8.5)}});
+        }
+    }
+    for (const Space& s : doorways) addSpace(s, "corridor");
+
+    // Step 5: the grid over the whole layout, and a player start in the first room, so that the
+    // grid keeps only the points reachable from inside.
+    double bx0 = 1e30, bx1 = -1e30, bz0 = 1e30, bz1 = -1e30, by1 = 0.0;
+    for (const Space& s : rooms) {
+        bx0 = std::min(bx0, s.x0), bx1 = std::max(bx1, s.x1), bz0 = std::min(bz0, s.z0), bz1 = std::max(bz1, s.z1);
+        by1 = std::max(by1, s.h);
+    }
+    const double sp = o.spacing, half = 0.5 * o.spacing;
+    Json grid{{"min", vec(bx0 + half, half, bz0 + half)}, {"max", vec(bx1 - half, by1 - half, bz1 - half)},
+              {"spacing", std::round(sp * 1e6) / 1e6}, {"min_clearance", cm(std::min(0.1, 0.25 * sp))}};
+    const Space& first = rooms.front();
+    double startX = 0.5 * (first.x0 + first.x1), startZ = 0.5 * (first.z0 + first.z1);
+
+    level.rooms = int(rooms.size());
+    level.corridors = int(corridors.size());
+    level.doors = int(doorways.size());
+    level.lights = int(lights.size());
+    level.estimatedValidPoints = level.interiorVolume / (sp * sp * sp);
+
+    Json scene;
+    scene["name"] = "generated_rooms" + std::to_string(o.rooms) + "_seed" + std::to_string(o.seed);
+    scene["notes"] = "Written by `probeplace generate --rooms " + std::to_string(o.rooms) + " --seed " + std::to_string(o.seed) +
+                     "`: " + std::to_string(level.rooms) + " rooms, " + std::to_string(level.corridors) + " corridors, " +
+                     std::to_string(level.doors) + " doorways; warm ceiling panels, cool corridor strips, coloured accent lamps " +
+                     "(emissive quads on dark housings). About " + std::to_string(int64_t(std::llround(level.estimatedValidPoints))) +
+                     " valid grid points (interior volume / spacing^3).";
+    scene["materials"] = materials;
+    scene["shapes"] = shapes;
+    scene["lights"] = lights;
+    scene["sky"] = Json{{"radiance", colour(0.0, 0.0, 0.0)}};
+    scene["grid"] = grid;
+    scene["render"] = Json{{"resolution", Json::array({128, 64})}, {"spp", 4}, {"bounces", 1}, {"seed", 1}};
+    scene["player_starts"] = Json::array({vec(startX, 1.6, startZ)});
+    level.json = dumpCompact(scene, 0, 0, 110) + "\n";
+    return level;
+}
+
+} // namespace pp
