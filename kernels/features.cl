@@ -1,11 +1,13 @@
 /* features.cl — the features of DESIGN.md §3 for a batch of probes.
  * In:  images, planar RGB per probe (probe k at k*imageStride: R plane, G plane,
- *      B plane, rows from the top), padded by PP_FEATURE_VECTOR_WIDTH floats at the end;
+ *      B plane, rows from the top), read in place (no padding needed);
  *      colTable (per column: cos/sin(2π kx i/W) for kx = 0..K, cos φ, sin φ, mask;
  *      each a row of paddedWidth floats) and rowTable (per row: sin θ, cos θ, ΔΩ,
  *      cos/sin(2π ky j/H) for ky = 0..K), both computed in float64 on the host.
  * Out: light (fx, fy, fz, Σ Y ΔΩ), lumHist [LUM_BINS], hueHist [HUE_BINS] and
- *      fftMag [FFT_COUNT] per probe; the coefficient order is that of fftCoefficients().
+ *      fftMag [FFT_COUNT] per probe; the coefficient order is that of fftCoefficients();
+ *      nonFinite: the NaN and Inf values of each probe, which the host turns into an
+ *      error before any feature is used (one pass over the pixels instead of two).
  * NDRange: 1-D, one work-item per probe; each walks its rows 8 pixels at a time
  *      in float8, so that a CPU device gets its SIMD lanes from the vector type.
  * Twin: featuresTwin() in host/features/features.cpp. */
@@ -14,10 +16,17 @@
 #define FFT_COUNT (FFT_ORDER * FFT_ORDER + FFT_ORDER + 1)
 #define ROW_STRIDE (3 + 2 * (FFT_ORDER + 1))
 
+/* Eight floats from p, or the n < 8 that are left at the end of the image. */
+static float8 loadTail(__global const float* p, int n) {
+    float t[PP_FEATURE_VECTOR_WIDTH];
+    for (int l = 0; l < PP_FEATURE_VECTOR_WIDTH; ++l) t[l] = l < n ? p[l] : 0.0f;
+    return vload8(0, t);
+}
+
 __kernel void features(__global const float* images, __global const float* colTable,
                        __global const float* rowTable, const PpFeatureParams p,
                        __global float4* light, __global float* lumHist,
-                       __global float* hueHist, __global float* fftMag) {
+                       __global float* hueHist, __global float* fftMag, __global uint* nonFinite) {
     const uint probe = get_global_id(0);
     if (probe >= p.probeCount) return;
     const int W = p.width, H = p.height, PW = p.paddedWidth;
@@ -35,6 +44,7 @@ __kernel void features(__global const float* images, __global const float* colTa
     for (int b = 0; b < HUE_BINS; ++b) hue[b] = 0.0f;
     for (int c = 0; c < FFT_COUNT; ++c) coef[c] = (float2)(0.0f, 0.0f);
     float fx = 0.0f, fy = 0.0f, fz = 0.0f, flux = 0.0f, sumY = 0.0f, greyMass = 0.0f;
+    int8 bad = (int8)(0);
 
     for (int j = 0; j < H; ++j) {
         __global const float* row = rowTable + j * ROW_STRIDE;
@@ -47,10 +57,14 @@ __kernel void features(__global const float* images, __global const float* colTa
             const int o = j * W + i;
             const float8 m = vload8(0, mask + i);
             const int8 live = m > 0.0f;
-            /* Lanes past the row end read the next row (or the padding): select them away. */
-            const float8 r = select((float8)(0.0f), vload8(0, R + o), live);
-            const float8 g = select((float8)(0.0f), vload8(0, G + o), live);
-            const float8 b = select((float8)(0.0f), vload8(0, B + o), live);
+            /* Lanes past the row end read the next row (or nothing, at the very end of the
+             * image): select them away. */
+            const bool whole = i + PP_FEATURE_VECTOR_WIDTH <= W || j + 1 < H;
+            const int left = W - i;
+            const float8 r = select((float8)(0.0f), whole ? vload8(0, R + o) : loadTail(R + o, left), live);
+            const float8 g = select((float8)(0.0f), whole ? vload8(0, G + o) : loadTail(G + o, left), live);
+            const float8 b = select((float8)(0.0f), whole ? vload8(0, B + o) : loadTail(B + o, left), live);
+            bad += isnan(r) | isinf(r) | isnan(g) | isinf(g) | isnan(b) | isinf(b);
             const float8 y = 0.2126f * r + 0.7152f * g + 0.0722f * b;
 
             /* Light vector and the row DFT for kx = 0..K (kx = 0 is Σ Y). */
@@ -63,9 +77,9 @@ __kernel void features(__global const float* images, __global const float* colTa
 
             /* Luminance bin: log2 Y on the fixed range, Y = 0 in the first bin. */
             const float8 l2 = log2(fmax(y, (float8)(FLT_MIN)));
-            int8 lb = convert_int8_sat_rtn((l2 - p.lumMinLog2) * p.lumInvBinWidth);
-            lb = select(lb, (int8)(0), y <= 0.0f);
-            lb = clamp(lb, 0, LUM_BINS - 1);
+            /* Clamped and floored in float, so the conversion is a plain truncation. */
+            const float8 lbf = clamp(floor((l2 - p.lumMinLog2) * p.lumInvBinWidth), 0.0f, (float)(LUM_BINS - 1));
+            const int8 lb = select(convert_int8(lbf), (int8)(0), y <= 0.0f);
 
             /* Hue in sextants [0, 6): chroma goes to its bin, the grey rest is spread later. */
             const float8 mx = fmax(r, fmax(g, b));
@@ -75,8 +89,7 @@ __kernel void features(__global const float* images, __global const float* colTa
             float8 h = select(select((r - g) * inv + 4.0f, (b - r) * inv + 2.0f, mx == g),
                               (g - b) * inv, mx == r);
             h = select(h, h + 6.0f, h < 0.0f);
-            int8 hb = convert_int8_sat_rtn(h * p.hueBinsPerUnit);
-            hb = clamp(hb, 0, HUE_BINS - 1);
+            const int8 hb = convert_int8(clamp(floor(h * p.hueBinsPerUnit), 0.0f, (float)(HUE_BINS - 1)));
             accMin += mn * m;
 
             float lw[PP_FEATURE_VECTOR_WIDTH], cw[PP_FEATURE_VECTOR_WIDTH];
@@ -137,4 +150,6 @@ __kernel void features(__global const float* images, __global const float* colTa
     const float invY = sumY > 0.0f ? 1.0f / sumY : 0.0f;
     for (int c = 0; c < FFT_COUNT; ++c) fo[c] = hypot(coef[c].x, coef[c].y) * invY;
     light[probe] = (float4)(fx, fy, fz, flux);
+    const int4 b4 = bad.lo + bad.hi; /* each lane counted -1 per pixel with a bad channel */
+    nonFinite[probe] = (uint)(-(b4.x + b4.y + b4.z + b4.w));
 }

@@ -2,6 +2,8 @@
 #include "core/image.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <system_error>
 
 #include <OpenImageIO/imageio.h>
@@ -12,8 +14,14 @@
 namespace pp {
 
 size_t countNonFinite(const float* values, size_t n) {
+    // On the bits, so that the compiler vectorises it: the exponent all ones is NaN or Inf.
+    // This runs over every rendered pixel, so it must cost far less than the features.
     size_t bad = 0;
-    for (size_t k = 0; k < n; ++k) bad += !std::isfinite(values[k]);
+    for (size_t k = 0; k < n; ++k) {
+        uint32_t bits;
+        std::memcpy(&bits, values + k, 4);
+        bad += (bits & 0x7f800000u) == 0x7f800000u;
+    }
     return bad;
 }
 

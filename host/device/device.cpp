@@ -183,6 +183,11 @@ cl::Buffer Device::upload(const void* data, size_t bytes) {
     return b;
 }
 
+cl::Buffer Device::wrap(const void* data, size_t bytes) {
+    if (bytes == 0) return allocate(4);
+    return cl::Buffer(context_, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, bytes, const_cast<void*>(data));
+}
+
 cl::Buffer Device::allocate(size_t bytes) {
     return cl::Buffer(context_, CL_MEM_READ_WRITE, std::max<size_t>(bytes, 4));
 }

@@ -50,6 +50,9 @@ public:
     /// A device buffer holding a copy of host data (read-only for kernels), or uninitialised.
     cl::Buffer upload(const void* data, size_t bytes);
     cl::Buffer allocate(size_t bytes);
+    /// A read-only buffer over host memory that must outlive the kernels using it: a CPU
+    /// device reads it in place, a GPU driver copies it.
+    cl::Buffer wrap(const void* data, size_t bytes);
     void download(const cl::Buffer& buffer, void* data, size_t bytes);
 
     /// Runs a 1-D kernel over n items (rounded up to the local size when one is given).

@@ -7,7 +7,6 @@
 #include <string>
 
 #include "core/errors.hpp"
-#include "core/image.hpp"
 #include "probeplace/shared_types.h"
 
 namespace pp {
@@ -112,11 +111,21 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
     checkSettings(s, W, H);
     if (out.count < first + n) throw std::logic_error("computeFeatures: FeatureSet too small");
     const size_t stride = size_t(3) * W * H;
-    if (size_t bad = countNonFinite(images, stride * n))
-        throw InputError("features: " + std::to_string(bad) + " pixel value(s) are NaN or Inf; expected finite radiance");
     const int nf = s.fftCount();
+    auto nonFiniteError = [](size_t bad) {
+        return InputError("features: " + std::to_string(bad) +
+                          " pixel(s) hold NaN or Inf; expected finite radiance");
+    };
 
     if (device.isReference()) {
+        // Counted per pixel, as the kernel does: a pixel with any bad channel counts once.
+        size_t bad = 0;
+        for (size_t k = 0; k < n; ++k)
+            for (size_t q = 0; q < size_t(W) * H; ++q) {
+                const float* px = images + k * stride + q;
+                bad += !std::isfinite(px[0]) || !std::isfinite(px[size_t(W) * H]) || !std::isfinite(px[2 * size_t(W) * H]);
+            }
+        if (bad) throw nonFiniteError(bad);
         for (size_t k = 0; k < n; ++k) {
             FeatureTwin t = featuresTwin(images + k * stride, W, H, s);
             for (int c = 0; c < 4; ++c) out.light[(first + k) * 4 + c] = float(t.light[c]);
@@ -164,15 +173,15 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
     cl::Buffer colBuf = device.upload(col.data(), col.size() * sizeof(float));
     cl::Buffer rowBuf = device.upload(rows.data(), rows.size() * sizeof(float));
 
-    // Batches bound the device memory: about 64 MiB of pixels at a time.
+    // Batches bound the device memory: about 64 MiB of pixels at a time. The pixels are used
+    // in place where the device shares host memory (a CPU device): no copy.
     const size_t batch = std::max<size_t>(1, (64u << 20) / (stride * sizeof(float)));
+    size_t bad = 0;
+    std::vector<cl_uint> badPerProbe;
     for (size_t start = 0; start < n; start += batch) {
         const size_t m = std::min(batch, n - start);
-        // The kernel reads whole float8s: pad the end so the last row's tail stays in the buffer.
-        cl::Buffer img = device.allocate((m * stride + VW) * sizeof(float));
-        device.queue().enqueueWriteBuffer(img, CL_FALSE, 0, m * stride * sizeof(float), images + start * stride);
-        const float zeros[PP_FEATURE_VECTOR_WIDTH] = {};
-        device.queue().enqueueWriteBuffer(img, CL_FALSE, m * stride * sizeof(float), sizeof zeros, zeros);
+        cl::Buffer img = device.wrap(images + start * stride, m * stride * sizeof(float));
+        cl::Buffer badBuf = device.allocate(m * sizeof(cl_uint));
         cl::Buffer light = device.allocate(m * 4 * sizeof(float));
         cl::Buffer lum = device.allocate(m * s.lumBins * sizeof(float));
         cl::Buffer hue = device.allocate(m * s.hueBins * sizeof(float));
@@ -187,13 +196,18 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
         kernel.setArg(5, lum);
         kernel.setArg(6, hue);
         kernel.setArg(7, fft);
+        kernel.setArg(8, badBuf);
         device.run(kernel, m);
+        badPerProbe.resize(m);
+        device.download(badBuf, badPerProbe.data(), m * sizeof(cl_uint));
+        for (auto b : badPerProbe) bad += b;
         const size_t at = first + start;
         device.download(light, out.light.data() + at * 4, m * 4 * sizeof(float));
         device.download(lum, out.lum.data() + at * s.lumBins, m * s.lumBins * sizeof(float));
         device.download(hue, out.hue.data() + at * s.hueBins, m * s.hueBins * sizeof(float));
         device.download(fft, out.fft.data() + at * nf, m * nf * sizeof(float));
     }
+    if (bad) throw nonFiniteError(bad);
 }
 
 } // namespace pp

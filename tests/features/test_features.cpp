@@ -204,5 +204,5 @@ TEST_CASE("NaN or Inf pixels are an input error that counts them", "[features][e
     FeatureSet f;
     f.resize(1);
     REQUIRE_THROWS_AS(computeFeatures(test::device(), p.px.data(), 1, 16, 8, f), InputError);
-    REQUIRE_THROWS_WITH(computeFeatures(test::device(), p.px.data(), 1, 16, 8, f), Catch::Contains("3 pixel value(s)"));
+    REQUIRE_THROWS_WITH(computeFeatures(test::device(), p.px.data(), 1, 16, 8, f), Catch::Contains("3 pixel(s) hold NaN or Inf"));
 }
