@@ -20,6 +20,7 @@ constexpr float Pi = 3.14159265358979323846f;
 constexpr float InvPi = 1.0f / Pi;
 // Sample dimensions: two for the pixel jitter, then DimsPerVertex per path vertex.
 constexpr uint32_t DimsPerVertex = 7;
+// A 2-D sample takes one dimension (rnd2); the unused neighbours keep the layout simple.
 enum VertexDim : uint32_t { DimSelect = 0, DimLight0, DimLight1, DimTriangle, DimBsdf0, DimBsdf1, DimRoulette };
 
 inline uint64_t mix64(uint64_t z) {
@@ -33,6 +34,12 @@ inline uint64_t mix64(uint64_t z) {
 /// A uniform float in [0,1) for one dimension of one path: a pure function of its inputs.
 inline float rnd(uint64_t key, uint32_t dim) {
     return float(mix64(key ^ (uint64_t(dim) * 0xd1b54a32d192ed03ull)) >> 40) * 0x1p-24f;
+}
+
+/// Two uniform floats in [0,1) from one hash, for the two coordinates of one 2-D sample.
+inline glm::vec2 rnd2(uint64_t key, uint32_t dim) {
+    const uint64_t h = mix64(key ^ (uint64_t(dim) * 0xd1b54a32d192ed03ull));
+    return {float(h >> 40) * 0x1p-24f, float((h >> 8) & 0xffffffu) * 0x1p-24f};
 }
 
 inline uint64_t pathKey(uint64_t seed, uint64_t pixel, uint64_t sample) {
@@ -86,9 +93,17 @@ RenderOptions renderOptionsFrom(const RenderSettings& s) {
 }
 
 ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : scene_(scene), embree_(embree) {
-    // Step 1: analytic lights, in Scene::lights order; quad q of EmbreeScene maps to its entry.
+    // Step 1: analytic lights; points and quads first (their selection weights are one vectorised
+    // loop over plain arrays), then spots and suns. Quad q of EmbreeScene maps to its entry.
     std::vector<int> entryOfLight(scene.lights.size(), -1);
-    for (size_t k = 0; k < scene.lights.size(); ++k) {
+    auto pointLike = [](LightType t) { return t == LightType::Point || t == LightType::Quad; };
+    std::vector<size_t> order;
+    for (size_t k = 0; k < scene.lights.size(); ++k)
+        if (pointLike(scene.lights[k].type)) order.push_back(k);
+    numPointLike_ = order.size();
+    for (size_t k = 0; k < scene.lights.size(); ++k)
+        if (!pointLike(scene.lights[k].type)) order.push_back(k);
+    for (size_t k : order) {
         const Light& l = scene.lights[k];
         LightEntry e{};
         switch (l.type) {
@@ -138,6 +153,20 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
         entryOfLight[k] = int(lights_.size());
         lights_.push_back(e);
     }
+    for (size_t k = 0; k < numPointLike_; ++k) {
+        const LightEntry& e = lights_[k];
+        const bool quad = e.kind == Kind::Quad;
+        plX_.push_back(e.position.x);
+        plY_.push_back(e.position.y);
+        plZ_.push_back(e.position.z);
+        plNx_.push_back(quad ? e.normal.x : 0.0f);
+        plNy_.push_back(quad ? e.normal.y : 0.0f);
+        plNz_.push_back(quad ? e.normal.z : 0.0f);
+        plLumA_.push_back(quad ? e.lum * e.area : e.lum);
+        plArea_.push_back(quad ? e.area : 0.0f);
+        plReach_.push_back(quad ? 0.5f * std::max(glm::length(e.u + e.v), glm::length(e.u - e.v)) : 0.0f);
+        plQuad_.push_back(quad ? 1.0f : 0.0f);
+    }
     quadEntry_.resize(embree.quadLightCount());
     for (size_t q = 0; q < embree.quadLightCount(); ++q) quadEntry_[q] = uint32_t(entryOfLight[embree.quadLight(q)]);
 
@@ -185,44 +214,49 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
 void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights,
                                      Selection& sel) const {
     sel.weights.resize(lights_.size());
+    float* w = sel.weights.data();
+    // Points and quads: intensity (or radiance times area) over squared distance, zero when the
+    // light lies wholly below x's tangent plane or x is behind the quad's emitting side. A quad's
+    // distance is padded by its area, so that close to it the weight tends to its radiance.
+    const float quadScale = areaLights ? 1.0f : 0.0f;
     float total = 0.0f;
-    for (size_t k = 0; k < lights_.size(); ++k) {
+    for (size_t k = 0; k < numPointLike_; ++k) {
+        const float dx = plX_[k] - x.x, dy = plY_[k] - x.y, dz = plZ_[k] - x.z;
+        const float d2 = dx * dx + dy * dy + dz * dz;
+        const bool above = dx * n.x + dy * n.y + dz * n.z > -plReach_[k];
+        const bool front = -(dx * plNx_[k] + dy * plNy_[k] + dz * plNz_[k]) >= 0.0f;
+        const float scale = 1.0f - plQuad_[k] * (1.0f - quadScale);
+        const float v = (above && front) ? plLumA_[k] * scale / std::max(d2 + plArea_[k], 1e-12f) : 0.0f;
+        w[k] = v;
+        total += v;
+    }
+    for (size_t k = numPointLike_; k < lights_.size(); ++k) {
         const LightEntry& e = lights_[k];
-        float w = 0.0f;
+        float v = 0.0f;
         switch (e.kind) {
-        case Kind::Point:
         case Kind::Spot: {
             const glm::vec3 d = e.position - x;
             const float d2 = glm::dot(d, d);
             if (glm::dot(d, n) <= 0.0f || d2 <= 0.0f) break;
-            if (e.kind == Kind::Spot && glm::dot(-d, e.axis) <= e.cosOuter * std::sqrt(d2)) break;
-            w = e.lum / d2;
+            if (glm::dot(-d, e.axis) <= e.cosOuter * std::sqrt(d2)) break;
+            v = e.lum / d2;
             break;
         }
         case Kind::Sun:
-            if (glm::dot(e.axis, n) > -e.sinOuter) w = e.lum * e.solidAngle;
+            if (glm::dot(e.axis, n) > -e.sinOuter) v = e.lum * e.solidAngle;
             break;
-        case Kind::Quad: {
-            if (!areaLights || e.area <= 0.0f) break;
-            if (glm::dot(x - e.corner, e.normal) <= 0.0f) break; // behind its emitting side
-            const glm::vec3 c[4] = {e.corner, e.corner + e.u, e.corner + e.u + e.v, e.corner + e.v};
-            bool above = false;
-            for (const auto& p : c) above |= glm::dot(p - x, n) > 0.0f;
-            if (!above) break;
-            const glm::vec3 d = e.position - x;
-            w = e.lum * e.area / (glm::dot(d, d) + e.area);
-            break;
-        }
         case Kind::Emissive: {
             if (!areaLights) break;
             const glm::vec3 q = glm::clamp(x, emissiveMin_, emissiveMax_);
             const glm::vec3 d = q - x;
-            w = e.lum / (glm::dot(d, d) + e.area);
+            v = e.lum / (glm::dot(d, d) + e.area);
             break;
         }
+        default:
+            break;
         }
-        sel.weights[k] = w;
-        total += w;
+        w[k] = v;
+        total += v;
     }
     sel.total = total;
 }
@@ -245,7 +279,8 @@ glm::vec3 ProbeRenderer::directLight(const glm::vec3& x, const glm::vec3& n, uin
     if (!(pSel > 0.0f)) return glm::vec3(0.0f);
     const LightEntry& e = lights_[k];
     const glm::vec3 o = x + n * embree_.epsilon();
-    const float u1 = rnd(key, dim + DimLight0), u2 = rnd(key, dim + DimLight1);
+    const glm::vec2 ul = rnd2(key, dim + DimLight0);
+    const float u1 = ul.x, u2 = ul.y;
 
     // Step 2: a point or direction on it, and its unoccluded contribution.
     switch (e.kind) {
@@ -373,7 +408,8 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
 
         // Step 4: continue with a cosine-weighted direction; f cos / pdf is the albedo.
         float cosT;
-        const glm::vec3 wi = cosineSample(n, rnd(key, dim + DimBsdf0), rnd(key, dim + DimBsdf1), cosT);
+        const glm::vec2 ub = rnd2(key, dim + DimBsdf0);
+        const glm::vec3 wi = cosineSample(n, ub.x, ub.y, cosT);
         pdfBsdf = cosT * InvPi;
         beta *= m.albedo;
         if (depth >= 2) { // Russian roulette after two bounces, unbiased
@@ -413,8 +449,9 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
                     rays.valid[k] = k < n ? -1 : 0;
                     const int i = i0 + std::min(k, n - 1);
                     const uint64_t key = pathKey(seed, uint64_t(j) * W + i, uint64_t(s));
-                    const float phi = 2.0f * Pi * (float(i) + rnd(key, 0)) / float(W);
-                    const float cosT = c0 + rnd(key, 1) * (c1 - c0);
+                    const glm::vec2 uj = rnd2(key, 0);
+                    const float phi = 2.0f * Pi * (float(i) + uj.x) / float(W);
+                    const float cosT = c0 + uj.y * (c1 - c0);
                     const float sinT = std::sqrt(std::max(0.0f, 1.0f - cosT * cosT));
                     dirs[k] = glm::vec3(sinT * std::cos(phi), cosT, sinT * std::sin(phi));
                     rays.ox[k] = p.x;

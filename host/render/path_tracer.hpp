@@ -93,6 +93,8 @@ private:
     float emissiveArea_ = 0.0f;
     int emissiveGroup_ = -1;             ///< index into lights_ of the emissive group, -1 if none
     bool hasAreaLights_ = false;
+    size_t numPointLike_ = 0;            ///< lights_[0, numPointLike_) are points and quads, also as arrays:
+    std::vector<float> plX_, plY_, plZ_, plNx_, plNy_, plNz_, plLumA_, plArea_, plReach_, plQuad_;
     std::vector<uint32_t> suns_;         ///< indices into lights_ of the suns, for camera rays
 };
 
