@@ -1,0 +1,130 @@
+// `probeplace render SCENE.json --at X,Y,Z`: one probe as an EXR, in the
+// mapping of DESIGN.md §2 — for looking at what the placement looks at.
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "core/errors.hpp"
+#include "core/image.hpp"
+#include "grid/validity.hpp"
+#include "render/embree_scene.hpp"
+#include "render/path_tracer.hpp"
+#include "scene/scene_loader.hpp"
+
+namespace pp::cli {
+
+namespace {
+
+struct RenderCommandOptions {
+    std::string scene;
+    std::string at;
+    std::string output = "probe.exr";
+    std::string resolution;
+    std::optional<int> spp, bounces;
+    std::optional<uint64_t> seed;
+    int threads = 0;
+};
+
+glm::vec3 parsePosition(const std::string& s) {
+    glm::vec3 p;
+    char tail = 0;
+    if (std::sscanf(s.c_str(), "%f,%f,%f%c", &p.x, &p.y, &p.z, &tail) != 3 || !std::isfinite(p.x) ||
+        !std::isfinite(p.y) || !std::isfinite(p.z))
+        throw InputError("--at '" + s + "': expected three comma-separated numbers X,Y,Z (metres)");
+    return p;
+}
+
+glm::ivec2 parseResolution(const std::string& s) {
+    int w = 0, h = 0;
+    char tail = 0;
+    if (std::sscanf(s.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w <= 0 || h <= 0 || w > 16384 || h > 8192)
+        throw InputError("--resolution '" + s + "': expected WxH with positive integers, e.g. 128x64");
+    return {w, h};
+}
+
+std::string formatVec(const glm::vec3& p) {
+    std::ostringstream o;
+    o.precision(9);
+    o << p.x << "," << p.y << "," << p.z;
+    return o.str();
+}
+
+// A position on the grid renders as that grid point's probe (same seed), so a probe of a
+// placement run can be looked at again; anywhere else the id is a hash of the position.
+uint64_t probeIdAt(const Scene& scene, const glm::vec3& p) {
+    try {
+        const Grid g = gridLayout(scene);
+        const glm::vec3 c = (p - g.min) / g.spacing;
+        const glm::ivec3 r(glm::round(c));
+        if (glm::all(glm::lessThan(glm::abs(c - glm::vec3(r)), glm::vec3(1e-3f))) &&
+            glm::all(glm::greaterThanEqual(r, glm::ivec3(0))) && glm::all(glm::lessThan(r, g.dims)))
+            return g.index(r.x, r.y, r.z);
+    } catch (const InputError&) {
+    }
+    uint32_t bits[3];
+    std::memcpy(bits, &p, sizeof bits);
+    return (uint64_t(1) << 63) ^ (uint64_t(bits[0]) << 32) ^ (uint64_t(bits[1]) << 16) ^ bits[2];
+}
+
+void run(const RenderCommandOptions& opt) {
+    const glm::vec3 at = parsePosition(opt.at);
+    const Scene scene = loadScene(opt.scene);
+    RenderOptions ro = renderOptionsFrom(scene.render);
+    if (!opt.resolution.empty()) {
+        const glm::ivec2 r = parseResolution(opt.resolution);
+        ro.width = r.x;
+        ro.height = r.y;
+    }
+    if (opt.spp) {
+        if (*opt.spp <= 0) throw InputError("--spp " + std::to_string(*opt.spp) + ": expected at least 1");
+        ro.spp = *opt.spp;
+    }
+    if (opt.bounces) {
+        if (*opt.bounces < 0) throw InputError("--bounces " + std::to_string(*opt.bounces) + ": expected 0 or more");
+        ro.bounces = *opt.bounces;
+    }
+    if (opt.seed) ro.seed = *opt.seed;
+    ro.threads = opt.threads;
+    ro.progress = true;
+
+    const EmbreeScene embree(scene);
+    const ProbeRenderer renderer(scene, embree);
+    const uint64_t id = probeIdAt(scene, at);
+    RenderStats stats;
+    const PlanarImage img = renderer.renderOne(at, id, ro, &stats);
+    writeProbeExr(opt.output, img,
+                  {{"scene", scene.name},
+                   {"position", formatVec(at)},
+                   {"resolution", std::to_string(ro.width) + "x" + std::to_string(ro.height)},
+                   {"spp", std::to_string(ro.spp)},
+                   {"bounces", std::to_string(ro.bounces)},
+                   {"seed", std::to_string(ro.seed)},
+                   {"probe_id", std::to_string(id)},
+                   {"renderer", "path tracer, NEE + MIS, Lambert; see docs/renderer.md"}});
+    std::printf("wrote %s: %dx%d, %d spp, %d bounces, seed %llu, at (%s); %zu triangles, %.2f Mrays in %.2f s\n",
+                opt.output.c_str(), ro.width, ro.height, ro.spp, ro.bounces, (unsigned long long)ro.seed,
+                formatVec(at).c_str(), embree.triangleCount(), stats.rays * 1e-6, stats.seconds);
+    if (stats.nonFiniteSamples)
+        std::printf("dropped %llu NaN/Inf path samples\n", (unsigned long long)stats.nonFiniteSamples);
+}
+
+} // namespace
+
+void addRenderCommand(CLI::App& app) {
+    auto opt = std::make_shared<RenderCommandOptions>();
+    auto* cmd = app.add_subcommand("render", "Render one probe at a position to an EXR (DESIGN.md §2 mapping)");
+    cmd->add_option("scene", opt->scene, "scene file (JSON)")->required();
+    cmd->add_option("--at", opt->at, "probe position X,Y,Z in metres")->required();
+    cmd->add_option("-o,--output", opt->output, "output EXR")->capture_default_str();
+    cmd->add_option("--resolution", opt->resolution, "WxH, default the scene's render.resolution");
+    cmd->add_option("--spp", opt->spp, "samples per pixel, default the scene's");
+    cmd->add_option("--bounces", opt->bounces, "diffuse bounces after the first hit (0 = direct only)");
+    cmd->add_option("--seed", opt->seed, "render seed, default the scene's");
+    cmd->add_option("--threads", opt->threads, "worker threads, 0 = all cores")->capture_default_str();
+    cmd->callback([opt] { run(*opt); });
+}
+
+} // namespace pp::cli
