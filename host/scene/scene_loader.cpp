@@ -344,7 +344,7 @@ struct MeshTransform {
 };
 
 void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scene& scene, Materials& mats) {
-    checkObject(c, shape, path, {"type", "file", "scale", "translate", "rotate_deg", "material"});
+    checkObject(c, shape, path, {"type", "file", "scale", "translate", "rotate_deg", "material", "flip_winding"});
     const std::string fileField = child(path, "file");
     std::string name = string(c, required(c, shape, "file", path, "a mesh file path"), fileField);
     if (name.empty()) c.fail(fileField, "expected a mesh file path, got an empty string");
@@ -365,6 +365,9 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
     }
     if (auto* j = find(shape, "translate")) t = vec3(c, *j, child(path, "translate"));
     if (auto* j = find(shape, "rotate_deg")) r = vec3(c, *j, child(path, "rotate_deg"));
+    // Some exporters wind every face clockwise (dutility.obj): this turns the whole mesh inside out.
+    bool flipWinding = false;
+    if (auto* j = find(shape, "flip_winding")) flipWinding = boolean(c, *j, child(path, "flip_winding"));
     glm::mat4 m(1.0f);
     m = glm::scale(m, glm::vec3(c.scale));
     m = glm::translate(m, t);
@@ -456,10 +459,12 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
         const aiScene* ai;
         TriangleMesh& out;
         const std::vector<uint32_t>& matIds;
+        bool flipWinding;
         void operator()(const aiNode* node, const glm::mat4& parent) {
             glm::mat4 g = parent * toGlm(node->mTransformation);
             glm::mat3 nm = glm::transpose(glm::inverse(glm::mat3(g)));
-            bool flip = glm::determinant(glm::mat3(g)) < 0.0f;
+            bool flip = (glm::determinant(glm::mat3(g)) < 0.0f) != flipWinding;
+            if (flipWinding) nm = -nm;
             for (unsigned mi = 0; mi < node->mNumMeshes; ++mi) {
                 const aiMesh* mesh = ai->mMeshes[node->mMeshes[mi]];
                 if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
@@ -488,7 +493,7 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
         }
     };
     if (matIds.empty()) matIds.push_back(fallback);
-    Walk{ai, out, matIds}(ai->mRootNode, m);
+    Walk{ai, out, matIds, flipWinding}(ai->mRootNode, m);
 
     // Step 5: any vertex still without a normal gets the area-weighted normal of its faces.
     std::vector<glm::vec3> acc(out.positions.size(), glm::vec3(0.0f));
