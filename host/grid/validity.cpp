@@ -187,8 +187,35 @@ Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions&
     for (auto& t : pool) t.join();
     progress.finish();
 
-    // Step 2: reachability from the player starts, 6-neighbourhood flood fill through valid points.
+    // Step 2: reachability from the player starts: a 6-neighbourhood flood fill through valid
+    // points, where a step also needs a clear line between the two points, so that a wall thinner
+    // than the spacing does not join the rooms on its two sides. The lines are tested in parallel
+    // first: bit a of open[i] says the step from i to its +a neighbour is clear.
     if (!scene.playerStarts.empty()) {
+        std::vector<uint8_t> open(N, 0);
+        next = 0;
+        auto edges = [&] {
+            for (size_t c0; (c0 = next.fetch_add(Chunk)) < N;) {
+                for (size_t i = c0; i < std::min(N, c0 + Chunk); ++i) {
+                    if (!g.valid(i)) continue;
+                    const glm::ivec3 c = g.coords(i);
+                    const glm::vec3 p = g.position(i);
+                    for (int a = 0; a < 3; ++a) {
+                        glm::ivec3 q = c;
+                        ++q[a];
+                        if (q[a] >= g.dims[a] || !g.valid(g.index(q.x, q.y, q.z))) continue;
+                        glm::vec3 d(0.0f);
+                        d[a] = g.spacing;
+                        if (!embree.occluded(p, d, 0.0f, 1.0f, MaskSurfaces)) open[i] |= uint8_t(1u << a);
+                    }
+                }
+            }
+        };
+        pool.clear();
+        for (int t = 1; t < nt; ++t) pool.emplace_back(edges);
+        edges();
+        for (auto& t : pool) t.join();
+
         std::vector<uint8_t> reached(N, 0);
         std::queue<size_t> queue;
         for (const glm::vec3& start : scene.playerStarts) {
@@ -212,14 +239,17 @@ Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions&
             const size_t i = queue.front();
             queue.pop();
             const glm::ivec3 c = g.coords(i);
-            static const glm::ivec3 steps[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-            for (const glm::ivec3& s : steps) {
-                const glm::ivec3 q = c + s;
-                if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= g.dims.x || q.y >= g.dims.y || q.z >= g.dims.z) continue;
-                const size_t j = g.index(q.x, q.y, q.z);
-                if (reached[j] || !g.valid(j)) continue;
-                reached[j] = 1;
-                queue.push(j);
+            for (int a = 0; a < 3; ++a) {
+                for (int sgn : {1, -1}) {
+                    glm::ivec3 q = c;
+                    q[a] += sgn;
+                    if (q[a] < 0 || q[a] >= g.dims[a]) continue;
+                    const size_t j = g.index(q.x, q.y, q.z);
+                    const bool clear = sgn > 0 ? (open[i] >> a) & 1u : (open[j] >> a) & 1u;
+                    if (reached[j] || !clear) continue;
+                    reached[j] = 1;
+                    queue.push(j);
+                }
             }
         }
         for (size_t i = 0; i < N; ++i)

@@ -161,3 +161,35 @@ TEST_CASE("validity: only points connected to a player start stay valid", "[grid
     CHECK(countStates(both).unreachable == 0);
     CHECK(countStates(both).valid == 2 * 8 * 6 * 8);
 }
+
+TEST_CASE("validity: a wall thinner than the spacing separates rooms; a door joins them", "[grid]") {
+    // One 8.2 m hall split at x = 4..4.2 by a wall; the grid steps over the wall (3.75 -> 4.25).
+    auto hall = [](bool door) {
+        Scene s;
+        const uint32_t m = shapes::addMaterial(s, "wall", glm::vec3(0.5f));
+        shapes::addBox(s, {0, 0, 0}, {8.2f, 3, 4}, m, true);
+        if (door) {
+            shapes::addBox(s, {4, 0, 0}, {4.2f, 3, 1.5f}, m, false);
+            shapes::addBox(s, {4, 0, 2.5f}, {4.2f, 3, 4}, m, false);
+            shapes::addBox(s, {4, 2.2f, 1.5f}, {4.2f, 3, 2.5f}, m, false);
+        } else {
+            shapes::addBox(s, {4, 0, 0}, {4.2f, 3, 4}, m, false);
+        }
+        s.grid.min = {0.25f, 0.25f, 0.25f};
+        s.grid.max = {7.75f, 2.75f, 3.75f};
+        s.grid.spacing = 0.5f;
+        s.playerStarts.push_back({1, 1, 1});
+        return s;
+    };
+    const Scene closed = hall(false), open = hall(true);
+    const EmbreeScene ec(closed), eo(open);
+    const Grid gc = buildGrid(closed, ec), go = buildGrid(open, eo);
+    REQUIRE(gc.dims == go.dims);
+    for (size_t i = 0; i < gc.size(); ++i) {
+        const float x = gc.position(i).x;
+        INFO("point " << i << " x " << x);
+        REQUIRE(gc.state[i] == (x < 4 ? PointState::Valid : PointState::Unreachable));
+    }
+    CHECK(countStates(go).unreachable == 0);
+    CHECK(countStates(go).valid == gc.size());
+}
