@@ -274,7 +274,7 @@ void appendBox(TriangleMesh& mesh, const Box& b, bool inward, uint32_t material,
             struct Rect { float i0, i1, k0, k1; };
             std::vector<Rect> holes;
             for (const Box& o : openings) {
-                if (o.min[a] > plane || o.max[a] < plane) continue;
+                if (!(o.min[a] < plane && plane < o.max[a])) continue; // it must pass through the face's plane
                 Rect r{std::max(o.min[i], b.min[i]), std::min(o.max[i], b.max[i]), std::max(o.min[k], b.min[k]),
                        std::min(o.max[k], b.max[k])};
                 if (r.i0 < r.i1 && r.k0 < r.k1) holes.push_back(r);

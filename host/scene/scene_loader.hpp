@@ -33,7 +33,7 @@ std::vector<std::string> embeddedSceneNames();
 /// Appends the 12 triangles of an axis-aligned box: normals inward (a room, seen from inside) or
 /// outward (a solid obstacle). Faces are wound counter-clockwise seen from the side their normal
 /// points to, so (p1-p0)x(p2-p0) agrees with the vertex normals. Parts of the faces that lie
-/// inside one of the openings are left out.
+/// inside one of the openings (boxes that the face's plane passes strictly through) are left out.
 void appendBox(TriangleMesh& mesh, const Box& box, bool inward, uint32_t material,
                const std::vector<Box>& openings = {});
 
