@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <thread>
 
 #include "core/errors.hpp"
@@ -509,21 +510,32 @@ void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const
         throw std::invalid_argument("ProbeRenderer::render: " + std::to_string(positions.size()) + " positions but " +
                                     std::to_string(probeIds.size()) + " probe ids");
     const auto start = std::chrono::steady_clock::now();
+    // Work items are bands of rows of one probe, handed out by an atomic counter: a batch of one
+    // probe keeps every thread busy, and no pixel depends on which thread rendered it.
     const size_t probeSize = size_t(3) * o.width * o.height;
+    const int rowsPerItem = std::max(1, std::min(o.height, 8));
+    const size_t itemsPerProbe = size_t((o.height + rowsPerItem - 1) / rowsPerItem);
+    const size_t items = positions.size() * itemsPerProbe;
+    std::vector<uint64_t> seeds(positions.size());
+    for (size_t k = 0; k < positions.size(); ++k) seeds[k] = probeSeed(o.seed, probeIds[k]);
+    std::unique_ptr<std::atomic<size_t>[]> bandsDone(new std::atomic<size_t>[positions.size()]);
+    for (size_t k = 0; k < positions.size(); ++k) bandsDone[k] = 0;
     std::atomic<size_t> next{0};
     std::atomic<uint64_t> rays{0}, samples{0}, nonFinite{0};
     Progress progress("render", positions.size(), o.progress);
     auto worker = [&] {
         Counters c;
-        for (size_t k; (k = next.fetch_add(1)) < positions.size();) {
-            renderRows(positions[k], probeSeed(o.seed, probeIds[k]), o, 0, o.height, out + k * probeSize, c);
-            progress.advance(1);
+        for (size_t item; (item = next.fetch_add(1)) < items;) {
+            const size_t k = item / itemsPerProbe;
+            const int row0 = int(item % itemsPerProbe) * rowsPerItem;
+            renderRows(positions[k], seeds[k], o, row0, std::min(o.height, row0 + rowsPerItem), out + k * probeSize, c);
+            if (bandsDone[k].fetch_add(1) + 1 == itemsPerProbe) progress.advance(1);
         }
         rays += c.rays;
         samples += c.samples;
         nonFinite += c.nonFinite;
     };
-    const int nt = threadCount(o.threads, positions.size());
+    const int nt = threadCount(o.threads, items);
     std::vector<std::thread> pool;
     for (int t = 1; t < nt; ++t) pool.emplace_back(worker);
     worker();
@@ -540,34 +552,9 @@ void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const
 PlanarImage ProbeRenderer::renderOne(glm::vec3 position, uint64_t probeId, const RenderOptions& o,
                                      RenderStats* stats) const {
     validate(o);
-    const auto start = std::chrono::steady_clock::now();
     PlanarImage img{o.width, o.height, std::vector<float>(size_t(3) * o.width * o.height)};
-    const uint64_t seed = probeSeed(o.seed, probeId);
-    std::atomic<int> nextRow{0};
-    std::atomic<uint64_t> rays{0}, samples{0}, nonFinite{0};
-    Progress progress("render", size_t(o.height), o.progress);
-    auto worker = [&] {
-        Counters c;
-        for (int j; (j = nextRow.fetch_add(1)) < o.height;) {
-            renderRows(position, seed, o, j, j + 1, img.pixels.data(), c);
-            progress.advance(1);
-        }
-        rays += c.rays;
-        samples += c.samples;
-        nonFinite += c.nonFinite;
-    };
-    const int nt = threadCount(o.threads, size_t(o.height));
-    std::vector<std::thread> pool;
-    for (int t = 1; t < nt; ++t) pool.emplace_back(worker);
-    worker();
-    for (auto& t : pool) t.join();
-    progress.finish();
-    if (stats) {
-        stats->rays += rays;
-        stats->samples += samples;
-        stats->nonFiniteSamples += nonFinite;
-        stats->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    }
+    render(std::span<const glm::vec3>(&position, 1), std::span<const uint64_t>(&probeId, 1), o, img.pixels.data(),
+           stats);
     return img;
 }
 

@@ -44,12 +44,13 @@ public:
     ProbeRenderer(const Scene& scene, const EmbreeScene& embree);
 
     /// Renders one probe per position into out (planar, probe k at out + k*3*W*H, the layout of
-    /// PlanarImage). Each probe is a pure function of the scene, its position, probeSeed(seed,
-    /// id) and the options: the bits do not depend on the thread count or the batch.
+    /// PlanarImage), bands of rows of all probes spread over the threads. Each probe is a pure
+    /// function of the scene, its position, probeSeed(seed, id) and the options: the bits do not
+    /// depend on the thread count or the batch. Stats are added to *stats.
     void render(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
                 const RenderOptions& options, float* out, RenderStats* stats = nullptr) const;
 
-    /// One probe, its rows spread over the threads; the same bits as render() gives it.
+    /// One probe; the same bits as render() gives it in any batch.
     PlanarImage renderOne(glm::vec3 position, uint64_t probeId, const RenderOptions& options,
                           RenderStats* stats = nullptr) const;
 
