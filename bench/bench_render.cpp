@@ -2,12 +2,15 @@
 // at 128x64, 1 spp, 1 bounce, against a bare Embree loop (rtcIntersect1 on as
 // many camera-like random rays from the same probe positions, same threading),
 // so the table shows what shading and sampling cost on top of the rays.
-// With no argument: scenes/station.json, else a procedural multi-room level.
+// With no scene: scenes/station.json, else a procedural multi-room level.
+// "procedural" as a scene name picks that level. Options: --threads=N (default all cores),
+// --reps=N (default 5).
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -117,15 +120,15 @@ void benchScene(const std::string& label, const Scene& scene, int threads, int r
     std::vector<float> out(pos.size() * 3 * o.width * o.height);
     std::vector<double> renderTimes, bareTimes;
     uint64_t rays = 0;
-    renderer.render(pos, ids, o, out.data()); // warm-up
+    RenderStats warm;
+    renderer.render(pos, ids, o, out.data(), &warm); // warm-up, and the ray count of one repetition
+    rays = warm.rays;
+    const uint64_t raysPerProbe = rays / pos.size();
+    // Renderer and bare loop alternate, so that a machine shared with others slows both alike.
     for (int r = 0; r < reps; ++r) {
         RenderStats st;
         renderer.render(pos, ids, o, out.data(), &st);
         renderTimes.push_back(st.seconds);
-        rays = st.rays;
-    }
-    const uint64_t raysPerProbe = rays / pos.size();
-    for (int r = 0; r < reps; ++r) {
         t0 = Clock::now();
         bareLoop(embree, pos, raysPerProbe, threads);
         bareTimes.push_back(seconds(t0));
@@ -141,10 +144,20 @@ void benchScene(const std::string& label, const Scene& scene, int threads, int r
 } // namespace
 
 int main(int argc, char** argv) {
-    const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
-    const int reps = 5;
+    int threads = int(std::max(1u, std::thread::hardware_concurrency()));
+    int reps = 5;
+    std::vector<std::string> files;
+    for (int a = 1; a < argc; ++a) {
+        const std::string arg = argv[a];
+        if (arg.rfind("--threads=", 0) == 0)
+            threads = std::max(1, std::atoi(arg.c_str() + 10));
+        else if (arg.rfind("--reps=", 0) == 0)
+            reps = std::max(1, std::atoi(arg.c_str() + 7));
+        else
+            files.push_back(arg);
+    }
     const size_t maxProbes = 256;
-    std::printf("bench_render: 128x64, 1 spp, 1 bounce, %d threads (all cores), median of %d repetitions after one "
+    std::printf("bench_render: 128x64, 1 spp, 1 bounce, %d threads, median of %d repetitions (renderer and bare loop alternating) after one "
                 "warm-up, up to %zu probes evenly over the valid grid points; bare = rtcIntersect1 on the same "
                 "number of uniformly random rays from the same probe positions, same threading\n\n",
                 threads, reps, maxProbes);
@@ -152,14 +165,18 @@ int main(int argc, char** argv) {
                 "triangles", "valid/points", "bvh/grid s", "thr", "probes", "reps", "median s", "probes/s",
                 "Mray/s", "bare", "overhead", "rays/px");
     std::printf("|%s|\n", std::string(158, '-').c_str());
-    std::vector<std::string> files(argv + 1, argv + argc);
     if (files.empty()) {
         const std::filesystem::path station = std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "station.json";
         if (std::filesystem::exists(station)) files.push_back(station.string());
     }
     try {
         if (files.empty()) benchScene("procedural 8 rooms", shapes::proceduralLevel(8), threads, reps, maxProbes);
-        for (const auto& f : files) benchScene(std::filesystem::path(f).filename().string(), loadScene(f), threads, reps, maxProbes);
+        for (const auto& f : files) {
+            if (f == "procedural")
+                benchScene("procedural 8 rooms", shapes::proceduralLevel(8), threads, reps, maxProbes);
+            else
+                benchScene(std::filesystem::path(f).filename().string(), loadScene(f), threads, reps, maxProbes);
+        }
     } catch (const std::exception& e) {
         std::fprintf(stderr, "bench_render: %s\n", e.what());
         return 1;
