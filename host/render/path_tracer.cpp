@@ -219,18 +219,32 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
     // Points and quads: intensity (or radiance times area) over squared distance, zero when the
     // light lies wholly below x's tangent plane or x is behind the quad's emitting side. A quad's
     // distance is padded by its area, so that close to it the weight tends to its radiance.
+    // Local restrict pointers and no running sum, so that the compiler vectorises the loop.
     const float quadScale = areaLights ? 1.0f : 0.0f;
-    float total = 0.0f;
-    for (size_t k = 0; k < numPointLike_; ++k) {
-        const float dx = plX_[k] - x.x, dy = plY_[k] - x.y, dz = plZ_[k] - x.z;
+    const float* __restrict X = plX_.data();
+    const float* __restrict Y = plY_.data();
+    const float* __restrict Z = plZ_.data();
+    const float* __restrict NX = plNx_.data();
+    const float* __restrict NY = plNy_.data();
+    const float* __restrict NZ = plNz_.data();
+    const float* __restrict LA = plLumA_.data();
+    const float* __restrict A = plArea_.data();
+    const float* __restrict R = plReach_.data();
+    const float* __restrict Q = plQuad_.data();
+    float* __restrict W = w;
+    const float px = x.x, py = x.y, pz = x.z, nx = n.x, ny = n.y, nz = n.z;
+    const size_t count = numPointLike_;
+    for (size_t k = 0; k < count; ++k) {
+        const float dx = X[k] - px, dy = Y[k] - py, dz = Z[k] - pz;
         const float d2 = dx * dx + dy * dy + dz * dz;
-        const bool above = dx * n.x + dy * n.y + dz * n.z > -plReach_[k];
-        const bool front = -(dx * plNx_[k] + dy * plNy_[k] + dz * plNz_[k]) >= 0.0f;
-        const float scale = 1.0f - plQuad_[k] * (1.0f - quadScale);
-        const float v = (above && front) ? plLumA_[k] * scale / std::max(d2 + plArea_[k], 1e-12f) : 0.0f;
-        w[k] = v;
-        total += v;
+        const bool above = dx * nx + dy * ny + dz * nz > -R[k];
+        const bool front = dx * NX[k] + dy * NY[k] + dz * NZ[k] <= 0.0f;
+        const float scale = 1.0f - Q[k] * (1.0f - quadScale);
+        const float v = LA[k] * scale / std::max(d2 + A[k], 1e-12f);
+        W[k] = (above & front) ? v : 0.0f;
     }
+    float total = 0.0f;
+    for (size_t k = 0; k < count; ++k) total += W[k];
     for (size_t k = numPointLike_; k < lights_.size(); ++k) {
         const LightEntry& e = lights_[k];
         float v = 0.0f;
