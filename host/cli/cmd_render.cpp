@@ -1,10 +1,10 @@
 // `probeplace render SCENE.json --at X,Y,Z`: one probe as an EXR, in the
 // mapping of DESIGN.md §2 — for looking at what the placement looks at.
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
-#include <sstream>
 
 #include "cli/commands.hpp"
 #include "core/errors.hpp"
@@ -45,11 +45,16 @@ glm::ivec2 parseResolution(const std::string& s) {
     return {w, h};
 }
 
+// Shortest text that reads back as the same floats.
 std::string formatVec(const glm::vec3& p) {
-    std::ostringstream o;
-    o.precision(9);
-    o << p.x << "," << p.y << "," << p.z;
-    return o.str();
+    std::string out;
+    for (int a = 0; a < 3; ++a) {
+        char buf[32];
+        const auto r = std::to_chars(buf, buf + sizeof buf, p[a]);
+        if (a) out += ",";
+        out.append(buf, r.ptr);
+    }
+    return out;
 }
 
 // A position on the grid renders as that grid point's probe (same seed), so a probe of a
@@ -91,6 +96,10 @@ void run(const RenderCommandOptions& opt) {
     ro.progress = true;
 
     const EmbreeScene embree(scene);
+    const PointState state = pointState(scene, embree, at);
+    if (state != PointState::Valid)
+        std::fprintf(stderr, "probeplace: warning: --at %s is not a valid probe position (%s); rendering it anyway\n",
+                     formatVec(at).c_str(), stateName(state));
     const ProbeRenderer renderer(scene, embree);
     const uint64_t id = probeIdAt(scene, at);
     RenderStats stats;

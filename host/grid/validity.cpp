@@ -146,7 +146,23 @@ bool insideGeometry(const EmbreeScene& embree, const glm::vec3& p, const std::ve
     return back > front;
 }
 
+PointState pointRules(const Scene& scene, const EmbreeScene& embree, const glm::vec3& p,
+                      const std::vector<glm::vec3>& dirs, float clearance) {
+    if (insideAny(scene.exclude, p)) return PointState::Excluded;
+    if (scene.onlyImportance && std::none_of(scene.importance.begin(), scene.importance.end(),
+                                             [&](const ImportanceVolume& v) { return v.box.contains(p); }))
+        return PointState::OutsideImportance;
+    if (insideGeometry(embree, p, dirs)) return PointState::InsideGeometry;
+    if (clearance > 0.0f && embree.surfaceWithin(p, clearance)) return PointState::TooClose;
+    return PointState::Valid;
+}
+
 } // namespace
+
+PointState pointState(const Scene& scene, const EmbreeScene& embree, const glm::vec3& p) {
+    static const std::vector<glm::vec3> dirs = fibonacciDirections(InsideTestRays);
+    return pointRules(scene, embree, p, dirs, scene.grid.minClearance);
+}
 
 Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions& options) {
     Grid g = gridLayout(scene, options);
@@ -161,21 +177,7 @@ Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions&
     auto worker = [&] {
         for (size_t c0; (c0 = next.fetch_add(Chunk)) < N;) {
             const size_t c1 = std::min(N, c0 + Chunk);
-            for (size_t i = c0; i < c1; ++i) {
-                const glm::vec3 p = g.position(i);
-                PointState s = PointState::Valid;
-                if (insideAny(scene.exclude, p))
-                    s = PointState::Excluded;
-                else if (scene.onlyImportance &&
-                         std::none_of(scene.importance.begin(), scene.importance.end(),
-                                      [&](const ImportanceVolume& v) { return v.box.contains(p); }))
-                    s = PointState::OutsideImportance;
-                else if (insideGeometry(embree, p, dirs))
-                    s = PointState::InsideGeometry;
-                else if (clearance > 0.0f && embree.surfaceWithin(p, clearance))
-                    s = PointState::TooClose;
-                g.state[i] = s;
-            }
+            for (size_t i = c0; i < c1; ++i) g.state[i] = pointRules(scene, embree, g.position(i), dirs, clearance);
             progress.advance(c1 - c0);
         }
     };

@@ -34,6 +34,11 @@ Grid gridLayout(const Scene& scene, const GridOptions& options = {});
 
 GridCounts countStates(const Grid& grid);
 
+/// The per-point rules of buildGrid (exclude, only_importance, inside geometry, min_clearance) at
+/// any position, e.g. a representative off the grid. Reachability needs the grid and is not
+/// checked: the answer is Valid or one of the other four states.
+PointState pointState(const Scene& scene, const EmbreeScene& embree, const glm::vec3& p);
+
 /// "inside_geometry" etc., for messages and JSON.
 const char* stateName(PointState s);
 

@@ -108,6 +108,12 @@ TEST_CASE("validity: min_clearance marks points closer than it to any surface", 
     }
     CHECK(countStates(g).tooClose == close);
     CHECK(close > 0);
+    // The same rules off the grid.
+    CHECK(pointState(s, e, {5, 1.5f, 3}) == PointState::InsideGeometry);
+    CHECK(pointState(s, e, {2, 1.5f, 3}) == PointState::Valid);
+    CHECK(pointState(s, e, {2, 0.3f, 3}) == PointState::TooClose);
+    CHECK(pointState(s, e, {-1, 1.5f, 3}) == PointState::InsideGeometry); // outside the room
+    CHECK(std::string(stateName(PointState::TooClose)) == "too_close");
 }
 
 TEST_CASE("validity: exclude and only_importance volumes", "[grid]") {
