@@ -15,9 +15,12 @@ namespace pp {
 using IndexPair = std::array<uint32_t, 2>;
 
 struct MatchSettings {
+    // Defaults measured on the shipped scenes (docs/decisions.md): candidates of one room near a
+    // visible lamp differ by up to ~3 in d_F and ~3 stops in d_L; rooms whose lights are 3 stops
+    // apart differ by a median 3.3 stops.
     float tauLum = 3.0f;   ///< stops
     float tauHue = 60.0f;  ///< degrees
-    float tauFft = 0.5f;
+    float tauFft = 4.0f;
     float fftWeightBase = 0.8f; ///< c
     float aggressiveness = 1.0f; ///< multiplies all three thresholds
     bool useHue = true;    ///< false when the scene has no colour: d_H is not computed

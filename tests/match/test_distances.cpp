@@ -89,7 +89,8 @@ TEST_CASE("distance kernels agree with their float64 twins on random histograms"
 
 TEST_CASE("the normalised distance scales with aggressiveness and weight", "[match]") {
     PairDistances d{{1.5f}, {30.0f}, {0.1f}};
-    MatchSettings s; // 3 stops, 60 degrees, 0.5
+    MatchSettings s;
+    s.tauLum = 3.0f, s.tauHue = 60.0f, s.tauFft = 0.5f;
     CHECK(d.normalized(0, s) == Approx(0.5));
     s.aggressiveness = 0.25f;
     CHECK(d.normalized(0, s) == Approx(2.0));

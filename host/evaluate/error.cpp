@@ -1,0 +1,178 @@
+// Reduction, prefiltering and the map error of DESIGN.md §8.
+#include "evaluate/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace pp {
+namespace {
+
+double solidAngle(int j, int w, int h) {
+    const double t0 = std::numbers::pi * j / h, t1 = std::numbers::pi * (j + 1) / h;
+    return 2.0 * std::numbers::pi / w * (std::cos(t0) - std::cos(t1));
+}
+
+glm::dvec3 direction(int j, int i, int w, int h) {
+    const double th = std::numbers::pi * (j + 0.5) / h, ph = 2 * std::numbers::pi * (i + 0.5) / w;
+    return {std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph)};
+}
+
+// Row weights ΔΩ of the 32×16 map.
+const std::vector<float>& evalSolidAngles() {
+    static const std::vector<float> w = [] {
+        std::vector<float> v(EvalHeight);
+        for (int j = 0; j < EvalHeight; ++j) v[j] = float(solidAngle(j, EvalWidth, EvalHeight));
+        return v;
+    }();
+    return w;
+}
+
+// The cos^8 lobe as a sparse operator: for each output pixel, the input pixels whose weight
+// is above 1e-4 of the lobe's peak, normalised to sum 1 (ΔΩ included).
+struct Lobe {
+    std::vector<uint32_t> start; // EvalPixels + 1
+    std::vector<uint16_t> index;
+    std::vector<float> weight;
+    Lobe() {
+        start.push_back(0);
+        for (int jo = 0; jo < EvalHeight; ++jo)
+            for (int io = 0; io < EvalWidth; ++io) {
+                const glm::dvec3 d = direction(jo, io, EvalWidth, EvalHeight);
+                std::vector<std::pair<uint16_t, double>> taps;
+                double total = 0;
+                for (int j = 0; j < EvalHeight; ++j)
+                    for (int i = 0; i < EvalWidth; ++i) {
+                        const double c = glm::dot(d, direction(j, i, EvalWidth, EvalHeight));
+                        if (c <= 0) continue;
+                        const double w = std::pow(c, 8.0) * solidAngle(j, EvalWidth, EvalHeight);
+                        if (std::pow(c, 8.0) < 1e-4) continue;
+                        taps.push_back({uint16_t(j * EvalWidth + i), w});
+                        total += w;
+                    }
+                for (auto& [k, w] : taps) {
+                    index.push_back(k);
+                    weight.push_back(float(w / total));
+                }
+                start.push_back(uint32_t(index.size()));
+            }
+    }
+};
+
+const Lobe& lobe() {
+    static const Lobe l;
+    return l;
+}
+
+} // namespace
+
+void reduceProbe(const float* image, int W, int H, float* out) {
+    std::vector<double> sum(EvalFloats, 0.0), weight(EvalPixels, 0.0);
+    for (int j = 0; j < H; ++j) {
+        const int jo = std::min(EvalHeight - 1, int((j + 0.5) * EvalHeight / H));
+        const double dOmega = solidAngle(j, W, H);
+        for (int i = 0; i < W; ++i) {
+            const int io = std::min(EvalWidth - 1, int((i + 0.5) * EvalWidth / W));
+            const int o = jo * EvalWidth + io;
+            weight[o] += dOmega;
+            for (int c = 0; c < 3; ++c) sum[c * EvalPixels + o] += dOmega * image[size_t(c) * W * H + size_t(j) * W + i];
+        }
+    }
+    // A target pixel no source pixel fell in (a source smaller than 32×16) takes its nearest source.
+    for (int o = 0; o < EvalPixels; ++o) {
+        if (weight[o] > 0) {
+            for (int c = 0; c < 3; ++c) out[c * EvalPixels + o] = float(sum[c * EvalPixels + o] / weight[o]);
+        } else {
+            const int j = std::min(H - 1, int((o / EvalWidth + 0.5) * H / EvalHeight));
+            const int i = std::min(W - 1, int((o % EvalWidth + 0.5) * W / EvalWidth));
+            for (int c = 0; c < 3; ++c) out[c * EvalPixels + o] = image[size_t(c) * W * H + size_t(j) * W + i];
+        }
+    }
+}
+
+void prefilterMap(const float* in, float* out) {
+    const Lobe& l = lobe();
+    for (int o = 0; o < EvalPixels; ++o) {
+        float r = 0, g = 0, b = 0;
+        for (uint32_t t = l.start[o]; t < l.start[o + 1]; ++t) {
+            const int k = l.index[t];
+            const float w = l.weight[t];
+            r += w * in[k];
+            g += w * in[EvalPixels + k];
+            b += w * in[2 * EvalPixels + k];
+        }
+        out[o] = r;
+        out[EvalPixels + o] = g;
+        out[2 * EvalPixels + o] = b;
+    }
+}
+
+double mapError(const float* a, const float* b) {
+    const auto& w = evalSolidAngles();
+    double dd = 0, aa = 0, bb = 0;
+    for (int c = 0; c < 3; ++c)
+        for (int j = 0; j < EvalHeight; ++j) {
+            const float* pa = a + c * EvalPixels + j * EvalWidth;
+            const float* pb = b + c * EvalPixels + j * EvalWidth;
+            float sd = 0, sa = 0, sb = 0;
+            for (int i = 0; i < EvalWidth; ++i) {
+                const float d = pa[i] - pb[i];
+                sd += d * d;
+                sa += pa[i] * pa[i];
+                sb += pb[i] * pb[i];
+            }
+            dd += w[j] * double(sd);
+            aa += w[j] * double(sa);
+            bb += w[j] * double(sb);
+        }
+    const double den = std::sqrt(aa) + std::sqrt(bb);
+    return den > 0 ? std::sqrt(dd) / den : 0.0;
+}
+
+void EvalMaps::add(const float* images, size_t n, int width, int height, size_t first) {
+    const size_t stride = size_t(3) * width * height;
+    for (size_t k = 0; k < n; ++k) {
+        float* r = raw.data() + (first + k) * EvalFloats;
+        reduceProbe(images + k * stride, width, height, r);
+        prefilterMap(r, filtered.data() + (first + k) * EvalFloats);
+    }
+}
+
+ErrorStats summarize(std::vector<double> e) {
+    ErrorStats s;
+    if (e.empty()) return s;
+    double sum = 0;
+    for (double v : e) sum += v;
+    s.mean = sum / e.size();
+    std::sort(e.begin(), e.end());
+    s.p95 = e[std::min(e.size() - 1, size_t(std::ceil(0.95 * e.size())) - 1)];
+    s.max = e.back();
+    return s;
+}
+
+uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
+                size_t sample) {
+    if (members.size() <= 1) return members.empty() ? 0 : members[0];
+    std::vector<uint32_t> sorted = members;
+    std::sort(sorted.begin(), sorted.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
+    std::vector<uint32_t> picks;
+    if (sorted.size() <= sample) {
+        picks = sorted;
+    } else {
+        for (size_t k = 0; k < sample; ++k) picks.push_back(sorted[k * sorted.size() / sample]);
+    }
+    uint32_t best = picks[0];
+    double bestCost = std::numeric_limits<double>::infinity();
+    for (uint32_t c : picks) {
+        double cost = 0;
+        for (uint32_t m : picks) cost += mapError(maps.filteredOf(c), maps.filteredOf(m));
+        if (cost < bestCost) {
+            bestCost = cost;
+            best = c;
+        }
+    }
+    return best;
+}
+
+} // namespace pp

@@ -1,0 +1,78 @@
+#include "evaluate/evaluate.hpp"
+
+#include <algorithm>
+#include <numeric>
+#include <thread>
+
+#include "render/embree_scene.hpp"
+
+namespace pp {
+
+void parallelFor(size_t n, int threads, const std::function<void(size_t, size_t)>& body) {
+    size_t t = threads > 0 ? size_t(threads) : std::max(1u, std::thread::hardware_concurrency());
+    t = std::min(t, std::max<size_t>(1, n));
+    if (t <= 1) {
+        body(0, n);
+        return;
+    }
+    std::vector<std::thread> pool;
+    for (size_t k = 0; k < t; ++k) pool.emplace_back([&, k] { body(n * k / t, n * (k + 1) / t); });
+    for (auto& th : pool) th.join();
+}
+
+std::vector<uint32_t> nearestProbe(const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& probes) {
+    std::vector<uint32_t> out(points.size(), 0);
+    for (size_t p = 0; p < points.size(); ++p) {
+        float best = std::numeric_limits<float>::infinity();
+        for (size_t k = 0; k < probes.size(); ++k) {
+            const glm::vec3 d = probes[k] - points[p];
+            const float d2 = glm::dot(d, d);
+            if (d2 < best) best = d2, out[p] = uint32_t(k);
+        }
+    }
+    return out;
+}
+
+Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
+                             const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
+                             const EmbreeScene* embree, int threads) {
+    Evaluation ev;
+    const size_t n = points.size();
+    ev.assigned.assign(n, 0);
+    ev.error.assign(n, 0.0);
+    ev.errorRaw.assign(n, 0.0);
+    if (probes.empty()) return ev;
+    parallelFor(n, threads, [&](size_t begin, size_t end) {
+        std::vector<uint32_t> order(probes.size());
+        std::vector<float> dist(probes.size());
+        for (size_t p = begin; p < end; ++p) {
+            for (size_t k = 0; k < probes.size(); ++k) dist[k] = glm::length(probes[k] - points[p]);
+            std::iota(order.begin(), order.end(), 0u);
+            std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return dist[a] != dist[b] ? dist[a] < dist[b] : a < b; });
+            uint32_t pick = order[0];
+            if (embree) {
+                // The nearest probe that the point sees; the nearest when none of the closest 8 is seen.
+                for (size_t r = 0; r < std::min<size_t>(8, order.size()); ++r) {
+                    const uint32_t k = order[r];
+                    if (dist[k] < 1e-6f) {
+                        pick = k;
+                        break;
+                    }
+                    const glm::vec3 d = (probes[k] - points[p]) / dist[k];
+                    if (!embree->occluded(points[p], d, embree->epsilon(), dist[k] - embree->epsilon(), MaskSurfaces)) {
+                        pick = k;
+                        break;
+                    }
+                }
+            }
+            ev.assigned[p] = pick;
+            ev.error[p] = mapError(pointMaps.filteredOf(p), probeMaps.filteredOf(pick));
+            ev.errorRaw[p] = mapError(pointMaps.rawOf(p), probeMaps.rawOf(pick));
+        }
+    });
+    ev.stats = summarize(ev.error);
+    ev.statsRaw = summarize(ev.errorRaw);
+    return ev;
+}
+
+} // namespace pp

@@ -1,0 +1,35 @@
+// The evaluation of DESIGN.md §8 over a whole placement: every valid point
+// uses the nearest probe in line of sight (else the nearest), and its error
+// is e between its map and that probe's map.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "evaluate/error.hpp"
+
+namespace pp {
+
+class EmbreeScene;
+
+struct Evaluation {
+    std::vector<uint32_t> assigned;       ///< per point: the probe it uses
+    std::vector<double> error, errorRaw;  ///< per point: e on prefiltered and on raw maps
+    ErrorStats stats, statsRaw;
+};
+
+/// points: positions of the valid points and their maps; probes: positions and maps (probe k at
+/// probeMaps index k). embree may be null: then the nearest probe, with no occlusion test.
+Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
+                             const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
+                             const EmbreeScene* embree, int threads = 0);
+
+/// Nearest probe by position for every point (ties: the lowest probe index); no occlusion.
+std::vector<uint32_t> nearestProbe(const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& probes);
+
+/// Runs body(begin, end) over [0, n) on `threads` threads (0: all cores) in contiguous chunks.
+void parallelFor(size_t n, int threads, const std::function<void(size_t, size_t)>& body);
+
+} // namespace pp

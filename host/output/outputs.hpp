@@ -1,0 +1,20 @@
+// Stage 10 of DESIGN.md §1: what a placement leaves behind (§11): probes.json,
+// report.html and probes/NNN.exr, each written to a temporary name and renamed.
+#pragma once
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "place/pipeline.hpp"
+
+namespace pp {
+
+/// probes.json as a JSON value: scene, grid, parameters, counts, seconds, skipped, device,
+/// probes and candidates. Timings live under "seconds" so a re-run can be compared without them.
+nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash);
+
+/// Writes probes.json, report.html and probes/NNN.exr into dir.
+void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, const std::string& sceneHash);
+
+} // namespace pp

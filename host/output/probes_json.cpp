@@ -1,0 +1,80 @@
+// probes.json (DESIGN.md §11) and the writing of every output file.
+#include <cstdio>
+
+#include "core/atomic_file.hpp"
+#include "core/image.hpp"
+#include "output/outputs.hpp"
+#include "output/report.hpp"
+
+namespace pp {
+namespace {
+
+nlohmann::json vec(glm::vec3 v) { return {v.x, v.y, v.z}; }
+
+} // namespace
+
+nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash) {
+    using nlohmann::json;
+    json j;
+    j["scene"] = {{"name", r.sceneName}, {"hash", sceneHash}};
+    j["grid"] = {{"min", vec(r.grid.min)},
+                 {"spacing", r.grid.spacing},
+                 {"dims", {r.grid.dims.x, r.grid.dims.y, r.grid.dims.z}}};
+    j["parameters"] = r.parameters;
+    j["counts"] = r.counts;
+    json secs = json::object();
+    double total = 0;
+    for (const auto& t : r.times) secs[t.stage] = t.seconds, total += t.seconds;
+    secs["total"] = total;
+    secs["tracing_and_clustering"] = r.seconds("tracing") + r.seconds("clustering");
+    j["seconds"] = secs;
+    j["memory"] = {{"peak_rss_bytes", r.peakRssBytes}, {"peak_probe_pixel_bytes", r.peakPixelBytes}};
+    json skipped = json::array();
+    for (const auto& s : r.skipped) skipped.push_back({{"what", s.what}, {"why", s.why}});
+    j["skipped"] = skipped;
+    j["device"] = r.device;
+    j["error"] = {{"mean", r.evaluation.stats.mean},
+                  {"p95", r.evaluation.stats.p95},
+                  {"max", r.evaluation.stats.max},
+                  {"raw", {{"mean", r.evaluation.statsRaw.mean}, {"p95", r.evaluation.statsRaw.p95}, {"max", r.evaluation.statsRaw.max}}},
+                  {"mean_before_lloyd", r.errorBeforeLloyd}};
+    json probes = json::array();
+    for (size_t k = 0; k < r.probes.size(); ++k) {
+        const PlacedProbe& p = r.probes[k];
+        probes.push_back({{"id", k},
+                          {"position", vec(p.position)},
+                          {"source", p.source},
+                          {"representative", p.representative},
+                          {"cluster", p.cluster},
+                          {"grid_index", p.point >= 0 ? json(r.validGrid[p.point]) : json(nullptr)},
+                          {"members", p.members},
+                          {"basin_size", p.basinSize},
+                          {"influence", {{"min", vec(p.influenceMin)}, {"max", vec(p.influenceMax)}}},
+                          {"baked", r.baked.empty() ? json(nullptr) : json(report::bakedName(k))}});
+    }
+    j["probes"] = probes;
+    json cands = json::array();
+    for (size_t c = 0; c < r.candidates.point.size(); ++c) {
+        const uint32_t g = r.validGrid[r.candidates.point[c]];
+        cands.push_back({{"grid_index", g},
+                         {"position", vec(r.grid.position(g))},
+                         {"particles", r.candidates.particles[c]},
+                         {"cluster", r.candidateCluster[c]}});
+    }
+    j["candidates"] = cands;
+    return j;
+}
+
+void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, const std::string& sceneHash) {
+    std::filesystem::create_directories(dir);
+    for (size_t k = 0; k < r.baked.size(); ++k)
+        writeProbeExr(dir / report::bakedName(k), r.baked[k],
+                      {{"scene", r.sceneName},
+                       {"probe", std::to_string(k)},
+                       {"position", std::to_string(r.probes[k].position.x) + "," + std::to_string(r.probes[k].position.y) +
+                                        "," + std::to_string(r.probes[k].position.z)}});
+    writeFileAtomic(dir / "report.html", report::html(r));
+    writeFileAtomic(dir / "probes.json", probesJson(r, sceneHash).dump(2) + "\n");
+}
+
+} // namespace pp

@@ -1,0 +1,492 @@
+// The pipeline of DESIGN.md §1. Each stage is a call into its own folder of
+// host/; this file only orders them, times them and keeps the bookkeeping.
+#include "place/pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <sys/resource.h>
+
+#include "core/errors.hpp"
+#include "core/progress.hpp"
+#include "device/device.hpp"
+#include "grid/validity.hpp"
+#include "render/embree_scene.hpp"
+#include "render/path_tracer.hpp"
+
+namespace pp {
+
+double PlacementResult::seconds(const std::string& stage) const {
+    double s = 0;
+    for (const auto& t : times)
+        if (t.stage == stage) s += t.seconds;
+    return s;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Timer {
+    PlacementResult& r;
+    Clock::time_point t0 = Clock::now();
+    void lap(const std::string& stage) {
+        const auto t1 = Clock::now();
+        const double s = std::chrono::duration<double>(t1 - t0).count();
+        auto it = std::find_if(r.times.begin(), r.times.end(), [&](const StageTime& t) { return t.stage == stage; });
+        if (it == r.times.end()) r.times.push_back({stage, s});
+        else it->seconds += s;
+        t0 = t1;
+    }
+};
+
+size_t peakRss() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return size_t(u.ru_maxrss) * 1024;
+}
+
+bool hasColour(const Scene& s) {
+    auto grey = [](glm::vec3 c) { return c.x == c.y && c.y == c.z; };
+    for (const auto& m : s.materials)
+        if (!grey(m.albedo) || !grey(m.emission)) return true;
+    for (const auto& l : s.lights)
+        if (!grey(l.intensity) || !grey(l.radiance)) return true;
+    return !grey(s.sky);
+}
+
+// Renders probes at positions in batches and turns each batch into features and evaluation maps
+// while its pixels are fresh; the pixels of one batch are all that is ever held.
+struct ProbeFactory {
+    const ProbeRenderer& renderer;
+    Device& device;
+    RenderOptions options;
+    size_t batch;
+    size_t pixelBytes = 0;
+
+    void run(const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& ids, FeatureSet& features,
+             EvalMaps& maps, Timer& timer, Progress* progress) {
+        const int W = options.width, H = options.height;
+        const size_t stride = size_t(3) * W * H;
+        std::vector<float> pixels(std::min(batch, positions.size()) * stride);
+        pixelBytes = std::max(pixelBytes, pixels.size() * sizeof(float));
+        for (size_t start = 0; start < positions.size(); start += batch) {
+            const size_t m = std::min(batch, positions.size() - start);
+            renderer.render(std::span(positions).subspan(start, m), std::span(ids).subspan(start, m), options,
+                            pixels.data());
+            timer.lap("render");
+            computeFeatures(device, pixels.data(), m, W, H, features, start);
+            timer.lap("features");
+            parallelFor(m, 0, [&](size_t b, size_t e) { maps.add(pixels.data() + b * stride, e - b, W, H, start + b); });
+            timer.lap("evaluation maps");
+            if (progress) progress->advance(m);
+        }
+    }
+};
+
+} // namespace
+
+PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
+    PlacementResult r;
+    Timer timer{r};
+    Scene scene = sceneIn;
+    if (o.resolution) scene.render.width = o.resolution->x, scene.render.height = o.resolution->y;
+    if (o.spp) scene.render.spp = *o.spp;
+    if (o.bounces) scene.render.bounces = *o.bounces;
+    if (o.seed) scene.render.seed = *o.seed;
+    if (o.aggressiveness) scene.placement.aggressiveness = *o.aggressiveness;
+    if (o.maxProbes) scene.placement.maxProbes = *o.maxProbes;
+    r.sceneName = scene.name;
+    MatchSettings match = o.match;
+    match.aggressiveness = scene.placement.aggressiveness;
+    match.useHue = hasColour(scene);
+    if (!match.useHue) r.skipped.push_back({"hue histogram distance", "the scene has no colour"});
+
+    // Stage 1: the device, the scene's rays, the grid and its validity.
+    auto device = Device::open(o.device);
+    r.device = device->description();
+    EmbreeScene embree(scene);
+    GridOptions go;
+    go.spacing = o.spacing;
+    go.densityScale = o.densityScale;
+    go.progress = o.progress;
+    r.grid = buildGrid(scene, embree, go);
+    timer.lap("grid");
+    const Grid& grid = r.grid;
+    const GridCounts gc = countStates(grid);
+    r.counts["grid_points"] = gc.total;
+    r.counts["valid"] = gc.valid;
+    const std::pair<const char*, size_t> invalid[] = {{"inside geometry", gc.insideGeometry},
+                                                      {"closer than min_clearance", gc.tooClose},
+                                                      {"in an exclude volume", gc.excluded},
+                                                      {"outside importance volumes (only_importance)", gc.outsideImportance},
+                                                      {"not reachable from a player start", gc.unreachable}};
+    for (auto [why, n] : invalid)
+        if (n) r.skipped.push_back({std::to_string(n) + " grid points not rendered", why});
+    for (size_t k = 0; k < grid.size(); ++k)
+        if (grid.valid(k)) r.validGrid.push_back(uint32_t(k));
+    if (r.validGrid.empty())
+        throw InputError(scene.name + ": grid: no valid grid point (" + std::to_string(gc.total) +
+                         " points, all inside geometry, excluded or unreachable); expected a grid box inside the level");
+    if (o.shuffle) std::shuffle(r.validGrid.begin(), r.validGrid.end(), std::mt19937_64(o.shuffleSeed));
+    const size_t nValid = r.validGrid.size();
+    std::vector<glm::vec3> points(nValid);
+    for (size_t v = 0; v < nValid; ++v) points[v] = grid.position(r.validGrid[v]);
+
+    // Stage 2–3: probes, features and evaluation maps, batch by batch.
+    ProbeRenderer renderer(scene, embree);
+    ProbeFactory factory{renderer, *device, renderOptionsFrom(scene.render), std::max<size_t>(1, o.batchProbes)};
+    timer.lap("grid");
+    FeatureSet features;
+    features.settings = o.features;
+    features.resize(nValid);
+    EvalMaps maps;
+    maps.resize(nValid);
+    {
+        Progress progress("probes", nValid, o.progress);
+        std::vector<uint64_t> ids(r.validGrid.begin(), r.validGrid.end());
+        factory.run(points, ids, features, maps, timer, &progress);
+    }
+    r.counts["rendered"] = nValid;
+    r.flux.resize(nValid);
+    r.field.resize(3 * nValid);
+    for (size_t v = 0; v < nValid; ++v) {
+        r.flux[v] = features.light[4 * v + 3];
+        const auto g = fieldTwin(&features.light[4 * v], true, o.advect.fieldEpsilon);
+        for (int c = 0; c < 3; ++c) r.field[3 * v + c] = float(g[c]);
+    }
+
+    // Stage 4: tracing.
+    FieldGrid fg;
+    fg.nx = grid.dims.x, fg.ny = grid.dims.y, fg.nz = grid.dims.z;
+    fg.valid.assign(grid.size(), 0);
+    std::vector<float> light(4 * grid.size(), 0.0f);
+    for (size_t v = 0; v < nValid; ++v) {
+        fg.valid[r.validGrid[v]] = 1;
+        std::copy_n(&features.light[4 * v], 4, &light[4 * size_t(r.validGrid[v])]);
+    }
+    r.advect = advect(*device, fg, light, r.validGrid, o.advect);
+    timer.lap("tracing");
+    for (int t = 0; t < 4; ++t) r.counts[std::string("particles_") + terminationName(Termination(t))] = r.advect.counts[t];
+
+    // Stage 5–6: candidates, basins, initial clusters, split and merge.
+    ClusterGrid cg;
+    cg.dims = grid.dims;
+    cg.gridIndex = r.validGrid;
+    cg.validIndex.assign(grid.size(), -1);
+    for (size_t v = 0; v < nValid; ++v) cg.validIndex[r.validGrid[v]] = int32_t(v);
+    r.candidates = findCandidates(cg, r.advect.endCell, o.cluster.minParticles);
+    r.counts["candidates"] = r.candidates.point.size();
+
+    std::vector<float> weight(nValid, 1.0f), radiusScale(nValid, 1.0f);
+    for (size_t v = 0; v < nValid; ++v) {
+        for (const auto& iv : scene.importance)
+            if (iv.box.contains(points[v])) weight[v] = std::max(weight[v], iv.weight);
+        for (const auto& cs : scene.clusterScale)
+            if (cs.box.contains(points[v])) radiusScale[v] *= cs.scale;
+        radiusScale[v] /= weight[v];
+    }
+    DistanceEngine engine(device, features, match);
+    const PairMetric metric = [&](const std::vector<std::array<uint32_t, 2>>& pairs) {
+        const PairDistances d = engine.compute(pairs, match.useHue);
+        std::vector<float> D(pairs.size());
+        for (size_t k = 0; k < pairs.size(); ++k)
+            D[k] = d.normalized(k, match, std::max(weight[pairs[k][0]], weight[pairs[k][1]]));
+        return D;
+    };
+    const auto visible = [&](uint32_t a, uint32_t b) {
+        const glm::vec3 d = points[b] - points[a];
+        const float len = glm::length(d);
+        return len < 1e-6f || !embree.occluded(points[a], d / len, embree.epsilon(), len - embree.epsilon(), MaskSurfaces);
+    };
+    ClusterResult clusters = splitAndMerge(
+        cg, r.candidates, metric, o.cluster, [&](uint32_t v) { return radiusScale[v]; }, visible);
+    r.counts["initial_clusters"] = size_t(clusters.initialCount);
+    r.counts["split_clusters"] = size_t(clusters.splitCount);
+    r.counts["merged_clusters"] = clusters.clusters.size();
+    timer.lap("clustering");
+
+    // Stage 7: representatives. The region medoid, or the paper's mean position checked
+    // against the candidates' medoid.
+    struct Rep {
+        PlacedProbe probe;
+        std::vector<uint32_t> region;
+        int featureIndex; // into probeFeatures
+    };
+    std::vector<Rep> reps;
+    FeatureSet probeFeatures;
+    probeFeatures.settings = o.features;
+    EvalMaps probeMaps;
+    std::vector<glm::vec3> offGrid; // positions that need their own probe rendered
+    for (size_t c = 0; c < clusters.clusters.size(); ++c) {
+        const Cluster& cl = clusters.clusters[c];
+        Rep rep;
+        rep.probe.cluster = int(c);
+        for (uint32_t k : cl.candidates) rep.probe.members.push_back(r.validGrid[r.candidates.point[k]]);
+        rep.region = cl.region;
+        const uint32_t m = medoid(maps, cl.region.empty() ? std::vector<uint32_t>{cl.medoid} : cl.region, r.validGrid);
+        rep.probe.point = int32_t(m);
+        rep.probe.position = points[m];
+        rep.probe.representative = "medoid";
+        if (o.representative == Representative::Mean) {
+            glm::vec3 mean(0.0f);
+            for (uint32_t k : cl.candidates) mean += points[r.candidates.point[k]];
+            mean /= float(cl.candidates.size());
+            rep.probe.position = mean;
+            rep.probe.point = -1;
+            rep.probe.representative = "mean";
+            offGrid.push_back(mean);
+        }
+        reps.push_back(rep);
+    }
+    // Existing probes are rendered like any other probe.
+    const size_t firstExisting = offGrid.size();
+    for (const auto& e : scene.existingProbes) offGrid.push_back(e);
+    FeatureSet offFeatures;
+    offFeatures.settings = o.features;
+    offFeatures.resize(offGrid.size());
+    EvalMaps offMaps;
+    offMaps.resize(offGrid.size());
+    if (!offGrid.empty()) {
+        std::vector<uint64_t> ids(offGrid.size());
+        std::iota(ids.begin(), ids.end(), uint64_t(grid.size()));
+        factory.run(offGrid, ids, offFeatures, offMaps, timer, nullptr);
+    }
+    timer.lap("representatives");
+    // One feature set over the grid points and the off-grid probes, for probe-level comparisons.
+    FeatureSet all = features;
+    all.resize(nValid + offGrid.size());
+    std::copy(offFeatures.light.begin(), offFeatures.light.end(), all.light.begin() + 4 * nValid);
+    std::copy(offFeatures.lum.begin(), offFeatures.lum.end(), all.lum.begin() + nValid * o.features.lumBins);
+    std::copy(offFeatures.hue.begin(), offFeatures.hue.end(), all.hue.begin() + nValid * o.features.hueBins);
+    std::copy(offFeatures.fft.begin(), offFeatures.fft.end(), all.fft.begin() + nValid * o.features.fftCount());
+    DistanceEngine allEngine(device, all, match);
+    auto D = [&](uint32_t a, uint32_t b, float w) {
+        const PairDistances d = allEngine.compute({{std::min(a, b), std::max(a, b)}}, match.useHue);
+        return d.normalized(0, match, w);
+    };
+    if (o.representative == Representative::Mean) {
+        for (size_t c = 0; c < reps.size(); ++c) {
+            const uint32_t med = clusters.clusters[c].medoid;
+            if (D(uint32_t(nValid + c), med, weight[med]) > 1.0f) {
+                // The mean position does not look like the cluster: fall back to the region medoid.
+                const auto& region = reps[c].region;
+                const uint32_t m = medoid(maps, region.empty() ? std::vector<uint32_t>{med} : region, r.validGrid);
+                reps[c].probe.point = int32_t(m);
+                reps[c].probe.position = points[m];
+                reps[c].probe.representative = "medoid";
+            }
+        }
+    }
+    auto featureIndexOf = [&](const Rep& rep) {
+        return rep.probe.point >= 0 ? uint32_t(rep.probe.point) : uint32_t(nValid + rep.probe.cluster);
+    };
+
+    // Stage 8: cluster control. Existing probes suppress the automatic cluster that matches them.
+    size_t dropped = 0;
+    if (!scene.existingProbes.empty()) {
+        std::vector<Rep> kept;
+        for (const Rep& rep : reps) {
+            bool suppressed = false;
+            const uint32_t a = featureIndexOf(rep);
+            const float w = rep.probe.point >= 0 ? weight[rep.probe.point] : 1.0f;
+            const float radius = o.cluster.mergeRadius * grid.spacing *
+                                 (rep.probe.point >= 0 ? radiusScale[rep.probe.point] : 1.0f);
+            for (size_t e = 0; e < scene.existingProbes.size() && !suppressed; ++e)
+                suppressed = glm::distance(rep.probe.position, scene.existingProbes[e]) <= radius &&
+                             D(a, uint32_t(nValid + firstExisting + e), w) <= 1.0f;
+            if (suppressed) ++dropped;
+            else kept.push_back(rep);
+        }
+        reps = std::move(kept);
+    } else {
+        r.skipped.push_back({"existing probes", "the scene lists none"});
+    }
+    r.counts["dropped_for_existing"] = dropped;
+    // The budget: merge the closest pair by D (regions united, medoid anew) until it fits.
+    size_t budgetMerges = 0;
+    const size_t existing = scene.existingProbes.size();
+    if (scene.placement.maxProbes) {
+        const size_t budget = size_t(std::max(0, *scene.placement.maxProbes));
+        while (reps.size() + existing > budget && reps.size() >= 2) {
+            std::vector<std::array<uint32_t, 2>> pairs;
+            std::vector<std::pair<size_t, size_t>> which;
+            for (size_t i = 0; i < reps.size(); ++i)
+                for (size_t j = i + 1; j < reps.size(); ++j) {
+                    const uint32_t a = featureIndexOf(reps[i]), b = featureIndexOf(reps[j]);
+                    pairs.push_back({std::min(a, b), std::max(a, b)});
+                    which.push_back({i, j});
+                }
+            const PairDistances d = allEngine.compute(pairs, match.useHue);
+            size_t best = 0;
+            for (size_t k = 1; k < pairs.size(); ++k)
+                if (d.normalized(k, match) < d.normalized(best, match)) best = k;
+            auto [i, j] = which[best];
+            Rep& a = reps[i];
+            const Rep& b = reps[j];
+            a.region.insert(a.region.end(), b.region.begin(), b.region.end());
+            std::sort(a.region.begin(), a.region.end());
+            a.probe.members.insert(a.probe.members.end(), b.probe.members.begin(), b.probe.members.end());
+            std::sort(a.probe.members.begin(), a.probe.members.end());
+            const uint32_t m = medoid(maps, a.region, r.validGrid);
+            a.probe.point = int32_t(m);
+            a.probe.position = points[m];
+            a.probe.representative = "medoid";
+            reps.erase(reps.begin() + j);
+            ++budgetMerges;
+        }
+        if (reps.size() + existing > budget)
+            r.skipped.push_back({"max_probes " + std::to_string(budget), "the existing probes alone exceed it"});
+    } else {
+        r.skipped.push_back({"max_probes", "no budget set"});
+    }
+    r.counts["merged_for_budget"] = budgetMerges;
+
+    // The probe list: automatic probes, then the existing ones (kept, marked, never moved).
+    std::vector<glm::vec3> probePos;
+    EvalMaps finalMaps;
+    finalMaps.resize(reps.size() + existing);
+    auto setMap = [&](size_t k, const float* raw, const float* filtered) {
+        std::copy_n(raw, EvalFloats, finalMaps.raw.begin() + k * EvalFloats);
+        std::copy_n(filtered, EvalFloats, finalMaps.filtered.begin() + k * EvalFloats);
+    };
+    for (size_t k = 0; k < reps.size(); ++k) {
+        r.probes.push_back(reps[k].probe);
+        probePos.push_back(reps[k].probe.position);
+        if (reps[k].probe.point >= 0) setMap(k, maps.rawOf(reps[k].probe.point), maps.filteredOf(reps[k].probe.point));
+        else setMap(k, offMaps.rawOf(reps[k].probe.cluster), offMaps.filteredOf(reps[k].probe.cluster));
+    }
+    for (size_t e = 0; e < existing; ++e) {
+        PlacedProbe p;
+        p.position = scene.existingProbes[e];
+        p.source = "existing";
+        p.representative = "existing";
+        r.probes.push_back(p);
+        probePos.push_back(p.position);
+        setMap(reps.size() + e, offMaps.rawOf(firstExisting + e), offMaps.filteredOf(firstExisting + e));
+    }
+    r.counts["existing_probes"] = existing;
+    timer.lap("cluster control");
+
+    // Stage 9: Lloyd refinement: every point to its nearest probe, each automatic probe to the
+    // medoid of the points it serves, while nothing moves and the error does not rise.
+    Evaluation ev = evaluatePlacement(points, maps, probePos, finalMaps, &embree);
+    if (o.lloyd && !reps.empty()) {
+        r.errorBeforeLloyd = ev.stats.mean;
+        for (int round = 0; round < o.lloydRounds; ++round) {
+            const std::vector<uint32_t> owner = nearestProbe(points, probePos);
+            std::vector<std::vector<uint32_t>> served(probePos.size());
+            for (size_t v = 0; v < nValid; ++v) served[owner[v]].push_back(uint32_t(v));
+            std::vector<glm::vec3> nextPos = probePos;
+            std::vector<int32_t> nextPoint(reps.size());
+            bool moved = false;
+            for (size_t k = 0; k < reps.size(); ++k) {
+                nextPoint[k] = r.probes[k].point;
+                if (served[k].empty()) continue;
+                const uint32_t m = medoid(maps, served[k], r.validGrid);
+                if (int32_t(m) != r.probes[k].point) {
+                    nextPoint[k] = int32_t(m);
+                    nextPos[k] = points[m];
+                    moved = true;
+                }
+            }
+            if (!moved) break;
+            EvalMaps nextMaps = finalMaps;
+            for (size_t k = 0; k < reps.size(); ++k)
+                if (nextPoint[k] >= 0) {
+                    std::copy_n(maps.rawOf(nextPoint[k]), EvalFloats, nextMaps.raw.begin() + k * EvalFloats);
+                    std::copy_n(maps.filteredOf(nextPoint[k]), EvalFloats, nextMaps.filtered.begin() + k * EvalFloats);
+                }
+            Evaluation next = evaluatePlacement(points, maps, nextPos, nextMaps, &embree);
+            if (next.stats.mean > ev.stats.mean) break; // a round that raises the error is not taken
+            ++r.lloydRounds;
+            for (size_t k = 0; k < reps.size(); ++k)
+                if (nextPoint[k] != r.probes[k].point) {
+                    r.probes[k].point = nextPoint[k];
+                    r.probes[k].position = nextPos[k];
+                    r.probes[k].representative = "lloyd";
+                }
+            probePos = nextPos;
+            finalMaps = std::move(nextMaps);
+            ev = std::move(next);
+        }
+    } else if (!o.lloyd) {
+        r.skipped.push_back({"Lloyd refinement", "--no-lloyd"});
+    }
+    timer.lap("lloyd");
+    r.counts["lloyd_rounds"] = size_t(r.lloydRounds);
+
+    // Basins and influence boxes follow the evaluation's assignment (nearest probe in sight).
+    for (auto& p : r.probes) p.influenceMin = glm::vec3(std::numeric_limits<float>::infinity()), p.influenceMax = -p.influenceMin;
+    for (size_t v = 0; v < nValid; ++v) {
+        PlacedProbe& p = r.probes[ev.assigned[v]];
+        ++p.basinSize;
+        p.influenceMin = glm::min(p.influenceMin, points[v]);
+        p.influenceMax = glm::max(p.influenceMax, points[v]);
+    }
+    for (auto& p : r.probes)
+        if (p.basinSize == 0) p.influenceMin = p.influenceMax = p.position;
+    r.evaluation = std::move(ev);
+    r.counts["final_probes"] = r.probes.size();
+    r.candidateCluster.assign(r.candidates.point.size(), -1);
+    for (const auto& p : r.probes)
+        if (p.source == "auto")
+            for (size_t k = 0; k < clusters.clusters[p.cluster].candidates.size(); ++k)
+                r.candidateCluster[clusters.clusters[p.cluster].candidates[k]] = p.cluster;
+    timer.lap("evaluation");
+
+    // The luminance distance around the probe with the largest basin (the paper's figure 11).
+    size_t bestProbe = SIZE_MAX;
+    for (size_t k = 0; k < r.probes.size(); ++k)
+        if (r.probes[k].point >= 0 && (bestProbe == SIZE_MAX || r.probes[k].basinSize > r.probes[bestProbe].basinSize))
+            bestProbe = k;
+    if (bestProbe != SIZE_MAX) {
+        r.lumDistanceProbe = int(bestProbe);
+        std::vector<std::array<uint32_t, 2>> pairs;
+        const uint32_t a = uint32_t(r.probes[bestProbe].point);
+        for (uint32_t v = 0; v < nValid; ++v) pairs.push_back({std::min(a, v), std::max(a, v)});
+        r.lumDistance = engine.compute(pairs, false).lum;
+    }
+
+    // The bake: every final probe at the engine's resolution.
+    if (o.bakeResolution.x > 0 && o.bakeResolution.y > 0) {
+        RenderOptions bake = renderOptionsFrom(scene.render);
+        bake.width = o.bakeResolution.x;
+        bake.height = o.bakeResolution.y;
+        for (size_t k = 0; k < r.probes.size(); ++k)
+            r.baked.push_back(renderer.renderOne(r.probes[k].position, uint64_t(1) << 40 | k, bake));
+        timer.lap("bake");
+    } else {
+        r.skipped.push_back({"bake", "--bake-resolution 0"});
+    }
+    r.peakPixelBytes = factory.pixelBytes;
+    r.peakRssBytes = peakRss();
+
+    const auto& rs = scene.render;
+    r.parameters = {{"resolution", std::to_string(rs.width) + "x" + std::to_string(rs.height)},
+                    {"spp", std::to_string(rs.spp)},
+                    {"bounces", std::to_string(rs.bounces)},
+                    {"seed", std::to_string(rs.seed)},
+                    {"spacing", std::to_string(grid.spacing)},
+                    {"density_scale", std::to_string(o.densityScale)},
+                    {"aggressiveness", std::to_string(match.aggressiveness)},
+                    {"tau_lum", std::to_string(match.tauLum)},
+                    {"tau_hue", std::to_string(match.tauHue)},
+                    {"tau_fft", std::to_string(match.tauFft)},
+                    {"fft_weight_base", std::to_string(match.fftWeightBase)},
+                    {"fft_order", std::to_string(o.features.fftOrder)},
+                    {"lum_bins", std::to_string(o.features.lumBins)},
+                    {"hue_bins", std::to_string(o.features.hueBins)},
+                    {"step", std::to_string(o.advect.step)},
+                    {"min_particles", std::to_string(o.cluster.minParticles)},
+                    {"merge_radius", std::to_string(o.cluster.mergeRadius)},
+                    {"representative", o.representative == Representative::Mean ? "mean" : "medoid"},
+                    {"lloyd", o.lloyd ? "on" : "off"},
+                    {"max_probes", scene.placement.maxProbes ? std::to_string(*scene.placement.maxProbes) : "none"}};
+    return r;
+}
+
+} // namespace pp

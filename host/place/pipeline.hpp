@@ -1,0 +1,98 @@
+// The whole method of DESIGN.md §1, stage by stage: grid and validity, probes
+// rendered in bounded batches, features, tracing, candidates and clusters,
+// representatives with Lloyd refinement, cluster control, evaluation. It
+// returns everything the outputs (probes.json, report.html, baked EXRs) need.
+#pragma once
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "cluster/clusters.hpp"
+#include "core/image.hpp"
+#include "evaluate/evaluate.hpp"
+#include "features/features.hpp"
+#include "grid/grid.hpp"
+#include "match/distances.hpp"
+#include "scene/scene.hpp"
+#include "trace/advect.hpp"
+
+namespace pp {
+
+enum class Representative { Medoid, Mean };
+
+struct PlaceOptions {
+    std::string device;                  ///< selector; "" = PROBEPLACE_DEVICE or the default
+    std::optional<float> spacing;        ///< overrides the scene's grid spacing
+    float densityScale = 1.0f;
+    std::optional<glm::ivec2> resolution;
+    std::optional<int> spp, bounces;
+    std::optional<uint64_t> seed;
+    std::optional<float> aggressiveness;
+    std::optional<int> maxProbes;
+    Representative representative = Representative::Medoid;
+    bool lloyd = true;
+    int lloydRounds = 10;
+    FeatureSettings features;
+    MatchSettings match;
+    AdvectSettings advect;
+    ClusterSettings cluster;
+    size_t batchProbes = 256;            ///< probes rendered at once: bounds the pixel memory
+    bool progress = false;
+    glm::ivec2 bakeResolution{512, 256}; ///< final probes for the engine; {0,0}: no bake
+    bool shuffle = false;                ///< test hook: feed candidates to clustering in a seeded random order
+    uint64_t shuffleSeed = 0;
+};
+
+struct PlacedProbe {
+    glm::vec3 position{0.0f};
+    std::string source = "auto";         ///< auto | existing
+    std::string representative = "medoid"; ///< medoid | mean | lloyd | existing
+    int cluster = -1;                    ///< index into clusters, -1 for existing probes
+    int32_t point = -1;                  ///< valid index when the probe sits on a grid point
+    std::vector<uint32_t> members;       ///< grid indices of the cluster's candidates
+    size_t basinSize = 0;                ///< valid points the probe serves (after Lloyd)
+    glm::vec3 influenceMin{0.0f}, influenceMax{0.0f};
+};
+
+struct StageTime {
+    std::string stage;
+    double seconds = 0;
+};
+
+struct Skipped {
+    std::string what, why;
+};
+
+struct PlacementResult {
+    std::string sceneName;
+    Grid grid;
+    std::vector<uint32_t> validGrid;     ///< grid index of each valid point
+    std::map<std::string, size_t> counts;
+    std::vector<StageTime> times;
+    std::vector<Skipped> skipped;
+    std::string device;
+    std::map<std::string, std::string> parameters; ///< as used, for probes.json
+    std::vector<PlacedProbe> probes;
+    Candidates candidates;
+    std::vector<int> candidateCluster;   ///< final cluster of each candidate (-1: dropped)
+    std::vector<float> field;            ///< per valid point: unit g (3 floats), 0 where isotropic
+    std::vector<float> flux;             ///< per valid point: Σ Y ΔΩ
+    AdvectResult advect;
+    Evaluation evaluation;               ///< of the final probes
+    double errorBeforeLloyd = -1;        ///< mean error before Lloyd (-1 when it did not run)
+    int lloydRounds = 0;
+    int lumDistanceProbe = -1;           ///< the probe of the luminance-distance picture (largest basin)
+    std::vector<float> lumDistance;      ///< per valid point: d_L to that probe, stops
+    std::vector<PlanarImage> baked;      ///< per probe, at the bake resolution
+    size_t peakRssBytes = 0, peakPixelBytes = 0;
+    double seconds(const std::string& stage) const;
+};
+
+/// Runs the method on a scene. Throws InputError/DeviceError as the CLI maps them.
+PlacementResult place(const Scene& scene, const PlaceOptions& options);
+
+} // namespace pp

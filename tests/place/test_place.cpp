@@ -1,0 +1,209 @@
+// The whole method on the shipped scenes (issue "probeplace place"): what the
+// paper observed, cluster control, and order independence.
+#include <algorithm>
+#include <cmath>
+
+#include "../fixture.hpp"
+#include "place/pipeline.hpp"
+#include "scene/scene_loader.hpp"
+
+using namespace pp;
+
+namespace {
+
+Scene shipped(const std::string& name) {
+    return loadScene(std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes" / (name + ".json"));
+}
+
+PlaceOptions quick() {
+    PlaceOptions o;
+    o.device = test::deviceSelector();
+    o.bakeResolution = {0, 0};
+    o.spp = 4;
+    return o;
+}
+
+// The paper's own representative: the mean position of a cluster's candidates, rendered and
+// checked, with no Lloyd refinement. The paper's observations (one probe in the middle of the
+// room, at both ends of a shaft) are about this choice; the default region medoid + Lloyd moves
+// probes to where the error of DESIGN.md §8 is least, which in a room lit from the middle of
+// the ceiling is off-centre (docs/decisions.md).
+PlaceOptions paper() {
+    PlaceOptions o = quick();
+    o.representative = Representative::Mean;
+    o.lloyd = false;
+    return o;
+}
+
+PlacementResult run(const Scene& s, PlaceOptions o = quick()) { return place(s, o); }
+
+std::string describe(const PlacementResult& r) {
+    std::string s = std::to_string(r.probes.size()) + " probes:";
+    for (const auto& p : r.probes)
+        s += " (" + std::to_string(p.position.x) + "," + std::to_string(p.position.y) + "," + std::to_string(p.position.z) +
+             " " + p.source + ")";
+    s += "; candidates " + std::to_string(r.candidates.point.size()) + ", blocked " +
+         std::to_string(r.counts.at("particles_blocked")) + ", trapped " + std::to_string(r.counts.at("particles_trapped")) +
+         ", stagnated " + std::to_string(r.counts.at("particles_stagnated"));
+    return s;
+}
+
+size_t autoProbes(const PlacementResult& r) {
+    return size_t(std::count_if(r.probes.begin(), r.probes.end(), [](const PlacedProbe& p) { return p.source == "auto"; }));
+}
+
+size_t probesIn(const PlacementResult& r, const Box& b) {
+    return size_t(std::count_if(r.probes.begin(), r.probes.end(), [&](const PlacedProbe& p) { return b.contains(p.position); }));
+}
+
+} // namespace
+
+TEST_CASE("room_single_light: one probe near the middle of the room", "[pipeline][device]") {
+    const PlacementResult def = run(shipped("room_single_light"));
+    INFO("default: " << describe(def));
+    CHECK(def.probes.size() == 1);
+    const PlacementResult r = run(shipped("room_single_light"), paper());
+    INFO("paper: " << describe(r));
+    REQUIRE(r.probes.size() == 1);
+    CHECK(r.probes[0].representative == "mean");
+    // The room spans 10 x 6 m horizontally.
+    CHECK(std::fabs(r.probes[0].position.x - 5.0f) <= 0.15f * 10.0f);
+    CHECK(std::fabs(r.probes[0].position.z - 3.0f) <= 0.15f * 6.0f);
+    CHECK(r.counts.at("particles_unterminated") == 0);
+}
+
+TEST_CASE("two_rooms: a probe in each room and none in the wall", "[pipeline]") {
+    const Scene s = shipped("two_rooms");
+    const PlacementResult r = run(s);
+    INFO(describe(r));
+    // The rooms are the two largest shapes' interiors: find them as the two 'room' halves by x.
+    const float wallX = 5.0f;
+    size_t left = 0, right = 0;
+    for (const auto& p : r.probes) {
+        CHECK(std::fabs(p.position.x - wallX) > 0.05f);
+        (p.position.x < wallX ? left : right)++;
+    }
+    CHECK(left >= 1);
+    CHECK(right >= 1);
+}
+
+TEST_CASE("ring_room: the manifold of candidates collapses to one probe near the centre", "[pipeline]") {
+    const Scene s = shipped("ring_room");
+    const PlacementResult r = run(s, paper());
+    INFO(describe(r));
+    REQUIRE(r.probes.size() == 1);
+    const glm::vec3 c = 0.5f * (s.grid.min + s.grid.max);
+    const glm::vec3 size = s.grid.max - s.grid.min;
+    CHECK(std::fabs(r.probes[0].position.x - c.x) <= 0.2f * size.x);
+    CHECK(std::fabs(r.probes[0].position.z - c.z) <= 0.2f * size.z);
+    CHECK(r.candidates.point.size() > 4);
+}
+
+TEST_CASE("a door open or closed gives the same number of probes", "[pipeline]") {
+    const PlacementResult open = run(shipped("wall_two_lights_door_open"));
+    const PlacementResult closed = run(shipped("wall_two_lights_door_closed"));
+    INFO("open: " << describe(open) << "\nclosed: " << describe(closed));
+    CHECK(open.probes.size() == closed.probes.size());
+}
+
+TEST_CASE("lift_shaft: probes at both ends and at most one in between", "[pipeline]") {
+    const Scene s = shipped("lift_shaft");
+    const PlacementResult r = run(s, paper());
+    INFO(describe(r));
+    const float y0 = s.grid.min.y, y1 = s.grid.max.y, h = y1 - y0;
+    size_t bottom = 0, top = 0, middle = 0;
+    for (const auto& p : r.probes) {
+        if (p.position.y < y0 + 0.25f * h) ++bottom;
+        else if (p.position.y > y1 - 0.25f * h) ++top;
+        else ++middle;
+    }
+    CHECK(bottom >= 1);
+    CHECK(top >= 1);
+    CHECK(middle <= 1);
+}
+
+TEST_CASE("an importance volume raises the probes inside it; an exclude volume holds none", "[pipeline]") {
+    Scene s = shipped("two_rooms");
+    const Box right{{5.1f, 0.0f, 0.0f}, {10.0f, 3.0f, 6.0f}};
+    const PlacementResult plain = run(s);
+    Scene important = s;
+    important.importance.push_back({right, 8.0f});
+    const PlacementResult more = run(important);
+    INFO("plain: " << describe(plain) << "\nimportance: " << describe(more));
+    CHECK(probesIn(more, right) > probesIn(plain, right));
+
+    Scene excluded = s;
+    excluded.exclude.push_back(right);
+    const PlacementResult none = run(excluded);
+    INFO("exclude: " << describe(none));
+    CHECK(probesIn(none, right) == 0);
+    CHECK(none.probes.size() >= 1);
+}
+
+TEST_CASE("max_probes is respected", "[pipeline]") {
+    Scene s = shipped("two_rooms");
+    PlaceOptions o = quick();
+    o.aggressiveness = 0.2f; // tight thresholds: many clusters to merge down
+    const PlacementResult many = run(s, o);
+    INFO(describe(many));
+    REQUIRE(many.probes.size() > 2);
+    o.maxProbes = 2;
+    const PlacementResult two = run(s, o);
+    CHECK(two.probes.size() == 2);
+}
+
+TEST_CASE("an existing probe suppresses the automatic probe that matches it", "[pipeline]") {
+    Scene s = shipped("room_single_light");
+    const PlacementResult plain = run(s);
+    REQUIRE(plain.probes.size() == 1);
+    s.existingProbes.push_back(plain.probes[0].position + glm::vec3(0.3f, 0.0f, 0.2f));
+    const PlacementResult r = run(s);
+    INFO(describe(r));
+    REQUIRE(r.probes.size() == 1);
+    CHECK(r.probes[0].source == "existing");
+    CHECK(r.counts.at("dropped_for_existing") == 1);
+}
+
+TEST_CASE("Lloyd refinement never raises the error and stops within its rounds", "[pipeline]") {
+    for (const char* name : {"room_single_light", "room_pillar", "two_rooms", "wall_two_lights_door_open", "lift_shaft",
+                             "ring_room"}) {
+        const PlacementResult r = run(shipped(name));
+        INFO(name << ": " << describe(r) << ", before " << r.errorBeforeLloyd << " after " << r.evaluation.stats.mean);
+        REQUIRE(r.errorBeforeLloyd >= 0);
+        CHECK(r.evaluation.stats.mean <= r.errorBeforeLloyd + 1e-12);
+        CHECK(r.lloydRounds <= 10);
+    }
+}
+
+TEST_CASE("the order of grid points does not change the probes; the same seed repeats", "[pipeline][device]") {
+    const Scene s = shipped("two_rooms");
+    const PlacementResult a = run(s);
+    PlaceOptions o = quick();
+    o.shuffle = true;
+    o.shuffleSeed = test::freshSeed();
+    INFO("shuffle seed " << o.shuffleSeed);
+    const PlacementResult b = run(s, o);
+    const PlacementResult c = run(s);
+    REQUIRE(a.probes.size() == b.probes.size());
+    for (size_t k = 0; k < a.probes.size(); ++k) {
+        CHECK(a.probes[k].position == b.probes[k].position);
+        CHECK(a.probes[k].members == b.probes[k].members);
+        CHECK(a.probes[k].position == c.probes[k].position);
+    }
+    CHECK(a.evaluation.error == c.evaluation.error);
+}
+
+TEST_CASE("PoCL and the float64 reference place the same probes", "[pipeline]") {
+    PP_REQUIRE_OPENCL();
+    for (const char* name : {"room_single_light", "two_rooms", "lift_shaft"}) {
+        const Scene s = shipped(name);
+        PlaceOptions o = quick();
+        const PlacementResult dev = run(s, o);
+        o.device = "reference";
+        const PlacementResult ref = run(s, o);
+        INFO(name << "\ndevice: " << describe(dev) << "\nreference: " << describe(ref));
+        REQUIRE(dev.probes.size() == ref.probes.size());
+        for (size_t k = 0; k < dev.probes.size(); ++k)
+            CHECK(glm::distance(dev.probes[k].position, ref.probes[k].position) <= dev.grid.spacing * 1.0001f * std::sqrt(3.0f));
+    }
+}
