@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -28,6 +29,13 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 double seconds(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
+
+// CPU seconds of the whole process: unlike wall time, barely moved by other jobs on a shared machine.
+double cpuSeconds() {
+    timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
@@ -118,7 +126,7 @@ void benchScene(const std::string& label, const Scene& scene, int threads, int r
     o.threads = threads;
     const ProbeRenderer renderer(scene, embree);
     std::vector<float> out(pos.size() * 3 * o.width * o.height);
-    std::vector<double> renderTimes, bareTimes;
+    std::vector<double> renderTimes, bareTimes, renderCpu, bareCpu;
     uint64_t rays = 0;
     RenderStats warm;
     renderer.render(pos, ids, o, out.data(), &warm); // warm-up, and the ray count of one repetition
@@ -127,18 +135,24 @@ void benchScene(const std::string& label, const Scene& scene, int threads, int r
     // Renderer and bare loop alternate, so that a machine shared with others slows both alike.
     for (int r = 0; r < reps; ++r) {
         RenderStats st;
+        double c0 = cpuSeconds();
         renderer.render(pos, ids, o, out.data(), &st);
+        renderCpu.push_back(cpuSeconds() - c0);
         renderTimes.push_back(st.seconds);
         t0 = Clock::now();
+        c0 = cpuSeconds();
         bareLoop(embree, pos, raysPerProbe, threads);
+        bareCpu.push_back(cpuSeconds() - c0);
         bareTimes.push_back(seconds(t0));
     }
     const double tr = median(renderTimes), tb = median(bareTimes);
     const double probesPerS = pos.size() / tr;
     const double mraysR = rays / tr * 1e-6, mraysB = double(raysPerProbe) * pos.size() / tb * 1e-6;
-    std::printf("| %-22s | %9zu | %7zu/%-7zu | %5.2f / %5.2f | %3d | %5zu | %4d | %9.4f | %8.1f | %7.2f | %7.2f | %6.1f %% | %5.2f |\n",
+    const double cr = median(renderCpu), cb = median(bareCpu);
+    std::printf("| %-20s | %9zu | %7zu/%-7zu | %4.2f/%4.2f | %3d | %6zu | %4d | %8.4f | %8.1f | %6.2f | %6.2f | %7.1f %% | %7.1f %% | %5.2f |\n",
                 label.c_str(), embree.triangleCount(), counts.valid, counts.total, buildS, gridS, threads, pos.size(),
-                reps, tr, probesPerS, mraysR, mraysB, 100.0 * (tr / tb - 1.0), double(rays) / (pos.size() * 128 * 64));
+                reps, tr, probesPerS, mraysR, mraysB, 100.0 * (tr / tb - 1.0), 100.0 * (cr / cb - 1.0),
+                double(rays) / (pos.size() * 128 * 64));
 }
 
 } // namespace
@@ -161,10 +175,12 @@ int main(int argc, char** argv) {
                 "warm-up, up to %zu probes evenly over the valid grid points; bare = rtcIntersect1 on the same "
                 "number of uniformly random rays from the same probe positions, same threading\n\n",
                 threads, reps, maxProbes);
-    std::printf("| %-22s | %9s | %15s | %13s | %3s | %5s | %4s | %9s | %8s | %7s | %7s | %8s | %5s |\n", "scene",
-                "triangles", "valid/points", "bvh/grid s", "thr", "probes", "reps", "median s", "probes/s",
-                "Mray/s", "bare", "overhead", "rays/px");
-    std::printf("|%s|\n", std::string(158, '-').c_str());
+    std::printf("| %-20s | %9s | %15s | %9s | %3s | %6s | %4s | %8s | %8s | %6s | %6s | %9s | %9s | %5s |\n", "scene",
+                "triangles", "valid/points", "bvh/grid", "thr", "probes", "reps", "median s", "probes/s",
+                "Mray/s", "bare", "overhead", "cpu ovh", "ray/px");
+    std::printf("|%s|%s|%s|%s|%s|%s|%s|%s|%s|%s|%s|%s|%s|%s|\n", "----------------------", "-----------",
+                "-----------------", "-----------", "-----", "--------", "------", "----------", "----------",
+                "--------", "--------", "-----------", "-----------", "-------");
     if (files.empty()) {
         const std::filesystem::path station = std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "station.json";
         if (std::filesystem::exists(station)) files.push_back(station.string());
@@ -181,7 +197,9 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "bench_render: %s\n", e.what());
         return 1;
     }
-    std::printf("\noverhead = renderer time / bare-loop time - 1 for the same number of rays (the renderer's "
-                "shadow rays are occlusion queries, its camera rays 16-wide packets)\n");
+    std::printf("\nbvh/grid: seconds to build the Embree scene and the grid with validity. overhead = renderer wall "
+                "time / bare-loop wall time - 1 for the same number of rays; cpu ovh the same with process CPU "
+                "time, which other jobs on a shared machine move less (the renderer's shadow rays are occlusion "
+                "queries and its camera rays 16-wide packets, cheaper than the bare loop's rays)\n");
     return 0;
 }

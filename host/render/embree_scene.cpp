@@ -105,8 +105,7 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
     }
     positions_.reserve(nv);
     triangles_.reserve(nt);
-    normals_.reserve(nt);
-    materials_.reserve(nt);
+    tris_.reserve(nt);
     boundsMin_ = glm::vec3(std::numeric_limits<float>::max());
     boundsMax_ = glm::vec3(-std::numeric_limits<float>::max());
     for (const auto& m : scene.meshes) {
@@ -131,14 +130,13 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
             n = len > 0.0f ? n / len : glm::vec3(0, 1, 0);
             if (hasNormals && glm::dot(n, m.normals[t.x] + m.normals[t.y] + m.normals[t.z]) < 0.0f) n = -n;
             triangles_.push_back(t + glm::uvec3(base));
-            normals_.push_back(n);
-            materials_.push_back(mat);
+            tris_.push_back({n, mat});
             const Material& mm = scene.materials[mat];
             if (len > 0.0f && glm::max(mm.emission.x, glm::max(mm.emission.y, mm.emission.z)) > 0.0f) {
                 const bool flipped = glm::dot(n, glm::cross(b - a, c - a)) < 0.0f;
                 // Keep the winding that matches the front normal so e1 x e2 points along it.
                 const glm::vec3 p1 = flipped ? c : b, p2 = flipped ? b : c;
-                emissive_.push_back({uint32_t(normals_.size() - 1), a, p1 - a, p2 - a, n, 0.5f * len, mm.emission});
+                emissive_.push_back({uint32_t(tris_.size() - 1), a, p1 - a, p2 - a, n, 0.5f * len, mm.emission});
             }
         }
     }

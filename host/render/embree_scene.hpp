@@ -57,12 +57,12 @@ public:
     EmbreeScene& operator=(const EmbreeScene&) = delete;
 
     /// Surface triangles (all meshes, in mesh order), not counting the quad lights.
-    size_t triangleCount() const { return normals_.size(); }
+    size_t triangleCount() const { return tris_.size(); }
     size_t quadLightCount() const { return quadLights_.size(); }
     /// Unit front normal of surface triangle prim: the winding (v1-v0)x(v2-v0), flipped to agree
     /// with the mesh's vertex normals where it has them.
-    const glm::vec3& normal(uint32_t prim) const { return normals_[prim]; }
-    uint32_t material(uint32_t prim) const { return materials_[prim]; }
+    const glm::vec3& normal(uint32_t prim) const { return tris_[prim].normal; }
+    uint32_t material(uint32_t prim) const { return tris_[prim].material; }
     /// Index into Scene::lights of quad light q.
     uint32_t quadLight(uint32_t q) const { return quadLights_[q]; }
     const std::vector<EmissiveTriangle>& emissiveTriangles() const { return emissive_; }
@@ -97,8 +97,12 @@ private:
     RTCDevice device_ = nullptr;
     RTCScene scene_ = nullptr;
     unsigned surfaceGeom_ = RTC_INVALID_GEOMETRY_ID, quadGeom_ = RTC_INVALID_GEOMETRY_ID;
-    std::vector<glm::vec3> normals_;
-    std::vector<uint32_t> materials_;
+    /// Normal and material side by side: a hit touches one cache line, not two.
+    struct TriangleInfo {
+        glm::vec3 normal;
+        uint32_t material;
+    };
+    std::vector<TriangleInfo> tris_;
     std::vector<glm::vec3> positions_;  ///< flattened surface vertices, for point queries
     std::vector<glm::uvec3> triangles_;
     std::vector<uint32_t> quadLights_;

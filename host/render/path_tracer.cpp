@@ -171,6 +171,9 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
     quadEntry_.resize(embree.quadLightCount());
     for (size_t q = 0; q < embree.quadLightCount(); ++q) quadEntry_[q] = uint32_t(entryOfLight[embree.quadLight(q)]);
 
+    for (const Material& m : scene.materials)
+        shading_.push_back({m.albedo, m.emission, maxComponent(m.emission) > 0.0f, maxComponent(m.albedo) > 0.0f});
+
     // Step 2: emissive triangles form one group, a triangle picked by its power inside it.
     const auto& em = embree.emissiveTriangles();
     emissiveOfPrim_.assign(embree.triangleCount(), -1);
@@ -240,8 +243,8 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
         const bool above = dx * nx + dy * ny + dz * nz > -R[k];
         const bool front = dx * NX[k] + dy * NY[k] + dz * NZ[k] <= 0.0f;
         const float scale = 1.0f - Q[k] * (1.0f - quadScale);
-        const float v = LA[k] * scale / std::max(d2 + A[k], 1e-12f);
-        W[k] = (above & front) ? v : 0.0f;
+        const float denom = d2 + A[k] > 1e-12f ? d2 + A[k] : 1e-12f;
+        W[k] = float(above & front) * (LA[k] * scale / denom); // no branch: the loop vectorises
     }
     float total = 0.0f;
     for (size_t k = 0; k < count; ++k) total += W[k];
@@ -401,10 +404,10 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
         }
         const glm::vec3 x = rayOrigin + hit.t * dir;
         const glm::vec3 ng = embree_.normal(hit.prim);
-        const Material& m = scene_.materials[embree_.material(hit.prim)];
+        const Shading& m = shading_[embree_.material(hit.prim)];
         const bool front = glm::dot(dir, ng) < 0.0f;
         const glm::vec3 n = front ? ng : -ng;
-        if (front && emissiveOfPrim_[hit.prim] >= 0 && emissiveGroup_ >= 0) {
+        if (front && m.emits && emissiveGroup_ >= 0 && emissiveOfPrim_[hit.prim] >= 0) {
             float w = 1.0f;
             if (depth > 0 && areaLights && sel.total > 0.0f) {
                 const int32_t t = emissiveOfPrim_[hit.prim];
@@ -415,7 +418,7 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
             }
             radiance += beta * m.emission * w;
         }
-        if (depth == lastVertex || maxComponent(m.albedo) <= 0.0f) break;
+        if (depth == lastVertex || !m.reflects) break;
 
         // Step 3: next-event estimation at x.
         selectionWeights(x, n, areaLights, sel);

@@ -66,6 +66,11 @@ private:
         glm::vec3 corner{0.0f}, u{0.0f}, v{0.0f}, normal{0.0f}; ///< quad
         float area = 0.0f;
     };
+    /// What a hit needs of its material, compact (Scene::Material also holds its name).
+    struct Shading {
+        glm::vec3 albedo, emission;
+        bool emits, reflects;
+    };
     struct Counters {
         uint64_t rays = 0, samples = 0, nonFinite = 0;
     };
@@ -85,6 +90,7 @@ private:
 
     const Scene& scene_;
     const EmbreeScene& embree_;
+    std::vector<Shading> shading_;       ///< per Scene::materials entry
     std::vector<LightEntry> lights_;     ///< point, spot, sun, quad lights, then the emissive-mesh group
     std::vector<uint32_t> quadEntry_;    ///< quad light q of EmbreeScene -> index into lights_
     std::vector<float> emissiveCdf_;     ///< over EmbreeScene::emissiveTriangles, by power
