@@ -246,8 +246,6 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
         const float denom = d2 + A[k] > 1e-12f ? d2 + A[k] : 1e-12f;
         W[k] = float(above & front) * (LA[k] * scale / denom); // no branch: the loop vectorises
     }
-    float total = 0.0f;
-    for (size_t k = 0; k < count; ++k) total += W[k];
     for (size_t k = numPointLike_; k < lights_.size(); ++k) {
         const LightEntry& e = lights_[k];
         float v = 0.0f;
@@ -274,8 +272,11 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
             break;
         }
         w[k] = v;
-        total += v;
     }
+    // The running sum, for picking a light by binary search.
+    sel.cdf.resize(lights_.size());
+    float total = 0.0f;
+    for (size_t k = 0; k < lights_.size(); ++k) sel.cdf[k] = total += w[k];
     sel.total = total;
 }
 
@@ -286,13 +287,9 @@ glm::vec3 ProbeRenderer::directLight(const glm::vec3& x, const glm::vec3& n, uin
     if (!(sel.total > 0.0f)) return glm::vec3(0.0f);
     // Step 1: pick a light by its weight.
     const float target = rnd(key, dim + DimSelect) * sel.total;
-    size_t k = 0;
-    float acc = 0.0f;
-    for (; k + 1 < lights_.size(); ++k) {
-        acc += sel.weights[k];
-        if (target < acc) break;
-    }
-    while (sel.weights[k] <= 0.0f && k > 0) --k; // rounding at the end of the walk
+    size_t k = size_t(std::upper_bound(sel.cdf.begin(), sel.cdf.end(), target) - sel.cdf.begin());
+    if (k >= lights_.size()) k = lights_.size() - 1;
+    while (sel.weights[k] <= 0.0f && k > 0) --k; // rounding at the very end
     const float pSel = sel.weights[k] / sel.total;
     if (!(pSel > 0.0f)) return glm::vec3(0.0f);
     const LightEntry& e = lights_[k];

@@ -76,7 +76,7 @@ private:
     };
     /// Per-vertex light selection state, kept for the MIS weight of the next hit.
     struct Selection {
-        std::vector<float> weights;
+        std::vector<float> weights, cdf;
         float total = 0.0f;
     };
 
