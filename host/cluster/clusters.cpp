@@ -150,24 +150,6 @@ std::vector<uint32_t> completeLinkage(const std::vector<float>& dist, const std:
     return group;
 }
 
-namespace {
-
-// Full pairwise D matrix of a list of valid points (diagonal 0).
-std::vector<float> pairMatrix(const std::vector<uint32_t>& pts, const PairMetric& metric) {
-    const size_t m = pts.size();
-    std::vector<std::array<uint32_t, 2>> pairs;
-    for (size_t i = 0; i < m; ++i)
-        for (size_t j = i + 1; j < m; ++j) pairs.push_back({std::min(pts[i], pts[j]), std::max(pts[i], pts[j])});
-    const std::vector<float> d = metric(pairs);
-    std::vector<float> L(m * m, 0.0f);
-    size_t k = 0;
-    for (size_t i = 0; i < m; ++i)
-        for (size_t j = i + 1; j < m; ++j, ++k) L[i * m + j] = L[j * m + i] = d[k];
-    return L;
-}
-
-} // namespace
-
 ClusterResult splitAndMerge(const ClusterGrid& grid, const Candidates& cands, const PairMetric& metric,
                             const ClusterSettings& settings, const std::function<float(uint32_t)>& radiusScale,
                             const Visibility& visible) {
@@ -184,25 +166,45 @@ ClusterResult splitAndMerge(const ClusterGrid& grid, const Candidates& cands, co
         uint32_t initial;
     };
     std::vector<Part> parts;
+    // All pairs inside every initial cluster in one batch: one trip to the device, not one per cluster.
+    std::vector<std::array<uint32_t, 2>> inner;
+    std::vector<size_t> innerStart;
+    for (int c = 0; c < out.initialCount; ++c) {
+        innerStart.push_back(inner.size());
+        const auto& mem = members[c];
+        for (size_t i = 0; i < mem.size(); ++i)
+            for (size_t j = i + 1; j < mem.size(); ++j) {
+                const uint32_t a = cands.point[mem[i]], b = cands.point[mem[j]];
+                inner.push_back({std::min(a, b), std::max(a, b)});
+            }
+    }
+    const std::vector<float> innerD = metric(inner);
     for (int c = 0; c < out.initialCount; ++c) {
         const auto& mem = members[c];
-        std::vector<uint32_t> pts, keys;
-        for (uint32_t k : mem) pts.push_back(cands.point[k]), keys.push_back(grid.gridIndex[cands.point[k]]);
-        const std::vector<float> L = pairMatrix(pts, metric);
+        const size_t n = mem.size();
+        std::vector<uint32_t> keys;
+        for (uint32_t k : mem) keys.push_back(grid.gridIndex[cands.point[k]]);
+        std::vector<float> L(n * n, 0.0f);
+        size_t q = innerStart[c];
+        for (size_t i = 0; i < n; ++i)
+            for (size_t j = i + 1; j < n; ++j, ++q) L[i * n + j] = L[j * n + i] = innerD[q];
         int groups = 0;
         const std::vector<uint32_t> g = completeLinkage(L, keys, groups);
         const size_t first = parts.size();
         parts.resize(first + groups);
-        for (size_t i = 0; i < mem.size(); ++i) parts[first + g[i]].cands.push_back(mem[i]), parts[first + g[i]].initial = c;
+        std::vector<std::vector<size_t>> local(groups); // member positions within mem
+        for (size_t i = 0; i < n; ++i) {
+            parts[first + g[i]].cands.push_back(mem[i]);
+            parts[first + g[i]].initial = c;
+            local[g[i]].push_back(i);
+        }
         for (int p = 0; p < groups; ++p) {
             // Medoid under D: least sum of D to the other members (ties: lowest grid index).
-            Part& part = parts[first + p];
             double bestSum = std::numeric_limits<double>::infinity();
-            for (uint32_t a : part.cands) {
-                const size_t ia = std::find(mem.begin(), mem.end(), a) - mem.begin();
-                double s = 0;
-                for (uint32_t b : part.cands) s += L[ia * mem.size() + (std::find(mem.begin(), mem.end(), b) - mem.begin())];
-                if (s < bestSum) bestSum = s, part.medoid = a;
+            for (size_t ia : local[p]) {
+                double sum = 0;
+                for (size_t ib : local[p]) sum += L[ia * n + ib];
+                if (sum < bestSum) bestSum = sum, parts[first + p].medoid = mem[ia];
             }
         }
     }

@@ -383,16 +383,15 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             std::vector<glm::vec3> nextPos = probePos;
             std::vector<int32_t> nextPoint(reps.size());
             bool moved = false;
-            for (size_t k = 0; k < reps.size(); ++k) {
-                nextPoint[k] = r.probes[k].point;
-                if (served[k].empty()) continue;
-                const uint32_t m = medoid(maps, served[k], r.validGrid);
-                if (int32_t(m) != r.probes[k].point) {
-                    nextPoint[k] = int32_t(m);
-                    nextPos[k] = points[m];
+            parallelFor(reps.size(), 0, [&](size_t begin, size_t end) {
+                for (size_t k = begin; k < end; ++k)
+                    nextPoint[k] = served[k].empty() ? r.probes[k].point : int32_t(medoid(maps, served[k], r.validGrid));
+            });
+            for (size_t k = 0; k < reps.size(); ++k)
+                if (nextPoint[k] != r.probes[k].point) {
+                    nextPos[k] = points[nextPoint[k]];
                     moved = true;
                 }
-            }
             if (!moved) break;
             EvalMaps nextMaps = finalMaps;
             for (size_t k = 0; k < reps.size(); ++k)

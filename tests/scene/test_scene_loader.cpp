@@ -139,9 +139,11 @@ TEST_CASE("the small test scenes have the grid sizes the tests expect", "[scene]
         CHECK(s.render.width == 32);
         CHECK(s.render.height == 16);
     }
+    // The station renders at 64x32, 2 spp, so the README's main job fits in a minute on 2 cores
+    // (docs/decisions.md); --resolution 128x64 gives the paper's size.
     pp::Scene station = pp::loadEmbeddedScene("station");
-    CHECK(station.render.width == 128);
-    CHECK(station.render.height == 64);
+    CHECK(station.render.width == 64);
+    CHECK(station.render.height == 32);
     CHECK(station.playerStarts.size() == 1);
 }
 
