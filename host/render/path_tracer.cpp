@@ -72,6 +72,12 @@ inline glm::vec3 cosineSample(const glm::vec3& n, float u1, float u2, float& cos
     return glm::normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) + n * cosTheta);
 }
 
+/// A unit vector, or fallback for a zero (or non-finite) one.
+inline glm::vec3 unitOr(const glm::vec3& v, const glm::vec3& fallback) {
+    const float l = glm::length(v);
+    return l > 0.0f && std::isfinite(l) ? v / l : fallback;
+}
+
 inline float smoothstep01(float x) {
     x = std::clamp(x, 0.0f, 1.0f);
     return x * x * (3.0f - 2.0f * x);
@@ -116,7 +122,7 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
         case LightType::Spot: {
             e.kind = Kind::Spot;
             e.position = l.position;
-            e.axis = glm::normalize(l.direction);
+            e.axis = unitOr(l.direction, glm::vec3(0, -1, 0));
             e.color = l.intensity;
             e.outer = glm::radians(std::clamp(l.angleDeg, 0.01f, 180.0f));
             e.inner = e.outer * (1.0f - std::clamp(l.blend, 0.0f, 1.0f));
@@ -125,7 +131,7 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
         }
         case LightType::Sun: {
             e.kind = Kind::Sun;
-            e.axis = -glm::normalize(l.direction);
+            e.axis = -unitOr(l.direction, glm::vec3(0, -1, 0));
             e.color = l.radiance;
             // A zero diameter would make radiance meaningless; the sun is never smaller than 0.01°.
             const float half = 0.5f * glm::radians(std::max(l.angleDeg, 0.01f));
