@@ -68,6 +68,7 @@ int main(int argc, char** argv) {
                 dev->description().c_str(), repeats, W, H, nx, ny, nz, nx * ny * nz);
     std::printf("| kernel | items | OpenCL | float64 twin | speed-up |\n|---|---|---|---|---|\n");
 
+    if (only != "advection") {
     // Features: a batch of probes (the pipeline feeds batches of this order).
     const int nProbe = 4096, nTwin = 64;
     std::vector<float> images(size_t(nProbe) * 3 * W * H);
@@ -89,6 +90,7 @@ int main(int argc, char** argv) {
                 32 * hot, 1e6 * th, th * 67980);
 
     if (only == "features") return 0;
+    }
     // Advection on a field with a few attracting lights and two walls with doors.
     FieldGrid g;
     g.nx = nx, g.ny = ny, g.nz = nz;
@@ -117,6 +119,16 @@ int main(int argc, char** argv) {
     const double tat = medianSeconds(1, [&] { advect(*ref, g, light, starts); });
     std::printf("| advection | %zu particles, %zu steps | %.1f ms (%.1f M steps/s) | %.1f ms | %.0fx |\n", starts.size(),
                 totalSteps, 1e3 * ta, totalSteps / ta / 1e6, 1e3 * tat, tat / ta);
+    if (only == "advection") return 0;
+    // Distances over random pairs of random unit-mass-ish histograms.
+    std::mt19937_64 rngD(3);
+    std::uniform_real_distribution<float> uD(0, 1);
+    const int nProbe = 4096;
+    FeatureSet fs;
+    fs.resize(nProbe);
+    for (size_t k = 0; k < fs.lum.size(); ++k) fs.lum[k] = uD(rngD) / 32;
+    for (size_t k = 0; k < fs.hue.size(); ++k) fs.hue[k] = uD(rngD) / 18;
+    for (size_t k = 0; k < fs.fft.size(); ++k) fs.fft[k] = uD(rngD);
 
     // Distances over random pairs of real features.
     std::vector<IndexPair> pairs;
