@@ -108,35 +108,64 @@ void prefilterMap(const float* in, float* out) {
     }
 }
 
-double mapError(const float* a, const float* b) {
+namespace {
+
+// Σ over RGB and rows of ΔΩ_row · Σ_i (a − b)², rows in float (they vectorise), sum in double.
+double weightedSquaredDistance(const float* a, const float* b) {
     const auto& w = evalSolidAngles();
-    double dd = 0, aa = 0, bb = 0;
+    double total = 0;
     for (int c = 0; c < 3; ++c)
         for (int j = 0; j < EvalHeight; ++j) {
             const float* pa = a + c * EvalPixels + j * EvalWidth;
             const float* pb = b + c * EvalPixels + j * EvalWidth;
-            float sd = 0, sa = 0, sb = 0;
+            float acc = 0;
             for (int i = 0; i < EvalWidth; ++i) {
                 const float d = pa[i] - pb[i];
-                sd += d * d;
-                sa += pa[i] * pa[i];
-                sb += pb[i] * pb[i];
+                acc += d * d;
             }
-            dd += w[j] * double(sd);
-            aa += w[j] * double(sa);
-            bb += w[j] * double(sb);
+            total += w[j] * double(acc);
         }
-    const double den = std::sqrt(aa) + std::sqrt(bb);
+    return total;
+}
+
+double errorOf(double dd, double na, double nb) {
+    const double den = na + nb;
     return den > 0 ? std::sqrt(dd) / den : 0.0;
+}
+
+} // namespace
+
+double mapNorm(const float* a) {
+    static const std::vector<float> zero(EvalFloats, 0.0f);
+    return std::sqrt(weightedSquaredDistance(a, zero.data()));
+}
+
+double mapError(const float* a, const float* b) {
+    return errorOf(weightedSquaredDistance(a, b), mapNorm(a), mapNorm(b));
+}
+
+double mapError(const EvalMaps& a, size_t i, const EvalMaps& b, size_t j, bool raw) {
+    if (raw) return errorOf(weightedSquaredDistance(a.rawOf(i), b.rawOf(j)), a.rawNorm[i], b.rawNorm[j]);
+    return errorOf(weightedSquaredDistance(a.filteredOf(i), b.filteredOf(j)), a.filteredNorm[i], b.filteredNorm[j]);
 }
 
 void EvalMaps::add(const float* images, size_t n, int width, int height, size_t first) {
     const size_t stride = size_t(3) * width * height;
     for (size_t k = 0; k < n; ++k) {
         float* r = raw.data() + (first + k) * EvalFloats;
+        float* f = filtered.data() + (first + k) * EvalFloats;
         reduceProbe(images + k * stride, width, height, r);
-        prefilterMap(r, filtered.data() + (first + k) * EvalFloats);
+        prefilterMap(r, f);
+        rawNorm[first + k] = mapNorm(r);
+        filteredNorm[first + k] = mapNorm(f);
     }
+}
+
+void EvalMaps::copyFrom(size_t k, const EvalMaps& other, size_t j) {
+    std::copy_n(other.rawOf(j), EvalFloats, raw.begin() + k * EvalFloats);
+    std::copy_n(other.filteredOf(j), EvalFloats, filtered.begin() + k * EvalFloats);
+    rawNorm[k] = other.rawNorm[j];
+    filteredNorm[k] = other.filteredNorm[j];
 }
 
 ErrorStats summarize(std::vector<double> e) {
@@ -152,21 +181,22 @@ ErrorStats summarize(std::vector<double> e) {
 }
 
 uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
-                size_t sample) {
+                size_t candidates, size_t reference) {
     if (members.size() <= 1) return members.empty() ? 0 : members[0];
     std::vector<uint32_t> sorted = members;
     std::sort(sorted.begin(), sorted.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
-    std::vector<uint32_t> picks;
-    if (sorted.size() <= sample) {
-        picks = sorted;
-    } else {
-        for (size_t k = 0; k < sample; ++k) picks.push_back(sorted[k * sorted.size() / sample]);
-    }
-    uint32_t best = picks[0];
+    auto stride = [&](size_t n) {
+        if (sorted.size() <= n) return sorted;
+        std::vector<uint32_t> picks;
+        for (size_t k = 0; k < n; ++k) picks.push_back(sorted[k * sorted.size() / n]);
+        return picks;
+    };
+    const std::vector<uint32_t> tried = stride(candidates), against = stride(reference);
+    uint32_t best = tried[0];
     double bestCost = std::numeric_limits<double>::infinity();
-    for (uint32_t c : picks) {
+    for (uint32_t c : tried) {
         double cost = 0;
-        for (uint32_t m : picks) cost += mapError(maps.filteredOf(c), maps.filteredOf(m));
+        for (uint32_t m : against) cost += mapError(maps, c, maps, m);
         if (cost < bestCost) {
             bestCost = cost;
             best = c;

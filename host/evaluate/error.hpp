@@ -26,21 +26,33 @@ void prefilterMap(const float* in, float* out);
 /// e(a, b) of two reduced maps.
 double mapError(const float* a, const float* b);
 
-/// Reduced maps of many points: raw (for the raw-map error) and prefiltered.
+/// ‖a‖ of a reduced map, ΔΩ-weighted over RGB.
+double mapNorm(const float* a);
+
+/// Reduced maps of many points: raw (for the raw-map error) and prefiltered, with their norms
+/// kept so that one error costs one pass over the difference.
 struct EvalMaps {
     size_t count = 0;
-    std::vector<float> raw, filtered; ///< EvalFloats per map
+    std::vector<float> raw, filtered;          ///< EvalFloats per map
+    std::vector<double> rawNorm, filteredNorm; ///< ‖·‖ per map
 
     void resize(size_t n) {
         count = n;
         raw.resize(n * EvalFloats);
         filtered.resize(n * EvalFloats);
+        rawNorm.resize(n);
+        filteredNorm.resize(n);
     }
     const float* rawOf(size_t k) const { return raw.data() + k * EvalFloats; }
     const float* filteredOf(size_t k) const { return filtered.data() + k * EvalFloats; }
     /// Reduces and prefilters n probes (planar, probe k at images + k*3*W*H) into maps [first, first+n).
     void add(const float* images, size_t n, int width, int height, size_t first);
+    /// Copies map j of other into slot k.
+    void copyFrom(size_t k, const EvalMaps& other, size_t j);
 };
+
+/// e between map i of a and map j of b, prefiltered (or raw); the same as mapError on them.
+double mapError(const EvalMaps& a, size_t i, const EvalMaps& b, size_t j, bool raw = false);
 
 /// Summary statistics of an error field.
 struct ErrorStats {
@@ -50,10 +62,10 @@ ErrorStats summarize(std::vector<double> errors);
 
 /// The medoid of a set of maps under e: the member whose mean error to the members is least.
 /// Members are ordered by key (their grid index, so that the answer does not depend on how
-/// points are numbered); sets of more than `sample` members are judged on a stride sample of
-/// that order (as candidates and as the reference set), so the cost stays bounded. Ties: the
-/// lowest key.
+/// points are numbered); large sets are judged on stride samples of that order: at most
+/// `candidates` members are tried against at most `reference` members, so the cost stays
+/// bounded. Ties: the lowest key.
 uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
-                size_t sample = 160);
+                size_t candidates = 48, size_t reference = 160);
 
 } // namespace pp

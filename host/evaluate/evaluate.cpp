@@ -48,11 +48,14 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
         for (size_t p = begin; p < end; ++p) {
             for (size_t k = 0; k < probes.size(); ++k) dist[k] = glm::length(probes[k] - points[p]);
             std::iota(order.begin(), order.end(), 0u);
-            std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return dist[a] != dist[b] ? dist[a] < dist[b] : a < b; });
+            const size_t near = std::min<size_t>(8, order.size());
+            std::partial_sort(order.begin(), order.begin() + near, order.end(),
+                              [&](uint32_t a, uint32_t b) { return dist[a] != dist[b] ? dist[a] < dist[b] : a < b; });
             uint32_t pick = order[0];
             if (embree) {
+                // (order holds the nearest `near` probes in its first slots.)
                 // The nearest probe that the point sees; the nearest when none of the closest 8 is seen.
-                for (size_t r = 0; r < std::min<size_t>(8, order.size()); ++r) {
+                for (size_t r = 0; r < near; ++r) {
                     const uint32_t k = order[r];
                     if (dist[k] < 1e-6f) {
                         pick = k;
@@ -66,8 +69,8 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
                 }
             }
             ev.assigned[p] = pick;
-            ev.error[p] = mapError(pointMaps.filteredOf(p), probeMaps.filteredOf(pick));
-            ev.errorRaw[p] = mapError(pointMaps.rawOf(p), probeMaps.rawOf(pick));
+            ev.error[p] = mapError(pointMaps, p, probeMaps, pick);
+            ev.errorRaw[p] = mapError(pointMaps, p, probeMaps, pick, true);
         }
     });
     ev.stats = summarize(ev.error);

@@ -349,15 +349,12 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     std::vector<glm::vec3> probePos;
     EvalMaps finalMaps;
     finalMaps.resize(reps.size() + existing);
-    auto setMap = [&](size_t k, const float* raw, const float* filtered) {
-        std::copy_n(raw, EvalFloats, finalMaps.raw.begin() + k * EvalFloats);
-        std::copy_n(filtered, EvalFloats, finalMaps.filtered.begin() + k * EvalFloats);
-    };
+
     for (size_t k = 0; k < reps.size(); ++k) {
         r.probes.push_back(reps[k].probe);
         probePos.push_back(reps[k].probe.position);
-        if (reps[k].probe.point >= 0) setMap(k, maps.rawOf(reps[k].probe.point), maps.filteredOf(reps[k].probe.point));
-        else setMap(k, offMaps.rawOf(reps[k].probe.cluster), offMaps.filteredOf(reps[k].probe.cluster));
+        if (reps[k].probe.point >= 0) finalMaps.copyFrom(k, maps, reps[k].probe.point);
+        else finalMaps.copyFrom(k, offMaps, reps[k].probe.cluster);
     }
     for (size_t e = 0; e < existing; ++e) {
         PlacedProbe p;
@@ -366,7 +363,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         p.representative = "existing";
         r.probes.push_back(p);
         probePos.push_back(p.position);
-        setMap(reps.size() + e, offMaps.rawOf(firstExisting + e), offMaps.filteredOf(firstExisting + e));
+        finalMaps.copyFrom(reps.size() + e, offMaps, firstExisting + e);
     }
     r.counts["existing_probes"] = existing;
     timer.lap("cluster control");
@@ -395,10 +392,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             if (!moved) break;
             EvalMaps nextMaps = finalMaps;
             for (size_t k = 0; k < reps.size(); ++k)
-                if (nextPoint[k] >= 0) {
-                    std::copy_n(maps.rawOf(nextPoint[k]), EvalFloats, nextMaps.raw.begin() + k * EvalFloats);
-                    std::copy_n(maps.filteredOf(nextPoint[k]), EvalFloats, nextMaps.filtered.begin() + k * EvalFloats);
-                }
+                if (nextPoint[k] >= 0) nextMaps.copyFrom(k, maps, nextPoint[k]);
             Evaluation next = evaluatePlacement(points, maps, nextPos, nextMaps, &embree);
             if (next.stats.mean > ev.stats.mean) break; // a round that raises the error is not taken
             ++r.lloydRounds;

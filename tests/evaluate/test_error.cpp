@@ -1,0 +1,99 @@
+// The error of DESIGN.md §8: reduction, prefilter, and e's analytic values.
+#include <cmath>
+#include <random>
+
+#include "../fixture.hpp"
+#include "evaluate/error.hpp"
+
+using namespace pp;
+
+namespace {
+
+std::vector<float> randomMap(std::mt19937_64& rng) {
+    std::uniform_real_distribution<float> u(0, 1);
+    std::vector<float> m(EvalFloats);
+    for (float& v : m) v = u(rng) * u(rng) * 4;
+    return m;
+}
+
+} // namespace
+
+TEST_CASE("e is 0 for equal maps, 1/3 against twice the map, 1 against black, and symmetric", "[evaluate]") {
+    std::mt19937_64 rng(test::freshSeed());
+    INFO("seed " << test::freshSeed());
+    const std::vector<float> a = randomMap(rng), b = randomMap(rng);
+    std::vector<float> twice = a, black(EvalFloats, 0.0f);
+    for (float& v : twice) v *= 2;
+    CHECK(mapError(a.data(), a.data()) == 0.0);
+    CHECK(mapError(a.data(), twice.data()) == Approx(1.0 / 3.0).epsilon(1e-6));
+    CHECK(mapError(a.data(), black.data()) == Approx(1.0));
+    CHECK(mapError(black.data(), black.data()) == 0.0);
+    CHECK(mapError(a.data(), b.data()) == Approx(mapError(b.data(), a.data())));
+    // Exposure does not change it.
+    std::vector<float> a8 = a, b8 = b;
+    for (float& v : a8) v *= 8;
+    for (float& v : b8) v *= 8;
+    CHECK(mapError(a8.data(), b8.data()) == Approx(mapError(a.data(), b.data())).epsilon(1e-6));
+}
+
+TEST_CASE("the stored-norm error equals the direct one, raw and prefiltered", "[evaluate]") {
+    std::mt19937_64 rng(test::freshSeed());
+    const int w = 64, h = 32;
+    std::vector<float> images(2 * 3 * w * h);
+    std::uniform_real_distribution<float> u(0, 2);
+    for (float& v : images) v = u(rng);
+    EvalMaps m;
+    m.resize(2);
+    m.add(images.data(), 2, w, h, 0);
+    CHECK(mapError(m, 0, m, 1) == Approx(mapError(m.filteredOf(0), m.filteredOf(1))).epsilon(1e-9));
+    CHECK(mapError(m, 0, m, 1, true) == Approx(mapError(m.rawOf(0), m.rawOf(1))).epsilon(1e-9));
+    EvalMaps copy;
+    copy.resize(1);
+    copy.copyFrom(0, m, 1);
+    CHECK(mapError(m, 1, copy, 0) == 0.0);
+}
+
+TEST_CASE("a constant probe reduces and prefilters to the same constant", "[evaluate]") {
+    for (auto [w, h] : {std::pair{128, 64}, {64, 32}, {40, 20}, {8, 4}}) {
+        std::vector<float> img(size_t(3) * w * h);
+        for (int c = 0; c < 3; ++c) std::fill_n(img.begin() + size_t(c) * w * h, size_t(w) * h, 0.5f + c);
+        std::vector<float> reduced(EvalFloats), filtered(EvalFloats);
+        reduceProbe(img.data(), w, h, reduced.data());
+        prefilterMap(reduced.data(), filtered.data());
+        for (int c = 0; c < 3; ++c)
+            for (int p = 0; p < EvalPixels; ++p) {
+                CHECK(reduced[c * EvalPixels + p] == Approx(0.5 + c).epsilon(1e-6));
+                CHECK(filtered[c * EvalPixels + p] == Approx(0.5 + c).epsilon(1e-5));
+            }
+    }
+}
+
+TEST_CASE("the cos^8 lobe spreads a bright pixel around its direction only", "[evaluate]") {
+    std::vector<float> m(EvalFloats, 0.0f), f(EvalFloats);
+    const int j = 8, i = 5;
+    for (int c = 0; c < 3; ++c) m[c * EvalPixels + j * EvalWidth + i] = 100.0f;
+    prefilterMap(m.data(), f.data());
+    const float peak = f[j * EvalWidth + i];
+    CHECK(peak > 0);
+    for (int p = 0; p < EvalPixels; ++p) CHECK(f[p] <= peak);
+    // The opposite direction (row 15 - j, column i + 16) receives nothing.
+    CHECK(f[(EvalHeight - 1 - j) * EvalWidth + (i + EvalWidth / 2) % EvalWidth] == 0.0f);
+}
+
+TEST_CASE("the medoid of a set is its most typical member and ignores the numbering", "[evaluate]") {
+    // Ten maps: nine alike (scaled by 1 + k/100) and one far off; the medoid is one of the nine.
+    std::mt19937_64 rng(test::freshSeed());
+    const std::vector<float> base = randomMap(rng), odd = randomMap(rng);
+    EvalMaps m;
+    m.resize(10);
+    std::vector<float> images;
+    for (int k = 0; k < 10; ++k) {
+        for (int p = 0; p < EvalFloats; ++p) m.filtered[k * EvalFloats + p] = k == 3 ? odd[p] : base[p] * (1 + k / 100.0f);
+        m.filteredNorm[k] = mapNorm(m.filteredOf(k));
+    }
+    std::vector<uint32_t> members{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, key{9, 8, 7, 6, 5, 4, 3, 2, 1, 0};
+    const uint32_t a = medoid(m, members, key);
+    CHECK(a != 3);
+    std::vector<uint32_t> shuffled{7, 3, 9, 0, 5, 1, 8, 2, 6, 4};
+    CHECK(medoid(m, shuffled, key) == a);
+}
