@@ -180,41 +180,103 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
     for (const Material& m : scene.materials)
         shading_.push_back({m.albedo, m.emission, maxComponent(m.emission) > 0.0f, maxComponent(m.albedo) > 0.0f});
 
-    // Step 2: emissive triangles form one group, a triangle picked by its power inside it.
+    // Step 2: emissive triangles in spatial groups (at most MaxEmissiveGroups, split where they
+    // spread over more than a metre), so that the panel in this room is picked more often than
+    // the ones down the corridor; inside a group a triangle is picked by power (luminance x area).
     const auto& em = embree.emissiveTriangles();
     emissiveOfPrim_.assign(embree.triangleCount(), -1);
+    emissiveProb_.assign(em.size(), 0.0f);
+    emissiveGroupOf_.assign(em.size(), -1);
+    for (size_t k = 0; k < em.size(); ++k) emissiveOfPrim_[em[k].prim] = int32_t(k);
+    struct Range {
+        size_t begin, end;
+        glm::vec3 lo, hi;
+    };
+    auto centroid = [&](uint32_t t) { return em[t].p0 + (em[t].e1 + em[t].e2) * (1.0f / 3.0f); };
+    auto bounds = [&](Range& r) {
+        r.lo = glm::vec3(std::numeric_limits<float>::max());
+        r.hi = glm::vec3(-std::numeric_limits<float>::max());
+        for (size_t i = r.begin; i < r.end; ++i) {
+            const EmissiveTriangle& t = em[emissiveOrder_[i]];
+            for (const glm::vec3& c : {t.p0, t.p0 + t.e1, t.p0 + t.e2}) {
+                r.lo = glm::min(r.lo, c);
+                r.hi = glm::max(r.hi, c);
+            }
+        }
+    };
+    emissiveOrder_.resize(em.size());
+    for (size_t k = 0; k < em.size(); ++k) emissiveOrder_[k] = uint32_t(k);
+    std::vector<Range> ranges;
     if (!em.empty()) {
-        double total = 0.0, lumArea = 0.0;
-        emissiveCdf_.resize(em.size());
-        emissiveProb_.resize(em.size());
-        emissiveMin_ = glm::vec3(std::numeric_limits<float>::max());
-        emissiveMax_ = glm::vec3(-std::numeric_limits<float>::max());
-        for (size_t k = 0; k < em.size(); ++k) {
-            const double p = double(luminance(em[k].emission)) * em[k].area;
-            total += p;
-            lumArea += em[k].area;
-            emissiveCdf_[k] = float(total);
-            emissiveOfPrim_[em[k].prim] = int32_t(k);
-            for (const glm::vec3& c : {em[k].p0, em[k].p0 + em[k].e1, em[k].p0 + em[k].e2}) {
-                emissiveMin_ = glm::min(emissiveMin_, c);
-                emissiveMax_ = glm::max(emissiveMax_, c);
+        ranges.push_back({0, em.size(), {}, {}});
+        bounds(ranges[0]);
+    }
+    constexpr size_t MaxEmissiveGroups = 8; // on station 8 and 32 groups cut the error 3 % vs 1; more only costs
+    constexpr float GroupExtent = 1.0f; // metres of bounding-box diagonal below which a group stays whole
+    while (ranges.size() < MaxEmissiveGroups) {
+        size_t widest = ranges.size();
+        float widestDiag = GroupExtent;
+        for (size_t r = 0; r < ranges.size(); ++r) {
+            const float d = glm::length(ranges[r].hi - ranges[r].lo);
+            if (ranges[r].end - ranges[r].begin > 1 && d > widestDiag) {
+                widest = r;
+                widestDiag = d;
             }
         }
-        if (total > 0.0) {
-            for (size_t k = 0; k < em.size(); ++k) {
-                emissiveProb_[k] = float(double(luminance(em[k].emission)) * em[k].area / total);
-                emissiveCdf_[k] = float(double(emissiveCdf_[k]) / total);
-            }
-            emissiveCdf_.back() = 1.0f;
-            LightEntry e{};
-            e.kind = Kind::Emissive;
-            e.lum = float(total);
-            e.area = float(lumArea);
-            emissiveGroup_ = int(lights_.size());
-            emissiveArea_ = float(lumArea);
-            lights_.push_back(e);
-            hasAreaLights_ = true;
+        if (widest == ranges.size()) break;
+        Range r = ranges[widest];
+        const glm::vec3 ext = r.hi - r.lo;
+        const int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : ext.y >= ext.z ? 1 : 2;
+        const size_t mid = (r.begin + r.end) / 2;
+        std::nth_element(emissiveOrder_.begin() + r.begin, emissiveOrder_.begin() + mid, emissiveOrder_.begin() + r.end,
+                         [&](uint32_t a, uint32_t b) {
+                             const float ca = centroid(a)[axis], cb = centroid(b)[axis];
+                             return ca < cb || (ca == cb && a < b);
+                         });
+        Range left{r.begin, mid, {}, {}}, right{mid, r.end, {}, {}};
+        bounds(left);
+        bounds(right);
+        ranges[widest] = left;
+        ranges.push_back(right);
+    }
+    emissiveCdf_.assign(em.size(), 0.0f);
+    for (const Range& r : ranges) {
+        double power = 0.0, area = 0.0;
+        for (size_t i = r.begin; i < r.end; ++i) {
+            const EmissiveTriangle& t = em[emissiveOrder_[i]];
+            power += double(luminance(t.emission)) * t.area;
+            area += t.area;
+            emissiveCdf_[i] = float(power);
         }
+        if (!(power > 0.0)) continue;
+        for (size_t i = r.begin; i < r.end; ++i) {
+            const uint32_t t = emissiveOrder_[i];
+            emissiveProb_[t] = float(double(luminance(em[t].emission)) * em[t].area / power);
+            emissiveCdf_[i] = float(double(emissiveCdf_[i]) / power);
+            emissiveGroupOf_[t] = int32_t(lights_.size());
+        }
+        emissiveCdf_[r.end - 1] = 1.0f;
+        LightEntry e{};
+        e.kind = Kind::Emissive;
+        e.lum = float(power);
+        e.area = float(area);
+        e.corner = r.lo; // the group's bounding box
+        e.u = r.hi;
+        e.begin = uint32_t(r.begin);
+        e.end = uint32_t(r.end);
+        lights_.push_back(e);
+        hasAreaLights_ = true;
+    }
+    firstGroup_ = lights_.size();
+    while (firstGroup_ > 0 && lights_[firstGroup_ - 1].kind == Kind::Emissive) --firstGroup_;
+    for (size_t k = firstGroup_; k < lights_.size(); ++k) {
+        const LightEntry& e = lights_[k];
+        for (int a = 0; a < 3; ++a) {
+            gCentre_[a].push_back(0.5f * (e.corner[a] + e.u[a])); // centre
+            gHalf_[a].push_back(0.5f * (e.u[a] - e.corner[a])); // half extent
+        }
+        gPow_.push_back(e.lum);
+        gArea_.push_back(e.area);
     }
 }
 
@@ -252,7 +314,7 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
         const float denom = d2 + A[k] > 1e-12f ? d2 + A[k] : 1e-12f;
         W[k] = float(above & front) * (LA[k] * scale / denom); // no branch: the loop vectorises
     }
-    for (size_t k = numPointLike_; k < lights_.size(); ++k) {
+    for (size_t k = numPointLike_; k < firstGroup_; ++k) {
         const LightEntry& e = lights_[k];
         float v = 0.0f;
         switch (e.kind) {
@@ -267,17 +329,33 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
         case Kind::Sun:
             if (glm::dot(e.axis, n) > -e.sinOuter) v = e.lum * e.solidAngle;
             break;
-        case Kind::Emissive: {
-            if (!areaLights) break;
-            const glm::vec3 q = glm::clamp(x, emissiveMin_, emissiveMax_);
-            const glm::vec3 d = q - x;
-            v = e.lum / (glm::dot(d, d) + e.area);
-            break;
-        }
         default:
             break;
         }
         w[k] = v;
+    }
+    // Emissive groups: power over the squared distance to their box, padded by their area.
+    {
+        const float* __restrict CX = gCentre_[0].data();
+        const float* __restrict CY = gCentre_[1].data();
+        const float* __restrict CZ = gCentre_[2].data();
+        const float* __restrict HX = gHalf_[0].data();
+        const float* __restrict HY = gHalf_[1].data();
+        const float* __restrict HZ = gHalf_[2].data();
+        const float* __restrict P = gPow_.data();
+        const float* __restrict GA = gArea_.data();
+        float* __restrict WG = w + firstGroup_;
+        const size_t groups = gPow_.size();
+        for (size_t k = 0; k < groups; ++k) {
+            // Distance to the box per axis, |p - centre| - half extent clamped at 0 as (a + |a|)/2:
+            // no comparisons, so the loop vectorises.
+            float dx = std::fabs(px - CX[k]) - HX[k], dy = std::fabs(py - CY[k]) - HY[k];
+            float dz = std::fabs(pz - CZ[k]) - HZ[k];
+            dx = 0.5f * (dx + std::fabs(dx));
+            dy = 0.5f * (dy + std::fabs(dy));
+            dz = 0.5f * (dz + std::fabs(dz));
+            WG[k] = quadScale * P[k] / (dx * dx + dy * dy + dz * dz + GA[k]);
+        }
     }
     // The running sum, for picking a light by binary search.
     sel.cdf.resize(lights_.size());
@@ -347,9 +425,9 @@ glm::vec3 ProbeRenderer::directLight(const glm::vec3& x, const glm::vec3& n, uin
             radiance = e.color;
         } else {
             const float ut = rnd(key, dim + DimTriangle);
-            const size_t t = std::min(size_t(std::upper_bound(emissiveCdf_.begin(), emissiveCdf_.end(), ut) -
-                                             emissiveCdf_.begin()),
-                                      emissiveCdf_.size() - 1);
+            const auto first = emissiveCdf_.begin() + e.begin, last = emissiveCdf_.begin() + e.end;
+            const size_t i = std::min(size_t(std::upper_bound(first, last, ut) - emissiveCdf_.begin()), size_t(e.end - 1));
+            const uint32_t t = emissiveOrder_[i];
             const EmissiveTriangle& tri = embree_.emissiveTriangles()[t];
             const float su = std::sqrt(u1);
             y = tri.p0 + (1.0f - su) * tri.e1 + (u2 * su) * tri.e2;
@@ -410,13 +488,13 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
         const Shading& m = shading_[embree_.material(hit.prim)];
         const bool front = glm::dot(dir, ng) < 0.0f;
         const glm::vec3 n = front ? ng : -ng;
-        if (front && m.emits && emissiveGroup_ >= 0 && emissiveOfPrim_[hit.prim] >= 0) {
+        if (front && m.emits && emissiveOfPrim_[hit.prim] >= 0) {
             float w = 1.0f;
-            if (depth > 0 && areaLights && sel.total > 0.0f) {
-                const int32_t t = emissiveOfPrim_[hit.prim];
+            const int32_t t = emissiveOfPrim_[hit.prim];
+            if (depth > 0 && areaLights && sel.total > 0.0f && emissiveGroupOf_[t] >= 0) {
                 const float cosL = -glm::dot(ng, dir);
-                const float pdfLight = sel.weights[emissiveGroup_] / sel.total * emissiveProb_[t] * hit.t * hit.t /
-                                       (cosL * embree_.emissiveTriangles()[t].area);
+                const float pdfLight = sel.weights[emissiveGroupOf_[t]] / sel.total * emissiveProb_[t] * hit.t *
+                                       hit.t / (cosL * embree_.emissiveTriangles()[t].area);
                 w = powerHeuristic(pdfBsdf, pdfLight);
             }
             radiance += beta * m.emission * w;
