@@ -1,0 +1,262 @@
+// `probeplace evaluate SCENE.json --probes probes.json [--baseline NAME]`:
+// the error of DESIGN.md §8 of a placement, or of a baseline at the same
+// probe count. Every valid grid point's probe is rendered (in batches, only
+// the evaluation maps are kept), then each point uses its nearest probe in
+// line of sight. docs/evaluation.md describes the baselines.
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <span>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.hpp"
+#include "cli/options.hpp"
+#include "core/errors.hpp"
+#include "core/progress.hpp"
+#include "evaluate/baselines.hpp"
+#include "evaluate/evaluate.hpp"
+#include "grid/validity.hpp"
+#include "render/embree_scene.hpp"
+#include "render/path_tracer.hpp"
+#include "scene/scene_loader.hpp"
+
+namespace pp::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct EvaluateCommand {
+    std::string scene, probes, baseline, resolution;
+    bool json = false;
+    DeviceOption device;
+    std::optional<float> spacing;
+    float densityScale = 1.0f;
+    std::optional<int> spp, bounces;
+    std::optional<uint64_t> seed;
+    size_t batch = 256;
+};
+
+struct ProbeFile {
+    std::string sceneName; ///< "" when the file does not say
+    std::vector<glm::vec3> positions;
+};
+
+// probes[].position of a probes.json; every problem names the file and the field.
+ProbeFile readProbeFile(const std::string& file) {
+    std::ifstream f(file, std::ios::binary);
+    if (!f) throw InputError(file + ": cannot open the probes file (" + std::strerror(errno) + ")");
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(f);
+    } catch (const nlohmann::json::parse_error& e) {
+        throw InputError(file + ": not valid JSON (" + e.what() +
+                         "); expected a probes.json of probeplace place");
+    }
+    ProbeFile out;
+    if (j.is_object() && j.contains("scene") && j["scene"].is_object() && j["scene"].contains("name") &&
+        j["scene"]["name"].is_string())
+        out.sceneName = j["scene"]["name"].get<std::string>();
+    if (!j.is_object() || !j.contains("probes") || !j["probes"].is_array())
+        throw InputError(file + ": probes: expected an array of probes, each with a position");
+    const auto& probes = j["probes"];
+    if (probes.empty()) throw InputError(file + ": probes: expected at least one probe");
+    for (size_t k = 0; k < probes.size(); ++k) {
+        const std::string field = "probes[" + std::to_string(k) + "].position";
+        const auto& p = probes[k];
+        if (!p.is_object() || !p.contains("position"))
+            throw InputError(file + ": " + field + ": missing; expected an array of three numbers (metres)");
+        const auto& pos = p["position"];
+        bool ok = pos.is_array() && pos.size() == 3;
+        for (size_t a = 0; ok && a < 3; ++a)
+            ok = pos[a].is_number() && std::isfinite(pos[a].get<double>());
+        if (!ok)
+            throw InputError(file + ": " + field + ": expected an array of three finite numbers (metres)");
+        out.positions.push_back({pos[0].get<float>(), pos[1].get<float>(), pos[2].get<float>()});
+    }
+    return out;
+}
+
+// A position on a grid point renders as that point's probe (its id is the grid index, as in the
+// pipeline), so a probe of a placement gets the very map the placement evaluated.
+std::optional<size_t> gridPointAt(const Grid& g, const glm::vec3& p) {
+    const glm::vec3 c = (p - g.min) / g.spacing;
+    const glm::ivec3 r(glm::round(c));
+    if (glm::all(glm::lessThan(glm::abs(c - glm::vec3(r)), glm::vec3(1e-3f))) &&
+        glm::all(glm::greaterThanEqual(r, glm::ivec3(0))) && glm::all(glm::lessThan(r, g.dims)))
+        return g.index(r.x, r.y, r.z);
+    return std::nullopt;
+}
+
+// Renders probes in batches and keeps only their evaluation maps.
+void renderMaps(const ProbeRenderer& renderer, const RenderOptions& ro,
+                const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& ids, size_t batch,
+                EvalMaps& maps, Progress* progress) {
+    const size_t stride = size_t(3) * ro.width * ro.height;
+    maps.resize(positions.size());
+    std::vector<float> pixels(std::min(batch, positions.size()) * stride);
+    for (size_t start = 0; start < positions.size(); start += batch) {
+        const size_t m = std::min(batch, positions.size() - start);
+        renderer.render(std::span(positions).subspan(start, m), std::span(ids).subspan(start, m), ro,
+                        pixels.data());
+        parallelFor(m, 0, [&](size_t b, size_t e) {
+            maps.add(pixels.data() + b * stride, e - b, ro.width, ro.height, start + b);
+        });
+        if (progress) progress->advance(m);
+    }
+}
+
+nlohmann::json statsJson(const ErrorStats& s) {
+    return {{"mean", s.mean}, {"p95", s.p95}, {"max", s.max}};
+}
+
+void run(const EvaluateCommand& c) {
+    const auto t0 = Clock::now();
+    auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+    // Step 1: everything that can be wrong with the input, before any ray.
+    bool known = c.baseline.empty();
+    for (const auto& n : baselineNames())
+        known = known || n == c.baseline;
+    if (!known) throw InputError("--baseline '" + c.baseline + "': expected uniform, kmeans or greedy");
+    if (c.densityScale <= 0) throw InputError("--density-scale: expected a positive number");
+    if (c.spp && *c.spp <= 0) throw InputError("--spp " + std::to_string(*c.spp) + ": expected at least 1");
+    if (c.bounces && *c.bounces < 0)
+        throw InputError("--bounces " + std::to_string(*c.bounces) + ": expected 0 or more");
+    if (c.batch == 0) throw InputError("--batch: expected at least 1");
+    const ProbeFile file = readProbeFile(c.probes);
+    Scene scene = loadScene(c.scene);
+    if (!c.resolution.empty()) {
+        const glm::ivec2 r = parseResolution(c.resolution, "--resolution");
+        scene.render.width = r.x, scene.render.height = r.y;
+    }
+    if (c.spp) scene.render.spp = *c.spp;
+    if (c.bounces) scene.render.bounces = *c.bounces;
+    if (c.seed) scene.render.seed = *c.seed;
+    if (!file.sceneName.empty() && file.sceneName != scene.name)
+        std::fprintf(stderr, "probeplace: warning: %s was placed in scene '%s'; evaluating it in '%s'\n",
+                     c.probes.c_str(), file.sceneName.c_str(), scene.name.c_str());
+    const bool progress = ::isatty(2);
+
+    // Step 2: the grid and its valid points.
+    auto t = Clock::now();
+    const EmbreeScene embree(scene);
+    GridOptions go;
+    go.spacing = c.spacing;
+    go.densityScale = c.densityScale;
+    go.progress = progress;
+    const Grid grid = buildGrid(scene, embree, go);
+    std::vector<uint32_t> validGrid;
+    for (size_t k = 0; k < grid.size(); ++k)
+        if (grid.valid(k)) validGrid.push_back(uint32_t(k));
+    if (validGrid.empty())
+        throw InputError(scene.name + ": grid: no valid grid point (" + std::to_string(grid.size()) +
+                         " points); expected a grid box inside the level");
+    std::vector<glm::vec3> points(validGrid.size());
+    for (size_t v = 0; v < points.size(); ++v)
+        points[v] = grid.position(validGrid[v]);
+    const double gridSeconds = since(t);
+
+    // Step 3: every valid point's probe, batch by batch.
+    t = Clock::now();
+    const ProbeRenderer renderer(scene, embree);
+    const RenderOptions ro = renderOptionsFrom(scene.render);
+    EvalMaps pointMaps;
+    {
+        Progress bar("probes", points.size(), progress);
+        renderMaps(renderer, ro, points, std::vector<uint64_t>(validGrid.begin(), validGrid.end()), c.batch,
+                   pointMaps, &bar);
+    }
+    const double renderSeconds = since(t);
+
+    // Step 4: the probes: the file's, each rendered at its position, or the baseline's at the same count.
+    t = Clock::now();
+    std::vector<glm::vec3> probes;
+    EvalMaps probeMaps;
+    if (c.baseline.empty()) {
+        probes = file.positions;
+        std::vector<uint64_t> ids(probes.size());
+        for (size_t k = 0; k < probes.size(); ++k)
+            ids[k] = gridPointAt(grid, probes[k]).value_or(uint64_t(grid.size()) + k);
+        renderMaps(renderer, ro, probes, ids, c.batch, probeMaps, nullptr);
+    } else {
+        const std::vector<uint32_t> pick =
+            runBaseline(c.baseline, points, grid.spacing, pointMaps, validGrid, file.positions.size());
+        probeMaps.resize(pick.size());
+        for (size_t k = 0; k < pick.size(); ++k) {
+            probes.push_back(points[pick[k]]);
+            std::copy_n(pointMaps.rawOf(pick[k]), EvalFloats, probeMaps.raw.begin() + k * EvalFloats);
+            std::copy_n(pointMaps.filteredOf(pick[k]), EvalFloats,
+                        probeMaps.filtered.begin() + k * EvalFloats);
+        }
+        if (pick.size() < file.positions.size())
+            std::fprintf(stderr,
+                         "probeplace: warning: %zu probes asked, the scene has only %zu valid points\n",
+                         file.positions.size(), pick.size());
+    }
+    const double probeSeconds = since(t);
+
+    // Step 5: the error of §8, with line of sight.
+    t = Clock::now();
+    const Evaluation ev = evaluatePlacement(points, pointMaps, probes, probeMaps, &embree);
+    const double evalSeconds = since(t);
+    const double total = since(t0);
+
+    if (c.json) {
+        nlohmann::json j = {{"probes", probes.size()},
+                            {"error", statsJson(ev.stats)},
+                            {"raw", statsJson(ev.statsRaw)},
+                            {"seconds", total}};
+        if (!c.baseline.empty()) j["baseline"] = c.baseline;
+        std::cout << j.dump(2) << "\n";
+        return;
+    }
+    std::printf("probeplace evaluate %s  (probes: %s)\n", c.scene.c_str(), c.probes.c_str());
+    std::printf(
+        "  grid %dx%dx%d at %.3g m: %zu points, %zu valid; probes rendered at %dx%d, %d spp, %d bounces\n",
+        grid.dims.x, grid.dims.y, grid.dims.z, grid.spacing, grid.size(), points.size(), ro.width, ro.height,
+        ro.spp, ro.bounces);
+    if (c.baseline.empty())
+        std::printf("  %zu probes from %s\n", probes.size(), c.probes.c_str());
+    else
+        std::printf("  baseline %s: %zu probes (the count of %s)\n", c.baseline.c_str(), probes.size(),
+                    c.probes.c_str());
+    std::printf("  error (DESIGN.md §8)     mean     p95      max\n");
+    std::printf("    prefiltered (cos^8)  %7.4f  %7.4f  %7.4f\n", ev.stats.mean, ev.stats.p95, ev.stats.max);
+    std::printf("    raw maps             %7.4f  %7.4f  %7.4f\n", ev.statsRaw.mean, ev.statsRaw.p95,
+                ev.statsRaw.max);
+    std::printf("  seconds: grid %.2f, render %.2f, %s %.2f, evaluation %.2f, total %.2f (CPU; no OpenCL "
+                "device used)\n",
+                gridSeconds, renderSeconds, c.baseline.empty() ? "probes" : "baseline", probeSeconds,
+                evalSeconds, total);
+}
+
+} // namespace
+
+void addEvaluateCommand(CLI::App& app) {
+    auto* cmd = app.add_subcommand(
+        "evaluate", "The error of DESIGN.md §8 of a placement, or of a baseline at its probe count");
+    auto c = std::make_shared<EvaluateCommand>();
+    cmd->add_option("SCENE", c->scene, "scene file (DESIGN.md §10)")->required();
+    cmd->add_option("--probes", c->probes, "probes.json of probeplace place (probes[].position)")->required();
+    cmd->add_option("--baseline", c->baseline,
+                    "evaluate uniform, kmeans or greedy at the same probe count instead");
+    c->device.add(*cmd);
+    cmd->add_option("--spacing", c->spacing, "grid spacing in metres (overrides the scene)");
+    cmd->add_option("--density-scale", c->densityScale, "K times the grid points per axis")
+        ->capture_default_str();
+    cmd->add_option("--resolution", c->resolution, "probe resolution WxH (overrides the scene)");
+    cmd->add_option("--spp", c->spp, "samples per pixel (overrides the scene)");
+    cmd->add_option("--bounces", c->bounces, "diffuse bounces after the first hit (overrides the scene)");
+    cmd->add_option("--seed", c->seed, "render seed (overrides the scene)");
+    cmd->add_option("--batch", c->batch, "probes rendered at once (bounds memory)")->capture_default_str();
+    cmd->add_flag("--json", c->json, "print {probes, error, raw, seconds[, baseline]} as JSON");
+    cmd->callback([c] { run(*c); });
+}
+
+} // namespace pp::cli
