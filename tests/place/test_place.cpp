@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "../fixture.hpp"
+#include "output/outputs.hpp"
 #include "place/pipeline.hpp"
 #include "scene/scene_loader.hpp"
 
@@ -191,6 +192,10 @@ TEST_CASE("the order of grid points does not change the probes; the same seed re
         CHECK(a.probes[k].position == c.probes[k].position);
     }
     CHECK(a.evaluation.error == c.evaluation.error);
+    // probes.json of two runs with one seed are identical but for timings and memory.
+    nlohmann::json ja = probesJson(a, "h"), jc = probesJson(c, "h");
+    for (auto* j : {&ja, &jc}) j->erase("seconds"), j->erase("memory");
+    CHECK(ja.dump() == jc.dump());
 }
 
 TEST_CASE("PoCL and the float64 reference place the same probes", "[pipeline]") {
