@@ -55,7 +55,7 @@ __kernel void features(__global const float* images, __global const float* colTa
 
         for (int i = 0; i < W; i += PP_FEATURE_VECTOR_WIDTH) {
             const int o = j * W + i;
-            const float8 m = vload8(0, mask + i);
+            const float8 m = ((__global const float8*)mask)[i / PP_FEATURE_VECTOR_WIDTH];
             const int8 live = m > 0.0f;
             /* Lanes past the row end read the next row (or nothing, at the very end of the
              * image): select them away. */
@@ -68,11 +68,14 @@ __kernel void features(__global const float* images, __global const float* colTa
             const float8 y = 0.2126f * r + 0.7152f * g + 0.0722f * b;
 
             /* Light vector and the row DFT for kx = 0..K (kx = 0 is Σ Y). */
-            accPhiCos += y * vload8(0, phiCos + i);
-            accPhiSin += y * vload8(0, phiSin + i);
+            /* The tables are device buffers with rows of a multiple of 8 floats: aligned float8s. */
+            __global const float8* col8 = (__global const float8*)colTable + i / PP_FEATURE_VECTOR_WIDTH;
+            const int row8 = PW / PP_FEATURE_VECTOR_WIDTH;
+            accPhiCos += y * col8[2 * (FFT_ORDER + 1) * row8];
+            accPhiSin += y * col8[(2 * (FFT_ORDER + 1) + 1) * row8];
             for (int k = 0; k <= FFT_ORDER; ++k) {
-                accCos[k] += y * vload8(0, colTable + (2 * k) * PW + i);
-                accSin[k] += y * vload8(0, colTable + (2 * k + 1) * PW + i);
+                accCos[k] += y * col8[(2 * k) * row8];
+                accSin[k] += y * col8[(2 * k + 1) * row8];
             }
 
             /* Luminance bin: log2 Y on the fixed range, Y = 0 in the first bin. */
