@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "cli/commands.hpp"
+#include "cli/options.hpp"
 #include "core/errors.hpp"
 #include "core/image.hpp"
 #include "grid/validity.hpp"
@@ -37,15 +38,6 @@ glm::vec3 parsePosition(const std::string& s) {
     return p;
 }
 
-glm::ivec2 parseResolution(const std::string& s) {
-    int w = 0, h = 0;
-    char tail = 0;
-    if (std::sscanf(s.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w <= 0 || h <= 0 || w > 16384 || h > 8192)
-        throw InputError("--resolution '" + s + "': expected WxH with positive integers, e.g. 128x64");
-    return {w, h};
-}
-
-// Shortest text that reads back as the same floats.
 std::string formatVec(const glm::vec3& p) {
     std::string out;
     for (int a = 0; a < 3; ++a) {
@@ -79,7 +71,7 @@ void run(const RenderCommandOptions& opt) {
     const Scene scene = loadScene(opt.scene);
     RenderOptions ro = renderOptionsFrom(scene.render);
     if (!opt.resolution.empty()) {
-        const glm::ivec2 r = parseResolution(opt.resolution);
+        const glm::ivec2 r = parseResolution(opt.resolution, "--resolution");
         ro.width = r.x;
         ro.height = r.y;
     }

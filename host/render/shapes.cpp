@@ -1,6 +1,8 @@
 // Boxes and rectangles as triangles; see shapes.hpp.
 #include "render/shapes.hpp"
 
+#include "scene/scene_loader.hpp"
+
 namespace pp::shapes {
 
 uint32_t addMaterial(Scene& scene, const std::string& name, glm::vec3 albedo, glm::vec3 emission) {
@@ -8,51 +10,17 @@ uint32_t addMaterial(Scene& scene, const std::string& name, glm::vec3 albedo, gl
     return uint32_t(scene.materials.size() - 1);
 }
 
-namespace {
-void addFace(TriangleMesh& m, glm::vec3 corner, glm::vec3 u, glm::vec3 v, uint32_t material) {
-    const uint32_t b = uint32_t(m.positions.size());
-    const glm::vec3 n = glm::normalize(glm::cross(u, v));
-    for (const glm::vec3& p : {corner, corner + u, corner + u + v, corner + v}) {
-        m.positions.push_back(p);
-        m.normals.push_back(n);
-    }
-    m.triangles.push_back({b, b + 1, b + 2});
-    m.triangles.push_back({b, b + 2, b + 3});
-    m.materialIds.push_back(material);
-    m.materialIds.push_back(material);
-}
-} // namespace
-
 void addBox(Scene& scene, glm::vec3 lo, glm::vec3 hi, uint32_t material, bool inward) {
     TriangleMesh m;
     m.source = std::string(inward ? "room" : "box") + " " + std::to_string(scene.meshes.size());
-    const glm::vec3 e = hi - lo;
-    const glm::vec3 X(e.x, 0, 0), Y(0, e.y, 0), Z(0, 0, e.z);
-    // Each face as corner + u + v with u x v pointing outward.
-    struct F {
-        glm::vec3 c, u, v;
-    };
-    const F faces[6] = {
-        {lo, Z, Y},          // -X
-        {lo + X, Y, Z},      // +X
-        {lo, X, Z},          // -Y
-        {lo + Y, Z, X},      // +Y
-        {lo, Y, X},          // -Z
-        {lo + Z, X, Y},      // +Z
-    };
-    for (const F& f : faces) {
-        if (inward)
-            addFace(m, f.c, f.v, f.u, material);
-        else
-            addFace(m, f.c, f.u, f.v, material);
-    }
+    appendBox(m, Box{lo, hi}, inward, material);
     scene.meshes.push_back(std::move(m));
 }
 
 void addRectangle(Scene& scene, glm::vec3 corner, glm::vec3 u, glm::vec3 v, uint32_t material) {
     TriangleMesh m;
     m.source = "rectangle " + std::to_string(scene.meshes.size());
-    addFace(m, corner, u, v, material);
+    appendQuad(m, corner, u, v, material);
     scene.meshes.push_back(std::move(m));
 }
 

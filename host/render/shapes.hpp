@@ -1,5 +1,5 @@
 // Triangulated boxes and rectangles for scenes built in code: the renderer's
-// tests and the benchmark's procedural level (the scene loader has its own).
+// tests and the benchmark's procedural level, on the loader's appendBox/appendQuad.
 #pragma once
 #include <cstdint>
 #include <string>

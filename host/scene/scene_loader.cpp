@@ -249,6 +249,8 @@ void readMaterials(const Ctx& c, const json& j, Materials& mats) {
 
 // ---- analytic shapes ------------------------------------------------------------------------
 
+} // namespace
+
 void appendQuad(TriangleMesh& mesh, const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v, uint32_t material) {
     glm::vec3 n = glm::normalize(glm::cross(u, v));
     uint32_t base = uint32_t(mesh.positions.size());
@@ -261,8 +263,6 @@ void appendQuad(TriangleMesh& mesh, const glm::vec3& corner, const glm::vec3& u,
     mesh.materialIds.push_back(material);
     mesh.materialIds.push_back(material);
 }
-
-} // namespace
 
 void appendBox(TriangleMesh& mesh, const Box& b, bool inward, uint32_t material, const std::vector<Box>& openings) {
     for (int a = 0; a < 3; ++a) {

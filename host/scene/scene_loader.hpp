@@ -37,4 +37,8 @@ std::vector<std::string> embeddedSceneNames();
 void appendBox(TriangleMesh& mesh, const Box& box, bool inward, uint32_t material,
                const std::vector<Box>& openings = {});
 
+/// Appends the rectangle corner + s u + t v (s,t in [0,1]) as two triangles, front side u x v.
+void appendQuad(TriangleMesh& mesh, const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v,
+                uint32_t material);
+
 } // namespace pp
