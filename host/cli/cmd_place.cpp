@@ -17,7 +17,7 @@ namespace {
 
 struct PlaceCommand {
     std::string scene, out, resolution, bake = "512x256", representative = "medoid";
-    bool json = false, noLloyd = false;
+    bool json = false, noLloyd = false, noRefine = false;
     DeviceOption device;
     PlaceOptions options;
     std::optional<float> spacing, aggressiveness;
@@ -54,6 +54,7 @@ void run(PlaceCommand& c) {
         throw InputError("--representative '" + c.representative + "': expected medoid or mean");
     o.representative = c.representative == "mean" ? Representative::Mean : Representative::Medoid;
     o.lloyd = !c.noLloyd;
+    o.refine = !c.noRefine;
     if (o.densityScale <= 0) throw InputError("--density-scale: expected a positive number");
     if (o.match.aggressiveness <= 0 || (o.aggressiveness && *o.aggressiveness <= 0))
         throw InputError("--aggressiveness: expected a positive number");
@@ -77,11 +78,12 @@ void run(PlaceCommand& c) {
     std::printf("  candidates %zu (%.1f %% of the grid), initial clusters %zu, after split %zu, after merge %zu\n",
                 count("candidates"), 100.0 * count("candidates") / std::max<size_t>(1, count("grid_points")),
                 count("initial_clusters"), count("split_clusters"), count("merged_clusters"));
-    std::printf("  final probes %zu (%zu existing), Lloyd rounds %zu\n", count("final_probes"), count("existing_probes"),
-                count("lloyd_rounds"));
+    std::printf("  final probes %zu (%zu existing, %zu from refinement), Lloyd rounds %zu\n", count("final_probes"),
+                count("existing_probes"), count("refine_probes"), count("lloyd_rounds"));
     std::printf("  error (DESIGN.md §8): mean %.4f, p95 %.4f, max %.4f", r.evaluation.stats.mean, r.evaluation.stats.p95,
                 r.evaluation.stats.max);
     if (r.errorBeforeLloyd >= 0) std::printf(" (mean %.4f before Lloyd)", r.errorBeforeLloyd);
+    if (r.errorBeforeRefine >= 0) std::printf(" (mean %.4f before refinement)", r.errorBeforeRefine);
     std::printf("\n  seconds:");
     for (const auto& t : r.times) std::printf(" %s %.2f,", t.stage.c_str(), t.seconds);
     std::printf(" tracing+clustering %.3f\n", r.seconds("tracing") + r.seconds("clustering"));
@@ -109,6 +111,9 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--max-probes", c->maxProbes, "probe budget (overrides the scene)");
     cmd->add_option("--representative", c->representative, "medoid (region medoid) or mean (the paper's)")->capture_default_str();
     cmd->add_flag("--no-lloyd", c->noLloyd, "skip the Lloyd refinement");
+    cmd->add_flag("--no-refine", c->noRefine, "do not add probes where the error stays high");
+    cmd->add_option("--refine-threshold", o.refineSettings.threshold, "error e(x) that counts as badly served")
+        ->capture_default_str();
     cmd->add_option("--bake-resolution", c->bake, "WxH of the baked probes, 0x0 for none")->capture_default_str();
     cmd->add_option("--tau-lum", o.match.tauLum, "luminance threshold, stops")->capture_default_str();
     cmd->add_option("--tau-hue", o.match.tauHue, "hue threshold, degrees")->capture_default_str();

@@ -37,7 +37,8 @@ nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash
                   {"p95", r.evaluation.stats.p95},
                   {"max", r.evaluation.stats.max},
                   {"raw", {{"mean", r.evaluation.statsRaw.mean}, {"p95", r.evaluation.statsRaw.p95}, {"max", r.evaluation.statsRaw.max}}},
-                  {"mean_before_lloyd", r.errorBeforeLloyd}};
+                  {"mean_before_lloyd", r.errorBeforeLloyd},
+                  {"mean_before_refine", r.errorBeforeRefine}};
     json probes = json::array();
     for (size_t k = 0; k < r.probes.size(); ++k) {
         const PlacedProbe& p = r.probes[k];

@@ -412,6 +412,33 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     timer.lap("lloyd");
     r.counts["lloyd_rounds"] = size_t(r.lloydRounds);
 
+    // Stage 10: refinement where the error stays high (the paper's dark areas).
+    size_t refined = 0;
+    if (o.refine) {
+        r.errorBeforeRefine = ev.stats.mean;
+        const size_t budget = scene.placement.maxProbes
+                                  ? size_t(std::max<ptrdiff_t>(0, ptrdiff_t(*scene.placement.maxProbes) - ptrdiff_t(r.probes.size())))
+                                  : SIZE_MAX;
+        RefineResult rr = refine(points, maps, probePos, finalMaps, std::move(ev), &embree, r.validGrid, o.refineSettings, budget);
+        for (uint32_t v : rr.added) {
+            PlacedProbe p;
+            p.position = points[v];
+            p.point = int32_t(v);
+            p.source = "refine";
+            p.representative = "refine";
+            r.probes.push_back(p);
+        }
+        refined = rr.added.size();
+        ev = std::move(rr.evaluation);
+        if (!refined)
+            r.skipped.push_back({"refinement", "no area above e = " + std::to_string(o.refineSettings.threshold) +
+                                                   " that an added probe would improve"});
+    } else {
+        r.skipped.push_back({"refinement", "--no-refine"});
+    }
+    r.counts["refine_probes"] = refined;
+    timer.lap("refine");
+
     // Basins and influence boxes follow the evaluation's assignment (nearest probe in sight).
     for (auto& p : r.probes) p.influenceMin = glm::vec3(std::numeric_limits<float>::infinity()), p.influenceMax = -p.influenceMin;
     for (size_t v = 0; v < nValid; ++v) {
@@ -478,6 +505,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
                     {"merge_radius", std::to_string(o.cluster.mergeRadius)},
                     {"representative", o.representative == Representative::Mean ? "mean" : "medoid"},
                     {"lloyd", o.lloyd ? "on" : "off"},
+                    {"refine", o.refine ? "on" : "off"},
+                    {"refine_threshold", std::to_string(o.refineSettings.threshold)},
                     {"max_probes", scene.placement.maxProbes ? std::to_string(*scene.placement.maxProbes) : "none"}};
     return r;
 }

@@ -14,6 +14,7 @@
 #include "cluster/clusters.hpp"
 #include "core/image.hpp"
 #include "evaluate/evaluate.hpp"
+#include "evaluate/refine.hpp"
 #include "features/features.hpp"
 #include "grid/grid.hpp"
 #include "match/distances.hpp"
@@ -36,6 +37,8 @@ struct PlaceOptions {
     Representative representative = Representative::Medoid;
     bool lloyd = true;
     int lloydRounds = 10;
+    bool refine = true;                  ///< add probes where the error stays high (issue 6)
+    RefineSettings refineSettings;
     FeatureSettings features;
     MatchSettings match;
     AdvectSettings advect;
@@ -49,8 +52,8 @@ struct PlaceOptions {
 
 struct PlacedProbe {
     glm::vec3 position{0.0f};
-    std::string source = "auto";         ///< auto | existing
-    std::string representative = "medoid"; ///< medoid | mean | lloyd | existing
+    std::string source = "auto";         ///< auto | existing | refine
+    std::string representative = "medoid"; ///< medoid | mean | lloyd | existing | refine
     int cluster = -1;                    ///< index into clusters, -1 for existing probes
     int32_t point = -1;                  ///< valid index when the probe sits on a grid point
     std::vector<uint32_t> members;       ///< grid indices of the cluster's candidates
@@ -84,6 +87,7 @@ struct PlacementResult {
     AdvectResult advect;
     Evaluation evaluation;               ///< of the final probes
     double errorBeforeLloyd = -1;        ///< mean error before Lloyd (-1 when it did not run)
+    double errorBeforeRefine = -1;       ///< mean error before refinement (-1 when it did not run)
     int lloydRounds = 0;
     int lumDistanceProbe = -1;           ///< the probe of the luminance-distance picture (largest basin)
     std::vector<float> lumDistance;      ///< per valid point: d_L to that probe, stops

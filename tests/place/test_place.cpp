@@ -21,6 +21,7 @@ PlaceOptions quick() {
     o.device = test::deviceSelector();
     o.bakeResolution = {0, 0};
     o.spp = 4;
+    o.refine = false; // the method of the paper and DESIGN.md §6; refinement has its own case
     return o;
 }
 
@@ -211,4 +212,34 @@ TEST_CASE("PoCL and the float64 reference place the same probes", "[pipeline]") 
         for (size_t k = 0; k < dev.probes.size(); ++k)
             CHECK(glm::distance(dev.probes[k].position, ref.probes[k].position) <= dev.grid.spacing * 1.0001f * std::sqrt(3.0f));
     }
+}
+
+TEST_CASE("refinement puts a probe in the pillar's shadow and lowers the error", "[pipeline][refine]") {
+    const Scene s = shipped("room_pillar");
+    PlaceOptions o = quick();
+    const PlacementResult plain = run(s, o);
+    o.refine = true;
+    const PlacementResult r = run(s, o);
+    INFO("without: " << describe(plain) << "\nwith: " << describe(r));
+    // In the shadow: the segment to the lamp's centre passes through the pillar.
+    const glm::vec3 lamp(5.0f, 2.99f, 3.0f);
+    const Box pillar{{6.5f, 0.0f, 2.5f}, {7.5f, 3.0f, 3.5f}};
+    auto shadowed = [&](glm::vec3 p) {
+        for (int k = 1; k < 200; ++k)
+            if (pillar.contains(p + (lamp - p) * (k / 200.0f))) return true;
+        return false;
+    };
+    size_t inShadow = 0, refined = 0;
+    for (const auto& p : r.probes) {
+        if (p.source != "refine") continue;
+        ++refined;
+        CHECK(p.representative == "refine");
+        inShadow += shadowed(p.position);
+    }
+    CHECK(plain.probes.size() == 1);
+    CHECK(std::none_of(plain.probes.begin(), plain.probes.end(), [&](const PlacedProbe& p) { return shadowed(p.position); }));
+    CHECK(refined >= 1);
+    CHECK(inShadow >= 1);
+    CHECK(r.evaluation.stats.mean < plain.evaluation.stats.mean);
+    CHECK(r.errorBeforeRefine == Approx(plain.evaluation.stats.mean));
 }
