@@ -322,7 +322,7 @@ std::string probePicture(const PlacementResult& r, const View& v) {
         const PlacedProbe& p = r.probes[k];
         if (!pic.inView(p.position)) continue;
         const double cx = pic.x(p.position.x), cz = pic.z(p.position.z);
-        pic.body += "<circle class=\"" + std::string(p.source == "existing" ? "probe existing" : "probe") +
+        pic.body += "<circle class=\"" + std::string(p.source == "existing" ? "probe existing" : p.source == "refine" ? "probe refine" : "probe") +
                     "\" cx=\"" + px(cx) + "\" cy=\"" + px(cz) + "\" r=\"6\"/>";
         pic.body += svgText(cx + 7, cz - 6, std::to_string(k), "class=\"id\"");
     }
@@ -420,7 +420,7 @@ table{border-collapse:collapse;margin:.5em 0 1em}th,td{border:1px solid #ccc;pad
 th{background:#f0f0f0}.pics{display:flex;flex-wrap:wrap;gap:12px}figure{margin:0}
 figcaption{max-width:440px;font-size:12px}svg text{font:11px sans-serif;fill:#222}
 .frame{fill:none;stroke:#444}.cells{shape-rendering:crispEdges}.note{fill:#a00}.cand{fill:#1f5fbf}.dropped{fill:none;stroke:#777}
-.probe{fill:#f28e2b;stroke:#000;stroke-width:1.5}.probe.existing{fill:#fff;stroke:#7b3294;stroke-dasharray:3 2}
+.probe{fill:#f28e2b;stroke:#000;stroke-width:1.5}.probe.existing{fill:#fff;stroke:#7b3294;stroke-dasharray:3 2}.probe.refine{fill:#59a14f}
 .infl{fill:none;stroke:#f28e2b;stroke-dasharray:4 3}.infl.existing{stroke:#7b3294}
 .mark{fill:none;stroke:#fff;stroke-width:3}.small{fill:none;stroke:#fff;stroke-width:1}
 svg text.id{font-weight:bold}.halo{paint-order:stroke;stroke:#fff;stroke-width:3}
