@@ -2,6 +2,8 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <unistd.h>
 
@@ -16,14 +18,30 @@ namespace pp::cli {
 namespace {
 
 struct PlaceCommand {
-    std::string scene, out, resolution, bake = "512x256", representative = "medoid";
-    bool json = false, noLloyd = false, noRefine = false;
+    std::string scene, out, resolution, bake = "512x256", representative = "medoid", cache = "out/.cache";
+    bool json = false, noLloyd = false, noRefine = false, noCache = false;
     DeviceOption device;
     PlaceOptions options;
     std::optional<float> spacing, aggressiveness;
     std::optional<int> spp, bounces, maxProbes;
     std::optional<uint64_t> seed;
 };
+
+// What in a scene changes its probes: everything but its name, notes, placement settings,
+// cluster scales and existing probes, plus the bytes of its mesh files.
+std::string renderKey(const std::string& text, const std::filesystem::path& baseDir) {
+    nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+    if (j.is_discarded() || !j.is_object()) return textHash(text);
+    for (const char* k : {"name", "notes", "placement", "cluster_scale", "existing_probes"}) j.erase(k);
+    std::string all = j.dump();
+    if (j.contains("shapes") && j["shapes"].is_array())
+        for (const auto& s : j["shapes"])
+            if (s.is_object() && s.value("type", "") == "mesh" && s.contains("file") && s["file"].is_string()) {
+                std::ifstream f(baseDir / s["file"].get<std::string>(), std::ios::binary);
+                all.append(std::istreambuf_iterator<char>(f), {});
+            }
+    return textHash(all);
+}
 
 void run(PlaceCommand& c) {
     PlaceOptions o = c.options;
@@ -54,6 +72,11 @@ void run(PlaceCommand& c) {
         throw InputError("--representative '" + c.representative + "': expected medoid or mean");
     o.representative = c.representative == "mean" ? Representative::Mean : Representative::Medoid;
     o.lloyd = !c.noLloyd;
+    if (!c.noCache) {
+        o.cacheDir = c.cache;
+        o.sceneKey = renderKey(text, c.scene.empty() ? std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes"
+                                                     : std::filesystem::path(c.scene).parent_path());
+    }
     o.refine = !c.noRefine;
     if (o.densityScale <= 0) throw InputError("--density-scale: expected a positive number");
     if (o.match.aggressiveness <= 0 || (o.aggressiveness && *o.aggressiveness <= 0))
@@ -89,6 +112,7 @@ void run(PlaceCommand& c) {
     std::printf(" tracing+clustering %.3f\n", r.seconds("tracing") + r.seconds("clustering"));
     std::printf("  peak memory %.0f MiB (probe pixels %.0f MiB)\n", r.peakRssBytes / 1048576.0, r.peakPixelBytes / 1048576.0);
     for (const auto& s : r.skipped) std::printf("  skipped: %s: %s\n", s.what.c_str(), s.why.c_str());
+    if (!r.cacheFolder.empty() && !r.fromCache) std::printf("  feature cache written: %s\n", r.cacheFolder.c_str());
     std::printf("report: %s\nprobes: %s\n", (dir / "report.html").string().c_str(), (dir / "probes.json").string().c_str());
 }
 
@@ -124,6 +148,9 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--min-particles", o.cluster.minParticles, "particles that make an end cell a candidate")->capture_default_str();
     cmd->add_option("--merge-radius", o.cluster.mergeRadius, "cells between medoids that may merge")->capture_default_str();
     cmd->add_option("--batch", o.batchProbes, "probes rendered at once (bounds memory)")->capture_default_str();
+    cmd->add_option("--cache", c->cache, "feature cache folder (features and maps of rendered probes)")
+        ->capture_default_str();
+    cmd->add_flag("--no-cache", c->noCache, "neither read nor write the feature cache");
     cmd->add_flag("--json", c->json, "print probes.json to stdout");
     cmd->callback([c] { run(*c); });
 }

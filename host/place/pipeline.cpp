@@ -7,12 +7,14 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <sys/resource.h>
 
 #include "core/errors.hpp"
 #include "core/progress.hpp"
 #include "device/device.hpp"
+#include "features/feature_cache.hpp"
 #include "grid/validity.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
@@ -113,7 +115,42 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     go.spacing = o.spacing;
     go.densityScale = o.densityScale;
     go.progress = o.progress;
-    r.grid = buildGrid(scene, embree, go);
+
+    // The feature cache: keyed by what was rendered, so that other placement parameters or
+    // artist edits reuse the probes. Not with the shuffle test hook (it changes the order).
+    FeatureSet features;
+    features.settings = o.features;
+    EvalMaps maps;
+    std::optional<FeatureCache> cache;
+    if (!o.cacheDir.empty() && !o.shuffle) {
+        const auto& rs = scene.render;
+        const FeatureSettings& fs = o.features;
+        char key[17];
+        uint64_t h = 1469598103934665603ull;
+        const std::string what = o.sceneKey + "|" + std::to_string(rs.width) + "x" + std::to_string(rs.height) + "|" +
+                                 std::to_string(rs.spp) + "|" + std::to_string(rs.bounces) + "|" + std::to_string(rs.seed) +
+                                 "|" + (o.spacing ? std::to_string(*o.spacing) : "scene") + "|" +
+                                 std::to_string(o.densityScale) + "|" + std::to_string(fs.lumBins) + "," +
+                                 std::to_string(fs.hueBins) + "," + std::to_string(fs.fftOrder) + "," +
+                                 std::to_string(fs.lumMinLog2) + "," + std::to_string(fs.lumMaxLog2) + "|" PROBEPLACE_VERSION;
+        for (unsigned char c : what) h = (h ^ c) * 1099511628211ull;
+        std::snprintf(key, sizeof key, "%016llx", (unsigned long long)h);
+        cache.emplace(o.cacheDir, key);
+        r.cacheFolder = cache->folder().string();
+        CachedProbes cp;
+        if (cache->load(cp, o.features)) {
+            r.grid = std::move(cp.grid);
+            r.validGrid = std::move(cp.validGrid);
+            features = std::move(cp.features);
+            maps = std::move(cp.maps);
+            r.fromCache = true;
+        }
+    }
+    if (!r.fromCache) {
+        r.grid = buildGrid(scene, embree, go);
+        for (size_t k = 0; k < r.grid.size(); ++k)
+            if (r.grid.valid(k)) r.validGrid.push_back(uint32_t(k));
+    }
     timer.lap("grid");
     const Grid& grid = r.grid;
     const GridCounts gc = countStates(grid);
@@ -126,8 +163,6 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
                                                       {"not reachable from a player start", gc.unreachable}};
     for (auto [why, n] : invalid)
         if (n) r.skipped.push_back({std::to_string(n) + " grid points not rendered", why});
-    for (size_t k = 0; k < grid.size(); ++k)
-        if (grid.valid(k)) r.validGrid.push_back(uint32_t(k));
     if (r.validGrid.empty())
         throw InputError(scene.name + ": grid: no valid grid point (" + std::to_string(gc.total) +
                          " points, all inside geometry, excluded or unreachable); expected a grid box inside the level");
@@ -140,17 +175,24 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     ProbeRenderer renderer(scene, embree);
     ProbeFactory factory{renderer, *device, renderOptionsFrom(scene.render), std::max<size_t>(1, o.batchProbes)};
     timer.lap("grid");
-    FeatureSet features;
-    features.settings = o.features;
-    features.resize(nValid);
-    EvalMaps maps;
-    maps.resize(nValid);
-    {
-        Progress progress("probes", nValid, o.progress);
-        std::vector<uint64_t> ids(r.validGrid.begin(), r.validGrid.end());
-        factory.run(points, ids, features, maps, timer, &progress);
+    if (r.fromCache) {
+        r.skipped.push_back({"rendering " + std::to_string(nValid) + " probes", "feature cache hit: " + r.cacheFolder});
+    } else {
+        features.resize(nValid);
+        maps.resize(nValid);
+        {
+            Progress progress("probes", nValid, o.progress);
+            std::vector<uint64_t> ids(r.validGrid.begin(), r.validGrid.end());
+            factory.run(points, ids, features, maps, timer, &progress);
+        }
+        if (cache) {
+            // Shards of 4,096 points: the unit a distributed render would hand out.
+            cache->writeGrid(grid, r.validGrid);
+            for (size_t b = 0; b < nValid; b += 4096) cache->writeShard(b, std::min(nValid, b + 4096), features, maps);
+            timer.lap("feature cache");
+        }
     }
-    r.counts["rendered"] = nValid;
+    r.counts["rendered"] = r.fromCache ? 0 : nValid;
     r.flux.resize(nValid);
     r.field.resize(3 * nValid);
     for (size_t v = 0; v < nValid; ++v) {

@@ -46,6 +46,8 @@ struct PlaceOptions {
     size_t batchProbes = 256;            ///< probes rendered at once: bounds the pixel memory
     bool progress = false;
     glm::ivec2 bakeResolution{512, 256}; ///< final probes for the engine; {0,0}: no bake
+    std::string cacheDir;                ///< feature cache folder; "" = none (host/features/feature_cache.hpp)
+    std::string sceneKey;                ///< hash of what in the scene affects rendering (the CLI's textHash)
     bool shuffle = false;                ///< test hook: feed candidates to clustering in a seeded random order
     uint64_t shuffleSeed = 0;
 };
@@ -93,6 +95,8 @@ struct PlacementResult {
     std::vector<float> lumDistance;      ///< per valid point: d_L to that probe, stops
     std::vector<PlanarImage> baked;      ///< per probe, at the bake resolution
     size_t peakRssBytes = 0, peakPixelBytes = 0;
+    bool fromCache = false;              ///< the probes' features and maps came from the feature cache
+    std::string cacheFolder;
     double seconds(const std::string& stage) const;
 };
 

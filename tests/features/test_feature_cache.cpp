@@ -1,0 +1,89 @@
+// The feature cache: a re-run renders nothing and places the same probes; other render
+// settings miss; shards must cover the grid exactly once.
+#include <filesystem>
+
+#include "../fixture.hpp"
+#include "features/feature_cache.hpp"
+#include "place/pipeline.hpp"
+#include "scene/scene_loader.hpp"
+
+using namespace pp;
+namespace fs = std::filesystem;
+
+TEST_CASE("a re-run from the feature cache renders nothing and places the same probes", "[features][cache]") {
+    const fs::path dir = fs::temp_directory_path() / ("probeplace-cache-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const Scene s = loadScene(fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "two_rooms.json");
+    PlaceOptions o;
+    o.device = test::deviceSelector();
+    o.bakeResolution = {0, 0};
+    o.spp = 2;
+    o.refine = false;
+    o.cacheDir = dir.string();
+    o.sceneKey = "two_rooms";
+    o.batchProbes = 500; // several shards of 4,096 would need a bigger grid; the batch does not matter
+    const PlacementResult first = place(s, o);
+    REQUIRE_FALSE(first.fromCache);
+    CHECK(first.counts.at("rendered") == first.counts.at("valid"));
+    const PlacementResult again = place(s, o);
+    CHECK(again.fromCache);
+    CHECK(again.counts.at("rendered") == 0);
+    CHECK(again.seconds("render") == 0.0);
+    REQUIRE(again.probes.size() == first.probes.size());
+    for (size_t k = 0; k < first.probes.size(); ++k) CHECK(again.probes[k].position == first.probes[k].position);
+    CHECK(again.evaluation.error == first.evaluation.error);
+
+    // Other placement parameters still hit; another render setting misses.
+    PlaceOptions other = o;
+    other.aggressiveness = 0.5f;
+    CHECK(place(s, other).fromCache);
+    PlaceOptions spp = o;
+    spp.spp = 3;
+    CHECK_FALSE(place(s, spp).fromCache);
+
+    // A shard missing: the cache is not used (and is written anew).
+    const fs::path folder = first.cacheFolder;
+    size_t removed = 0;
+    for (const auto& e : fs::directory_iterator(folder))
+        if (e.path().filename().string().rfind("shard-", 0) == 0 && !removed++) fs::remove(e.path());
+    REQUIRE(removed == 1);
+    FeatureCache cache(dir, fs::path(folder).filename().string());
+    CachedProbes cp;
+    CHECK_FALSE(cache.load(cp, o.features));
+    CHECK_FALSE(place(s, o).fromCache);
+    CHECK(cache.load(cp, o.features));
+    fs::remove_all(dir);
+}
+
+TEST_CASE("shards written apart merge into one cache", "[features][cache]") {
+    const fs::path dir = fs::temp_directory_path() / ("probeplace-shards-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    Grid g;
+    g.dims = {5, 1, 2};
+    g.spacing = 0.5f;
+    g.state.assign(g.size(), PointState::Valid);
+    g.state[3] = PointState::InsideGeometry;
+    std::vector<uint32_t> order{0, 1, 2, 4, 5, 6, 7, 8, 9};
+    FeatureSet f;
+    f.resize(order.size());
+    EvalMaps m;
+    m.resize(order.size());
+    for (size_t k = 0; k < f.light.size(); ++k) f.light[k] = float(k);
+    for (size_t k = 0; k < m.filtered.size(); ++k) m.filtered[k] = float(k % 97);
+    FeatureCache cache(dir, "k");
+    cache.writeGrid(g, order);
+    // Two "machines" write their ranges; the order of writing does not matter.
+    cache.writeShard(4, 9, f, m);
+    CachedProbes cp;
+    CHECK_FALSE(cache.load(cp, f.settings)); // [0, 4) missing
+    cache.writeShard(0, 4, f, m);
+    REQUIRE(cache.load(cp, f.settings));
+    CHECK(cp.validGrid == order);
+    CHECK(cp.grid.state == g.state);
+    CHECK(cp.features.light == f.light);
+    CHECK(cp.maps.filtered == m.filtered);
+    // A shard of another key is not mixed in.
+    FeatureCache otherKey(dir, "other");
+    CHECK_FALSE(otherKey.load(cp, f.settings));
+    fs::remove_all(dir);
+}
