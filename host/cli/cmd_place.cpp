@@ -18,7 +18,7 @@ namespace pp::cli {
 namespace {
 
 struct PlaceCommand {
-    std::string scene, out, resolution, bake = "512x256", representative = "medoid", cache = "out/.cache";
+    std::string scene, out, resolution, bake = "512x256", representative = "medoid", cache = "out/.cache", edits;
     bool json = false, noLloyd = false, noRefine = false, noCache = false;
     DeviceOption device;
     PlaceOptions options;
@@ -45,6 +45,7 @@ std::string renderKey(const std::string& text, const std::filesystem::path& base
 
 void run(PlaceCommand& c) {
     PlaceOptions o = c.options;
+    if (!c.edits.empty()) o.edits = loadEdits(c.edits); // checked before any work
     std::string text, label;
     Scene scene;
     if (c.scene.empty()) {
@@ -135,6 +136,7 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--max-probes", c->maxProbes, "probe budget (overrides the scene)");
     cmd->add_option("--representative", c->representative, "medoid (region medoid) or mean (the paper's)")->capture_default_str();
     cmd->add_flag("--no-lloyd", c->noLloyd, "skip the Lloyd refinement");
+    cmd->add_option("--edits", c->edits, "an artist's edits file (docs/edits.md), honoured on every run");
     cmd->add_flag("--no-refine", c->noRefine, "do not add probes where the error stays high");
     cmd->add_option("--refine-threshold", o.refineSettings.threshold, "error e(x) that counts as badly served")
         ->capture_default_str();

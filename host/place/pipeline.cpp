@@ -170,6 +170,29 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     const size_t nValid = r.validGrid.size();
     std::vector<glm::vec3> points(nValid);
     for (size_t v = 0; v < nValid; ++v) points[v] = grid.position(r.validGrid[v]);
+    // Edits that place a probe must place it where a probe can be: checked before any rendering.
+    auto admissible = [&](glm::vec3 p) {
+        const glm::vec3 g = (p - grid.min) / grid.spacing;
+        const glm::ivec3 n = glm::ivec3(glm::floor(g + 0.5f));
+        if (glm::any(glm::lessThan(g, glm::vec3(-0.5f))) || glm::any(glm::greaterThanEqual(n, grid.dims)) ||
+            glm::any(glm::lessThan(n, glm::ivec3(0))))
+            return false;
+        return grid.valid(grid.index(n.x, n.y, n.z));
+    };
+    if (o.edits) {
+        for (size_t k = 0; k < o.edits->edits.size(); ++k) {
+            const Edit& e = o.edits->edits[k];
+            const bool places = e.op == Edit::Op::Add || e.op == Edit::Op::Move;
+            const glm::vec3 p = e.op == Edit::Op::Move ? e.b : e.a;
+            if (places && !admissible(p))
+                throw InputError(o.edits->file + ": edits[" + std::to_string(k) + "]." +
+                                 (e.op == Edit::Op::Move ? "to" : "position") +
+                                 ": expected a position inside the grid whose nearest grid point is valid");
+        }
+        if (o.edits->scene != scene.name)
+            std::fprintf(stderr, "probeplace: warning: %s was made against scene '%s', not '%s'\n",
+                         o.edits->file.c_str(), o.edits->scene.c_str(), scene.name.c_str());
+    }
 
     // Stage 2–3: probes, features and evaluation maps, batch by batch.
     ProbeRenderer renderer(scene, embree);
@@ -256,12 +279,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     struct Rep {
         PlacedProbe probe;
         std::vector<uint32_t> region;
-        int featureIndex; // into probeFeatures
     };
     std::vector<Rep> reps;
-    FeatureSet probeFeatures;
-    probeFeatures.settings = o.features;
-    EvalMaps probeMaps;
     std::vector<glm::vec3> offGrid; // positions that need their own probe rendered
     for (size_t c = 0; c < clusters.clusters.size(); ++c) {
         const Cluster& cl = clusters.clusters[c];
@@ -284,9 +303,16 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         }
         reps.push_back(rep);
     }
-    // Existing probes are rendered like any other probe.
+    // Existing probes, and probes the artist adds or moves, are rendered like any other probe.
     const size_t firstExisting = offGrid.size();
     for (const auto& e : scene.existingProbes) offGrid.push_back(e);
+    std::vector<size_t> editOff; // per edit: its probe's index in offGrid (add, move)
+    if (o.edits)
+        for (const Edit& e : o.edits->edits) {
+            editOff.push_back(offGrid.size());
+            if (e.op == Edit::Op::Add || e.op == Edit::Op::Lock) offGrid.push_back(e.a);
+            else if (e.op == Edit::Op::Move) offGrid.push_back(e.b);
+        }
     FeatureSet offFeatures;
     offFeatures.settings = o.features;
     offFeatures.resize(offGrid.size());
@@ -348,9 +374,19 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         r.skipped.push_back({"existing probes", "the scene lists none"});
     }
     r.counts["dropped_for_existing"] = dropped;
+
+    // Probes that stay where they are: the scene's existing probes, then the artist's.
+    struct Fixed {
+        glm::vec3 position;
+        size_t off; // index into offGrid / offMaps
+        std::string representative;
+    };
+    std::vector<Fixed> fixedProbes;
+    for (size_t e = 0; e < scene.existingProbes.size(); ++e)
+        fixedProbes.push_back({scene.existingProbes[e], firstExisting + e, "existing"});
     // The budget: merge the closest pair by D (regions united, medoid anew) until it fits.
     size_t budgetMerges = 0;
-    const size_t existing = scene.existingProbes.size();
+    const size_t existing = fixedProbes.size();
     if (scene.placement.maxProbes) {
         const size_t budget = size_t(std::max(0, *scene.placement.maxProbes));
         while (reps.size() + existing > budget && reps.size() >= 2) {
@@ -400,12 +436,12 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     }
     for (size_t e = 0; e < existing; ++e) {
         PlacedProbe p;
-        p.position = scene.existingProbes[e];
+        p.position = fixedProbes[e].position;
         p.source = "existing";
-        p.representative = "existing";
+        p.representative = fixedProbes[e].representative;
         r.probes.push_back(p);
         probePos.push_back(p.position);
-        finalMaps.copyFrom(reps.size() + e, offMaps, firstExisting + e);
+        finalMaps.copyFrom(reps.size() + e, offMaps, fixedProbes[e].off);
     }
     r.counts["existing_probes"] = existing;
     timer.lap("cluster control");
@@ -481,6 +517,109 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     r.counts["refine_probes"] = refined;
     timer.lap("refine");
 
+    // Stage 11: the artist's edits (docs/edits.md), applied in order to the final probes. They
+    // come last, so that the probes they name are the ones the artist saw, and nothing moves
+    // after them: a re-run with the same inputs gives the same probes, the edits included.
+    if (o.edits) {
+        size_t ignored = 0;
+        auto note = [&](size_t k, const std::string& why) {
+            ++ignored;
+            std::fprintf(stderr, "probeplace: warning: %s: edits[%zu]: %s; edit ignored\n", o.edits->file.c_str(), k, why.c_str());
+        };
+        // The probe an edit names: the nearest within one grid spacing, ties to the lowest index.
+        auto named = [&](glm::vec3 p) -> size_t {
+            size_t which = SIZE_MAX;
+            float best = grid.spacing * 1.0001f;
+            for (size_t i = 0; i < r.probes.size(); ++i)
+                if (float d = glm::distance(r.probes[i].position, p); d <= best && (which == SIZE_MAX || d < best))
+                    best = d, which = i;
+            return which;
+        };
+        auto erase = [&](size_t i) {
+            r.probes.erase(r.probes.begin() + i);
+            probePos.erase(probePos.begin() + i);
+            EvalMaps m;
+            m.resize(finalMaps.count - 1);
+            for (size_t k = 0, j = 0; k < finalMaps.count; ++k)
+                if (k != i) m.copyFrom(j++, finalMaps, k);
+            finalMaps = std::move(m);
+        };
+        auto append = [&](const PlacedProbe& p, const EvalMaps& from, size_t index) {
+            r.probes.push_back(p);
+            probePos.push_back(p.position);
+            EvalMaps m;
+            m.resize(finalMaps.count + 1);
+            for (size_t k = 0; k < finalMaps.count; ++k) m.copyFrom(k, finalMaps, k);
+            m.copyFrom(finalMaps.count, from, index);
+            finalMaps = std::move(m);
+        };
+        auto artist = [](glm::vec3 p, int32_t point) {
+            PlacedProbe a;
+            a.position = p;
+            a.point = point;
+            a.source = "existing";
+            a.representative = "artist";
+            return a;
+        };
+        const std::string none = "no probe within one grid spacing of the position";
+        for (size_t k = 0; k < o.edits->edits.size(); ++k) {
+            const Edit& e = o.edits->edits[k];
+            switch (e.op) {
+            case Edit::Op::Delete: {
+                const size_t i = named(e.a);
+                if (i == SIZE_MAX) note(k, none);
+                else erase(i);
+                break;
+            }
+            case Edit::Op::DeleteCluster: {
+                const size_t i = named(e.a);
+                if (i == SIZE_MAX) note(k, none);
+                else if (r.probes[i].source == "existing") note(k, "it names an existing or added probe, which has no cluster");
+                else erase(i);
+                break;
+            }
+            case Edit::Op::Add: append(artist(e.a, -1), offMaps, editOff[k]); break;
+            case Edit::Op::Move: {
+                const size_t i = named(e.a);
+                if (i == SIZE_MAX) note(k, none);
+                else erase(i);
+                append(artist(e.b, -1), offMaps, editOff[k]);
+                break;
+            }
+            case Edit::Op::Lock: {
+                // Keep a probe exactly here: the one named takes the position, or one is added.
+                const size_t i = named(e.a);
+                if (i != SIZE_MAX) erase(i);
+                append(artist(e.a, -1), offMaps, editOff[k]);
+                break;
+            }
+            case Edit::Op::AddCluster: {
+                // The valid points in the box get a probe of their own, at their medoid; automatic
+                // probes inside the box give way to it.
+                const Box box{e.a, e.b};
+                std::vector<uint32_t> inside;
+                for (uint32_t v = 0; v < nValid; ++v)
+                    if (box.contains(points[v])) inside.push_back(v);
+                if (inside.empty()) {
+                    note(k, "the box holds no valid grid point");
+                    break;
+                }
+                for (size_t i = r.probes.size(); i-- > 0;)
+                    if (r.probes[i].source != "existing" && box.contains(r.probes[i].position)) erase(i);
+                const uint32_t m = medoid(maps, inside, r.validGrid);
+                append(artist(points[m], int32_t(m)), maps, m);
+                break;
+            }
+            }
+        }
+        r.counts["edits"] = o.edits->edits.size();
+        r.counts["edits_ignored"] = ignored;
+        r.counts["existing_probes"] =
+            size_t(std::count_if(r.probes.begin(), r.probes.end(), [](const PlacedProbe& p) { return p.source == "existing"; }));
+        ev = evaluatePlacement(points, maps, probePos, finalMaps, &embree);
+        timer.lap("edits");
+    }
+
     // Basins and influence boxes follow the evaluation's assignment (nearest probe in sight).
     for (auto& p : r.probes) p.influenceMin = glm::vec3(std::numeric_limits<float>::infinity()), p.influenceMax = -p.influenceMin;
     for (size_t v = 0; v < nValid; ++v) {
@@ -495,7 +634,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     r.counts["final_probes"] = r.probes.size();
     r.candidateCluster.assign(r.candidates.point.size(), -1);
     for (const auto& p : r.probes)
-        if (p.source == "auto")
+        if (p.source == "auto" && p.cluster >= 0 && size_t(p.cluster) < clusters.clusters.size())
             for (size_t k = 0; k < clusters.clusters[p.cluster].candidates.size(); ++k)
                 r.candidateCluster[clusters.clusters[p.cluster].candidates[k]] = p.cluster;
     timer.lap("evaluation");

@@ -16,6 +16,7 @@
 #include "evaluate/evaluate.hpp"
 #include "evaluate/refine.hpp"
 #include "features/features.hpp"
+#include "place/edits.hpp"
 #include "grid/grid.hpp"
 #include "match/distances.hpp"
 #include "scene/scene.hpp"
@@ -46,6 +47,7 @@ struct PlaceOptions {
     size_t batchProbes = 256;            ///< probes rendered at once: bounds the pixel memory
     bool progress = false;
     glm::ivec2 bakeResolution{512, 256}; ///< final probes for the engine; {0,0}: no bake
+    std::optional<Edits> edits;          ///< an artist's edits (docs/edits.md)
     std::string cacheDir;                ///< feature cache folder; "" = none (host/features/feature_cache.hpp)
     std::string sceneKey;                ///< hash of what in the scene affects rendering (the CLI's textHash)
     bool shuffle = false;                ///< test hook: feed candidates to clustering in a seeded random order
