@@ -18,7 +18,7 @@ namespace pp::cli {
 namespace {
 
 struct PlaceCommand {
-    std::string scene, out, resolution, bake = "512x256", representative = "medoid", cache = "out/.cache", edits;
+    std::string scene, out, resolution, bake = "512x256", representative = "medoid", cache = "out/.cache", edits, probesDir;
     bool json = false, noLloyd = false, noRefine = false, noCache = false;
     DeviceOption device;
     PlaceOptions options;
@@ -48,7 +48,13 @@ void run(PlaceCommand& c) {
     if (!c.edits.empty()) o.edits = loadEdits(c.edits); // checked before any work
     std::string text, label;
     Scene scene;
-    if (c.scene.empty()) {
+    if (c.scene.empty() && !c.probesDir.empty()) {
+        // Probes from an engine and no scene: no geometry (no line-of-sight tests), no bake.
+        label = c.probesDir + " (no scene)";
+        scene.name = std::filesystem::path(c.probesDir).lexically_normal().filename().string();
+        if (scene.name.empty()) scene.name = "probes";
+        c.bake = "0x0";
+    } else if (c.scene.empty()) {
         label = "station.json (embedded)";
         text = embeddedScenes().at("station.json");
         scene = loadEmbeddedScene("station");
@@ -73,6 +79,7 @@ void run(PlaceCommand& c) {
         throw InputError("--representative '" + c.representative + "': expected medoid or mean");
     o.representative = c.representative == "mean" ? Representative::Mean : Representative::Medoid;
     o.lloyd = !c.noLloyd;
+    o.probesDir = c.probesDir;
     if (!c.noCache) {
         o.cacheDir = c.cache;
         o.sceneKey = renderKey(text, c.scene.empty() ? std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes"
@@ -136,6 +143,8 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--max-probes", c->maxProbes, "probe budget (overrides the scene)");
     cmd->add_option("--representative", c->representative, "medoid (region medoid) or mean (the paper's)")->capture_default_str();
     cmd->add_flag("--no-lloyd", c->noLloyd, "skip the Lloyd refinement");
+    cmd->add_option("--probes-dir", c->probesDir,
+                    "probes rendered by an engine: DIR/grid.json and DIR/<grid index>.exr (skips the renderer)");
     cmd->add_option("--edits", c->edits, "an artist's edits file (docs/edits.md), honoured on every run");
     cmd->add_flag("--no-refine", c->noRefine, "do not add probes where the error stays high");
     cmd->add_option("--refine-threshold", o.refineSettings.threshold, "error e(x) that counts as badly served")

@@ -15,6 +15,7 @@
 #include "core/progress.hpp"
 #include "device/device.hpp"
 #include "features/feature_cache.hpp"
+#include "place/engine_probes.hpp"
 #include "grid/validity.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
@@ -122,7 +123,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     features.settings = o.features;
     EvalMaps maps;
     std::optional<FeatureCache> cache;
-    if (!o.cacheDir.empty() && !o.shuffle) {
+    if (!o.cacheDir.empty() && !o.shuffle && o.probesDir.empty()) {
         const auto& rs = scene.render;
         const FeatureSettings& fs = o.features;
         char key[17];
@@ -146,7 +147,11 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             r.fromCache = true;
         }
     }
-    if (!r.fromCache) {
+    if (!o.probesDir.empty()) {
+        r.grid = loadProbeGrid(o.probesDir);
+        for (size_t k = 0; k < r.grid.size(); ++k)
+            if (r.grid.valid(k)) r.validGrid.push_back(uint32_t(k));
+    } else if (!r.fromCache) {
         r.grid = buildGrid(scene, embree, go);
         for (size_t k = 0; k < r.grid.size(); ++k)
             if (r.grid.valid(k)) r.validGrid.push_back(uint32_t(k));
@@ -200,6 +205,27 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     timer.lap("grid");
     if (r.fromCache) {
         r.skipped.push_back({"rendering " + std::to_string(nValid) + " probes", "feature cache hit: " + r.cacheFolder});
+    } else if (!o.probesDir.empty()) {
+        // The engine's probes, read in batches like rendered ones; the first fixes the size.
+        int W = 0, H = 0;
+        probeSize(o.probesDir, r.validGrid[0], W, H);
+        features.resize(nValid);
+        maps.resize(nValid);
+        const size_t batch = std::max<size_t>(1, o.batchProbes), stride = size_t(3) * W * H;
+        std::vector<float> pixels(std::min(batch, nValid) * stride);
+        factory.pixelBytes = pixels.size() * sizeof(float);
+        Progress progress("probes", nValid, o.progress);
+        for (size_t start = 0; start < nValid; start += batch) {
+            const size_t m = std::min(batch, nValid - start);
+            readProbes(o.probesDir, r.validGrid.data() + start, m, W, H, pixels.data());
+            timer.lap("read probes");
+            computeFeatures(*device, pixels.data(), m, W, H, features, start);
+            timer.lap("features");
+            parallelFor(m, 0, [&](size_t b, size_t e) { maps.add(pixels.data() + b * stride, e - b, W, H, start + b); });
+            timer.lap("evaluation maps");
+            progress.advance(m);
+        }
+        r.skipped.push_back({"rendering", "probes read from " + o.probesDir});
     } else {
         features.resize(nValid);
         maps.resize(nValid);
@@ -215,7 +241,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             timer.lap("feature cache");
         }
     }
-    r.counts["rendered"] = r.fromCache ? 0 : nValid;
+    r.counts["rendered"] = r.fromCache || !o.probesDir.empty() ? 0 : nValid;
     r.flux.resize(nValid);
     r.field.resize(3 * nValid);
     for (size_t v = 0; v < nValid; ++v) {

@@ -48,6 +48,7 @@ struct PlaceOptions {
     bool progress = false;
     glm::ivec2 bakeResolution{512, 256}; ///< final probes for the engine; {0,0}: no bake
     std::optional<Edits> edits;          ///< an artist's edits (docs/edits.md)
+    std::string probesDir;               ///< probes rendered by an engine (place/engine_probes.hpp); "" = render
     std::string cacheDir;                ///< feature cache folder; "" = none (host/features/feature_cache.hpp)
     std::string sceneKey;                ///< hash of what in the scene affects rendering (the CLI's textHash)
     bool shuffle = false;                ///< test hook: feed candidates to clustering in a seeded random order
