@@ -110,20 +110,25 @@ void prefilterMap(const float* in, float* out) {
 
 namespace {
 
-// Σ over RGB and rows of ΔΩ_row · Σ_i (a − b)², rows in float (they vectorise), sum in double.
+// Σ over RGB and rows of ΔΩ_row · Σ_i (a − b)². Each row sums in eight independent lanes, which
+// the compiler vectorises without reassociating anything; rows add up in double. This is the
+// inner loop of every medoid and evaluation.
 double weightedSquaredDistance(const float* a, const float* b) {
+    static_assert(EvalWidth % 8 == 0, "rows are summed eight floats at a time");
     const auto& w = evalSolidAngles();
     double total = 0;
     for (int c = 0; c < 3; ++c)
         for (int j = 0; j < EvalHeight; ++j) {
             const float* pa = a + c * EvalPixels + j * EvalWidth;
             const float* pb = b + c * EvalPixels + j * EvalWidth;
-            float acc = 0;
-            for (int i = 0; i < EvalWidth; ++i) {
-                const float d = pa[i] - pb[i];
-                acc += d * d;
-            }
-            total += w[j] * double(acc);
+            float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+            for (int i = 0; i < EvalWidth; i += 8)
+                for (int l = 0; l < 8; ++l) {
+                    const float d = pa[i + l] - pb[i + l];
+                    acc[l] += d * d;
+                }
+            const float row = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+            total += w[j] * double(row);
         }
     return total;
 }
