@@ -51,10 +51,13 @@ struct Reader {
 };
 
 bool readFile(const std::filesystem::path& p, Reader& r) {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(p, ec);
     std::ifstream f(p, std::ios::binary);
-    if (!f) return false;
-    r.bytes.assign(std::istreambuf_iterator<char>(f), {});
-    return true;
+    if (ec || !f) return false;
+    r.bytes.resize(size); // one read: a stream iterator costs more than the disk
+    f.read(r.bytes.data(), std::streamsize(size));
+    return bool(f);
 }
 
 bool magicIs(Reader& r, const char (&magic)[8]) {
