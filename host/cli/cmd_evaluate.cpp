@@ -19,6 +19,7 @@
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
 #include "core/errors.hpp"
+#include "core/json_file.hpp"
 #include "core/progress.hpp"
 #include "evaluate/baselines.hpp"
 #include "evaluate/evaluate.hpp"
@@ -50,15 +51,7 @@ struct ProbeFile {
 
 // probes[].position of a probes.json; every problem names the file and the field.
 ProbeFile readProbeFile(const std::string& file) {
-    std::ifstream f(file, std::ios::binary);
-    if (!f) throw InputError(file + ": cannot open the probes file (" + std::strerror(errno) + ")");
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(f);
-    } catch (const nlohmann::json::parse_error& e) {
-        throw InputError(file + ": not valid JSON (" + e.what() +
-                         "); expected a probes.json of probeplace place");
-    }
+    const nlohmann::json j = readJsonFile(file, "a probes.json of probeplace place");
     ProbeFile out;
     if (j.is_object() && j.contains("scene") && j["scene"].is_object() && j["scene"].contains("name") &&
         j["scene"]["name"].is_string())

@@ -1,23 +1,16 @@
 #include "place/edits.hpp"
 
 #include <cmath>
-#include <fstream>
 
 #include <nlohmann/json.hpp>
 
 #include "core/errors.hpp"
+#include "core/json_file.hpp"
 
 namespace pp {
 
 Edits loadEdits(const std::filesystem::path& file) {
-    std::ifstream f(file);
-    if (!f) throw InputError(file.string() + ": no such edits file");
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(f);
-    } catch (const nlohmann::json::parse_error& e) {
-        throw InputError(file.string() + ": not JSON: " + e.what());
-    }
+    const nlohmann::json j = readJsonFile(file, "an edits file (docs/edits.md)");
     const std::string at = file.string() + ": ";
     if (!j.is_object()) throw InputError(at + "expected an object with version, scene and edits");
     if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != 1)

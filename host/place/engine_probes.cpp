@@ -1,11 +1,11 @@
 #include "place/engine_probes.hpp"
 
-#include <fstream>
 
 #include <nlohmann/json.hpp>
 
 #include "core/errors.hpp"
 #include "core/image.hpp"
+#include "core/json_file.hpp"
 
 namespace pp {
 
@@ -13,14 +13,7 @@ std::filesystem::path probeFile(const std::filesystem::path& dir, uint32_t g) { 
 
 Grid loadProbeGrid(const std::filesystem::path& dir) {
     const std::filesystem::path file = dir / "grid.json";
-    std::ifstream f(file);
-    if (!f) throw InputError(file.string() + ": no such file; --probes-dir expects grid.json and one EXR per valid point");
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(f);
-    } catch (const nlohmann::json::parse_error& e) {
-        throw InputError(file.string() + ": not JSON: " + e.what());
-    }
+    const nlohmann::json j = readJsonFile(file, "the grid of a --probes-dir folder (min, spacing, dims, valid)");
     const std::string at = file.string() + ": ";
     auto numbers = [&](const char* field, int n) {
         if (!j.contains(field) || !j[field].is_array() || int(j[field].size()) != n)

@@ -2,6 +2,9 @@
 #pragma once
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <sys/wait.h>
 
@@ -12,9 +15,9 @@ struct CliResult {
     std::string output; ///< stdout and stderr together
 };
 
-/// args are appended to the binary, shell-quoted by the caller; env prefixes the command.
-inline CliResult runCli(const std::string& args, const std::string& env = "") {
-    const std::string cmd = env + " '" PROBEPLACE_BINARY "' " + args + " 2>&1";
+/// Runs a shell command with stdout and stderr captured, so a passing run prints nothing.
+inline CliResult runCommand(const std::string& command) {
+    const std::string cmd = command + " 2>&1";
     CliResult r;
     FILE* p = popen(cmd.c_str(), "r");
     if (!p) return r;
@@ -24,6 +27,17 @@ inline CliResult runCli(const std::string& args, const std::string& env = "") {
     const int status = pclose(p);
     r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return r;
+}
+
+/// The probeplace binary with args (shell-quoted by the caller); env prefixes the command.
+inline CliResult runCli(const std::string& args, const std::string& env = "") {
+    return runCommand(env + " '" PROBEPLACE_BINARY "' " + args);
+}
+
+/// A whole file as text ("" when it cannot be read).
+inline std::string readText(const std::filesystem::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
 }
 
 } // namespace pp::test

@@ -9,18 +9,13 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+
+#include "cli_run.hpp"
 #include <nlohmann/json.hpp>
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string slurp(const fs::path& p) {
-    std::ifstream f(p, std::ios::binary);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
 
 struct Cli {
     fs::path exe = PROBEPLACE_BINARY, dir;
@@ -29,8 +24,8 @@ struct Cli {
         const std::string cmd = "\"" + exe.string() + "\" " + args + " > \"" + (dir / "out.txt").string() +
                                 "\" 2> \"" + (dir / "err.txt").string() + "\"";
         const int rc = std::system(cmd.c_str());
-        out = slurp(dir / "out.txt");
-        err = slurp(dir / "err.txt");
+        out = pp::test::readText(dir / "out.txt");
+        err = pp::test::readText(dir / "err.txt");
         return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
     }
 };
@@ -50,7 +45,7 @@ TEST_CASE("probeplace evaluate reproduces the placement's error and runs a basel
         "\"" + (fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "room_single_light.json").string() + "\"";
     const fs::path placed = cli.dir / "placed";
     REQUIRE(cli.run("place " + scene + " -o \"" + placed.string() + "\" --bake-resolution 0x0 --spp 2") == 0);
-    const nlohmann::json probesJson = nlohmann::json::parse(slurp(placed / "probes.json"));
+    const nlohmann::json probesJson = nlohmann::json::parse(pp::test::readText(placed / "probes.json"));
     const size_t count = probesJson.at("probes").size();
     REQUIRE(count >= 1);
     const std::string probes = " --probes \"" + (placed / "probes.json").string() + "\"";

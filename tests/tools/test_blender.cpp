@@ -12,6 +12,8 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+
+#include "../cli/cli_run.hpp"
 #include <nlohmann/json.hpp>
 
 namespace fs = std::filesystem;
@@ -19,32 +21,7 @@ using nlohmann::json;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-    std::ifstream f(p, std::ios::binary);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
-
 std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
-
-struct Run {
-    int exitCode = -1;
-    std::string output;
-};
-
-/// Runs a shell command with stdout and stderr captured, so a passing run prints nothing.
-Run run(const std::string& cmd) {
-    Run r;
-    FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-    if (!p) return r;
-    char buf[4096];
-    size_t n;
-    while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-    const int status = pclose(p);
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
 
 bool near3(const json& v, double x, double y, double z) {
     return v.is_array() && v.size() == 3 && std::abs(v[0].get<double>() - x) < 1e-4 &&
@@ -120,23 +97,23 @@ TEST_CASE("Blender add-on imports probes.json and exports the artist edits", "[t
     std::ofstream(dir / "edit.py") << kEditScript;
     const std::string blender = "cd " + quoted(dir) + " && timeout 120 blender -b --factory-startup ";
 
-    const Run imp = run(blender + "--python " + quoted(script) + " -- --import " + quoted(dir / "probes.json") +
+    const pp::test::CliResult imp = pp::test::runCommand(blender + "--python " + quoted(script) + " -- --import " + quoted(dir / "probes.json") +
                         " --save " + quoted(dir / "level.blend"));
     INFO(imp.output);
     REQUIRE(imp.exitCode == 0);
     REQUIRE(fs::exists(dir / "level.blend"));
 
-    const Run edit = run(blender + quoted(dir / "level.blend") + " --python-exit-code 3 --python " +
+    const pp::test::CliResult edit = pp::test::runCommand(blender + quoted(dir / "level.blend") + " --python-exit-code 3 --python " +
                          quoted(dir / "edit.py"));
     INFO(edit.output);
     REQUIRE(edit.exitCode == 0);
 
-    const Run exp = run(blender + quoted(dir / "level.blend") + " --python " + quoted(script) +
+    const pp::test::CliResult exp = pp::test::runCommand(blender + quoted(dir / "level.blend") + " --python " + quoted(script) +
                         " -- --export-edits " + quoted(dir / "edits.json"));
     INFO(exp.output);
     REQUIRE(exp.exitCode == 0);
 
-    const std::string text = slurp(dir / "edits.json");
+    const std::string text = pp::test::readText(dir / "edits.json");
     INFO(text);
     const json doc = json::parse(text);
     CHECK(doc.at("version") == 1);
@@ -170,7 +147,7 @@ TEST_CASE("Blender add-on imports probes.json and exports the artist edits", "[t
     // Bad input exits 2 and names the file and the field.
     std::ofstream(dir / "bad.json") << R"({"scene": {"name": "x"}, "grid": {"spacing": 0.5},
         "probes": [{"id": 0, "position": [1, 2]}]})";
-    const Run bad = run(blender + "--python " + quoted(script) + " -- --import " + quoted(dir / "bad.json") +
+    const pp::test::CliResult bad = pp::test::runCommand(blender + "--python " + quoted(script) + " -- --import " + quoted(dir / "bad.json") +
                         " --save " + quoted(dir / "bad.blend"));
     INFO(bad.output);
     CHECK(bad.exitCode == 2);
