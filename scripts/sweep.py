@@ -176,7 +176,8 @@ def goal(pp, work, station_default):
         row = {"scene": name, "valid": j["counts"]["valid"], "probes": j["counts"]["final_probes"],
                "auto_mean": j["error"]["mean"], "auto_p95": j["error"]["p95"], "auto_max": j["error"]["max"],
                "auto_method_s": method_seconds(sec),
-               "auto_tcrl_s": sum(sec.get(k, 0.0) for k in ("tracing", "clustering", "representatives", "lloyd")), "auto_total_minus_render_s": sec["total"] - sec["render"],
+               "auto_tcrl_s": sum(sec.get(k, 0.0) for k in ("tracing", "clustering", "representatives", "lloyd",
+                                                          "refine")), "auto_total_minus_render_s": sec["total"] - sec["render"],
                "auto_render_s": sec["render"], "auto_total_s": sec["total"]}
         for b in BASELINES:
             print(f"[goal] evaluate {name} --baseline {b}", flush=True)
