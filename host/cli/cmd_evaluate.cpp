@@ -183,9 +183,7 @@ void run(const EvaluateCommand& c) {
         probeMaps.resize(pick.size());
         for (size_t k = 0; k < pick.size(); ++k) {
             probes.push_back(points[pick[k]]);
-            std::copy_n(pointMaps.rawOf(pick[k]), EvalFloats, probeMaps.raw.begin() + k * EvalFloats);
-            std::copy_n(pointMaps.filteredOf(pick[k]), EvalFloats,
-                        probeMaps.filtered.begin() + k * EvalFloats);
+            probeMaps.copyFrom(k, pointMaps, pick[k]); // maps and their norms
         }
         if (pick.size() < file.positions.size())
             std::fprintf(stderr,

@@ -166,6 +166,13 @@ void EvalMaps::add(const float* images, size_t n, int width, int height, size_t 
     }
 }
 
+void EvalMaps::refreshNorms() {
+    for (size_t k = 0; k < count; ++k) {
+        rawNorm[k] = mapNorm(rawOf(k));
+        filteredNorm[k] = mapNorm(filteredOf(k));
+    }
+}
+
 void EvalMaps::copyFrom(size_t k, const EvalMaps& other, size_t j) {
     std::copy_n(other.rawOf(j), EvalFloats, raw.begin() + k * EvalFloats);
     std::copy_n(other.filteredOf(j), EvalFloats, filtered.begin() + k * EvalFloats);

@@ -49,6 +49,8 @@ struct EvalMaps {
     void add(const float* images, size_t n, int width, int height, size_t first);
     /// Copies map j of other into slot k.
     void copyFrom(size_t k, const EvalMaps& other, size_t j);
+    /// Recomputes every norm, after raw/filtered were written directly (tests, synthetic maps).
+    void refreshNorms();
 };
 
 /// e between map i of a and map j of b, prefiltered (or raw); the same as mapError on them.

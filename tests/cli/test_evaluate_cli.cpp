@@ -68,6 +68,9 @@ TEST_CASE("probeplace evaluate reproduces the placement's error and runs a basel
     CHECK(g.at("probes").get<size_t>() == count);
     CHECK(g.at("baseline") == "greedy");
     CHECK(g.at("error").at("mean").get<double>() >= 0);
+    // e is at most 1 by construction; a baseline whose maps lost their norms broke that once.
+    CHECK(g.at("error").at("max").get<double>() <= 1.0);
+    CHECK(g.at("error").at("mean").get<double>() <= 1.0);
 
     // The readable table.
     REQUIRE(cli.run("evaluate " + scene + probes + " --spp 1 --resolution 16x8 --baseline uniform") == 0);

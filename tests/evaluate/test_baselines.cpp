@@ -37,6 +37,7 @@ pp::EvalMaps plateaus(int regions) {
                 maps.filtered[i * pp::EvalFloats + c * pp::EvalPixels + px] = v;
             }
     }
+    maps.refreshNorms();
     return maps;
 }
 
@@ -54,9 +55,7 @@ double meanError(const std::vector<uint32_t>& pick, const pp::EvalMaps& maps) {
     probeMaps.resize(pick.size());
     for (size_t k = 0; k < pick.size(); ++k) {
         probes.push_back(points[pick[k]]);
-        std::copy_n(maps.rawOf(pick[k]), pp::EvalFloats, probeMaps.raw.begin() + k * pp::EvalFloats);
-        std::copy_n(maps.filteredOf(pick[k]), pp::EvalFloats,
-                    probeMaps.filtered.begin() + k * pp::EvalFloats);
+        probeMaps.copyFrom(k, maps, pick[k]);
     }
     return pp::evaluatePlacement(points, maps, probes, probeMaps, nullptr).stats.mean;
 }
@@ -114,15 +113,19 @@ TEST_CASE("k-means baseline: deterministic, N distinct valid points", "[evaluate
     CHECK(two[1] >= RowPoints / 2);
 }
 
-TEST_CASE("greedy baseline: one probe per region, no worse than uniform", "[evaluate]") {
+TEST_CASE("greedy baseline: one probe per region, and the best second probe for its first", "[evaluate]") {
     const auto points = row();
     const auto maps = plateaus(2);
-    auto pick = pp::greedyBaseline(points, maps, 2, keys());
+    const auto pick = pp::greedyBaseline(points, maps, 2, keys());
     requireDistinctInRange(pick, 2);
-    std::sort(pick.begin(), pick.end());
-    CHECK(pick[0] < RowPoints / 2);
-    CHECK(pick[1] >= RowPoints / 2);
-    CHECK(meanError(pick, maps) <= meanError(pp::uniformBaseline(points, Spacing, 2), maps) + 1e-12);
+    CHECK(std::min(pick[0], pick[1]) < RowPoints / 2);
+    CHECK(std::max(pick[0], pick[1]) >= RowPoints / 2);
+    // With 64 candidates per step every one of the 60 points is tried: no other second probe
+    // does better with the same first. (Greedy need not beat an ideal uniform pair: its first
+    // probe is the medoid of all points, and it keeps it.)
+    const double err = meanError(pick, maps);
+    for (uint32_t c = 0; c < RowPoints; ++c)
+        if (c != pick[0]) CHECK(err <= meanError({pick[0], c}, maps) + 1e-12);
 }
 
 TEST_CASE("greedy baseline: the error never rises as N grows, and runs nest", "[evaluate]") {
