@@ -301,24 +301,9 @@ void EmbreeScene::occluded16(const Ray16Input& in, bool out[16], uint32_t mask) 
     for (int k = 0; k < 16; ++k) out[k] = in.valid[k] && r.tfar[k] < 0.0f;
 }
 
-float EmbreeScene::closestSurfaceDistance(const glm::vec3& p, float maxRadius) const {
-    if (triangles_.empty()) return std::numeric_limits<float>::infinity();
-    RTCPointQuery q;
-    q.x = p.x;
-    q.y = p.y;
-    q.z = p.z;
-    q.time = 0.0f;
-    q.radius = maxRadius;
-    RTCPointQueryContext ctx;
-    rtcInitPointQueryContext(&ctx);
-    PointQueryState st{this, positions_.data(), triangles_.data(), surfaceGeom_,
-                       std::numeric_limits<float>::infinity(), false};
-    rtcPointQuery(scene_, &q, &ctx, &pointQueryCallback, &st);
-    return st.best <= maxRadius ? st.best : std::numeric_limits<float>::infinity();
-}
-
-bool EmbreeScene::surfaceWithin(const glm::vec3& p, float radius) const {
-    if (triangles_.empty() || !(radius > 0.0f)) return false;
+// One point query: the closest surface distance found within radius, starting from best (and
+// stopping at the first triangle closer than best when anyHit).
+float EmbreeScene::pointQuery(const glm::vec3& p, float radius, float best, bool anyHit) const {
     RTCPointQuery q;
     q.x = p.x;
     q.y = p.y;
@@ -327,9 +312,20 @@ bool EmbreeScene::surfaceWithin(const glm::vec3& p, float radius) const {
     q.radius = radius;
     RTCPointQueryContext ctx;
     rtcInitPointQueryContext(&ctx);
-    PointQueryState st{this, positions_.data(), triangles_.data(), surfaceGeom_, radius, true};
+    PointQueryState st{this, positions_.data(), triangles_.data(), surfaceGeom_, best, anyHit};
     rtcPointQuery(scene_, &q, &ctx, &pointQueryCallback, &st);
-    return st.best < radius;
+    return st.best;
+}
+
+float EmbreeScene::closestSurfaceDistance(const glm::vec3& p, float maxRadius) const {
+    if (triangles_.empty()) return std::numeric_limits<float>::infinity();
+    const float best = pointQuery(p, maxRadius, std::numeric_limits<float>::infinity(), false);
+    return best <= maxRadius ? best : std::numeric_limits<float>::infinity();
+}
+
+bool EmbreeScene::surfaceWithin(const glm::vec3& p, float radius) const {
+    if (triangles_.empty() || !(radius > 0.0f)) return false;
+    return pointQuery(p, radius, radius, true) < radius;
 }
 
 } // namespace pp

@@ -92,6 +92,7 @@ public:
 
 private:
     void check(const char* what) const;
+    float pointQuery(const glm::vec3& p, float radius, float best, bool anyHit) const;
     static void errorCallback(void* user, RTCError code, const char* message);
 
     RTCDevice device_ = nullptr;
