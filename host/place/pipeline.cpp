@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numeric>
 #include <optional>
@@ -61,8 +62,9 @@ bool hasColour(const Scene& s) {
     return !grey(s.sky);
 }
 
-// Renders probes at positions in batches and turns each batch into features and evaluation maps
-// while its pixels are fresh; the pixels of one batch are all that is ever held.
+// Turns probes into features and evaluation maps batch by batch while their pixels are fresh;
+// the pixels of one batch are all that is ever held. The pixels come from the renderer, or from
+// an engine's folder (--probes-dir).
 struct ProbeFactory {
     const ProbeRenderer& renderer;
     Device& device;
@@ -70,23 +72,34 @@ struct ProbeFactory {
     size_t batch;
     size_t pixelBytes = 0;
 
-    void run(const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& ids, FeatureSet& features,
-             EvalMaps& maps, Timer& timer, Progress* progress) {
-        const int W = options.width, H = options.height;
+    /// fill(start, m, pixels) writes probes [start, start+m) of n, each W×H; stage names its lap.
+    void process(size_t n, int W, int H, const std::string& stage,
+                 const std::function<void(size_t, size_t, float*)>& fill, FeatureSet& features, EvalMaps& maps,
+                 Timer& timer, Progress* progress) {
         const size_t stride = size_t(3) * W * H;
-        std::vector<float> pixels(std::min(batch, positions.size()) * stride);
+        std::vector<float> pixels(std::min(batch, n) * stride);
         pixelBytes = std::max(pixelBytes, pixels.size() * sizeof(float));
-        for (size_t start = 0; start < positions.size(); start += batch) {
-            const size_t m = std::min(batch, positions.size() - start);
-            renderer.render(std::span(positions).subspan(start, m), std::span(ids).subspan(start, m), options,
-                            pixels.data());
-            timer.lap("render");
+        for (size_t start = 0; start < n; start += batch) {
+            const size_t m = std::min(batch, n - start);
+            fill(start, m, pixels.data());
+            timer.lap(stage);
             computeFeatures(device, pixels.data(), m, W, H, features, start);
             timer.lap("features");
             parallelFor(m, 0, [&](size_t b, size_t e) { maps.add(pixels.data() + b * stride, e - b, W, H, start + b); });
             timer.lap("evaluation maps");
             if (progress) progress->advance(m);
         }
+    }
+
+    /// Renders probes at positions (their seeds from ids).
+    void run(const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& ids, FeatureSet& features,
+             EvalMaps& maps, Timer& timer, Progress* progress) {
+        process(positions.size(), options.width, options.height, "render",
+                [&](size_t start, size_t m, float* out) {
+                    renderer.render(std::span(positions).subspan(start, m), std::span(ids).subspan(start, m),
+                                    options, out);
+                },
+                features, maps, timer, progress);
     }
 };
 
@@ -211,20 +224,11 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         probeSize(o.probesDir, r.validGrid[0], W, H);
         features.resize(nValid);
         maps.resize(nValid);
-        const size_t batch = std::max<size_t>(1, o.batchProbes), stride = size_t(3) * W * H;
-        std::vector<float> pixels(std::min(batch, nValid) * stride);
-        factory.pixelBytes = pixels.size() * sizeof(float);
         Progress progress("probes", nValid, o.progress);
-        for (size_t start = 0; start < nValid; start += batch) {
-            const size_t m = std::min(batch, nValid - start);
-            readProbes(o.probesDir, r.validGrid.data() + start, m, W, H, pixels.data());
-            timer.lap("read probes");
-            computeFeatures(*device, pixels.data(), m, W, H, features, start);
-            timer.lap("features");
-            parallelFor(m, 0, [&](size_t b, size_t e) { maps.add(pixels.data() + b * stride, e - b, W, H, start + b); });
-            timer.lap("evaluation maps");
-            progress.advance(m);
-        }
+        factory.process(
+            nValid, W, H, "read probes",
+            [&](size_t start, size_t m, float* out) { readProbes(o.probesDir, r.validGrid.data() + start, m, W, H, out); },
+            features, maps, timer, &progress);
         r.skipped.push_back({"rendering", "probes read from " + o.probesDir});
     } else {
         features.resize(nValid);
