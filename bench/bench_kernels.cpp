@@ -143,17 +143,9 @@ int main(int argc, char** argv) {
     std::printf("| linear + circular EMD + FFT distance | %zu pairs | %.1f ns/pair | %.1f ns/pair | %.0fx |\n",
                 pairs.size(), 1e9 * td / pairs.size(), 1e9 * tdt / twinPairs.size(),
                 (tdt / twinPairs.size()) / (td / pairs.size()));
-    // Each distance alone, on the device.
-    auto timeOne = [&](const char* what, auto&& run) {
-        const double t = medianSeconds(repeats, run);
-        std::printf("| %s | %zu pairs | %.1f ns/pair | | |\n", what, pairs.size(), 1e9 * t / pairs.size());
-    };
-    MatchSettings noHue = ms;
-    noHue.useHue = false;
     const double tNoHue = medianSeconds(repeats, [&] { de.compute(pairs, false); });
     std::printf("| linear EMD + FFT distance (no hue) | %zu pairs | %.1f ns/pair | | |\n", pairs.size(),
                 1e9 * tNoHue / pairs.size());
-    (void)timeOne;
     std::printf("| circular EMD alone (difference of the two rows above) | | %.1f ns/pair | | |\n",
                 1e9 * (td - tNoHue) / pairs.size());
     return 0;
