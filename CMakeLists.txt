@@ -53,6 +53,7 @@ add_custom_command(
 # benchmarks link; host/<stage>/ folders are the stages of DESIGN.md §1.
 file(GLOB_RECURSE PP_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
 list(FILTER PP_HOST_SOURCES EXCLUDE REGEX ".*/host/cli/main\\.cpp$")
+list(FILTER PP_HOST_SOURCES EXCLUDE REGEX ".*_module\\.cpp$")
 add_library(probeplace_lib STATIC ${PP_HOST_SOURCES} ${PP_EMBEDDED} ${PP_EMBEDDED_SCENES})
 target_include_directories(probeplace_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
 target_compile_definitions(probeplace_lib PUBLIC
@@ -60,8 +61,19 @@ target_compile_definitions(probeplace_lib PUBLIC
   GLM_FORCE_XYZW_ONLY PROBEPLACE_VERSION="${PROJECT_VERSION}"
   PROBEPLACE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(probeplace_lib PUBLIC -Wall -Wextra -Wno-ignored-attributes -Wno-deprecated-declarations)
-target_link_libraries(probeplace_lib PUBLIC OpenCL::OpenCL embree PkgConfig::OIIO glm::glm
-  nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads)
+target_link_libraries(probeplace_lib PUBLIC OpenCL::OpenCL embree glm::glm
+  nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads ${CMAKE_DL_LIBS})
+
+# OpenImageIO pulls in some 260 shared libraries whose symbol lookup costs ~0.2 s at every
+# process start, so it lives in a module that host/core/image.cpp loads with dlopen() on the
+# first image read or write (host/core/image_module.hpp). It lands beside the executables.
+add_library(probeplace_imageio MODULE ${CMAKE_SOURCE_DIR}/host/core/image_oiio_module.cpp)
+target_include_directories(probeplace_imageio PRIVATE ${CMAKE_SOURCE_DIR}/host)
+target_link_libraries(probeplace_imageio PRIVATE PkgConfig::OIIO)
+set_target_properties(probeplace_imageio PROPERTIES PREFIX "lib" OUTPUT_NAME probeplace_imageio
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR} CXX_VISIBILITY_PRESET hidden)
+# Whatever links the library needs the module at run time.
+add_dependencies(probeplace_lib probeplace_imageio)
 
 add_executable(probeplace host/cli/main.cpp)
 target_link_libraries(probeplace PRIVATE probeplace_lib)

@@ -1,17 +1,52 @@
-// EXR and friends through OpenImageIO; see image.hpp.
+// EXR and friends through OpenImageIO, which lives in a module loaded on first use; see
+// image.hpp and image_module.hpp.
 #include "core/image.hpp"
+
+#include <dlfcn.h>
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
+#include <stdexcept>
 #include <system_error>
-
-#include <OpenImageIO/imageio.h>
 
 #include "core/atomic_file.hpp"
 #include "core/errors.hpp"
+#include "core/image_module.hpp"
 
 namespace pp {
+
+namespace {
+
+std::filesystem::path modulePath() {
+    if (const char* p = std::getenv("PROBEPLACE_IMAGEIO_MODULE"); p && *p) return p;
+    std::error_code ec;
+    const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    return (ec ? std::filesystem::path(".") : exe.parent_path()) / "libprobeplace_imageio.so";
+}
+
+const imageio::Module& imageModule() {
+    // Loaded once, never unloaded: OpenImageIO keeps global state until exit.
+    static const imageio::Module* module = [] {
+        const std::filesystem::path path = modulePath();
+        void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+        if (!handle)
+            throw std::runtime_error(path.string() + ": cannot load the image I/O module (" + dlerror() +
+                                     "); it is built beside the probeplace binary, or name it in "
+                                     "PROBEPLACE_IMAGEIO_MODULE");
+        using Entry = const imageio::Module* (*)();
+        auto entry = reinterpret_cast<Entry>(dlsym(handle, "probeplace_imageio_module"));
+        const imageio::Module* m = entry ? entry() : nullptr;
+        if (!m || m->version != imageio::kModuleVersion)
+            throw std::runtime_error(path.string() + ": not an image I/O module of this build of probeplace "
+                                     "(rebuild it)");
+        return m;
+    }();
+    return *module;
+}
+
+} // namespace
 
 size_t countNonFinite(const float* values, size_t n) {
     // On the bits, so that the compiler vectorises it: the exponent all ones is NaN or Inf.
@@ -25,20 +60,19 @@ size_t countNonFinite(const float* values, size_t n) {
     return bad;
 }
 
-PlanarImage readImage(const std::filesystem::path& file, size_t* clamped) {
+PlanarImage readImage(const std::filesystem::path& file, size_t* clamped,
+                      std::map<std::string, std::string>* attributes) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(file, ec))
         throw InputError(file.string() + ": no such image file");
-    auto in = OIIO::ImageInput::open(file.string());
-    if (!in) throw InputError(file.string() + ": cannot read image: " + OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1)
+    imageio::Pixels px;
+    std::string error;
+    if (!imageModule().read(file.string(), &px, &error))
+        throw InputError(file.string() + ": cannot read image: " + error);
+    if (px.width <= 0 || px.height <= 0 || px.channels < 1)
         throw InputError(file.string() + ": image has no pixels");
-    const int w = spec.width, h = spec.height, nc = spec.nchannels;
-    std::vector<float> interleaved(size_t(w) * h * nc);
-    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, interleaved.data()))
-        throw InputError(file.string() + ": corrupt image: " + in->geterror());
-    in->close();
+    const int w = px.width, h = px.height, nc = px.channels;
+    const std::vector<float>& interleaved = px.interleaved;
 
     PlanarImage img{w, h, std::vector<float>(size_t(3) * w * h)};
     size_t badPixels = 0, negatives = 0;
@@ -59,31 +93,26 @@ PlanarImage readImage(const std::filesystem::path& file, size_t* clamped) {
         throw InputError(file.string() + ": " + std::to_string(badPixels) +
                          " pixel(s) hold NaN or Inf; expected finite radiance everywhere");
     if (clamped) *clamped = negatives;
+    if (attributes) *attributes = std::move(px.strings);
     return img;
 }
 
 void writeProbeExr(const std::filesystem::path& file, const PlanarImage& image,
                    const std::map<std::string, std::string>& attributes) {
     const int w = image.width, h = image.height;
-    std::vector<float> interleaved(size_t(w) * h * 3);
+    imageio::Pixels px{w, h, 3, std::vector<float>(size_t(w) * h * 3), {}};
     for (size_t p = 0; p < size_t(w) * h; ++p)
-        for (int c = 0; c < 3; ++c) interleaved[p * 3 + c] = image.pixels[size_t(c) * w * h + p];
-
-    OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::FLOAT);
-    spec.attribute("compression", "zip");
-    spec.attribute("probeplace:mapping",
-                   "equirect; row j from the top, column i: theta = pi*(j+0.5)/H from +Y, "
-                   "phi = 2*pi*(i+0.5)/W, d = (sin theta cos phi, cos theta, sin theta sin phi); "
-                   "linear radiance W/(sr m^2)");
-    for (const auto& [k, v] : attributes) spec.attribute("probeplace:" + k, v);
+        for (int c = 0; c < 3; ++c) px.interleaved[p * 3 + c] = image.pixels[size_t(c) * w * h + p];
+    px.strings["probeplace:mapping"] =
+        "equirect; row j from the top, column i: theta = pi*(j+0.5)/H from +Y, "
+        "phi = 2*pi*(i+0.5)/W, d = (sin theta cos phi, cos theta, sin theta sin phi); "
+        "linear radiance W/(sr m^2)";
+    for (const auto& [k, v] : attributes) px.strings["probeplace:" + k] = v;
 
     AtomicFile out(file);
-    auto o = OIIO::ImageOutput::create(out.temporary().string());
-    if (!o || !o->open(out.temporary().string(), spec))
-        throw std::runtime_error(file.string() + ": cannot write EXR: " + OIIO::geterror());
-    if (!o->write_image(OIIO::TypeDesc::FLOAT, interleaved.data()))
-        throw std::runtime_error(file.string() + ": cannot write EXR: " + o->geterror());
-    o->close();
+    std::string error;
+    if (!imageModule().writeExr(out.temporary().string(), px, &error))
+        throw std::runtime_error(file.string() + ": cannot write EXR: " + error);
     out.commit();
 }
 

@@ -1,5 +1,6 @@
 // HDR images in the planar layout the kernels read (R plane, G plane, B plane,
-// rows from the top), and their EXR I/O through OpenImageIO.
+// rows from the top), and their EXR I/O through OpenImageIO (loaded on first use, see
+// image_module.hpp).
 #pragma once
 #include <filesystem>
 #include <map>
@@ -19,8 +20,10 @@ struct PlanarImage {
 
 /// Reads any image OpenImageIO reads (RGB or RGBA, any size; alpha is dropped, one channel is
 /// grey). Throws InputError naming the file when it is missing, unreadable or holds NaN or Inf
-/// (with the number of such pixels). Negative values are clamped to 0 and counted in *clamped.
-PlanarImage readImage(const std::filesystem::path& file, size_t* clamped = nullptr);
+/// (with the number of such pixels). Negative values are clamped to 0 and counted in *clamped;
+/// the file's string attributes (EXR header, e.g. "probeplace:position") go to *attributes.
+PlanarImage readImage(const std::filesystem::path& file, size_t* clamped = nullptr,
+                      std::map<std::string, std::string>* attributes = nullptr);
 
 /// Writes an equirect probe as a float RGB EXR, atomically (temporary name, then rename), with
 /// the mapping of DESIGN.md §2 and any extra attributes in its metadata.

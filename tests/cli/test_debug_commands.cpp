@@ -91,6 +91,19 @@ TEST_CASE("a missing or corrupt image exits 2 naming the file", "[cli]") {
     fs::remove_all(dir);
 }
 
+TEST_CASE("a missing image I/O module is named, and programs that read no image never load it", "[cli]") {
+    const fs::path dir = tempDir();
+    const fs::path a = writeProbe(dir, "a.exr", 1.0f);
+    const std::string missing = "PROBEPLACE_IMAGEIO_MODULE='" + (dir / "libnone.so").string() + "'";
+    const test::CliResult r = test::runCli("features '" + a.string() + "' --device reference", missing);
+    CHECK(r.exitCode == 1);
+    CHECK(r.output.find("libnone.so") != std::string::npos);
+    CHECK(r.output.find("image I/O module") != std::string::npos);
+    // Listing devices reads no image, so OpenImageIO (and its ~260 libraries) is not loaded.
+    CHECK(test::runCli("devices", missing).exitCode == 0);
+    fs::remove_all(dir);
+}
+
 TEST_CASE("no usable OpenCL device exits 3 and says how to install PoCL", "[cli]") {
     const fs::path dir = tempDir();
     const fs::path a = writeProbe(dir, "a.exr", 1.0f);

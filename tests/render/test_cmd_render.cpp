@@ -7,7 +7,6 @@
 
 #include <catch2/catch.hpp>
 #include <CLI/CLI.hpp>
-#include <OpenImageIO/imageio.h>
 
 #include "cli/commands.hpp"
 #include "core/errors.hpp"
@@ -46,7 +45,8 @@ TEST_CASE("probeplace render writes one probe EXR with the mapping in its metada
     const fs::path scene = writeScene(dir), out = dir / "probe.exr";
     runCli({"render", scene.string(), "--at", "2,1.5,2", "-o", out.string(), "--resolution", "24x12", "--spp", "3",
             "--bounces", "0", "--seed", "9"});
-    const pp::PlanarImage img = pp::readImage(out);
+    std::map<std::string, std::string> meta;
+    const pp::PlanarImage img = pp::readImage(out, nullptr, &meta);
     CHECK(img.width == 24);
     CHECK(img.height == 12);
     // The ceiling light is straight up: the top row is bright, and brighter than the bottom.
@@ -57,15 +57,11 @@ TEST_CASE("probeplace render writes one probe EXR with the mapping in its metada
     }
     CHECK(top > bottom);
     CHECK(bottom > 0);
-    auto in = OIIO::ImageInput::open(out.string());
-    REQUIRE(in);
-    const OIIO::ImageSpec& spec = in->spec();
-    CHECK(spec.get_string_attribute("probeplace:mapping").find("theta = pi*(j+0.5)/H") != std::string::npos);
-    CHECK(spec.get_string_attribute("probeplace:position") == "2,1.5,2");
-    CHECK(spec.get_string_attribute("probeplace:spp") == "3");
-    CHECK(spec.get_string_attribute("probeplace:bounces") == "0");
-    CHECK(spec.get_string_attribute("probeplace:seed") == "9");
-    in->close();
+    CHECK(meta["probeplace:mapping"].find("theta = pi*(j+0.5)/H") != std::string::npos);
+    CHECK(meta["probeplace:position"] == "2,1.5,2");
+    CHECK(meta["probeplace:spp"] == "3");
+    CHECK(meta["probeplace:bounces"] == "0");
+    CHECK(meta["probeplace:seed"] == "9");
 
     // On a grid point the probe is that grid point's probe; re-rendering gives the same bits.
     const fs::path again = dir / "again.exr";
