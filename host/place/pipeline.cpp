@@ -124,7 +124,9 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     // Stage 1: the device, the scene's rays, the grid and its validity.
     auto device = Device::open(o.device);
     r.device = device->description();
+    timer.lap("device");
     EmbreeScene embree(scene);
+    timer.lap("scene BVH");
     GridOptions go;
     go.spacing = o.spacing;
     go.densityScale = o.densityScale;
@@ -159,6 +161,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             maps = std::move(cp.maps);
             r.fromCache = true;
         }
+        timer.lap("feature cache");
     }
     if (!o.probesDir.empty()) {
         r.grid = loadProbeGrid(o.probesDir);
