@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
@@ -110,27 +111,52 @@ void prefilterMap(const float* in, float* out) {
 
 namespace {
 
-// Σ over RGB and rows of ΔΩ_row · Σ_i (a − b)². Each row sums in eight independent lanes, which
-// the compiler vectorises without reassociating anything; rows add up in double. This is the
-// inner loop of every medoid and evaluation.
-double weightedSquaredDistance(const float* a, const float* b) {
-    static_assert(EvalWidth % 8 == 0, "rows are summed eight floats at a time");
+// Σ over RGB and rows of ΔΩ_row · Σ_i (a[n] − b)², for N maps a[n] against one map b. Each
+// pair's arithmetic is the same whatever N is (a row's 32 squared differences in 16 lanes, times
+// ΔΩ_row, summed over rows per lane in float, the lanes in double), so mapError and the tiled
+// medoid agree to the bit. N > 1 reads b once for N pairs: the medoid's inner loop is bound by
+// reading maps from L2, and four candidates (24 KB) stay in L1 while the references stream by.
+// GCC's vector extension, compiled for AVX-512, AVX2 and the baseline (target_clones): the
+// loader picks one per machine, which keeps the binary portable.
+typedef float Lanes __attribute__((vector_size(64)));
+static_assert(EvalWidth == 32, "a row is two vectors of 16 floats");
+
+template <int N>
+__attribute__((always_inline)) inline void squaredDistancesTo(const float* const* a, const float* b, double* out) {
     const auto& w = evalSolidAngles();
-    double total = 0;
-    for (int c = 0; c < 3; ++c)
-        for (int j = 0; j < EvalHeight; ++j) {
-            const float* pa = a + c * EvalPixels + j * EvalWidth;
-            const float* pb = b + c * EvalPixels + j * EvalWidth;
-            float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-            for (int i = 0; i < EvalWidth; i += 8)
-                for (int l = 0; l < 8; ++l) {
-                    const float d = pa[i + l] - pb[i + l];
-                    acc[l] += d * d;
-                }
-            const float row = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
-            total += w[j] * double(row);
+    Lanes acc[N];
+    for (int n = 0; n < N; ++n) acc[n] = Lanes{};
+    for (int r = 0; r < 3 * EvalHeight; ++r) {
+        const float wr = w[r % EvalHeight];
+        Lanes b0, b1;
+        std::memcpy(&b0, b + r * EvalWidth, sizeof b0);
+        std::memcpy(&b1, b + r * EvalWidth + 16, sizeof b1);
+        for (int n = 0; n < N; ++n) {
+            Lanes a0, a1;
+            std::memcpy(&a0, a[n] + r * EvalWidth, sizeof a0);
+            std::memcpy(&a1, a[n] + r * EvalWidth + 16, sizeof a1);
+            const Lanes d0 = a0 - b0, d1 = a1 - b1;
+            const Lanes row = d0 * d0 + d1 * d1;
+            acc[n] += wr * row;
         }
-    return total;
+    }
+    for (int n = 0; n < N; ++n) {
+        double total = 0;
+        for (int l = 0; l < 16; ++l) total += double(acc[n][l]);
+        out[n] = total;
+    }
+}
+
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+void squaredDistances(const float* const* a, int n, const float* b, double* out) {
+    for (; n >= 4; n -= 4, a += 4, out += 4) squaredDistancesTo<4>(a, b, out);
+    for (; n > 0; --n, ++a, ++out) squaredDistancesTo<1>(a, b, out);
+}
+
+double weightedSquaredDistance(const float* a, const float* b) {
+    double d;
+    squaredDistances(&a, 1, b, &d);
+    return d;
 }
 
 double errorOf(double dd, double na, double nb) {
@@ -204,16 +230,27 @@ uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, cons
         return picks;
     };
     const std::vector<uint32_t> tried = stride(candidates), against = stride(reference);
-    uint32_t best = tried[0];
-    double bestCost = std::numeric_limits<double>::infinity();
-    for (uint32_t c : tried) {
-        double cost = 0;
-        for (uint32_t m : against) cost += mapError(maps, c, maps, m);
-        if (cost < bestCost) {
-            bestCost = cost;
-            best = c;
+    // Costs in blocks of four candidates, each reference read once per block (see
+    // squaredDistances); every cost sums its errors in the order of `against`.
+    std::vector<double> cost(tried.size(), 0.0);
+    for (size_t t0 = 0; t0 < tried.size(); t0 += 4) {
+        const int nb = int(std::min<size_t>(4, tried.size() - t0));
+        const float* block[4];
+        for (int k = 0; k < nb; ++k) block[k] = maps.filteredOf(tried[t0 + k]);
+        double dd[4];
+        for (uint32_t m : against) {
+            squaredDistances(block, nb, maps.filteredOf(m), dd);
+            for (int k = 0; k < nb; ++k)
+                cost[t0 + k] += errorOf(dd[k], maps.filteredNorm[tried[t0 + k]], maps.filteredNorm[m]);
         }
     }
+    uint32_t best = tried[0];
+    double bestCost = std::numeric_limits<double>::infinity();
+    for (size_t t = 0; t < tried.size(); ++t)
+        if (cost[t] < bestCost) {
+            bestCost = cost[t];
+            best = tried[t];
+        }
     return best;
 }
 

@@ -35,12 +35,12 @@ std::vector<uint32_t> nearestProbe(const std::vector<glm::vec3>& points, const s
 
 Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
                              const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
-                             const EmbreeScene* embree, int threads) {
+                             const EmbreeScene* embree, int threads, RawErrors raw) {
     Evaluation ev;
     const size_t n = points.size();
     ev.assigned.assign(n, 0);
     ev.error.assign(n, 0.0);
-    ev.errorRaw.assign(n, 0.0);
+    if (raw == RawErrors::Yes) ev.errorRaw.assign(n, 0.0);
     if (probes.empty()) return ev;
     parallelFor(n, threads, [&](size_t begin, size_t end) {
         std::vector<uint32_t> order(probes.size());
@@ -70,12 +70,21 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
             }
             ev.assigned[p] = pick;
             ev.error[p] = mapError(pointMaps, p, probeMaps, pick);
-            ev.errorRaw[p] = mapError(pointMaps, p, probeMaps, pick, true);
+            if (raw == RawErrors::Yes) ev.errorRaw[p] = mapError(pointMaps, p, probeMaps, pick, true);
         }
     });
     ev.stats = summarize(ev.error);
-    ev.statsRaw = summarize(ev.errorRaw);
+    if (raw == RawErrors::Yes) ev.statsRaw = summarize(ev.errorRaw);
     return ev;
+}
+
+void addRawErrors(Evaluation& ev, const EvalMaps& pointMaps, const EvalMaps& probeMaps, int threads) {
+    ev.errorRaw.assign(ev.assigned.size(), 0.0);
+    if (probeMaps.count == 0) return;
+    parallelFor(ev.assigned.size(), threads, [&](size_t begin, size_t end) {
+        for (size_t p = begin; p < end; ++p) ev.errorRaw[p] = mapError(pointMaps, p, probeMaps, ev.assigned[p], true);
+    });
+    ev.statsRaw = summarize(ev.errorRaw);
 }
 
 } // namespace pp

@@ -63,7 +63,7 @@ RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps, 
             nextMaps.resize(probeMaps.count + 1);
             for (size_t k = 0; k < probeMaps.count; ++k) nextMaps.copyFrom(k, probeMaps, k);
             nextMaps.copyFrom(probeMaps.count, maps, c);
-            Evaluation next = evaluatePlacement(points, maps, nextProbes, nextMaps, embree);
+            Evaluation next = evaluatePlacement(points, maps, nextProbes, nextMaps, embree, 0, RawErrors::No);
             if (ev.stats.mean - next.stats.mean < s.minGain) continue; // it does not pay for itself
             probes = std::move(nextProbes);
             probeMaps = std::move(nextMaps);

@@ -481,7 +481,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
 
     // Stage 9: Lloyd refinement: every point to its nearest probe, each automatic probe to the
     // medoid of the points it serves, while nothing moves and the error does not rise.
-    Evaluation ev = evaluatePlacement(points, maps, probePos, finalMaps, &embree);
+    Evaluation ev = evaluatePlacement(points, maps, probePos, finalMaps, &embree, 0, RawErrors::No);
     if (o.lloyd && !reps.empty()) {
         r.errorBeforeLloyd = ev.stats.mean;
         for (int round = 0; round < o.lloydRounds; ++round) {
@@ -504,7 +504,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             EvalMaps nextMaps = finalMaps;
             for (size_t k = 0; k < reps.size(); ++k)
                 if (nextPoint[k] >= 0) nextMaps.copyFrom(k, maps, nextPoint[k]);
-            Evaluation next = evaluatePlacement(points, maps, nextPos, nextMaps, &embree);
+            Evaluation next = evaluatePlacement(points, maps, nextPos, nextMaps, &embree, 0, RawErrors::No);
             if (next.stats.mean > ev.stats.mean) break; // a round that raises the error is not taken
             ++r.lloydRounds;
             for (size_t k = 0; k < reps.size(); ++k)
@@ -649,9 +649,13 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         r.counts["edits_ignored"] = ignored;
         r.counts["existing_probes"] =
             size_t(std::count_if(r.probes.begin(), r.probes.end(), [](const PlacedProbe& p) { return p.source == "existing"; }));
-        ev = evaluatePlacement(points, maps, probePos, finalMaps, &embree);
+        ev = evaluatePlacement(points, maps, probePos, finalMaps, &embree, 0, RawErrors::No);
         timer.lap("edits");
     }
+
+    // The raw-map error is reported, not optimised: computed once, for the final probes.
+    addRawErrors(ev, maps, finalMaps);
+    timer.lap("evaluation");
 
     // Basins and influence boxes follow the evaluation's assignment (nearest probe in sight).
     for (auto& p : r.probes) p.influenceMin = glm::vec3(std::numeric_limits<float>::infinity()), p.influenceMax = -p.influenceMin;

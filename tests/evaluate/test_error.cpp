@@ -1,4 +1,5 @@
 // The error of DESIGN.md §8: reduction, prefilter, and e's analytic values.
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -96,4 +97,55 @@ TEST_CASE("the medoid of a set is its most typical member and ignores the number
     CHECK(a != 3);
     std::vector<uint32_t> shuffled{7, 3, 9, 0, 5, 1, 8, 2, 6, 4};
     CHECK(medoid(m, shuffled, key) == a);
+}
+
+namespace {
+
+// e in float64, straight from DESIGN.md §8: ΔΩ-weighted norms over RGB of the 32×16 maps.
+double referenceError(const float* a, const float* b) {
+    double dd = 0, na = 0, nb = 0;
+    for (int c = 0; c < 3; ++c)
+        for (int j = 0; j < EvalHeight; ++j) {
+            const double t0 = M_PI * j / EvalHeight, t1 = M_PI * (j + 1) / EvalHeight;
+            const double w = 2 * M_PI / EvalWidth * (std::cos(t0) - std::cos(t1));
+            for (int i = 0; i < EvalWidth; ++i) {
+                const double x = a[c * EvalPixels + j * EvalWidth + i], y = b[c * EvalPixels + j * EvalWidth + i];
+                dd += w * (x - y) * (x - y);
+                na += w * x * x;
+                nb += w * y * y;
+            }
+        }
+    return na + nb > 0 ? std::sqrt(dd) / (std::sqrt(na) + std::sqrt(nb)) : 0.0;
+}
+
+} // namespace
+
+TEST_CASE("e and the tiled medoid agree with a float64 reference", "[evaluate]") {
+    std::mt19937_64 rng(test::freshSeed());
+    INFO("seed " << test::freshSeed());
+    // Sets of sizes that leave 1, 2 and 3 candidates over the blocks of four, all below the
+    // 48-candidate sample, so the medoid must be the exact argmin of the summed errors.
+    for (size_t n : {5u, 13u, 31u, 45u}) {
+        EvalMaps m;
+        m.resize(n);
+        const std::vector<float> base = randomMap(rng);
+        for (size_t k = 0; k < n; ++k) {
+            const std::vector<float> noise = randomMap(rng);
+            for (int p = 0; p < EvalFloats; ++p) m.filtered[k * EvalFloats + p] = base[p] + 0.3f * noise[p];
+        }
+        m.refreshNorms();
+        std::vector<uint32_t> members(n), key(n);
+        for (size_t k = 0; k < n; ++k) members[k] = uint32_t(k), key[k] = uint32_t(k);
+        std::vector<double> cost(n, 0.0);
+        for (size_t a = 0; a < n; ++a)
+            for (size_t b = 0; b < n; ++b) {
+                const double ref = referenceError(m.filteredOf(a), m.filteredOf(b));
+                CHECK(mapError(m, a, m, b) == Approx(ref).epsilon(1e-5).margin(1e-7));
+                cost[a] += ref;
+            }
+        const uint32_t med = medoid(m, members, key);
+        const double best = *std::min_element(cost.begin(), cost.end());
+        INFO("n " << n << " medoid " << med);
+        CHECK(cost[med] <= best * (1 + 1e-6));
+    }
 }
