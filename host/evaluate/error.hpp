@@ -10,6 +10,8 @@
 
 #include <glm/glm.hpp>
 
+#include "core/float_store.hpp"
+
 namespace pp {
 
 constexpr int EvalWidth = 32, EvalHeight = 16;
@@ -30,10 +32,11 @@ double mapError(const float* a, const float* b);
 double mapNorm(const float* a);
 
 /// Reduced maps of many points: raw (for the raw-map error) and prefiltered, with their norms
-/// kept so that one error costs one pass over the difference.
+/// kept so that one error costs one pass over the difference. The maps are owned, or views of
+/// the feature cache's mapped files (FloatStore).
 struct EvalMaps {
     size_t count = 0;
-    std::vector<float> raw, filtered;          ///< EvalFloats per map
+    FloatStore raw, filtered;                  ///< EvalFloats per map
     std::vector<double> rawNorm, filteredNorm; ///< ‖·‖ per map
 
     void resize(size_t n) {

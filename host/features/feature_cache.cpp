@@ -6,6 +6,11 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include "core/atomic_file.hpp"
 
@@ -13,7 +18,13 @@ namespace pp {
 namespace {
 
 constexpr char kGridMagic[8] = {'P', 'P', 'G', 'R', 'I', 'D', '0', '1'};
-constexpr char kShardMagic[8] = {'P', 'P', 'F', 'E', 'A', 'T', '0', '1'};
+// Version 02: the maps sit on kMapAlign boundaries of the file (see writeShard).
+constexpr char kShardMagic[8] = {'P', 'P', 'F', 'E', 'A', 'T', '0', '2'};
+constexpr size_t kMapBytes = EvalFloats * sizeof(float); ///< one evaluation map
+// 64 KiB: a multiple of the page size on every Linux target (4, 16 or 64 KiB pages).
+constexpr uint64_t kMapAlign = 65536;
+
+uint64_t alignUp(uint64_t v) { return (v + kMapAlign - 1) / kMapAlign * kMapAlign; }
 
 struct Writer {
     std::string bytes;
@@ -95,19 +106,91 @@ void FeatureCache::writeShard(size_t begin, size_t end, const FeatureSet& f, con
     for (int v : {s.lumBins, s.hueBins, s.fftOrder, EvalFloats}) w.put(int32_t(v));
     w.put(s.lumMinLog2);
     w.put(s.lumMaxLog2);
+    const size_t offsetsAt = w.bytes.size();
+    w.put(uint64_t(0)); // rawOffset, filled in below
+    w.put(uint64_t(0)); // filteredOffset
     const size_t n = end - begin;
     w.putArray(f.light.data() + 4 * begin, 4 * n);
     w.putArray(f.lum.data() + begin * s.lumBins, n * s.lumBins);
     w.putArray(f.hue.data() + begin * s.hueBins, n * s.hueBins);
     w.putArray(f.fft.data() + begin * s.fftCount(), n * s.fftCount());
-    w.putArray(m.raw.data() + begin * EvalFloats, n * EvalFloats);
-    w.putArray(m.filtered.data() + begin * EvalFloats, n * EvalFloats);
     w.putArray(m.rawNorm.data() + begin, n);
     w.putArray(m.filteredNorm.data() + begin, n);
+    // The maps start on kMapAlign boundaries, so that a loader can map them straight into memory.
+    const uint64_t rawOffset = alignUp(w.bytes.size()), filteredOffset = alignUp(rawOffset + n * kMapBytes);
+    w.bytes.resize(rawOffset, '\0');
+    w.putArray(m.raw.data() + begin * EvalFloats, n * EvalFloats);
+    w.bytes.resize(filteredOffset, '\0');
+    w.putArray(m.filtered.data() + begin * EvalFloats, n * EvalFloats);
+    std::memcpy(w.bytes.data() + offsetsAt, &rawOffset, 8);
+    std::memcpy(w.bytes.data() + offsetsAt + 8, &filteredOffset, 8);
     char name[64];
     std::snprintf(name, sizeof name, "shard-%08zu-%08zu.bin", begin, end);
     writeFileAtomic(folder_ / name, w.bytes);
 }
+
+namespace {
+
+// One shard file, its header read and its front (features and norms) copied out.
+struct Shard {
+    std::filesystem::path path;
+    size_t begin = 0, end = 0;
+    uint64_t rawOffset = 0, filteredOffset = 0;
+};
+
+// Reads [0, n) of a file into r.
+bool readPrefix(int fd, size_t n, Reader& r) {
+    r.bytes.resize(n);
+    size_t got = 0;
+    while (got < n) {
+        const ssize_t k = ::pread(fd, r.bytes.data() + got, n - got, off_t(got));
+        if (k <= 0) return false;
+        got += size_t(k);
+    }
+    return true;
+}
+
+bool readAt(int fd, void* out, size_t n, uint64_t offset) {
+    size_t got = 0;
+    while (got < n) {
+        const ssize_t k = ::pread(fd, static_cast<char*>(out) + got, n - got, off_t(offset + got));
+        if (k <= 0) return false;
+        got += size_t(k);
+    }
+    return true;
+}
+
+struct Fd {
+    int fd;
+    explicit Fd(const std::filesystem::path& p) : fd(::open(p.c_str(), O_RDONLY | O_CLOEXEC)) {}
+    ~Fd() {
+        if (fd >= 0) ::close(fd);
+    }
+};
+
+// Maps the raw or the filtered maps of every shard, back to back, into one range of memory
+// (private: writes never reach the files). Null when a section is not page-aligned in memory or
+// in its file, or mmap fails; the caller then reads the maps instead.
+std::shared_ptr<void> mapSections(const std::vector<Shard>& shards, size_t n, bool raw) {
+    const size_t page = size_t(::sysconf(_SC_PAGESIZE));
+    const size_t bytes = n * kMapBytes, reserved = (bytes + page - 1) / page * page;
+    for (const Shard& s : shards)
+        if ((s.begin * kMapBytes) % page || (raw ? s.rawOffset : s.filteredOffset) % page) return nullptr;
+    void* base = ::mmap(nullptr, reserved, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    if (base == MAP_FAILED) return nullptr;
+    std::shared_ptr<void> region(base, [reserved](void* p) { ::munmap(p, reserved); });
+    for (const Shard& s : shards) {
+        Fd f(s.path);
+        if (f.fd < 0) return nullptr;
+        void* at = static_cast<char*>(base) + s.begin * kMapBytes;
+        void* got = ::mmap(at, (s.end - s.begin) * kMapBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_FIXED | MAP_POPULATE,
+                           f.fd, off_t(raw ? s.rawOffset : s.filteredOffset));
+        if (got != at) return nullptr;
+    }
+    return region;
+}
+
+} // namespace
 
 bool FeatureCache::load(CachedProbes& out, const FeatureSettings& s) const {
     std::error_code ec;
@@ -126,42 +209,73 @@ bool FeatureCache::load(CachedProbes& out, const FeatureSettings& s) const {
     if (!g.ok) return false;
     const size_t n = out.validGrid.size();
 
+    // Every shard's header, features and norms.
     out.features.settings = s;
     out.features.resize(n);
-    out.maps.resize(n);
-    std::vector<std::pair<size_t, size_t>> covered;
+    EvalMaps& maps = out.maps;
+    maps.count = n;
+    maps.rawNorm.assign(n, 0.0);
+    maps.filteredNorm.assign(n, 0.0);
+    std::vector<Shard> shards;
     for (const auto& entry : std::filesystem::directory_iterator(folder_, ec)) {
         const std::string name = entry.path().filename().string();
         if (name.rfind("shard-", 0) != 0 || entry.path().extension() != ".bin") continue;
+        Fd f(entry.path());
+        const auto size = std::filesystem::file_size(entry.path(), ec);
         Reader r;
-        if (!readFile(entry.path(), r) || !magicIs(r, kShardMagic) || r.getString() != key_) return false;
-        const size_t begin = r.get<uint64_t>(), end = r.get<uint64_t>();
+        if (f.fd < 0 || ec || !readPrefix(f.fd, std::min<size_t>(size, 4096), r) || !magicIs(r, kShardMagic) ||
+            r.getString() != key_)
+            return false;
+        Shard sh{entry.path()};
+        sh.begin = r.get<uint64_t>(), sh.end = r.get<uint64_t>();
         const int32_t lb = r.get<int32_t>(), hb = r.get<int32_t>(), fo = r.get<int32_t>(), ef = r.get<int32_t>();
         const float lo = r.get<float>(), hi = r.get<float>();
-        if (!r.ok || begin >= end || end > n || lb != s.lumBins || hb != s.hueBins || fo != s.fftOrder ||
-            ef != EvalFloats || lo != s.lumMinLog2 || hi != s.lumMaxLog2)
+        sh.rawOffset = r.get<uint64_t>(), sh.filteredOffset = r.get<uint64_t>();
+        const size_t m = sh.end - sh.begin;
+        if (!r.ok || sh.begin >= sh.end || sh.end > n || lb != s.lumBins || hb != s.hueBins || fo != s.fftOrder ||
+            ef != EvalFloats || lo != s.lumMinLog2 || hi != s.lumMaxLog2 || sh.rawOffset + m * kMapBytes > sh.filteredOffset ||
+            sh.filteredOffset + m * kMapBytes != size)
             return false;
-        const size_t m = end - begin;
-        FeatureSet& f = out.features;
-        r.getArray(f.light.data() + 4 * begin, 4 * m);
-        r.getArray(f.lum.data() + begin * s.lumBins, m * s.lumBins);
-        r.getArray(f.hue.data() + begin * s.hueBins, m * s.hueBins);
-        r.getArray(f.fft.data() + begin * s.fftCount(), m * s.fftCount());
-        r.getArray(out.maps.raw.data() + begin * EvalFloats, m * EvalFloats);
-        r.getArray(out.maps.filtered.data() + begin * EvalFloats, m * EvalFloats);
-        r.getArray(out.maps.rawNorm.data() + begin, m);
-        r.getArray(out.maps.filteredNorm.data() + begin, m);
-        if (!r.ok || r.at != r.bytes.size()) return false;
-        covered.push_back({begin, end});
+        const size_t at = r.at;
+        if (!readPrefix(f.fd, sh.rawOffset, r)) return false;
+        r.at = at;
+        FeatureSet& fs = out.features;
+        r.getArray(fs.light.data() + 4 * sh.begin, 4 * m);
+        r.getArray(fs.lum.data() + sh.begin * s.lumBins, m * s.lumBins);
+        r.getArray(fs.hue.data() + sh.begin * s.hueBins, m * s.hueBins);
+        r.getArray(fs.fft.data() + sh.begin * s.fftCount(), m * s.fftCount());
+        r.getArray(maps.rawNorm.data() + sh.begin, m);
+        r.getArray(maps.filteredNorm.data() + sh.begin, m);
+        if (!r.ok || r.at > sh.rawOffset) return false;
+        shards.push_back(sh);
     }
     // The shards must cover [0, n) exactly once.
-    std::sort(covered.begin(), covered.end());
+    std::sort(shards.begin(), shards.end(), [](const Shard& a, const Shard& b) { return a.begin < b.begin; });
     size_t next = 0;
-    for (auto [b, e] : covered) {
-        if (b != next) return false;
-        next = e;
+    for (const Shard& sh : shards) {
+        if (sh.begin != next) return false;
+        next = sh.end;
     }
-    return next == n;
+    if (next != n) return false;
+
+    // The maps: mapped from the files where they are page-aligned (those this program writes),
+    // else read.
+    for (const bool raw : {true, false}) {
+        FloatStore& store = raw ? maps.raw : maps.filtered;
+        if (std::shared_ptr<void> region = mapSections(shards, n, raw)) {
+            float* data = static_cast<float*>(region.get()); // before the move below
+            store.view(data, n * EvalFloats, std::move(region));
+            continue;
+        }
+        store.resize(n * EvalFloats);
+        for (const Shard& sh : shards) {
+            Fd f(sh.path);
+            if (f.fd < 0 || !readAt(f.fd, store.data() + sh.begin * EvalFloats, (sh.end - sh.begin) * kMapBytes,
+                                    raw ? sh.rawOffset : sh.filteredOffset))
+                return false;
+        }
+    }
+    return true;
 }
 
 } // namespace pp

@@ -2,6 +2,8 @@
 // settings miss; shards must cover the grid exactly once.
 #include <filesystem>
 
+#include <unistd.h>
+
 #include "../fixture.hpp"
 #include "features/feature_cache.hpp"
 #include "place/pipeline.hpp"
@@ -82,6 +84,28 @@ TEST_CASE("shards written apart merge into one cache", "[features][cache]") {
     CHECK(cp.grid.state == g.state);
     CHECK(cp.features.light == f.light);
     CHECK(cp.maps.filtered == m.filtered);
+    CHECK(cp.maps.raw == m.raw);
+    CHECK(cp.maps.filteredNorm == m.filteredNorm);
+    // Shards on page boundaries are mapped, not copied (4 maps of 6 KiB are 6 pages of 4 KiB);
+    // writing to the loaded maps never reaches the files.
+    if (::sysconf(_SC_PAGESIZE) == 4096) CHECK(cp.maps.filtered.viewing());
+    cp.maps.filtered[5] = -1.0f;
+    const EvalMaps copy = cp.maps;
+    CHECK_FALSE(copy.filtered.viewing());
+    CHECK(copy.filtered[5] == -1.0f);
+    CachedProbes reloaded;
+    REQUIRE(cache.load(reloaded, f.settings));
+    CHECK(reloaded.maps.filtered == m.filtered);
+    // A shard that starts off a page boundary (3 maps = 18 KiB) is read instead, to the same values.
+    FeatureCache odd(dir, "odd");
+    odd.writeGrid(g, order);
+    odd.writeShard(0, 3, f, m);
+    odd.writeShard(3, 9, f, m);
+    CachedProbes cpOdd;
+    REQUIRE(odd.load(cpOdd, f.settings));
+    CHECK_FALSE(cpOdd.maps.filtered.viewing());
+    CHECK(cpOdd.maps.filtered == m.filtered);
+    CHECK(cpOdd.maps.raw == m.raw);
     // A shard of another key is not mixed in.
     FeatureCache otherKey(dir, "other");
     CHECK_FALSE(otherKey.load(cp, f.settings));
