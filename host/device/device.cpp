@@ -3,8 +3,14 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <optional>
 
+#include "core/atomic_file.hpp"
 #include "core/embedded.hpp"
 #include "core/errors.hpp"
 
@@ -26,6 +32,48 @@ uint64_t fnv1a(const std::string& s) {
     uint64_t h = 1469598103934665603ull;
     for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
     return h;
+}
+
+// Where built programs are kept between runs: PROBEPLACE_KERNEL_CACHE ("off" for nowhere),
+// else $XDG_CACHE_HOME/probeplace/kernels, else ~/.cache/probeplace/kernels.
+std::filesystem::path binaryCacheDir() {
+    if (const char* p = std::getenv("PROBEPLACE_KERNEL_CACHE")) {
+        if (std::string(p) == "off" || !*p) return {};
+        return p;
+    }
+    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::filesystem::path(x) / "probeplace" / "kernels";
+    if (const char* h = std::getenv("HOME"); h && *h) return std::filesystem::path(h) / ".cache" / "probeplace" / "kernels";
+    return {};
+}
+
+// A program from the binary the driver gave us last time; null when there is none or the
+// driver refuses it (then the caller builds from source, as on a first run).
+std::optional<cl::Program> programFromBinary(const cl::Context& context, const cl::Device& device,
+                                             const std::filesystem::path& file, const std::string& options) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) return std::nullopt;
+    std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (bytes.empty()) return std::nullopt;
+    try {
+        std::vector<cl_int> status;
+        cl::Program program(context, {device}, cl::Program::Binaries{bytes}, &status);
+        if (status.empty() || status[0] != CL_SUCCESS) return std::nullopt;
+        program.build(std::vector<cl::Device>{device}, options.c_str());
+        return program;
+    } catch (const cl::Error&) {
+        return std::nullopt;
+    }
+}
+
+// Keeps a built program's binary for the next run; a cache that cannot be written is skipped.
+void keepBinary(const cl::Program& program, const std::filesystem::path& file) {
+    try {
+        const auto binaries = program.getInfo<CL_PROGRAM_BINARIES>();
+        if (binaries.size() != 1 || binaries[0].empty()) return;
+        std::filesystem::create_directories(file.parent_path());
+        writeFileAtomic(file, std::string(binaries[0].begin(), binaries[0].end()));
+    } catch (const std::exception&) {
+    }
 }
 
 struct Found {
@@ -153,7 +201,18 @@ cl::Kernel Device::kernel(const std::string& file, const std::string& name, cons
     const std::string key = std::to_string(fnv1a(it->second)) + "|" + fullOptions + "|" + info_.name + "|" +
                             info_.driver;
     auto cached = programs_.find(key);
-    if (cached == programs_.end()) {
+    if (cached != programs_.end()) return namedKernel(cached->second, file, name);
+    // The source goes through the driver's front end each time (PoCL: 10-20 ms of clang per
+    // file even when its own cache has the code), so the binary is kept on disk, keyed by the
+    // source, the options, the device and the driver.
+    const std::filesystem::path dir = binaryCacheDir();
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", (unsigned long long)fnv1a(key + "|" + info_.platform + "|" + info_.version));
+    const std::filesystem::path binary = dir.empty() ? std::filesystem::path() : dir / (file + "-" + hex + ".bin");
+    if (!binary.empty())
+        if (auto program = programFromBinary(context_, device_, binary, fullOptions))
+            return namedKernel(programs_.emplace(key, *program).first->second, file, name);
+    {
         cl::Program program(context_, it->second);
         try {
             program.build(std::vector<cl::Device>{device_}, fullOptions.c_str());
@@ -166,10 +225,14 @@ cl::Kernel Device::kernel(const std::string& file, const std::string& name, cons
             throw DeviceError("kernels/" + file + " does not build on " + info_.name + " with options \"" +
                               fullOptions + "\"; build log:\n" + log);
         }
-        cached = programs_.emplace(key, program).first;
+        if (!binary.empty()) keepBinary(program, binary);
+        return namedKernel(programs_.emplace(key, program).first->second, file, name);
     }
+}
+
+cl::Kernel Device::namedKernel(const cl::Program& program, const std::string& file, const std::string& name) {
     try {
-        return cl::Kernel(cached->second, name.c_str());
+        return cl::Kernel(program, name.c_str());
     } catch (const cl::Error& e) {
         throw DeviceError("kernels/" + file + ": no kernel " + name + " (" + e.what() + ")");
     }

@@ -41,7 +41,9 @@ public:
 
     /// A kernel from kernels/<file>, built with options (and -cl-std=CL1.2) once per
     /// (source hash, options, device). A build failure throws DeviceError with the file,
-    /// the options and the build log.
+    /// the options and the build log. Built programs are also kept on disk as the driver's
+    /// binaries (PROBEPLACE_KERNEL_CACHE, else ~/.cache/probeplace/kernels; "off" for none),
+    /// so that the next run skips the driver's front end.
     cl::Kernel kernel(const std::string& file, const std::string& name, const std::string& options = "");
 
     cl::Context& context() { return context_; }
@@ -63,6 +65,7 @@ public:
 
 private:
     Device() = default;
+    static cl::Kernel namedKernel(const cl::Program& program, const std::string& file, const std::string& name);
     bool reference_ = false;
     DeviceInfo info_;
     cl::Device device_;
