@@ -1,4 +1,5 @@
 // `probeplace place [SCENE.json] [-o DIR] [options]`: the main job.
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -94,7 +95,9 @@ void run(PlaceCommand& c) {
     const PlacementResult r = place(scene, o);
     const std::string hash = textHash(text);
     const std::filesystem::path dir = c.out.empty() ? std::filesystem::path("out") / scene.name : std::filesystem::path(c.out);
+    const auto written0 = std::chrono::steady_clock::now();
     writeOutputs(dir, r, hash);
+    const double writeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - written0).count();
 
     if (c.json) {
         std::cout << probesJson(r, hash).dump(2) << "\n";
@@ -117,7 +120,7 @@ void run(PlaceCommand& c) {
     if (r.errorBeforeRefine >= 0) std::printf(" (mean %.4f before refinement)", r.errorBeforeRefine);
     std::printf("\n  seconds:");
     for (const auto& t : r.times) std::printf(" %s %.2f,", t.stage.c_str(), t.seconds);
-    std::printf(" tracing+clustering %.3f\n", r.seconds("tracing") + r.seconds("clustering"));
+    std::printf(" writing outputs %.2f, tracing+clustering %.3f\n", writeSeconds, r.seconds("tracing") + r.seconds("clustering"));
     std::printf("  peak memory %.0f MiB (probe pixels %.0f MiB)\n", r.peakRssBytes / 1048576.0, r.peakPixelBytes / 1048576.0);
     for (const auto& s : r.skipped) std::printf("  skipped: %s: %s\n", s.what.c_str(), s.why.c_str());
     if (!r.cacheFolder.empty() && !r.fromCache) std::printf("  feature cache written: %s\n", r.cacheFolder.c_str());

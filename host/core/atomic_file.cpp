@@ -36,4 +36,12 @@ void writeFileAtomic(const std::filesystem::path& file, const std::string& text)
     out.commit();
 }
 
+void copyFileAtomic(const std::filesystem::path& from, const std::filesystem::path& to) {
+    AtomicFile out(to);
+    std::error_code ec;
+    std::filesystem::copy_file(from, out.temporary(), std::filesystem::copy_options::overwrite_existing, ec);
+    if (ec) throw std::runtime_error(to.string() + ": cannot copy " + from.string() + ": " + ec.message());
+    out.commit();
+}
+
 } // namespace pp

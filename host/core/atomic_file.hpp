@@ -26,4 +26,7 @@ private:
 /// Writes text to a file atomically.
 void writeFileAtomic(const std::filesystem::path& file, const std::string& text);
 
+/// Copies a file atomically (the target appears whole or not at all).
+void copyFileAtomic(const std::filesystem::path& from, const std::filesystem::path& to);
+
 } // namespace pp

@@ -68,12 +68,21 @@ nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash
 
 void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, const std::string& sceneHash) {
     std::filesystem::create_directories(dir);
-    for (size_t k = 0; k < r.baked.size(); ++k)
-        writeProbeExr(dir / report::bakedName(k), r.baked[k],
+    // A probe the cache holds is copied; a rendered one is written and then kept in the cache.
+    // Its file names the scene and the position, not the index, so the cached copy fits any run.
+    for (size_t k = 0; k < r.baked.size(); ++k) {
+        const PlacementResult::Baked& b = r.baked[k];
+        const std::filesystem::path target = dir / report::bakedName(k);
+        if (b.image.width == 0) {
+            copyFileAtomic(b.cached, target);
+            continue;
+        }
+        const glm::vec3 p = r.probes[k].position;
+        writeProbeExr(target, b.image,
                       {{"scene", r.sceneName},
-                       {"probe", std::to_string(k)},
-                       {"position", std::to_string(r.probes[k].position.x) + "," + std::to_string(r.probes[k].position.y) +
-                                        "," + std::to_string(r.probes[k].position.z)}});
+                       {"position", std::to_string(p.x) + "," + std::to_string(p.y) + "," + std::to_string(p.z)}});
+        if (!b.cached.empty()) copyFileAtomic(target, b.cached);
+    }
     writeFileAtomic(dir / "report.html", report::html(r));
     writeFileAtomic(dir / "probes.json", probesJson(r, sceneHash).dump(2) + "\n");
 }

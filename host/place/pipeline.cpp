@@ -694,8 +694,32 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         RenderOptions bake = renderOptionsFrom(scene.render);
         bake.width = o.bakeResolution.x;
         bake.height = o.bakeResolution.y;
-        for (size_t k = 0; k < r.probes.size(); ++k)
-            r.baked.push_back(renderer.renderOne(r.probes[k].position, uint64_t(1) << 40 | k, bake));
+        // The seed and the cache entry follow the position, not the probe's index: a probe that
+        // stays where it was bakes to the same bits and, with the cache, is not rendered again.
+        size_t fromCache = 0;
+        for (size_t k = 0; k < r.probes.size(); ++k) {
+            const glm::vec3 p = r.probes[k].position;
+            uint64_t h = 1469598103934665603ull;
+            for (unsigned char c : std::string(reinterpret_cast<const char*>(&p), sizeof p)) h = (h ^ c) * 1099511628211ull;
+            PlacementResult::Baked b;
+            if (cache) {
+                uint64_t named = h;
+                for (unsigned char c : scene.name + "|" PROBEPLACE_VERSION) named = (named ^ c) * 1099511628211ull;
+                char file[64];
+                std::snprintf(file, sizeof file, "%dx%d-%016llx.exr", bake.width, bake.height, (unsigned long long)named);
+                b.cached = (cache->folder() / "bake" / file).string();
+                std::error_code ec;
+                if (std::filesystem::is_regular_file(b.cached, ec)) {
+                    ++fromCache;
+                    r.baked.push_back(std::move(b));
+                    continue;
+                }
+            }
+            b.image = renderer.renderOne(p, uint64_t(1) << 40 | (h & ((uint64_t(1) << 40) - 1)), bake);
+            r.baked.push_back(std::move(b));
+        }
+        r.counts["baked_from_cache"] = fromCache;
+        r.counts["baked_rendered"] = r.probes.size() - fromCache;
         timer.lap("bake");
     } else {
         r.skipped.push_back({"bake", "--bake-resolution 0"});

@@ -96,7 +96,13 @@ struct PlacementResult {
     int lloydRounds = 0;
     int lumDistanceProbe = -1;           ///< the probe of the luminance-distance picture (largest basin)
     std::vector<float> lumDistance;      ///< per valid point: d_L to that probe, stops
-    std::vector<PlanarImage> baked;      ///< per probe, at the bake resolution
+    /// A final probe baked at the bake resolution: rendered this run, or found in the feature
+    /// cache's bake folder (a probe at the same position, scene and settings is the same file).
+    struct Baked {
+        PlanarImage image;               ///< rendered this run; empty when `cached` holds it
+        std::string cached;              ///< the cache's EXR for this probe ("" with no cache)
+    };
+    std::vector<Baked> baked;            ///< per probe (empty: no bake)
     size_t peakRssBytes = 0, peakPixelBytes = 0;
     bool fromCache = false;              ///< the probes' features and maps came from the feature cache
     std::string cacheFolder;

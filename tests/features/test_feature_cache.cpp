@@ -5,7 +5,11 @@
 #include <unistd.h>
 
 #include "../fixture.hpp"
+#include "../cli/cli_run.hpp"
+#include "core/image.hpp"
 #include "features/feature_cache.hpp"
+#include "output/outputs.hpp"
+#include "output/report.hpp"
 #include "place/pipeline.hpp"
 #include "scene/scene_loader.hpp"
 
@@ -109,5 +113,39 @@ TEST_CASE("shards written apart merge into one cache", "[features][cache]") {
     // A shard of another key is not mixed in.
     FeatureCache otherKey(dir, "other");
     CHECK_FALSE(otherKey.load(cp, f.settings));
+    fs::remove_all(dir);
+}
+
+TEST_CASE("a re-run bakes only the probes at new positions, to the same bits", "[features][cache]") {
+    const fs::path dir = fs::temp_directory_path() / ("probeplace-bake-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const Scene s = loadScene(fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "two_rooms.json");
+    PlaceOptions o;
+    o.device = test::deviceSelector();
+    o.bakeResolution = {16, 8};
+    o.spp = 2;
+    o.refine = false;
+    o.lloyd = false;
+    o.cacheDir = (dir / "cache").string();
+    o.sceneKey = "two_rooms";
+    const PlacementResult first = place(s, o);
+    REQUIRE(first.probes.size() >= 2);
+    CHECK(first.counts.at("baked_rendered") == first.probes.size());
+    writeOutputs(dir / "a", first, "h");
+    const PlacementResult again = place(s, o);
+    CHECK(again.counts.at("baked_rendered") == 0);
+    CHECK(again.counts.at("baked_from_cache") == first.probes.size());
+    writeOutputs(dir / "b", again, "h");
+    for (size_t k = 0; k < first.probes.size(); ++k) {
+        const std::string name = report::bakedName(k);
+        CHECK(test::readText(dir / "a" / name) == test::readText(dir / "b" / name));
+        CHECK(readImage(dir / "b" / name).width == 16);
+    }
+    // An artist adds one probe: only it is rendered; the others come from the cache.
+    PlaceOptions edited = o;
+    edited.edits = Edits{"edits.json", s.name, {Edit{Edit::Op::Add, first.grid.position(first.validGrid[0])}}};
+    const PlacementResult third = place(s, edited);
+    CHECK(third.probes.size() == first.probes.size() + 1);
+    CHECK(third.counts.at("baked_rendered") == 1);
     fs::remove_all(dir);
 }

@@ -50,10 +50,6 @@ std::string describe(const PlacementResult& r) {
     return s;
 }
 
-size_t autoProbes(const PlacementResult& r) {
-    return size_t(std::count_if(r.probes.begin(), r.probes.end(), [](const PlacedProbe& p) { return p.source == "auto"; }));
-}
-
 size_t probesIn(const PlacementResult& r, const Box& b) {
     return size_t(std::count_if(r.probes.begin(), r.probes.end(), [&](const PlacedProbe& p) { return b.contains(p.position); }));
 }
