@@ -2,6 +2,7 @@
 #include "evaluate/error.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -9,6 +10,11 @@
 
 namespace pp {
 namespace {
+
+// Sixteen floats in GCC's vector extension: a map row is two of them. The functions that use
+// it are compiled for AVX-512, AVX2 and the baseline (target_clones), and the loader picks one.
+typedef float Lanes __attribute__((vector_size(64)));
+static_assert(EvalWidth == 32, "a row is two vectors of 16 floats");
 
 double solidAngle(int j, int w, int h) {
     const double t0 = std::numbers::pi * j / h, t1 = std::numbers::pi * (j + 1) / h;
@@ -31,33 +37,38 @@ const std::vector<float>& evalSolidAngles() {
 }
 
 // The cos^8 lobe as a sparse operator: for each output pixel, the input pixels whose weight
-// is above 1e-4 of the lobe's peak, normalised to sum 1 (ΔΩ included).
+// is above 1e-4 of the lobe's peak, normalised to sum 1 (ΔΩ included). The lobe is the same
+// for every pixel of an output row, turned about +Y, so it is kept once per row, from the
+// row's first pixel: input row j at azimuth offset delta (pixels, mod 32) has weight w.
 struct Lobe {
-    std::vector<uint32_t> start; // EvalPixels + 1
-    std::vector<uint16_t> index;
-    std::vector<float> weight;
+    struct Tap {
+        int j, delta;
+        float w;
+    };
+    std::vector<uint32_t> start; // EvalHeight + 1
+    std::vector<Tap> taps;
     Lobe() {
         start.push_back(0);
-        for (int jo = 0; jo < EvalHeight; ++jo)
-            for (int io = 0; io < EvalWidth; ++io) {
-                const glm::dvec3 d = direction(jo, io, EvalWidth, EvalHeight);
-                std::vector<std::pair<uint16_t, double>> taps;
-                double total = 0;
-                for (int j = 0; j < EvalHeight; ++j)
-                    for (int i = 0; i < EvalWidth; ++i) {
-                        const double c = glm::dot(d, direction(j, i, EvalWidth, EvalHeight));
-                        if (c <= 0) continue;
-                        const double w = std::pow(c, 8.0) * solidAngle(j, EvalWidth, EvalHeight);
-                        if (std::pow(c, 8.0) < 1e-4) continue;
-                        taps.push_back({uint16_t(j * EvalWidth + i), w});
-                        total += w;
-                    }
-                for (auto& [k, w] : taps) {
-                    index.push_back(k);
-                    weight.push_back(float(w / total));
+        for (int jo = 0; jo < EvalHeight; ++jo) {
+            const glm::dvec3 d = direction(jo, 0, EvalWidth, EvalHeight);
+            std::vector<Tap> row;
+            std::vector<double> weights;
+            double total = 0;
+            for (int j = 0; j < EvalHeight; ++j)
+                for (int i = 0; i < EvalWidth; ++i) {
+                    const double c = glm::dot(d, direction(j, i, EvalWidth, EvalHeight));
+                    if (c <= 0 || std::pow(c, 8.0) < 1e-4) continue;
+                    const double w = std::pow(c, 8.0) * solidAngle(j, EvalWidth, EvalHeight);
+                    row.push_back({j, i, 0.0f});
+                    weights.push_back(w);
+                    total += w;
                 }
-                start.push_back(uint32_t(index.size()));
+            for (size_t t = 0; t < row.size(); ++t) {
+                row[t].w = float(weights[t] / total);
+                taps.push_back(row[t]);
             }
+            start.push_back(uint32_t(taps.size()));
+        }
     }
 };
 
@@ -68,22 +79,49 @@ const Lobe& lobe() {
 
 } // namespace
 
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 void reduceProbe(const float* image, int W, int H, float* out) {
-    std::vector<double> sum(EvalFloats, 0.0), weight(EvalPixels, 0.0);
+    // A target pixel's weight is (ΔΩ of its source rows) × (number of its source columns), so
+    // each source row is first summed into the 32 target columns, then added with its ΔΩ.
+    std::vector<int> column(W);
+    std::array<double, EvalWidth> columns{};
+    for (int i = 0; i < W; ++i) {
+        column[i] = std::min(EvalWidth - 1, int((i + 0.5) * EvalWidth / W));
+        columns[column[i]] += 1;
+    }
+    std::array<double, EvalFloats> sum{};
+    std::array<double, EvalHeight> rows{};
+    std::array<double, EvalWidth> rowSum;
     for (int j = 0; j < H; ++j) {
         const int jo = std::min(EvalHeight - 1, int((j + 0.5) * EvalHeight / H));
         const double dOmega = solidAngle(j, W, H);
-        for (int i = 0; i < W; ++i) {
-            const int io = std::min(EvalWidth - 1, int((i + 0.5) * EvalWidth / W));
-            const int o = jo * EvalWidth + io;
-            weight[o] += dOmega;
-            for (int c = 0; c < 3; ++c) sum[c * EvalPixels + o] += dOmega * image[size_t(c) * W * H + size_t(j) * W + i];
+        rows[jo] += dOmega;
+        for (int c = 0; c < 3; ++c) {
+            const float* px = image + size_t(c) * W * H + size_t(j) * W;
+            if (W == 2 * EvalWidth) {
+                // The station's 64-wide probes: pairs, which vectorise.
+                for (int io = 0; io < EvalWidth; ++io) rowSum[io] = double(px[2 * io] + px[2 * io + 1]);
+            } else if (W % EvalWidth == 0) {
+                // Other multiples (128, 512 wide): W / 32 neighbours per target column.
+                const int g = W / EvalWidth;
+                for (int io = 0; io < EvalWidth; ++io) {
+                    float t = 0;
+                    for (int k = 0; k < g; ++k) t += px[io * g + k];
+                    rowSum[io] = t;
+                }
+            } else {
+                rowSum.fill(0.0);
+                for (int i = 0; i < W; ++i) rowSum[column[i]] += px[i];
+            }
+            double* to = sum.data() + c * EvalPixels + jo * EvalWidth;
+            for (int io = 0; io < EvalWidth; ++io) to[io] += dOmega * rowSum[io];
         }
     }
     // A target pixel no source pixel fell in (a source smaller than 32×16) takes its nearest source.
     for (int o = 0; o < EvalPixels; ++o) {
-        if (weight[o] > 0) {
-            for (int c = 0; c < 3; ++c) out[c * EvalPixels + o] = float(sum[c * EvalPixels + o] / weight[o]);
+        const double weight = rows[o / EvalWidth] * columns[o % EvalWidth];
+        if (weight > 0) {
+            for (int c = 0; c < 3; ++c) out[c * EvalPixels + o] = float(sum[c * EvalPixels + o] / weight);
         } else {
             const int j = std::min(H - 1, int((o / EvalWidth + 0.5) * H / EvalHeight));
             const int i = std::min(W - 1, int((o % EvalWidth + 0.5) * W / EvalWidth));
@@ -92,20 +130,30 @@ void reduceProbe(const float* image, int W, int H, float* out) {
     }
 }
 
+// Each tap adds w times input row j, turned by delta, to the whole output row: 32 lanes of
+// multiply-add over a row stored twice over, so the turn is an offset. Compiled for AVX-512,
+// AVX2 and the baseline like the map error.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 void prefilterMap(const float* in, float* out) {
     const Lobe& l = lobe();
-    for (int o = 0; o < EvalPixels; ++o) {
-        float r = 0, g = 0, b = 0;
-        for (uint32_t t = l.start[o]; t < l.start[o + 1]; ++t) {
-            const int k = l.index[t];
-            const float w = l.weight[t];
-            r += w * in[k];
-            g += w * in[EvalPixels + k];
-            b += w * in[2 * EvalPixels + k];
+    for (int c = 0; c < 3; ++c) {
+        float twice[EvalHeight][2 * EvalWidth];
+        for (int j = 0; j < EvalHeight; ++j)
+            for (int i = 0; i < 2 * EvalWidth; ++i) twice[j][i] = in[c * EvalPixels + j * EvalWidth + i % EvalWidth];
+        for (int jo = 0; jo < EvalHeight; ++jo) {
+            Lanes acc0{}, acc1{};
+            for (uint32_t t = l.start[jo]; t < l.start[jo + 1]; ++t) {
+                const float w = l.taps[t].w;
+                const float* src = twice[l.taps[t].j] + l.taps[t].delta;
+                Lanes s0, s1;
+                std::memcpy(&s0, src, sizeof s0);
+                std::memcpy(&s1, src + 16, sizeof s1);
+                acc0 += w * s0;
+                acc1 += w * s1;
+            }
+            std::memcpy(out + c * EvalPixels + jo * EvalWidth, &acc0, sizeof acc0);
+            std::memcpy(out + c * EvalPixels + jo * EvalWidth + 16, &acc1, sizeof acc1);
         }
-        out[o] = r;
-        out[EvalPixels + o] = g;
-        out[2 * EvalPixels + o] = b;
     }
 }
 
@@ -118,8 +166,6 @@ namespace {
 // reading maps from L2, and four candidates (24 KB) stay in L1 while the references stream by.
 // GCC's vector extension, compiled for AVX-512, AVX2 and the baseline (target_clones): the
 // loader picks one per machine, which keeps the binary portable.
-typedef float Lanes __attribute__((vector_size(64)));
-static_assert(EvalWidth == 32, "a row is two vectors of 16 floats");
 
 template <int N>
 __attribute__((always_inline)) inline void squaredDistancesTo(const float* const* a, const float* b, double* out) {

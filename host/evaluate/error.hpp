@@ -17,6 +17,9 @@ namespace pp {
 constexpr int EvalWidth = 32, EvalHeight = 16;
 constexpr int EvalPixels = EvalWidth * EvalHeight;
 constexpr int EvalFloats = 3 * EvalPixels; ///< planar RGB
+/// Bumped whenever reduceProbe or prefilterMap change their results, even in the last bit: it
+/// is part of the feature cache's key, so cached maps are always this code's maps.
+constexpr int EvalMapsRevision = 2;
 
 /// ΔΩ-weighted box filter of a planar W×H equirect probe to 32×16 (planar RGB). Each source
 /// pixel goes to the target pixel its centre falls in, so W and H need not be multiples.

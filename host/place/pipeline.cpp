@@ -148,7 +148,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
                                  "|" + (o.spacing ? std::to_string(*o.spacing) : "scene") + "|" +
                                  std::to_string(o.densityScale) + "|" + std::to_string(fs.lumBins) + "," +
                                  std::to_string(fs.hueBins) + "," + std::to_string(fs.fftOrder) + "," +
-                                 std::to_string(fs.lumMinLog2) + "," + std::to_string(fs.lumMaxLog2) + "|" PROBEPLACE_VERSION;
+                                 std::to_string(fs.lumMinLog2) + "," + std::to_string(fs.lumMaxLog2) + "|maps " +
+                                 std::to_string(EvalMapsRevision) + "|" PROBEPLACE_VERSION;
         for (unsigned char c : what) h = (h ^ c) * 1099511628211ull;
         std::snprintf(key, sizeof key, "%016llx", (unsigned long long)h);
         cache.emplace(o.cacheDir, key);

@@ -1,5 +1,6 @@
 // The error of DESIGN.md §8: reduction, prefilter, and e's analytic values.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -147,5 +148,50 @@ TEST_CASE("e and the tiled medoid agree with a float64 reference", "[evaluate]")
         const double best = *std::min_element(cost.begin(), cost.end());
         INFO("n " << n << " medoid " << med);
         CHECK(cost[med] <= best * (1 + 1e-6));
+    }
+}
+
+TEST_CASE("reduction and prefilter agree with float64 references of DESIGN.md §8", "[evaluate]") {
+    std::mt19937_64 rng(test::freshSeed());
+    INFO("seed " << test::freshSeed());
+    std::uniform_real_distribution<double> u(0, 3);
+    auto solidAngle = [](int j, int w, int h) {
+        return 2 * M_PI / w * (std::cos(M_PI * j / h) - std::cos(M_PI * (j + 1) / h));
+    };
+    auto dir = [](int j, int i, int w, int h) {
+        const double th = M_PI * (j + 0.5) / h, ph = 2 * M_PI * (i + 0.5) / w;
+        return std::array<double, 3>{std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph)};
+    };
+    // Widths that take each path of the reduction: pairs (64), multiples of 32 (96), any (50).
+    for (auto [w, h] : {std::pair{64, 32}, {96, 48}, {50, 24}}) {
+        std::vector<float> img(size_t(3) * w * h);
+        for (float& v : img) v = float(u(rng) * u(rng));
+        // The ΔΩ-weighted box filter: each source pixel into the target its centre falls in.
+        std::vector<double> sum(EvalFloats, 0.0), weight(EvalPixels, 0.0);
+        for (int j = 0; j < h; ++j)
+            for (int i = 0; i < w; ++i) {
+                const int o = std::min(EvalHeight - 1, int((j + 0.5) * EvalHeight / h)) * EvalWidth +
+                              std::min(EvalWidth - 1, int((i + 0.5) * EvalWidth / w));
+                weight[o] += solidAngle(j, w, h);
+                for (int c = 0; c < 3; ++c) sum[c * EvalPixels + o] += solidAngle(j, w, h) * img[size_t(c) * w * h + j * w + i];
+            }
+        std::vector<float> reduced(EvalFloats), filtered(EvalFloats);
+        reduceProbe(img.data(), w, h, reduced.data());
+        for (int k = 0; k < EvalFloats; ++k) CHECK(reduced[k] == Approx(sum[k] / weight[k % EvalPixels]).epsilon(1e-6));
+        // The lobe: weights cos^8 ΔΩ over the half space, cut below 1e-4 of the peak, normalised.
+        prefilterMap(reduced.data(), filtered.data());
+        for (int o = 0; o < EvalPixels; o += 7) {
+            const auto d = dir(o / EvalWidth, o % EvalWidth, EvalWidth, EvalHeight);
+            double total = 0, acc[3] = {0, 0, 0};
+            for (int p = 0; p < EvalPixels; ++p) {
+                const auto e = dir(p / EvalWidth, p % EvalWidth, EvalWidth, EvalHeight);
+                const double c = d[0] * e[0] + d[1] * e[1] + d[2] * e[2];
+                if (c <= 0 || std::pow(c, 8.0) < 1e-4) continue;
+                const double wgt = std::pow(c, 8.0) * solidAngle(p / EvalWidth, EvalWidth, EvalHeight);
+                total += wgt;
+                for (int ch = 0; ch < 3; ++ch) acc[ch] += wgt * reduced[ch * EvalPixels + p];
+            }
+            for (int ch = 0; ch < 3; ++ch) CHECK(filtered[ch * EvalPixels + o] == Approx(acc[ch] / total).epsilon(1e-5));
+        }
     }
 }
