@@ -81,6 +81,11 @@ const Lobe& lobe() {
 
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 void reduceProbe(const float* image, int W, int H, float* out) {
+    if (W == EvalWidth && H == EvalHeight) {
+        // Each target pixel is its one source pixel: ΔΩ·x/ΔΩ rounds back to x in float.
+        std::copy_n(image, EvalFloats, out);
+        return;
+    }
     // A target pixel's weight is (ΔΩ of its source rows) × (number of its source columns), so
     // each source row is first summed into the 32 target columns, then added with its ΔΩ.
     std::vector<int> column(W);
@@ -136,23 +141,26 @@ void reduceProbe(const float* image, int W, int H, float* out) {
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 void prefilterMap(const float* in, float* out) {
     const Lobe& l = lobe();
-    for (int c = 0; c < 3; ++c) {
-        float twice[EvalHeight][2 * EvalWidth];
+    float twice[3][EvalHeight][2 * EvalWidth];
+    for (int c = 0; c < 3; ++c)
         for (int j = 0; j < EvalHeight; ++j)
-            for (int i = 0; i < 2 * EvalWidth; ++i) twice[j][i] = in[c * EvalPixels + j * EvalWidth + i % EvalWidth];
-        for (int jo = 0; jo < EvalHeight; ++jo) {
-            Lanes acc0{}, acc1{};
-            for (uint32_t t = l.start[jo]; t < l.start[jo + 1]; ++t) {
-                const float w = l.taps[t].w;
-                const float* src = twice[l.taps[t].j] + l.taps[t].delta;
+            for (int i = 0; i < 2 * EvalWidth; ++i) twice[c][j][i] = in[c * EvalPixels + j * EvalWidth + i % EvalWidth];
+    for (int jo = 0; jo < EvalHeight; ++jo) {
+        Lanes acc[3][2] = {};
+        for (uint32_t t = l.start[jo]; t < l.start[jo + 1]; ++t) {
+            const Lobe::Tap tap = l.taps[t];
+            for (int c = 0; c < 3; ++c) {
+                const float* src = twice[c][tap.j] + tap.delta;
                 Lanes s0, s1;
                 std::memcpy(&s0, src, sizeof s0);
                 std::memcpy(&s1, src + 16, sizeof s1);
-                acc0 += w * s0;
-                acc1 += w * s1;
+                acc[c][0] += tap.w * s0;
+                acc[c][1] += tap.w * s1;
             }
-            std::memcpy(out + c * EvalPixels + jo * EvalWidth, &acc0, sizeof acc0);
-            std::memcpy(out + c * EvalPixels + jo * EvalWidth + 16, &acc1, sizeof acc1);
+        }
+        for (int c = 0; c < 3; ++c) {
+            std::memcpy(out + c * EvalPixels + jo * EvalWidth, &acc[c][0], sizeof(Lanes));
+            std::memcpy(out + c * EvalPixels + jo * EvalWidth + 16, &acc[c][1], sizeof(Lanes));
         }
     }
 }
