@@ -197,7 +197,10 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
         kernel.setArg(6, hue);
         kernel.setArg(7, fft);
         kernel.setArg(8, badBuf);
-        device.run(kernel, m);
+        // One work-item per work-group on a CPU device: PoCL then keeps one probe's private
+        // histograms and DFT sums in L1 instead of a work-group's worth of them
+        // (bench_kernels: 86-101 -> 30-36 us a 128x64 probe). A GPU gets the driver's choice.
+        device.run(kernel, m, device.info().isCpu ? 1 : 0);
         badPerProbe.resize(m);
         device.download(badBuf, badPerProbe.data(), m * sizeof(cl_uint));
         for (auto b : badPerProbe) bad += b;
