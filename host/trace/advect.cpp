@@ -183,7 +183,9 @@ AdvectResult advect(Device& device, const FieldGrid& grid, const std::vector<flo
         k.setArg(4, endBuf);
         k.setArg(5, stepBuf);
         k.setArg(6, reasonBuf);
-        device.run(k, np);
+        // One particle per work-group on a CPU device, as for the features kernel: PoCL keeps its
+        // trap window in L1 (bench_kernels: 215-248 -> 176-179 ms for 66,716 particles).
+        device.run(k, np, device.info().isCpu ? 1 : 0);
         device.download(endBuf, r.endCell.data(), np * sizeof(uint32_t));
         device.download(stepBuf, r.steps.data(), np * sizeof(uint32_t));
         device.download(reasonBuf, r.reason.data(), np);
