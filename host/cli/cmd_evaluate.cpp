@@ -20,6 +20,7 @@
 #include "cli/options.hpp"
 #include "core/errors.hpp"
 #include "core/json_file.hpp"
+#include "core/parallel.hpp"
 #include "core/progress.hpp"
 #include "evaluate/baselines.hpp"
 #include "evaluate/evaluate.hpp"

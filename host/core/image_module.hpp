@@ -25,7 +25,7 @@ struct Module {
     int version;
     /// Reads every channel of the first subimage as float; false with *error on failure.
     bool (*read)(const std::string& file, Pixels* out, std::string* error);
-    /// Writes an interleaved RGB float EXR (zip) with the string attributes; false on failure.
+    /// Writes an interleaved RGB float EXR (zip, level 1) with the string attributes; false on failure.
     bool (*writeExr)(const std::string& file, const Pixels& in, std::string* error);
 };
 

@@ -9,6 +9,7 @@
 #include <numeric>
 
 #include "core/errors.hpp"
+#include "core/parallel.hpp"
 #include "evaluate/evaluate.hpp"
 
 namespace pp {

@@ -2,23 +2,11 @@
 
 #include <algorithm>
 #include <numeric>
-#include <thread>
 
+#include "core/parallel.hpp"
 #include "render/embree_scene.hpp"
 
 namespace pp {
-
-void parallelFor(size_t n, int threads, const std::function<void(size_t, size_t)>& body) {
-    size_t t = threads > 0 ? size_t(threads) : std::max(1u, std::thread::hardware_concurrency());
-    t = std::min(t, std::max<size_t>(1, n));
-    if (t <= 1) {
-        body(0, n);
-        return;
-    }
-    std::vector<std::thread> pool;
-    for (size_t k = 0; k < t; ++k) pool.emplace_back([&, k] { body(n * k / t, n * (k + 1) / t); });
-    for (auto& th : pool) th.join();
-}
 
 std::vector<uint32_t> nearestProbe(const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& probes) {
     std::vector<uint32_t> out(points.size(), 0);

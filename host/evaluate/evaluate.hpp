@@ -37,7 +37,5 @@ void addRawErrors(Evaluation& ev, const EvalMaps& pointMaps, const EvalMaps& pro
 /// Nearest probe by position for every point (ties: the lowest probe index); no occlusion.
 std::vector<uint32_t> nearestProbe(const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& probes);
 
-/// Runs body(begin, end) over [0, n) on `threads` threads (0: all cores) in contiguous chunks.
-void parallelFor(size_t n, int threads, const std::function<void(size_t, size_t)>& body);
 
 } // namespace pp

@@ -3,6 +3,7 @@
 
 #include "core/atomic_file.hpp"
 #include "core/image.hpp"
+#include "core/parallel.hpp"
 #include "output/outputs.hpp"
 #include "output/report.hpp"
 
@@ -70,19 +71,22 @@ void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, co
     std::filesystem::create_directories(dir);
     // A probe the cache holds is copied; a rendered one is written and then kept in the cache.
     // Its file names the scene and the position, not the index, so the cached copy fits any run.
-    for (size_t k = 0; k < r.baked.size(); ++k) {
-        const PlacementResult::Baked& b = r.baked[k];
-        const std::filesystem::path target = dir / report::bakedName(k);
-        if (b.image.width == 0) {
-            copyFileAtomic(b.cached, target);
-            continue;
+    // Zip-compressing a 512×256 float EXR takes ~35 ms, so the files are written on all cores.
+    parallelFor(r.baked.size(), 0, [&](size_t begin, size_t end) {
+        for (size_t k = begin; k < end; ++k) {
+            const PlacementResult::Baked& b = r.baked[k];
+            const std::filesystem::path target = dir / report::bakedName(k);
+            if (b.image.width == 0) {
+                copyFileAtomic(b.cached, target);
+                continue;
+            }
+            const glm::vec3 p = r.probes[k].position;
+            writeProbeExr(target, b.image,
+                          {{"scene", r.sceneName},
+                           {"position", std::to_string(p.x) + "," + std::to_string(p.y) + "," + std::to_string(p.z)}});
+            if (!b.cached.empty()) copyFileAtomic(target, b.cached);
         }
-        const glm::vec3 p = r.probes[k].position;
-        writeProbeExr(target, b.image,
-                      {{"scene", r.sceneName},
-                       {"position", std::to_string(p.x) + "," + std::to_string(p.y) + "," + std::to_string(p.z)}});
-        if (!b.cached.empty()) copyFileAtomic(target, b.cached);
-    }
+    });
     writeFileAtomic(dir / "report.html", report::html(r));
     writeFileAtomic(dir / "probes.json", probesJson(r, sceneHash).dump(2) + "\n");
 }

@@ -13,6 +13,7 @@
 #include <sys/resource.h>
 
 #include "core/errors.hpp"
+#include "core/parallel.hpp"
 #include "core/progress.hpp"
 #include "device/device.hpp"
 #include "features/feature_cache.hpp"
