@@ -16,17 +16,29 @@
 using namespace pp;
 namespace fs = std::filesystem;
 
-TEST_CASE("a re-run from the feature cache renders nothing and places the same probes", "[features][cache]") {
-    const fs::path dir = fs::temp_directory_path() / ("probeplace-cache-" + std::to_string(::getpid()));
-    fs::remove_all(dir);
-    const Scene s = loadScene(fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "two_rooms.json");
+namespace {
+
+// two_rooms at 2 spp, refinement off (it has its own test), the cache in cacheDir, no bake.
+PlaceOptions cachedTwoRooms(const fs::path& cacheDir) {
     PlaceOptions o;
     o.device = test::deviceSelector();
     o.bakeResolution = {0, 0};
     o.spp = 2;
     o.refine = false;
-    o.cacheDir = dir.string();
+    o.cacheDir = cacheDir.string();
     o.sceneKey = "two_rooms";
+    return o;
+}
+
+const fs::path kTwoRooms = fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "two_rooms.json";
+
+} // namespace
+
+TEST_CASE("a re-run from the feature cache renders nothing and places the same probes", "[features][cache]") {
+    const fs::path dir = fs::temp_directory_path() / ("probeplace-cache-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const Scene s = loadScene(kTwoRooms);
+    PlaceOptions o = cachedTwoRooms(dir);
     o.batchProbes = 500; // several shards of 4,096 would need a bigger grid; the batch does not matter
     const PlacementResult first = place(s, o);
     REQUIRE_FALSE(first.fromCache);
@@ -119,15 +131,10 @@ TEST_CASE("shards written apart merge into one cache", "[features][cache]") {
 TEST_CASE("a re-run bakes only the probes at new positions, to the same bits", "[features][cache]") {
     const fs::path dir = fs::temp_directory_path() / ("probeplace-bake-" + std::to_string(::getpid()));
     fs::remove_all(dir);
-    const Scene s = loadScene(fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "two_rooms.json");
-    PlaceOptions o;
-    o.device = test::deviceSelector();
+    const Scene s = loadScene(kTwoRooms);
+    PlaceOptions o = cachedTwoRooms(dir / "cache");
     o.bakeResolution = {16, 8};
-    o.spp = 2;
-    o.refine = false;
     o.lloyd = false;
-    o.cacheDir = (dir / "cache").string();
-    o.sceneKey = "two_rooms";
     const PlacementResult first = place(s, o);
     REQUIRE(first.probes.size() >= 2);
     CHECK(first.counts.at("baked_rendered") == first.probes.size());
