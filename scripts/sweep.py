@@ -98,7 +98,9 @@ def label(knob, value):
 
 def place(pp, scene, outdir, extra, log):
     os.makedirs(outdir, exist_ok=True)
-    _, wall = run([pp, "place", scene, "-o", outdir, "--bake-resolution", "0x0"] + extra, log)
+    # --no-cache: every row renders, so its times are those of a first run (the feature cache
+    # would turn all but the first row of a render setting into a re-run).
+    _, wall = run([pp, "place", scene, "-o", outdir, "--bake-resolution", "0x0", "--no-cache"] + extra, log)
     with open(os.path.join(outdir, "probes.json")) as f:
         j = json.load(f)
     j["_wall"] = wall
@@ -177,8 +179,8 @@ def goal(pp, work, station_default):
                "auto_mean": j["error"]["mean"], "auto_p95": j["error"]["p95"], "auto_max": j["error"]["max"],
                "auto_method_s": method_seconds(sec),
                "auto_tcrl_s": sum(sec.get(k, 0.0) for k in ("tracing", "clustering", "representatives", "lloyd",
-                                                          "refine")), "auto_total_minus_render_s": sec["total"] - sec["render"],
-               "auto_render_s": sec["render"], "auto_total_s": sec["total"]}
+                                                          "refine")), "auto_total_minus_render_s": sec["total"] - sec.get("render", 0.0),
+               "auto_render_s": sec.get("render", 0.0), "auto_total_s": sec["total"]}
         for b in BASELINES:
             print(f"[goal] evaluate {name} --baseline {b}", flush=True)
             ev = evaluate(pp, scene, probes, [], os.path.join(work, f"goal_{name}_{b}.log"), baseline=b)

@@ -1,5 +1,6 @@
 #include "core/atomic_file.hpp"
 
+#include <atomic>
 #include <fstream>
 #include <stdexcept>
 #include <unistd.h>
@@ -10,8 +11,11 @@ AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)
     if (target_.has_parent_path()) std::filesystem::create_directories(target_.parent_path());
     temp_ = target_;
     // Keep the extension last: OpenImageIO picks the format from it.
-    temp_.replace_filename("." + target_.stem().string() + ".tmp" + std::to_string(::getpid()) +
-                           target_.extension().string());
+    // Process id and a counter: threads of one process may write beside each other (the baked
+    // probes are written on all cores), even to the same target.
+    static std::atomic<unsigned> counter{0};
+    temp_.replace_filename("." + target_.stem().string() + ".tmp" + std::to_string(::getpid()) + "-" +
+                           std::to_string(counter++) + target_.extension().string());
 }
 
 AtomicFile::~AtomicFile() {

@@ -36,8 +36,15 @@ public:
         return *this;
     }
 
-    /// Views n floats at data, valid while keepAlive lives. Writes go to that memory.
+    /// Views n floats at data, valid while keepAlive lives. Writes go to that memory. Without a
+    /// keepAlive nothing guards the memory, so the floats are copied instead.
     void view(float* data, size_t n, std::shared_ptr<void> keepAlive) {
+        if (!keepAlive) {
+            own_.assign(data, data + n);
+            keep_.reset();
+            point();
+            return;
+        }
         own_.clear();
         own_.shrink_to_fit();
         keep_ = std::move(keepAlive);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <exception>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -17,15 +18,20 @@ void parallelFor(size_t n, int threads, const std::function<void(size_t, size_t)
     // An exception in a chunk is caught and the first one rethrown after every thread joined:
     // on a std::thread it would otherwise end the program.
     std::vector<std::exception_ptr> errors(t);
+    auto chunk = [&](size_t k) {
+        try {
+            body(n * k / t, n * (k + 1) / t);
+        } catch (...) {
+            errors[k] = std::current_exception();
+        }
+    };
     std::vector<std::thread> pool;
-    for (size_t k = 0; k < t; ++k)
-        pool.emplace_back([&, k] {
-            try {
-                body(n * k / t, n * (k + 1) / t);
-            } catch (...) {
-                errors[k] = std::current_exception();
-            }
-        });
+    size_t k = 0;
+    try {
+        for (; k < t; ++k) pool.emplace_back(chunk, k);
+    } catch (const std::system_error&) {
+        for (; k < t; ++k) chunk(k); // no thread to be had: the rest on this one
+    }
     for (auto& th : pool) th.join();
     for (const auto& e : errors)
         if (e) std::rethrow_exception(e);

@@ -210,8 +210,17 @@ cl::Kernel Device::kernel(const std::string& file, const std::string& name, cons
     std::snprintf(hex, sizeof hex, "%016llx", (unsigned long long)fnv1a(key + "|" + info_.platform + "|" + info_.version));
     const std::filesystem::path binary = dir.empty() ? std::filesystem::path() : dir / (file + "-" + hex + ".bin");
     if (!binary.empty())
-        if (auto program = programFromBinary(context_, device_, binary, fullOptions))
-            return namedKernel(programs_.emplace(key, *program).first->second, file, name);
+        if (auto program = programFromBinary(context_, device_, binary, fullOptions)) {
+            try {
+                cl::Kernel k = namedKernel(*program, file, name);
+                programs_.emplace(key, *program);
+                return k;
+            } catch (const DeviceError&) {
+                // A binary that builds but lacks the kernel is not this source's: build it anew.
+                std::error_code ec;
+                std::filesystem::remove(binary, ec);
+            }
+        }
     {
         cl::Program program(context_, it->second);
         try {

@@ -11,6 +11,14 @@
 namespace pp {
 namespace {
 
+// On x86-64 the hot loops are compiled three times and the loader picks one per machine; other
+// targets compile them once.
+#if defined(__x86_64__)
+#define PP_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define PP_CLONES
+#endif
+
 // Sixteen floats in GCC's vector extension: a map row is two of them. The functions that use
 // it are compiled for AVX-512, AVX2 and the baseline (target_clones), and the loader picks one.
 typedef float Lanes __attribute__((vector_size(64)));
@@ -79,7 +87,7 @@ const Lobe& lobe() {
 
 } // namespace
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+PP_CLONES
 void reduceProbe(const float* image, int W, int H, float* out) {
     if (W == EvalWidth && H == EvalHeight) {
         // Each target pixel is its one source pixel: ΔΩ·x/ΔΩ rounds back to x in float.
@@ -138,7 +146,7 @@ void reduceProbe(const float* image, int W, int H, float* out) {
 // Each tap adds w times input row j, turned by delta, to the whole output row: 32 lanes of
 // multiply-add over a row stored twice over, so the turn is an offset. Compiled for AVX-512,
 // AVX2 and the baseline like the map error.
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+PP_CLONES
 void prefilterMap(const float* in, float* out) {
     const Lobe& l = lobe();
     float twice[3][EvalHeight][2 * EvalWidth];
@@ -201,7 +209,7 @@ __attribute__((always_inline)) inline void squaredDistancesTo(const float* const
     }
 }
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+PP_CLONES
 void squaredDistances(const float* const* a, int n, const float* b, double* out) {
     for (; n >= 4; n -= 4, a += 4, out += 4) squaredDistancesTo<4>(a, b, out);
     for (; n > 0; --n, ++a, ++out) squaredDistancesTo<1>(a, b, out);

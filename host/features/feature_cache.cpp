@@ -10,6 +10,7 @@
 
 #include <fcntl.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "core/atomic_file.hpp"
@@ -131,9 +132,20 @@ void FeatureCache::writeShard(size_t begin, size_t end, const FeatureSet& f, con
 
 namespace {
 
-// One shard file, its header read and its front (features and norms) copied out.
+struct Fd {
+    int fd;
+    explicit Fd(const std::filesystem::path& p) : fd(::open(p.c_str(), O_RDONLY | O_CLOEXEC)) {}
+    ~Fd() {
+        if (fd >= 0) ::close(fd);
+    }
+    Fd(const Fd&) = delete;
+    Fd& operator=(const Fd&) = delete;
+};
+
+// One shard file, its header read and its front (features and norms) copied out. The file stays
+// open from the header check to the mapping, so what is mapped is what was checked.
 struct Shard {
-    std::filesystem::path path;
+    std::shared_ptr<Fd> file;
     size_t begin = 0, end = 0;
     uint64_t rawOffset = 0, filteredOffset = 0;
 };
@@ -160,14 +172,6 @@ bool readAt(int fd, void* out, size_t n, uint64_t offset) {
     return true;
 }
 
-struct Fd {
-    int fd;
-    explicit Fd(const std::filesystem::path& p) : fd(::open(p.c_str(), O_RDONLY | O_CLOEXEC)) {}
-    ~Fd() {
-        if (fd >= 0) ::close(fd);
-    }
-};
-
 // Maps the raw or the filtered maps of every shard, back to back, into one range of memory
 // (private: writes never reach the files). Null when a section is not page-aligned in memory or
 // in its file, or mmap fails; the caller then reads the maps instead.
@@ -180,12 +184,13 @@ std::shared_ptr<void> mapSections(const std::vector<Shard>& shards, size_t n, bo
     if (base == MAP_FAILED) return nullptr;
     std::shared_ptr<void> region(base, [reserved](void* p) { ::munmap(p, reserved); });
     for (const Shard& s : shards) {
-        Fd f(s.path);
-        if (f.fd < 0) return nullptr;
         void* at = static_cast<char*>(base) + s.begin * kMapBytes;
-        void* got = ::mmap(at, (s.end - s.begin) * kMapBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_FIXED | MAP_POPULATE,
-                           f.fd, off_t(raw ? s.rawOffset : s.filteredOffset));
-        if (got != at) return nullptr;
+        const size_t len = (s.end - s.begin) * kMapBytes;
+        // Populated read-only, then made writable: populating a writable private mapping would
+        // copy every page at once; this way a page is copied only if something writes to it.
+        void* got = ::mmap(at, len, PROT_READ, MAP_PRIVATE | MAP_FIXED | MAP_POPULATE, s.file->fd,
+                           off_t(raw ? s.rawOffset : s.filteredOffset));
+        if (got != at || ::mprotect(at, len, PROT_READ | PROT_WRITE) != 0) return nullptr;
     }
     return region;
 }
@@ -220,24 +225,29 @@ bool FeatureCache::load(CachedProbes& out, const FeatureSettings& s) const {
     for (const auto& entry : std::filesystem::directory_iterator(folder_, ec)) {
         const std::string name = entry.path().filename().string();
         if (name.rfind("shard-", 0) != 0 || entry.path().extension() != ".bin") continue;
-        Fd f(entry.path());
-        const auto size = std::filesystem::file_size(entry.path(), ec);
+        Shard sh{std::make_shared<Fd>(entry.path())};
+        const int fd = sh.file->fd;
+        struct stat st {};
+        if (fd < 0 || ::fstat(fd, &st) != 0 || st.st_size < 0) return false;
+        const uint64_t size = uint64_t(st.st_size);
         Reader r;
-        if (f.fd < 0 || ec || !readPrefix(f.fd, std::min<size_t>(size, 4096), r) || !magicIs(r, kShardMagic) ||
-            r.getString() != key_)
+        if (!readPrefix(fd, std::min<uint64_t>(size, 4096), r) || !magicIs(r, kShardMagic) || r.getString() != key_)
             return false;
-        Shard sh{entry.path()};
         sh.begin = r.get<uint64_t>(), sh.end = r.get<uint64_t>();
         const int32_t lb = r.get<int32_t>(), hb = r.get<int32_t>(), fo = r.get<int32_t>(), ef = r.get<int32_t>();
         const float lo = r.get<float>(), hi = r.get<float>();
         sh.rawOffset = r.get<uint64_t>(), sh.filteredOffset = r.get<uint64_t>();
-        const size_t m = sh.end - sh.begin;
         if (!r.ok || sh.begin >= sh.end || sh.end > n || lb != s.lumBins || hb != s.hueBins || fo != s.fftOrder ||
-            ef != EvalFloats || lo != s.lumMinLog2 || hi != s.lumMaxLog2 || sh.rawOffset + m * kMapBytes > sh.filteredOffset ||
-            sh.filteredOffset + m * kMapBytes != size)
+            ef != EvalFloats || lo != s.lumMinLog2 || hi != s.lumMaxLog2)
+            return false;
+        // The layout, checked without sums that could wrap: header < raw <= filtered, each section
+        // holds m maps, and the filtered section ends the file.
+        const uint64_t m = sh.end - sh.begin, section = m * kMapBytes;
+        if (sh.rawOffset < r.at || sh.rawOffset > sh.filteredOffset || sh.filteredOffset > size ||
+            sh.filteredOffset - sh.rawOffset < section || size - sh.filteredOffset != section)
             return false;
         const size_t at = r.at;
-        if (!readPrefix(f.fd, sh.rawOffset, r)) return false;
+        if (!readPrefix(fd, sh.rawOffset, r)) return false;
         r.at = at;
         FeatureSet& fs = out.features;
         r.getArray(fs.light.data() + 4 * sh.begin, 4 * m);
@@ -268,12 +278,10 @@ bool FeatureCache::load(CachedProbes& out, const FeatureSettings& s) const {
             continue;
         }
         store.resize(n * EvalFloats);
-        for (const Shard& sh : shards) {
-            Fd f(sh.path);
-            if (f.fd < 0 || !readAt(f.fd, store.data() + sh.begin * EvalFloats, (sh.end - sh.begin) * kMapBytes,
-                                    raw ? sh.rawOffset : sh.filteredOffset))
+        for (const Shard& sh : shards)
+            if (!readAt(sh.file->fd, store.data() + sh.begin * EvalFloats, (sh.end - sh.begin) * kMapBytes,
+                        raw ? sh.rawOffset : sh.filteredOffset))
                 return false;
-        }
     }
     return true;
 }

@@ -84,7 +84,12 @@ void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, co
             writeProbeExr(target, b.image,
                           {{"scene", r.sceneName},
                            {"position", std::to_string(p.x) + "," + std::to_string(p.y) + "," + std::to_string(p.z)}});
-            if (!b.cached.empty()) copyFileAtomic(target, b.cached);
+            if (b.cached.empty()) continue;
+            try {
+                copyFileAtomic(target, b.cached); // the cache is a convenience: a failure only warns
+            } catch (const std::exception& e) {
+                std::fprintf(stderr, "probeplace: warning: bake cache: %s\n", e.what());
+            }
         }
     });
     writeFileAtomic(dir / "report.html", report::html(r));

@@ -150,7 +150,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
                                  std::to_string(o.densityScale) + "|" + std::to_string(fs.lumBins) + "," +
                                  std::to_string(fs.hueBins) + "," + std::to_string(fs.fftOrder) + "," +
                                  std::to_string(fs.lumMinLog2) + "," + std::to_string(fs.lumMaxLog2) + "|maps " +
-                                 std::to_string(EvalMapsRevision) + "|" PROBEPLACE_VERSION;
+                                 std::to_string(EvalMapsRevision) + "|renderer " + std::to_string(RendererRevision) +
+                                 "|" PROBEPLACE_VERSION;
         for (unsigned char c : what) h = (h ^ c) * 1099511628211ull;
         std::snprintf(key, sizeof key, "%016llx", (unsigned long long)h);
         cache.emplace(o.cacheDir, key);
@@ -706,12 +707,14 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             PlacementResult::Baked b;
             if (cache) {
                 uint64_t named = h;
-                for (unsigned char c : scene.name + "|" PROBEPLACE_VERSION) named = (named ^ c) * 1099511628211ull;
+                for (unsigned char c : scene.name + "|renderer " + std::to_string(RendererRevision) + "|" PROBEPLACE_VERSION)
+                    named = (named ^ c) * 1099511628211ull;
                 char file[64];
                 std::snprintf(file, sizeof file, "%dx%d-%016llx.exr", bake.width, bake.height, (unsigned long long)named);
                 b.cached = (cache->folder() / "bake" / file).string();
+                // A hit is a whole file (written atomically; an empty one is left by a crash at worst).
                 std::error_code ec;
-                if (std::filesystem::is_regular_file(b.cached, ec)) {
+                if (std::filesystem::is_regular_file(b.cached, ec) && std::filesystem::file_size(b.cached, ec) > 0 && !ec) {
                     ++fromCache;
                     r.baked.push_back(std::move(b));
                     continue;

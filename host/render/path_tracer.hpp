@@ -14,6 +14,10 @@
 
 namespace pp {
 
+/// Bumped whenever a change makes the renderer give other pixels for the same scene, settings
+/// and seed: it is part of the feature cache's key and of baked probes' cache names.
+constexpr int RendererRevision = 1;
+
 struct RenderOptions {
     int width = 128, height = 64;
     int spp = 16;

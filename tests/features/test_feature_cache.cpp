@@ -1,6 +1,8 @@
 // The feature cache: a re-run renders nothing and places the same probes; other render
 // settings miss; shards must cover the grid exactly once.
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 
 #include <unistd.h>
 
@@ -122,6 +124,28 @@ TEST_CASE("shards written apart merge into one cache", "[features][cache]") {
     CHECK_FALSE(cpOdd.maps.filtered.viewing());
     CHECK(cpOdd.maps.filtered == m.filtered);
     CHECK(cpOdd.maps.raw == m.raw);
+    // A shard whose header lies about its layout, or that lost its tail, is a miss, not a crash.
+    {
+        FeatureCache bad(dir, "bad");
+        bad.writeGrid(g, order);
+        bad.writeShard(0, 9, f, m);
+        const fs::path shard = dir / "bad" / "shard-00000000-00000009.bin";
+        REQUIRE(fs::exists(shard));
+        const std::string good = test::readText(shard);
+        // rawOffset sits after magic (8), key (4 + 3), range (16), four ints (16) and two floats (8).
+        std::string lying = good;
+        const uint64_t huge = ~uint64_t(0) - 4096;
+        std::memcpy(lying.data() + 8 + 4 + 3 + 16 + 16 + 8, &huge, 8);
+        std::ofstream(shard, std::ios::binary | std::ios::trunc) << lying;
+        CachedProbes cpBad;
+        bool loaded = true;
+        CHECK_NOTHROW(loaded = bad.load(cpBad, f.settings));
+        CHECK_FALSE(loaded);
+        std::ofstream(shard, std::ios::binary | std::ios::trunc) << good.substr(0, good.size() - 100);
+        CHECK_FALSE(bad.load(cpBad, f.settings));
+        std::ofstream(shard, std::ios::binary | std::ios::trunc) << good;
+        CHECK(bad.load(cpBad, f.settings));
+    }
     // A shard of another key is not mixed in.
     FeatureCache otherKey(dir, "other");
     CHECK_FALSE(otherKey.load(cp, f.settings));
