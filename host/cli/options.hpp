@@ -6,6 +6,7 @@
 #include <glm/glm.hpp>
 
 #include "core/errors.hpp"
+#include "core/hash.hpp"
 
 namespace pp::cli {
 
@@ -20,12 +21,6 @@ inline glm::ivec2 parseResolution(const std::string& s, const std::string& optio
 }
 
 /// FNV-1a of a text, as 16 hex digits: the scene hash of probes.json.
-inline std::string textHash(const std::string& text) {
-    unsigned long long h = 1469598103934665603ull;
-    for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", h);
-    return buf;
-}
+inline std::string textHash(const std::string& text) { return hex16(fnv1a(text)); }
 
 } // namespace pp::cli

@@ -13,6 +13,7 @@
 #include "core/atomic_file.hpp"
 #include "core/embedded.hpp"
 #include "core/errors.hpp"
+#include "core/hash.hpp"
 
 namespace pp {
 namespace {
@@ -25,13 +26,6 @@ const char* kInstallHint =
 std::string lower(std::string s) {
     std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
     return s;
-}
-
-// FNV-1a: a stable hash of the kernel source for the program cache key.
-uint64_t fnv1a(const std::string& s) {
-    uint64_t h = 1469598103934665603ull;
-    for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
-    return h;
 }
 
 // Where built programs are kept between runs: PROBEPLACE_KERNEL_CACHE ("off" for nowhere),
@@ -206,8 +200,7 @@ cl::Kernel Device::kernel(const std::string& file, const std::string& name, cons
     // file even when its own cache has the code), so the binary is kept on disk, keyed by the
     // source, the options, the device and the driver.
     const std::filesystem::path dir = binaryCacheDir();
-    char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", (unsigned long long)fnv1a(key + "|" + info_.platform + "|" + info_.version));
+    const std::string hex = hex16(fnv1a(key + "|" + info_.platform + "|" + info_.version));
     const std::filesystem::path binary = dir.empty() ? std::filesystem::path() : dir / (file + "-" + hex + ".bin");
     if (!binary.empty())
         if (auto program = programFromBinary(context_, device_, binary, fullOptions)) {

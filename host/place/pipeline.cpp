@@ -13,6 +13,7 @@
 #include <sys/resource.h>
 
 #include "core/errors.hpp"
+#include "core/hash.hpp"
 #include "core/parallel.hpp"
 #include "core/progress.hpp"
 #include "device/device.hpp"
@@ -142,8 +143,6 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     if (!o.cacheDir.empty() && !o.shuffle && o.probesDir.empty()) {
         const auto& rs = scene.render;
         const FeatureSettings& fs = o.features;
-        char key[17];
-        uint64_t h = 1469598103934665603ull;
         const std::string what = o.sceneKey + "|" + std::to_string(rs.width) + "x" + std::to_string(rs.height) + "|" +
                                  std::to_string(rs.spp) + "|" + std::to_string(rs.bounces) + "|" + std::to_string(rs.seed) +
                                  "|" + (o.spacing ? std::to_string(*o.spacing) : "scene") + "|" +
@@ -152,9 +151,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
                                  std::to_string(fs.lumMinLog2) + "," + std::to_string(fs.lumMaxLog2) + "|maps " +
                                  std::to_string(EvalMapsRevision) + "|renderer " + std::to_string(RendererRevision) +
                                  "|" PROBEPLACE_VERSION;
-        for (unsigned char c : what) h = (h ^ c) * 1099511628211ull;
-        std::snprintf(key, sizeof key, "%016llx", (unsigned long long)h);
-        cache.emplace(o.cacheDir, key);
+        cache.emplace(o.cacheDir, hex16(fnv1a(what)));
         r.cacheFolder = cache->folder().string();
         CachedProbes cp;
         if (cache->load(cp, o.features)) {
@@ -702,16 +699,14 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         size_t fromCache = 0;
         for (size_t k = 0; k < r.probes.size(); ++k) {
             const glm::vec3 p = r.probes[k].position;
-            uint64_t h = 1469598103934665603ull;
-            for (unsigned char c : std::string(reinterpret_cast<const char*>(&p), sizeof p)) h = (h ^ c) * 1099511628211ull;
+            const uint64_t h = fnv1a(std::string_view(reinterpret_cast<const char*>(&p), sizeof p));
             PlacementResult::Baked b;
             if (cache) {
-                uint64_t named = h;
-                for (unsigned char c : scene.name + "|renderer " + std::to_string(RendererRevision) + "|" PROBEPLACE_VERSION)
-                    named = (named ^ c) * 1099511628211ull;
-                char file[64];
-                std::snprintf(file, sizeof file, "%dx%d-%016llx.exr", bake.width, bake.height, (unsigned long long)named);
-                b.cached = (cache->folder() / "bake" / file).string();
+                const uint64_t named =
+                    fnv1a(scene.name + "|renderer " + std::to_string(RendererRevision) + "|" PROBEPLACE_VERSION, h);
+                b.cached = (cache->folder() / "bake" /
+                            (std::to_string(bake.width) + "x" + std::to_string(bake.height) + "-" + hex16(named) + ".exr"))
+                               .string();
                 // A hit is a whole file (written atomically; an empty one is left by a crash at worst).
                 std::error_code ec;
                 if (std::filesystem::is_regular_file(b.cached, ec) && std::filesystem::file_size(b.cached, ec) > 0 && !ec) {
