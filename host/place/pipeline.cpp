@@ -11,6 +11,7 @@
 #include <optional>
 #include <random>
 #include <sys/resource.h>
+#include <thread>
 
 #include "core/errors.hpp"
 #include "core/hash.hpp"
@@ -47,6 +48,21 @@ struct Timer {
         else it->seconds += s;
         t0 = t1;
     }
+};
+
+// One job on a thread of its own, joined by wait() or, if an exception leaves place() first,
+// by the destructor (a joinable std::thread would end the program).
+struct BackgroundTask {
+    std::thread thread;
+    std::string error;
+    void start(std::function<void()> job) { thread = std::thread(std::move(job)); }
+    /// Joins; false when nothing was running.
+    bool wait() {
+        if (!thread.joinable()) return false;
+        thread.join();
+        return true;
+    }
+    ~BackgroundTask() { wait(); }
 };
 
 size_t peakRss() {
@@ -140,6 +156,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     features.settings = o.features;
     EvalMaps maps;
     std::optional<FeatureCache> cache;
+    BackgroundTask cacheWriter; // after what it reads: destroyed (joined) before it
     if (!o.cacheDir.empty() && !o.shuffle && o.probesDir.empty()) {
         const auto& rs = scene.render;
         const FeatureSettings& fs = o.features;
@@ -242,10 +259,18 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             factory.run(points, ids, features, maps, timer, &progress);
         }
         if (cache) {
-            // Shards of 4,096 points: the unit a distributed render would hand out.
-            cache->writeGrid(grid, r.validGrid);
-            for (size_t b = 0; b < nValid; b += 4096) cache->writeShard(b, std::min(nValid, b + 4096), features, maps);
-            timer.lap("feature cache");
+            // Shards of 4,096 points: the unit a distributed render would hand out. Written on a
+            // thread of their own while the stages go on (the grid, features and maps are only
+            // read from here on): the kernel's page cache takes 126 MB of the station in 0.5 s and
+            // 885 MB at 72,000 points in 3.7 s. A cache that cannot be written only warns.
+            cacheWriter.start([&cache, &grid, &r, &features, &maps, nValid, &cacheError = cacheWriter.error] {
+                try {
+                    cache->writeGrid(grid, r.validGrid);
+                    for (size_t b = 0; b < nValid; b += 4096) cache->writeShard(b, std::min(nValid, b + 4096), features, maps);
+                } catch (const std::exception& e) {
+                    cacheError = e.what();
+                }
+            });
         }
     }
     r.counts["rendered"] = r.fromCache || !o.probesDir.empty() ? 0 : nValid;
@@ -358,13 +383,20 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     }
     timer.lap("representatives");
     // One feature set over the grid points and the off-grid probes, for probe-level comparisons.
-    FeatureSet all = features;
-    all.resize(nValid + offGrid.size());
-    std::copy(offFeatures.light.begin(), offFeatures.light.end(), all.light.begin() + 4 * nValid);
-    std::copy(offFeatures.lum.begin(), offFeatures.lum.end(), all.lum.begin() + nValid * o.features.lumBins);
-    std::copy(offFeatures.hue.begin(), offFeatures.hue.end(), all.hue.begin() + nValid * o.features.hueBins);
-    std::copy(offFeatures.fft.begin(), offFeatures.fft.end(), all.fft.begin() + nValid * o.features.fftCount());
-    DistanceEngine allEngine(device, all, match);
+    // Without off-grid probes that is the grid's own engine: copying and uploading the features
+    // again cost 0.3 s at 72,000 points.
+    std::optional<FeatureSet> all;
+    std::optional<DistanceEngine> offEngine;
+    if (!offGrid.empty()) {
+        all.emplace(features);
+        all->resize(nValid + offGrid.size());
+        std::copy(offFeatures.light.begin(), offFeatures.light.end(), all->light.begin() + 4 * nValid);
+        std::copy(offFeatures.lum.begin(), offFeatures.lum.end(), all->lum.begin() + nValid * o.features.lumBins);
+        std::copy(offFeatures.hue.begin(), offFeatures.hue.end(), all->hue.begin() + nValid * o.features.hueBins);
+        std::copy(offFeatures.fft.begin(), offFeatures.fft.end(), all->fft.begin() + nValid * o.features.fftCount());
+        offEngine.emplace(device, *all, match);
+    }
+    const DistanceEngine& allEngine = offEngine ? *offEngine : engine;
     auto D = [&](uint32_t a, uint32_t b, float w) {
         const PairDistances d = allEngine.compute({{std::min(a, b), std::max(a, b)}}, match.useHue);
         return d.normalized(0, match, w);
@@ -724,6 +756,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     } else {
         r.skipped.push_back({"bake", "--bake-resolution 0"});
     }
+    if (cacheWriter.wait()) timer.lap("feature cache (writing)");
+    if (!cacheWriter.error.empty()) r.skipped.push_back({"feature cache", "not written: " + cacheWriter.error});
     r.peakPixelBytes = factory.pixelBytes;
     r.peakRssBytes = peakRss();
 

@@ -1,5 +1,6 @@
 // The feature cache: a re-run renders nothing and places the same probes; other render
 // settings miss; shards must cover the grid exactly once.
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -73,6 +74,19 @@ TEST_CASE("a re-run from the feature cache renders nothing and places the same p
     CHECK_FALSE(place(s, o).fromCache);
     CHECK(cache.load(cp, o.features));
     fs::remove_all(dir);
+}
+
+TEST_CASE("a feature cache that cannot be written is skipped with a note, not an error", "[features][cache]") {
+    const Scene s = loadScene(kTwoRooms);
+    PlaceOptions o = cachedTwoRooms("/proc/probeplace-no-such-folder"); // nobody can create folders there
+    o.lloyd = false;
+    PlacementResult r;
+    REQUIRE_NOTHROW(r = place(s, o));
+    CHECK_FALSE(r.probes.empty());
+    const bool noted = std::any_of(r.skipped.begin(), r.skipped.end(), [](const auto& k) {
+        return k.what == "feature cache" && k.why.find("not written") != std::string::npos;
+    });
+    CHECK(noted);
 }
 
 TEST_CASE("shards written apart merge into one cache", "[features][cache]") {
