@@ -16,6 +16,22 @@
 #define FFT_COUNT (FFT_ORDER * FFT_ORDER + FFT_ORDER + 1)
 #define ROW_STRIDE (3 + 2 * (FFT_ORDER + 1))
 
+/* log2 of positive finite floats (y >= FLT_MIN), to about 1e-7 absolute like the library's:
+ * the exponent plus log2(m) for m in [sqrt(1/2), sqrt(2)) from the series
+ * 2/ln 2 (t + t^3/3 + t^5/5 + t^7/7 + t^9/9), t = (m - 1)/(m + 1), |t| < 0.172, whose next
+ * term is below 1e-9. The library's log2 handles every input and costs a quarter of the kernel. */
+static float8 log2Positive(float8 y) {
+    const int8 bits = as_int8(y);
+    const float8 m1 = as_float8((bits & 0x007fffff) | 0x3f800000); /* [1, 2) */
+    const int8 big = m1 > 1.41421356f;                             /* -1 where true */
+    const float8 m = select(m1, m1 * 0.5f, big);
+    const float8 e = convert_float8(((bits >> 23) & 0xff) - 127 - big);
+    const float8 t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
+    const float8 p = 0.32059889797532520f;
+    return e + t * (2.88539008177792680f +
+                    t2 * (0.96179669392597560f + t2 * (0.57707801635558540f + t2 * (0.41219858311113244f + t2 * p))));
+}
+
 /* Eight floats from p, or the n < 8 that are left at the end of the image. */
 static float8 loadTail(__global const float* p, int n) {
     float t[PP_FEATURE_VECTOR_WIDTH];
@@ -79,7 +95,7 @@ __kernel void features(__global const float* images, __global const float* colTa
             }
 
             /* Luminance bin: log2 Y on the fixed range, Y = 0 in the first bin. */
-            const float8 l2 = log2(fmax(y, (float8)(FLT_MIN)));
+            const float8 l2 = log2Positive(fmax(y, (float8)(FLT_MIN)));
             /* Clamped and floored in float, so the conversion is a plain truncation. */
             const float8 lbf = clamp(floor((l2 - p.lumMinLog2) * p.lumInvBinWidth), 0.0f, (float)(LUM_BINS - 1));
             const int8 lb = select(convert_int8(lbf), (int8)(0), y <= 0.0f);
