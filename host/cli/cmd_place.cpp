@@ -161,7 +161,7 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--step", o.advect.step, "RK2 step h in grid cells")->capture_default_str();
     cmd->add_option("--min-particles", o.cluster.minParticles, "particles that make an end cell a candidate")->capture_default_str();
     cmd->add_option("--merge-radius", o.cluster.mergeRadius, "cells between medoids that may merge")->capture_default_str();
-    cmd->add_option("--batch", o.batchProbes, "probes rendered at once (bounds memory)")->capture_default_str();
+    cmd->add_option("--batch", o.batchProbes, "probes rendered at once (bounds memory); 0: as many as 64 MiB of pixels hold, at most 1,024")->capture_default_str();
     cmd->add_option("--cache", c->cache, "feature cache folder (features and maps of rendered probes)")
         ->capture_default_str();
     cmd->add_flag("--no-cache", c->noCache, "neither read nor write the feature cache");

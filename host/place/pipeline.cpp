@@ -87,7 +87,7 @@ struct ProbeFactory {
     const ProbeRenderer& renderer;
     Device& device;
     RenderOptions options;
-    size_t batch;
+    size_t batch; ///< probes at once; 0: as many as 64 MiB of pixels hold, at most 1,024
     size_t pixelBytes = 0;
 
     /// fill(start, m, pixels) writes probes [start, start+m) of n, each W×H; stage names its lap.
@@ -95,6 +95,10 @@ struct ProbeFactory {
                  const std::function<void(size_t, size_t, float*)>& fill, FeatureSet& features, EvalMaps& maps,
                  Timer& timer, Progress* progress) {
         const size_t stride = size_t(3) * W * H;
+        // Every batch pays a features launch and its transfers (about 1 ms): 256 probes of 32×16
+        // a batch spent more on that than on the kernel.
+        const size_t batch = this->batch ? this->batch
+                                         : std::clamp<size_t>((size_t(64) << 20) / (stride * sizeof(float)), 1, 1024);
         std::vector<float> pixels(std::min(batch, n) * stride);
         pixelBytes = std::max(pixelBytes, pixels.size() * sizeof(float));
         for (size_t start = 0; start < n; start += batch) {
@@ -234,7 +238,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
 
     // Stage 2–3: probes, features and evaluation maps, batch by batch.
     ProbeRenderer renderer(scene, embree);
-    ProbeFactory factory{renderer, *device, renderOptionsFrom(scene.render), std::max<size_t>(1, o.batchProbes)};
+    ProbeFactory factory{renderer, *device, renderOptionsFrom(scene.render), o.batchProbes};
     timer.lap("grid");
     if (r.fromCache) {
         r.skipped.push_back({"rendering " + std::to_string(nValid) + " probes", "feature cache hit: " + r.cacheFolder});
