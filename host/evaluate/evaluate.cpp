@@ -31,14 +31,24 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
     if (raw == RawErrors::Yes) ev.errorRaw.assign(n, 0.0);
     if (probes.empty()) return ev;
     parallelFor(n, threads, [&](size_t begin, size_t end) {
-        std::vector<uint32_t> order(probes.size());
         std::vector<float> dist(probes.size());
+        const size_t near = std::min<size_t>(8, probes.size());
+        uint32_t order[8];
         for (size_t p = begin; p < end; ++p) {
             for (size_t k = 0; k < probes.size(); ++k) dist[k] = glm::length(probes[k] - points[p]);
-            std::iota(order.begin(), order.end(), 0u);
-            const size_t near = std::min<size_t>(8, order.size());
-            std::partial_sort(order.begin(), order.begin() + near, order.end(),
-                              [&](uint32_t a, uint32_t b) { return dist[a] != dist[b] ? dist[a] < dist[b] : a < b; });
+            // The nearest `near` probes by (distance, index), kept sorted by insertion: with
+            // hundreds of probes a full partial sort per point was most of the evaluation.
+            auto before = [&](uint32_t a, uint32_t b) { return dist[a] != dist[b] ? dist[a] < dist[b] : a < b; };
+            size_t filled = 0;
+            for (uint32_t k = 0; k < uint32_t(probes.size()); ++k) {
+                if (filled == near && !before(k, order[near - 1])) continue;
+                size_t at = filled < near ? filled++ : near - 1;
+                while (at > 0 && before(k, order[at - 1])) {
+                    order[at] = order[at - 1];
+                    --at;
+                }
+                order[at] = k;
+            }
             uint32_t pick = order[0];
             if (embree) {
                 // (order holds the nearest `near` probes in its first slots.)
