@@ -64,8 +64,7 @@ void keepBinary(const cl::Program& program, const std::filesystem::path& file) {
     try {
         const auto binaries = program.getInfo<CL_PROGRAM_BINARIES>();
         if (binaries.size() != 1 || binaries[0].empty()) return;
-        std::filesystem::create_directories(file.parent_path());
-        writeFileAtomic(file, std::string(binaries[0].begin(), binaries[0].end()));
+        writeFileAtomic(file, std::string(binaries[0].begin(), binaries[0].end())); // makes the folder
     } catch (const std::exception&) {
     }
 }

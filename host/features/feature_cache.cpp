@@ -150,18 +150,7 @@ struct Shard {
     uint64_t rawOffset = 0, filteredOffset = 0;
 };
 
-// Reads [0, n) of a file into r.
-bool readPrefix(int fd, size_t n, Reader& r) {
-    r.bytes.resize(n);
-    size_t got = 0;
-    while (got < n) {
-        const ssize_t k = ::pread(fd, r.bytes.data() + got, n - got, off_t(got));
-        if (k <= 0) return false;
-        got += size_t(k);
-    }
-    return true;
-}
-
+// Reads n bytes at offset, all of them or false.
 bool readAt(int fd, void* out, size_t n, uint64_t offset) {
     size_t got = 0;
     while (got < n) {
@@ -170,6 +159,12 @@ bool readAt(int fd, void* out, size_t n, uint64_t offset) {
         got += size_t(k);
     }
     return true;
+}
+
+// Reads [0, n) of a file into r.
+bool readPrefix(int fd, size_t n, Reader& r) {
+    r.bytes.resize(n);
+    return readAt(fd, r.bytes.data(), n, 0);
 }
 
 // Maps the raw or the filtered maps of every shard, back to back, into one range of memory
