@@ -8,6 +8,11 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# ccache, where installed, keeps rebuilds of unchanged files (other worktrees, CI's clean clone) cheap.
+find_program(PP_CCACHE ccache)
+if(PP_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${PP_CCACHE})
+endif()
 
 find_package(OpenCL REQUIRED)
 find_package(embree 3 REQUIRED)
@@ -58,8 +63,11 @@ add_library(probeplace_lib STATIC ${PP_HOST_SOURCES} ${PP_EMBEDDED} ${PP_EMBEDDE
 target_include_directories(probeplace_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
 target_compile_definitions(probeplace_lib PUBLIC
   CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS
-  GLM_FORCE_XYZW_ONLY PROBEPLACE_VERSION="${PROJECT_VERSION}"
-  PROBEPLACE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  GLM_FORCE_XYZW_ONLY PROBEPLACE_VERSION="${PROJECT_VERSION}")
+# Only the files that name the source tree get its path, so the other objects do not depend on
+# where the checkout lives (ccache shares them between checkouts).
+set_source_files_properties(host/scene/scene_loader.cpp host/cli/cmd_bench.cpp host/cli/cmd_place.cpp
+  PROPERTIES COMPILE_DEFINITIONS PROBEPLACE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(probeplace_lib PUBLIC -Wall -Wextra -Wno-ignored-attributes -Wno-deprecated-declarations)
 target_link_libraries(probeplace_lib PUBLIC OpenCL::OpenCL embree glm::glm
   nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads ${CMAKE_DL_LIBS})
@@ -84,6 +92,7 @@ foreach(src ${PP_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE probeplace_lib)
+  target_compile_definitions(${name} PRIVATE PROBEPLACE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endforeach()
 
 # Tests: one Catch2 binary; every case runs through ctest twice, on the OpenCL
@@ -93,7 +102,7 @@ file(GLOB_RECURSE PP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.
 add_executable(probeplace_tests ${PP_TEST_SOURCES})
 target_link_libraries(probeplace_tests PRIVATE probeplace_lib Catch2::Catch2)
 target_compile_definitions(probeplace_tests PRIVATE
-  PROBEPLACE_BINARY="$<TARGET_FILE:probeplace>"
+  PROBEPLACE_BINARY="$<TARGET_FILE:probeplace>" PROBEPLACE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   PROBEPLACE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
 include(Catch)
 catch_discover_tests(probeplace_tests TEST_SUFFIX " (cpu)"

@@ -41,7 +41,8 @@ void fillProbe(std::mt19937_64& rng, float* px, int w, int h) {
         for (int i = 0; i < w; ++i) {
             const float lamp = (std::abs(i - li) < 3 && std::abs(j - lj) < 2) ? 50.0f : 0.0f;
             const float base = 0.05f + 0.3f * u(rng) * float(j) / h;
-            for (int c = 0; c < 3; ++c) px[size_t(c) * w * h + size_t(j) * w + i] = lamp + base * (0.6f + 0.4f * c * u(rng));
+            for (int c = 0; c < 3; ++c)
+                px[size_t(c) * w * h + size_t(j) * w + i] = lamp + base * (0.6f + 0.4f * c * u(rng));
         }
 }
 
@@ -64,32 +65,43 @@ int main(int argc, char** argv) {
     std::mt19937_64 rng(7);
 
     std::printf("# probeplace kernel benchmark\n");
-    std::printf("device: %s; twin: single-threaded float64 C++; %d repeats, median; probes %dx%d; grid %dx%dx%d = %d points\n\n",
+    std::printf("device: %s; twin: single-threaded float64 C++; %d repeats, median; probes %dx%d; grid "
+                "%dx%dx%d = %d points\n\n",
                 dev->description().c_str(), repeats, W, H, nx, ny, nz, nx * ny * nz);
     std::printf("| kernel | items | OpenCL | float64 twin | speed-up |\n|---|---|---|---|---|\n");
 
     if (only != "advection") {
-    // Features: a batch of probes (the pipeline feeds batches of this order).
-    const int nProbe = 4096, nTwin = 64;
-    std::vector<float> images(size_t(nProbe) * 3 * W * H);
-    for (int k = 0; k < nProbe; ++k) fillProbe(rng, images.data() + size_t(k) * 3 * W * H, W, H);
-    FeatureSet fs, ft;
-    fs.resize(nProbe);
-    ft.resize(nTwin);
-    computeFeatures(*dev, images.data(), 64, W, H, fs); // warm-up: builds the program
-    const double tf = medianSeconds(repeats, [&] { computeFeatures(*dev, images.data(), nProbe, W, H, fs); });
-    const double tft = only == "features" ? 0.0 : medianSeconds(std::max(1, repeats / 2), [&] { computeFeatures(*ref, images.data(), nTwin, W, H, ft); });
-    std::printf("| features, streaming from memory | %d probes | %.1f us/probe (%.2f s for 67,980) | %.1f us/probe | %.0fx |\n", nProbe,
-                1e6 * tf / nProbe, tf / nProbe * 67980, 1e6 * tft / nTwin, (tft / nTwin) / (tf / nProbe));
-    // The pipeline computes features right after each render batch, while its pixels are in cache.
-    const int hot = 32;
-    const double th = medianSeconds(repeats, [&] {
-        for (int r = 0; r < 32; ++r) computeFeatures(*dev, images.data(), hot, W, H, fs);
-    }) / (32 * hot);
-    std::printf("| features, batch of %d in cache | %d probes | %.1f us/probe (%.2f s for 67,980) | | |\n", hot,
-                32 * hot, 1e6 * th, th * 67980);
+        // Features: a batch of probes (the pipeline feeds batches of this order).
+        const int nProbe = 4096, nTwin = 64;
+        std::vector<float> images(size_t(nProbe) * 3 * W * H);
+        for (int k = 0; k < nProbe; ++k)
+            fillProbe(rng, images.data() + size_t(k) * 3 * W * H, W, H);
+        FeatureSet fs, ft;
+        fs.resize(nProbe);
+        ft.resize(nTwin);
+        computeFeatures(*dev, images.data(), 64, W, H, fs); // warm-up: builds the program
+        const double tf =
+            medianSeconds(repeats, [&] { computeFeatures(*dev, images.data(), nProbe, W, H, fs); });
+        const double tft = only == "features" ? 0.0 : medianSeconds(std::max(1, repeats / 2), [&] {
+            computeFeatures(*ref, images.data(), nTwin, W, H, ft);
+        });
+        std::printf("| features, streaming from memory | %d probes | %.1f us/probe (%.2f s for 67,980) | "
+                    "%.1f us/probe | %.0fx |\n",
+                    nProbe, 1e6 * tf / nProbe, tf / nProbe * 67980, 1e6 * tft / nTwin,
+                    (tft / nTwin) / (tf / nProbe));
+        // The pipeline computes features right after each render batch, while its pixels are in cache.
+        const int hot = 32;
+        const double th = medianSeconds(repeats,
+                                        [&] {
+                                            for (int r = 0; r < 32; ++r)
+                                                computeFeatures(*dev, images.data(), hot, W, H, fs);
+                                        }) /
+                          (32 * hot);
+        std::printf(
+            "| features, batch of %d in cache | %d probes | %.1f us/probe (%.2f s for 67,980) | | |\n", hot,
+            32 * hot, 1e6 * th, th * 67980);
 
-    if (only == "features") return 0;
+        if (only == "features") return 0;
     }
     // Advection on a field with a few attracting lights and two walls with doors.
     FieldGrid g;
@@ -104,9 +116,11 @@ int main(int argc, char** argv) {
         for (auto& s : sinks) {
             const float d[3] = {s[0] - x, s[1] - y, s[2] - z};
             const float r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 1.0f;
-            for (int c = 0; c < 3; ++c) f[c] += d[c] / (r2 * std::sqrt(r2));
+            for (int c = 0; c < 3; ++c)
+                f[c] += d[c] / (r2 * std::sqrt(r2));
         }
-        for (int c = 0; c < 3; ++c) light[4 * k + c] = f[c];
+        for (int c = 0; c < 3; ++c)
+            light[4 * k + c] = f[c];
         light[4 * k + 3] = 10.0f * std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
     }
     std::vector<uint32_t> starts;
@@ -114,11 +128,12 @@ int main(int argc, char** argv) {
         if (g.valid[k]) starts.push_back(uint32_t(k));
     AdvectResult ar = advect(*dev, g, light, starts);
     size_t totalSteps = 0;
-    for (auto s : ar.steps) totalSteps += s;
+    for (auto s : ar.steps)
+        totalSteps += s;
     const double ta = medianSeconds(repeats, [&] { advect(*dev, g, light, starts); });
     const double tat = medianSeconds(1, [&] { advect(*ref, g, light, starts); });
-    std::printf("| advection | %zu particles, %zu steps | %.1f ms (%.1f M steps/s) | %.1f ms | %.0fx |\n", starts.size(),
-                totalSteps, 1e3 * ta, totalSteps / ta / 1e6, 1e3 * tat, tat / ta);
+    std::printf("| advection | %zu particles, %zu steps | %.1f ms (%.1f M steps/s) | %.1f ms | %.0fx |\n",
+                starts.size(), totalSteps, 1e3 * ta, totalSteps / ta / 1e6, 1e3 * tat, tat / ta);
     if (only == "advection") return 0;
     // Distances over random pairs of random unit-mass-ish histograms.
     std::mt19937_64 rngD(3);
@@ -126,23 +141,28 @@ int main(int argc, char** argv) {
     const int nProbe = 4096;
     FeatureSet fs;
     fs.resize(nProbe);
-    for (size_t k = 0; k < fs.lum.size(); ++k) fs.lum[k] = uD(rngD) / 32;
-    for (size_t k = 0; k < fs.hue.size(); ++k) fs.hue[k] = uD(rngD) / 18;
-    for (size_t k = 0; k < fs.fft.size(); ++k) fs.fft[k] = uD(rngD);
+    for (size_t k = 0; k < fs.lum.size(); ++k)
+        fs.lum[k] = uD(rngD) / 32;
+    for (size_t k = 0; k < fs.hue.size(); ++k)
+        fs.hue[k] = uD(rngD) / 18;
+    for (size_t k = 0; k < fs.fft.size(); ++k)
+        fs.fft[k] = uD(rngD);
 
     // Distances over random pairs of real features.
     std::vector<IndexPair> pairs;
     std::uniform_int_distribution<uint32_t> pick(0, nProbe - 1);
-    for (int k = 0; k < 1000000; ++k) pairs.push_back({pick(rng), pick(rng)});
+    for (int k = 0; k < 1000000; ++k)
+        pairs.push_back({pick(rng), pick(rng)});
     std::vector<IndexPair> twinPairs(pairs.begin(), pairs.begin() + 20000);
     MatchSettings ms;
     DistanceEngine de(dev, fs, ms), dr(ref, fs, ms);
     de.compute(twinPairs, true);
     const double td = medianSeconds(repeats, [&] { de.compute(pairs, true); });
     const double tdt = medianSeconds(1, [&] { dr.compute(twinPairs, true); });
-    std::printf("| linear + circular EMD + FFT distance | %zu pairs | %.1f ns/pair | %.1f ns/pair | %.0fx |\n",
-                pairs.size(), 1e9 * td / pairs.size(), 1e9 * tdt / twinPairs.size(),
-                (tdt / twinPairs.size()) / (td / pairs.size()));
+    std::printf(
+        "| linear + circular EMD + FFT distance | %zu pairs | %.1f ns/pair | %.1f ns/pair | %.0fx |\n",
+        pairs.size(), 1e9 * td / pairs.size(), 1e9 * tdt / twinPairs.size(),
+        (tdt / twinPairs.size()) / (td / pairs.size()));
     const double tNoHue = medianSeconds(repeats, [&] { de.compute(pairs, false); });
     std::printf("| linear EMD + FFT distance (no hue) | %zu pairs | %.1f ns/pair | | |\n", pairs.size(),
                 1e9 * tNoHue / pairs.size());

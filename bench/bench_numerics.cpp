@@ -45,7 +45,9 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 /// Max and mean of a stream of non-negative errors.
 struct Acc {
@@ -85,7 +87,8 @@ double emdCircular(const std::vector<double>& a, const float* b, double width) {
     std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
     const double med = s[s.size() / 2];
     double d = 0;
-    for (double v : D) d += std::abs(v - med);
+    for (double v : D)
+        d += std::abs(v - med);
     return d * width;
 }
 
@@ -124,9 +127,10 @@ void kernels(const std::string& selector, size_t nProbes) {
     const double renderS = since(t0);
 
     std::printf("## Kernels: float32 device against the float64 twins\n\n");
-    std::printf("device: %s; station, %zu of %zu valid points (stride in grid order), %dx%d, %d spp, %d bounce(s) "
-                "(render %.1f s)\n\n",
-                dev->description().c_str(), n, valid.size(), W, H, ro.spp, ro.bounces, renderS);
+    std::printf(
+        "device: %s; station, %zu of %zu valid points (stride in grid order), %dx%d, %d spp, %d bounce(s) "
+        "(render %.1f s)\n\n",
+        dev->description().c_str(), n, valid.size(), W, H, ro.spp, ro.bounces, renderS);
 
     // Features.
     FeatureSet fsd;
@@ -144,8 +148,10 @@ void kernels(const std::string& selector, size_t nProbes) {
                                     std::pow(L[2] - t.light[2], 2));
         fVec.add(phi > 0 ? dv / phi : dv);
         flux.add(phi > 0 ? std::abs(L[3] - phi) / phi : std::abs(L[3]));
-        for (int b = 0; b < s.lumBins; ++b) lumBin.add(std::abs(fsd.lumOf(k)[b] - t.lum[b]));
-        for (int b = 0; b < s.hueBins; ++b) hueBin.add(std::abs(fsd.hueOf(k)[b] - t.hue[b]));
+        for (int b = 0; b < s.lumBins; ++b)
+            lumBin.add(std::abs(fsd.lumOf(k)[b] - t.lum[b]));
+        for (int b = 0; b < s.hueBins; ++b)
+            hueBin.add(std::abs(fsd.hueOf(k)[b] - t.hue[b]));
         double fd = 0;
         for (int c = 0; c < s.fftCount(); ++c) {
             const double d = fsd.fftOf(k)[c] - t.fft[c];
@@ -172,7 +178,8 @@ void kernels(const std::string& selector, size_t nProbes) {
     // Distances: every pair, on the device's float features.
     std::vector<IndexPair> pairs;
     for (uint32_t a = 0; a < n; ++a)
-        for (uint32_t b = a + 1; b < n; ++b) pairs.push_back({a, b});
+        for (uint32_t b = a + 1; b < n; ++b)
+            pairs.push_back({a, b});
     MatchSettings ms;
     DistanceEngine de(dev, fsd, ms);
     const PairDistances pd = de.compute(pairs, true);
@@ -198,18 +205,21 @@ void kernels(const std::string& selector, size_t nProbes) {
         flipD += (ml && mh && mf) != (tml && tmh && tmf);
         matches += tml && tmh && tmf;
     }
-    std::printf("### Distances (DistanceEngine on the device against the float64 twins, same float features)\n\n");
-    std::printf("%zu pairs (all pairs of the %zu probes); smallest twin distance: d_L %.3g stops, d_H %.3g deg, "
-                "d_F %.3g; %zu pairs match at the default thresholds.\n\n",
-                pairs.size(), n, minTwin[0], minTwin[1], minTwin[2], matches);
-    std::printf("| distance | relative error abs(d - d64) / max(1e-6, abs(d64)): max | mean | absolute error: max | "
-                "mean | pairs whose decision d <= tau flips |\n|---|---:|---:|---:|---:|---:|\n");
-    std::printf("| d_L luminance EMD (stops) | %.3g | %.3g | %.3g | %.3g | %zu |\n", lumRel.max, lumRel.mean(), lumA.max,
-                lumA.mean(), flipL);
-    std::printf("| d_H hue EMD (degrees) | %.3g | %.3g | %.3g | %.3g | %zu |\n", hueRel.max, hueRel.mean(), hueA.max,
-                hueA.mean(), flipH);
-    std::printf("| d_F FFT distance | %.3g | %.3g | %.3g | %.3g | %zu |\n", fftRel.max, fftRel.mean(), fftA.max,
-                fftA.mean(), flipF);
+    std::printf(
+        "### Distances (DistanceEngine on the device against the float64 twins, same float features)\n\n");
+    std::printf(
+        "%zu pairs (all pairs of the %zu probes); smallest twin distance: d_L %.3g stops, d_H %.3g deg, "
+        "d_F %.3g; %zu pairs match at the default thresholds.\n\n",
+        pairs.size(), n, minTwin[0], minTwin[1], minTwin[2], matches);
+    std::printf(
+        "| distance | relative error abs(d - d64) / max(1e-6, abs(d64)): max | mean | absolute error: max | "
+        "mean | pairs whose decision d <= tau flips |\n|---|---:|---:|---:|---:|---:|\n");
+    std::printf("| d_L luminance EMD (stops) | %.3g | %.3g | %.3g | %.3g | %zu |\n", lumRel.max,
+                lumRel.mean(), lumA.max, lumA.mean(), flipL);
+    std::printf("| d_H hue EMD (degrees) | %.3g | %.3g | %.3g | %.3g | %zu |\n", hueRel.max, hueRel.mean(),
+                hueA.max, hueA.mean(), flipH);
+    std::printf("| d_F FFT distance | %.3g | %.3g | %.3g | %.3g | %zu |\n", fftRel.max, fftRel.mean(),
+                fftA.max, fftA.mean(), flipF);
     std::printf("| match (all three) | | | | | %zu |\n\n", flipD);
 
     // Advection: every valid point's features at 32x16, 1 spp, on the device; both runs get the same light.
@@ -224,7 +234,8 @@ void kernels(const std::string& selector, size_t nProbes) {
         const size_t m = std::min(batch, valid.size() - start);
         std::vector<glm::vec3> p(m);
         std::vector<uint64_t> id(m);
-        for (size_t k = 0; k < m; ++k) id[k] = valid[start + k], p[k] = grid.position(id[k]);
+        for (size_t k = 0; k < m; ++k)
+            id[k] = valid[start + k], p[k] = grid.position(id[k]);
         renderer.render(p, id, rs, bpx.data());
         computeFeatures(*dev, bpx.data(), m, 32, 16, all, start);
     }
@@ -236,12 +247,14 @@ void kernels(const std::string& selector, size_t nProbes) {
         fg.valid[valid[v]] = 1;
         std::copy_n(&all.light[4 * v], 4, &light[4 * size_t(valid[v])]);
     }
-    std::printf("### Advection (advect on the device against the reference, the same light of %zu points, 32x16, "
-                "1 spp; light from the device's features; render and features %.1f s)\n\n",
-                valid.size(), since(ta));
-    std::printf("| h (cells) | particles with the same end cell | same termination | steps, abs difference: max "
-                "/ mean | where end cells differ: distance in cells, max | distinct end cells dev / ref |\n"
-                "|---:|---:|---:|---:|---:|---:|\n");
+    std::printf(
+        "### Advection (advect on the device against the reference, the same light of %zu points, 32x16, "
+        "1 spp; light from the device's features; render and features %.1f s)\n\n",
+        valid.size(), since(ta));
+    std::printf(
+        "| h (cells) | particles with the same end cell | same termination | steps, abs difference: max "
+        "/ mean | where end cells differ: distance in cells, max | distinct end cells dev / ref |\n"
+        "|---:|---:|---:|---:|---:|---:|\n");
     for (float h : {0.25f, 0.5f, 1.0f}) {
         AdvectSettings as;
         as.step = h;
@@ -285,7 +298,8 @@ void scenes(const std::string& selector, const std::vector<std::string>& only) {
     std::printf("Bake off, default thresholds; each scene's render settings, except that probes larger than "
                 "32x16 are rendered at 32x16 with 1 spp (marked *). ../shared/scenes %s.\n\n",
                 shared ? "present" : "absent: scenes that read meshes from it are skipped");
-    std::printf("| scene | valid points | particles with the same end cell | candidates dev / ref | probes dev / ref | same probes "
+    std::printf("| scene | valid points | particles with the same end cell | candidates dev / ref | probes "
+                "dev / ref | same probes "
                 "| max probe offset (m) | mean error dev / ref | s dev / ref |\n"
                 "|---|---:|---:|---:|---:|---|---:|---:|---:|\n");
     for (const auto& file : files) {
@@ -315,7 +329,8 @@ void scenes(const std::string& selector, const std::vector<std::string>& only) {
         size_t same = 0;
         const bool sameGrid = a.validGrid == b.validGrid;
         if (sameGrid)
-            for (size_t v = 0; v < a.advect.endCell.size(); ++v) same += a.advect.endCell[v] == b.advect.endCell[v];
+            for (size_t v = 0; v < a.advect.endCell.size(); ++v)
+                same += a.advect.endCell[v] == b.advect.endCell[v];
         bool sameProbes = a.probes.size() == b.probes.size();
         double off = 0;
         for (size_t k = 0; sameProbes && k < a.probes.size(); ++k)
@@ -332,10 +347,10 @@ void scenes(const std::string& selector, const std::vector<std::string>& only) {
             std::snprintf(offStr, sizeof offStr, "%.3g", off);
         else
             std::snprintf(offStr, sizeof offStr, "n/a");
-        std::printf("| %s%s | %zu | %s | %zu / %zu | %zu / %zu | %s | %s | %.4f / %.4f | %.1f / %.1f |\n", name.c_str(),
-                    reduced ? " *" : "", a.validGrid.size(), sameStr, a.candidates.point.size(),
-                    b.candidates.point.size(), a.probes.size(), b.probes.size(), sameProbes ? "yes" : "no", offStr,
-                    a.evaluation.stats.mean, b.evaluation.stats.mean, sa, sb);
+        std::printf("| %s%s | %zu | %s | %zu / %zu | %zu / %zu | %s | %s | %.4f / %.4f | %.1f / %.1f |\n",
+                    name.c_str(), reduced ? " *" : "", a.validGrid.size(), sameStr, a.candidates.point.size(),
+                    b.candidates.point.size(), a.probes.size(), b.probes.size(), sameProbes ? "yes" : "no",
+                    offStr, a.evaluation.stats.mean, b.evaluation.stats.mean, sa, sb);
         std::fflush(stdout);
     }
     std::printf("\n");
@@ -348,12 +363,16 @@ int main(int argc, char** argv) {
     size_t nProbes = 512;
     std::vector<std::string> sceneList;
     for (int a = 1; a + 1 < argc; a += 2) {
-        if (!std::strcmp(argv[a], "--device")) selector = argv[a + 1];
-        else if (!std::strcmp(argv[a], "--probes")) nProbes = std::max(2, std::atoi(argv[a + 1]));
-        else if (!std::strcmp(argv[a], "--only")) only = argv[a + 1];
+        if (!std::strcmp(argv[a], "--device"))
+            selector = argv[a + 1];
+        else if (!std::strcmp(argv[a], "--probes"))
+            nProbes = std::max(2, std::atoi(argv[a + 1]));
+        else if (!std::strcmp(argv[a], "--only"))
+            only = argv[a + 1];
         else if (!std::strcmp(argv[a], "--scenes")) {
             std::stringstream ss(argv[a + 1]);
-            for (std::string s; std::getline(ss, s, ',');) sceneList.push_back(s);
+            for (std::string s; std::getline(ss, s, ',');)
+                sceneList.push_back(s);
         }
     }
     std::printf("# probeplace numerical report (bench/bench_numerics.cpp)\n\n");

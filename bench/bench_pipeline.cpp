@@ -36,11 +36,14 @@ int main(int argc, char** argv) {
                      loadSceneText(level.json, ".", "generated level"), 1.0f});
 
     std::printf("# probeplace pipeline benchmark\n");
-    std::printf("device %s; probes rendered at 32x16, 1 spp, 1 bounce (rendering is not what this times); "
-                "bake off; one run each; kernels from the kernel cache when it holds them (PROBEPLACE_KERNEL_CACHE)\n"
-                "after render: features, evaluation maps, tracing, clustering, representatives, cluster control, "
-                "Lloyd, refinement, evaluation\n\n", device.c_str());
-    std::printf("| scene | density | grid points | valid | candidates | probes | render s | features s | maps s | tracing s | "
+    std::printf(
+        "device %s; probes rendered at 32x16, 1 spp, 1 bounce (rendering is not what this times); "
+        "bake off; one run each; kernels from the kernel cache when it holds them (PROBEPLACE_KERNEL_CACHE)\n"
+        "after render: features, evaluation maps, tracing, clustering, representatives, cluster control, "
+        "Lloyd, refinement, evaluation\n\n",
+        device.c_str());
+    std::printf("| scene | density | grid points | valid | candidates | probes | render s | features s | "
+                "maps s | tracing s | "
                 "clustering s | tracing+clustering s | Lloyd s | after render s |\n"
                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (auto& c : cases) {
@@ -56,11 +59,13 @@ int main(int argc, char** argv) {
         for (const char* stage : {"features", "evaluation maps", "tracing", "clustering", "representatives",
                                   "cluster control", "lloyd", "refine", "evaluation"})
             after += r.seconds(stage);
-        std::printf("| %s | %.0f | %zu | %zu | %zu | %zu | %.2f | %.2f | %.2f | %.3f | %.3f | %.3f | %.2f | %.2f |\n",
-                    c.label.c_str(), c.density, r.counts.at("grid_points"), r.counts.at("valid"), r.counts.at("candidates"),
-                    r.counts.at("final_probes"), r.seconds("render"), r.seconds("features"), r.seconds("evaluation maps"),
-                    r.seconds("tracing"), r.seconds("clustering"), r.seconds("tracing") + r.seconds("clustering"),
-                    r.seconds("lloyd"), after);
+        std::printf(
+            "| %s | %.0f | %zu | %zu | %zu | %zu | %.2f | %.2f | %.2f | %.3f | %.3f | %.3f | %.2f | %.2f |\n",
+            c.label.c_str(), c.density, r.counts.at("grid_points"), r.counts.at("valid"),
+            r.counts.at("candidates"), r.counts.at("final_probes"), r.seconds("render"),
+            r.seconds("features"), r.seconds("evaluation maps"), r.seconds("tracing"),
+            r.seconds("clustering"), r.seconds("tracing") + r.seconds("clustering"), r.seconds("lloyd"),
+            after);
         std::fflush(stdout);
     }
     return 0;

@@ -28,7 +28,9 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double seconds(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
+double seconds(Clock::time_point a) {
+    return std::chrono::duration<double>(Clock::now() - a).count();
+}
 
 // CPU seconds of the whole process: unlike wall time, barely moved by other jobs on a shared machine.
 double cpuSeconds() {
@@ -51,7 +53,8 @@ uint64_t mix(uint64_t z) {
 
 // rtcIntersect1 on raysPerProbe random directions from each probe position, probes spread over
 // the threads by an atomic counter as the renderer does; returns the hit count to keep it honest.
-uint64_t bareLoop(const EmbreeScene& e, const std::vector<glm::vec3>& pos, uint64_t raysPerProbe, int threads) {
+uint64_t bareLoop(const EmbreeScene& e, const std::vector<glm::vec3>& pos, uint64_t raysPerProbe,
+                  int threads) {
     std::atomic<size_t> next{0};
     std::atomic<uint64_t> hits{0};
     auto worker = [&] {
@@ -62,7 +65,8 @@ uint64_t bareLoop(const EmbreeScene& e, const std::vector<glm::vec3>& pos, uint6
             for (uint64_t r = 0; r < raysPerProbe; ++r) {
                 const uint64_t z = mix(k * 0x100000000ull + r);
                 const float u1 = float(z >> 40) * 0x1p-24f, u2 = float(z & 0xffffff) * 0x1p-24f;
-                const float ct = 1 - 2 * u1, st = std::sqrt(std::max(0.0f, 1 - ct * ct)), ph = 6.2831853f * u2;
+                const float ct = 1 - 2 * u1, st = std::sqrt(std::max(0.0f, 1 - ct * ct)),
+                            ph = 6.2831853f * u2;
                 RTCRayHit rh;
                 rh.ray.org_x = pos[k].x;
                 rh.ray.org_y = pos[k].y;
@@ -85,9 +89,11 @@ uint64_t bareLoop(const EmbreeScene& e, const std::vector<glm::vec3>& pos, uint6
         hits += h;
     };
     std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+    for (int t = 1; t < threads; ++t)
+        pool.emplace_back(worker);
     worker();
-    for (auto& t : pool) t.join();
+    for (auto& t : pool)
+        t.join();
     return hits;
 }
 
@@ -149,10 +155,11 @@ void benchScene(const std::string& label, const Scene& scene, int threads, int r
     const double probesPerS = pos.size() / tr;
     const double mraysR = rays / tr * 1e-6, mraysB = double(raysPerProbe) * pos.size() / tb * 1e-6;
     const double cr = median(renderCpu), cb = median(bareCpu);
-    std::printf("| %-20s | %9zu | %7zu/%-7zu | %4.2f/%4.2f | %3d | %6zu | %4d | %8.4f | %8.1f | %6.2f | %6.2f | %7.1f %% | %7.1f %% | %5.2f |\n",
-                label.c_str(), embree.triangleCount(), counts.valid, counts.total, buildS, gridS, threads, pos.size(),
-                reps, tr, probesPerS, mraysR, mraysB, 100.0 * (tr / tb - 1.0), 100.0 * (cr / cb - 1.0),
-                double(rays) / (pos.size() * 128 * 64));
+    std::printf("| %-20s | %9zu | %7zu/%-7zu | %4.2f/%4.2f | %3d | %6zu | %4d | %8.4f | %8.1f | %6.2f | "
+                "%6.2f | %7.1f %% | %7.1f %% | %5.2f |\n",
+                label.c_str(), embree.triangleCount(), counts.valid, counts.total, buildS, gridS, threads,
+                pos.size(), reps, tr, probesPerS, mraysR, mraysB, 100.0 * (tr / tb - 1.0),
+                100.0 * (cr / cb - 1.0), double(rays) / (pos.size() * 128 * 64));
 }
 
 } // namespace
@@ -171,35 +178,41 @@ int main(int argc, char** argv) {
             files.push_back(arg);
     }
     const size_t maxProbes = 256;
-    std::printf("bench_render: 128x64, 1 spp, 1 bounce, %d threads, median of %d repetitions (renderer and bare loop alternating) after one "
-                "warm-up, up to %zu probes evenly over the valid grid points; bare = rtcIntersect1 on the same "
-                "number of uniformly random rays from the same probe positions, same threading\n\n",
-                threads, reps, maxProbes);
-    std::printf("| %-20s | %9s | %15s | %9s | %3s | %6s | %4s | %8s | %8s | %6s | %6s | %9s | %9s | %5s |\n", "scene",
-                "triangles", "valid/points", "bvh/grid", "thr", "probes", "reps", "median s", "probes/s",
-                "Mray/s", "bare", "overhead", "cpu ovh", "ray/px");
+    std::printf(
+        "bench_render: 128x64, 1 spp, 1 bounce, %d threads, median of %d repetitions (renderer and bare loop "
+        "alternating) after one "
+        "warm-up, up to %zu probes evenly over the valid grid points; bare = rtcIntersect1 on the same "
+        "number of uniformly random rays from the same probe positions, same threading\n\n",
+        threads, reps, maxProbes);
+    std::printf("| %-20s | %9s | %15s | %9s | %3s | %6s | %4s | %8s | %8s | %6s | %6s | %9s | %9s | %5s |\n",
+                "scene", "triangles", "valid/points", "bvh/grid", "thr", "probes", "reps", "median s",
+                "probes/s", "Mray/s", "bare", "overhead", "cpu ovh", "ray/px");
     std::printf("|%s|%s|%s|%s|%s|%s|%s|%s|%s|%s|%s|%s|%s|%s|\n", "----------------------", "-----------",
                 "-----------------", "-----------", "-----", "--------", "------", "----------", "----------",
                 "--------", "--------", "-----------", "-----------", "-------");
     if (files.empty()) {
-        const std::filesystem::path station = std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "station.json";
+        const std::filesystem::path station =
+            std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "station.json";
         if (std::filesystem::exists(station)) files.push_back(station.string());
     }
     try {
-        if (files.empty()) benchScene("procedural 8 rooms", shapes::proceduralLevel(8), threads, reps, maxProbes);
+        if (files.empty())
+            benchScene("procedural 8 rooms", shapes::proceduralLevel(8), threads, reps, maxProbes);
         for (const auto& f : files) {
             if (f == "procedural")
                 benchScene("procedural 8 rooms", shapes::proceduralLevel(8), threads, reps, maxProbes);
             else
-                benchScene(std::filesystem::path(f).filename().string(), loadScene(f), threads, reps, maxProbes);
+                benchScene(std::filesystem::path(f).filename().string(), loadScene(f), threads, reps,
+                           maxProbes);
         }
     } catch (const std::exception& e) {
         std::fprintf(stderr, "bench_render: %s\n", e.what());
         return 1;
     }
-    std::printf("\nbvh/grid: seconds to build the Embree scene and the grid with validity. overhead = renderer wall "
-                "time / bare-loop wall time - 1 for the same number of rays; cpu ovh the same with process CPU "
-                "time, which other jobs on a shared machine move less (the renderer's shadow rays are occlusion "
-                "queries and its camera rays 16-wide packets, cheaper than the bare loop's rays)\n");
+    std::printf(
+        "\nbvh/grid: seconds to build the Embree scene and the grid with validity. overhead = renderer wall "
+        "time / bare-loop wall time - 1 for the same number of rays; cpu ovh the same with process CPU "
+        "time, which other jobs on a shared machine move less (the renderer's shadow rays are occlusion "
+        "queries and its camera rays 16-wide packets, cheaper than the bare loop's rays)\n");
     return 0;
 }

@@ -22,16 +22,18 @@ inline DevicePtr devicePtr() {
     static DevicePtr dev = Device::open(deviceSelector());
     return dev;
 }
-inline Device& device() { return *devicePtr(); }
+inline Device& device() {
+    return *devicePtr();
+}
 
 /// Kernel-against-twin cases compare an OpenCL device with the float64 twin; on the
 /// reference device the two are one and the same code, so such a case says so and stops.
-#define PP_REQUIRE_OPENCL()                                                                      \
-    do {                                                                                         \
-        if (::pp::test::device().isReference()) {                                                \
-            WARN("skipped: kernel-versus-twin needs an OpenCL device, PROBEPLACE_DEVICE=reference"); \
-            return;                                                                              \
-        }                                                                                        \
+#define PP_REQUIRE_OPENCL()                                                                                  \
+    do {                                                                                                     \
+        if (::pp::test::device().isReference()) {                                                            \
+            WARN("skipped: kernel-versus-twin needs an OpenCL device, PROBEPLACE_DEVICE=reference");         \
+            return;                                                                                          \
+        }                                                                                                    \
     } while (0)
 
 /// Fresh random inputs each run, but reproducible: the seed is printed with every failure.

@@ -21,7 +21,9 @@ void DeviceOption::add(CLI::App& app) {
                    "default PROBEPLACE_DEVICE, else the first GPU, else the first device");
 }
 
-std::string DeviceOption::selector() const { return device; }
+std::string DeviceOption::selector() const {
+    return device;
+}
 
 void addDevicesCommand(CLI::App& app) {
     auto* cmd = app.add_subcommand("devices", "List OpenCL platforms and devices");
@@ -32,10 +34,18 @@ void addDevicesCommand(CLI::App& app) {
         if (*json) {
             nlohmann::json out = nlohmann::json::array();
             for (const auto& d : list)
-                out.push_back({{"index", d.index}, {"platform", d.platform}, {"name", d.name}, {"vendor", d.vendor},
-                               {"version", d.version}, {"driver", d.driver}, {"compute_units", d.computeUnits},
-                               {"global_memory", d.globalMemory}, {"fp64", d.fp64},
-                               {"type", d.isGpu ? "gpu" : d.isCpu ? "cpu" : "other"}});
+                out.push_back({{"index", d.index},
+                               {"platform", d.platform},
+                               {"name", d.name},
+                               {"vendor", d.vendor},
+                               {"version", d.version},
+                               {"driver", d.driver},
+                               {"compute_units", d.computeUnits},
+                               {"global_memory", d.globalMemory},
+                               {"fp64", d.fp64},
+                               {"type", d.isGpu   ? "gpu"
+                                        : d.isCpu ? "cpu"
+                                                  : "other"}});
             std::cout << out.dump(2) << "\n";
             return;
         }
@@ -45,7 +55,8 @@ void addDevicesCommand(CLI::App& app) {
         for (const auto& d : list)
             std::printf("%d  %s  [%s]\n   vendor %s, %s, driver %s\n   %u compute units, %.1f GiB, fp64 %s\n",
                         d.index, d.name.c_str(), d.platform.c_str(), d.vendor.c_str(), d.version.c_str(),
-                        d.driver.c_str(), d.computeUnits, d.globalMemory / double(1ull << 30), d.fp64 ? "yes" : "no");
+                        d.driver.c_str(), d.computeUnits, d.globalMemory / double(1ull << 30),
+                        d.fp64 ? "yes" : "no");
         std::printf("reference  float64 C++ twins of every kernel (no OpenCL)\n");
     });
 }
@@ -59,11 +70,13 @@ struct FeatureOptions {
         cmd.add_option("--lum-bins", features.lumBins, "luminance histogram bins")->capture_default_str();
         cmd.add_option("--hue-bins", features.hueBins, "hue histogram bins")->capture_default_str();
         cmd.add_option("--fft-order", features.fftOrder, "K: keep |kx|+|ky| <= K")->capture_default_str();
-        cmd.add_option("--fft-weight-base", match.fftWeightBase, "c of the c^M weights")->capture_default_str();
+        cmd.add_option("--fft-weight-base", match.fftWeightBase, "c of the c^M weights")
+            ->capture_default_str();
         cmd.add_option("--tau-lum", match.tauLum, "luminance threshold, stops")->capture_default_str();
         cmd.add_option("--tau-hue", match.tauHue, "hue threshold, degrees")->capture_default_str();
         cmd.add_option("--tau-fft", match.tauFft, "FFT threshold")->capture_default_str();
-        cmd.add_option("--aggressiveness", match.aggressiveness, "multiplies all thresholds")->capture_default_str();
+        cmd.add_option("--aggressiveness", match.aggressiveness, "multiplies all thresholds")
+            ->capture_default_str();
     }
 };
 
@@ -73,10 +86,12 @@ FeatureSet featuresOf(Device& device, const std::vector<std::string>& files, con
     for (const auto& f : files) {
         size_t clamped = 0;
         images.push_back(readImage(f, &clamped));
-        if (clamped) std::fprintf(stderr, "probeplace: %s: %zu negative value(s) clamped to 0\n", f.c_str(), clamped);
+        if (clamped)
+            std::fprintf(stderr, "probeplace: %s: %zu negative value(s) clamped to 0\n", f.c_str(), clamped);
         if (images.back().width != images.front().width || images.back().height != images.front().height)
             throw InputError(f + ": expected the size of " + files.front() + " (" +
-                             std::to_string(images.front().width) + "x" + std::to_string(images.front().height) + ")");
+                             std::to_string(images.front().width) + "x" +
+                             std::to_string(images.front().height) + ")");
     }
     FeatureSet set;
     set.settings = s;
@@ -97,7 +112,8 @@ void addFeaturesCommand(CLI::App& app) {
         FeatureOptions opts;
     };
     auto st = std::make_shared<State>();
-    cmd->add_option("IMAGE", st->image, "an equirect HDR image (EXR or anything OpenImageIO reads)")->required();
+    cmd->add_option("IMAGE", st->image, "an equirect HDR image (EXR or anything OpenImageIO reads)")
+        ->required();
     cmd->add_flag("--json", st->json, "machine-readable output");
     st->device.add(*cmd);
     st->opts.add(*cmd);
@@ -114,25 +130,31 @@ void addFeaturesCommand(CLI::App& app) {
                 {"light_vector", {f.light[0], f.light[1], f.light[2]}},
                 {"flux", f.light[3]},
                 {"luminance_histogram",
-                 {{"bins", s.lumBins}, {"min_log2", s.lumMinLog2}, {"max_log2", s.lumMaxLog2},
+                 {{"bins", s.lumBins},
+                  {"min_log2", s.lumMinLog2},
+                  {"max_log2", s.lumMaxLog2},
                   {"values", std::vector<float>(f.lum.begin(), f.lum.end())}}},
-                {"hue_histogram", {{"bins", s.hueBins}, {"values", std::vector<float>(f.hue.begin(), f.hue.end())}}},
+                {"hue_histogram",
+                 {{"bins", s.hueBins}, {"values", std::vector<float>(f.hue.begin(), f.hue.end())}}},
                 {"fft", {{"order", s.fftOrder}, {"coefficients", c}}},
                 {"device", device->description()}};
             std::cout << out.dump(2) << "\n";
             return;
         }
         std::printf("%s  (device: %s)\n", st->image.c_str(), device->description().c_str());
-        std::printf("light vector f = (%.6g, %.6g, %.6g), |f| / flux = %.4f, flux = %.6g\n", f.light[0], f.light[1],
-                    f.light[2],
+        std::printf("light vector f = (%.6g, %.6g, %.6g), |f| / flux = %.4f, flux = %.6g\n", f.light[0],
+                    f.light[1], f.light[2],
                     std::sqrt(double(f.light[0]) * f.light[0] + double(f.light[1]) * f.light[1] +
-                              double(f.light[2]) * f.light[2]) / std::max(1e-30, double(f.light[3])),
+                              double(f.light[2]) * f.light[2]) /
+                        std::max(1e-30, double(f.light[3])),
                     f.light[3]);
-        std::printf("luminance histogram, %d bins of %.2f stops from %g:\n ", s.lumBins, s.lumBinWidth(), s.lumMinLog2);
+        std::printf("luminance histogram, %d bins of %.2f stops from %g:\n ", s.lumBins, s.lumBinWidth(),
+                    s.lumMinLog2);
         for (int b = 0; b < s.lumBins; ++b)
             if (f.lum[b] > 1e-4f) std::printf(" [%+.1f]%.3f", s.lumMinLog2 + b * s.lumBinWidth(), f.lum[b]);
         std::printf("\nhue histogram, %d bins of %.0f degrees:\n ", s.hueBins, s.hueBinWidth());
-        for (int b = 0; b < s.hueBins; ++b) std::printf(" %.3f", f.hue[b]);
+        for (int b = 0; b < s.hueBins; ++b)
+            std::printf(" %.3f", f.hue[b]);
         std::printf("\nFFT magnitudes, |kx|+|ky| <= %d:\n", s.fftOrder);
         for (size_t k = 0; k < coefs.size(); ++k)
             std::printf("  (%+d,%d) %.5f%s", coefs[k].kx, coefs[k].ky, f.fft[k], k % 6 == 5 ? "\n" : "");

@@ -27,10 +27,13 @@ struct GenerateOptions {
 void addGenerateCommand(CLI::App& app) {
     auto opt = std::make_shared<GenerateOptions>();
     CLI::App* cmd = app.add_subcommand("generate", "write a seeded station-like level for scaling studies");
-    cmd->add_option("--rooms", opt->rooms, "number of rooms (60 rooms at spacing 0.5 give about 100,000 valid points)")
+    cmd->add_option("--rooms", opt->rooms,
+                    "number of rooms (60 rooms at spacing 0.5 give about 100,000 valid points)")
         ->capture_default_str();
-    cmd->add_option("--seed", opt->seed, "random seed; the same seed gives the same file")->capture_default_str();
-    cmd->add_option("--spacing", opt->spacing, "grid spacing written into the level, metres")->capture_default_str();
+    cmd->add_option("--seed", opt->seed, "random seed; the same seed gives the same file")
+        ->capture_default_str();
+    cmd->add_option("--spacing", opt->spacing, "grid spacing written into the level, metres")
+        ->capture_default_str();
     cmd->add_option("-o,--output", opt->output, "the scene file to write")->required();
     cmd->add_flag("--json", opt->json, "machine-readable summary on stdout");
     cmd->callback([opt]() {
@@ -47,17 +50,22 @@ void addGenerateCommand(CLI::App& app) {
             throw InputError(opt->output + ": cannot write the level: " + e.what());
         }
         if (opt->json) {
-            nlohmann::ordered_json j{{"file", opt->output},          {"rooms", level.rooms},
-                                     {"corridors", level.corridors}, {"doorways", level.doors},
-                                     {"lights", level.lights},       {"spacing", opt->spacing},
-                                     {"interior_volume_m3", level.interiorVolume},
-                                     {"estimated_valid_points", (long long)(level.estimatedValidPoints + 0.5)}};
+            nlohmann::ordered_json j{
+                {"file", opt->output},
+                {"rooms", level.rooms},
+                {"corridors", level.corridors},
+                {"doorways", level.doors},
+                {"lights", level.lights},
+                {"spacing", opt->spacing},
+                {"interior_volume_m3", level.interiorVolume},
+                {"estimated_valid_points", (long long)(level.estimatedValidPoints + 0.5)}};
             std::printf("%s\n", j.dump().c_str());
         } else {
             std::printf("%s: %d rooms, %d corridors, %d doorways, %d quad lights; interior %.0f m^3, "
                         "about %lld valid grid points at spacing %g m (interior volume / spacing^3)\n",
                         opt->output.c_str(), level.rooms, level.corridors, level.doors, level.lights,
-                        level.interiorVolume, (long long)(level.estimatedValidPoints + 0.5), double(opt->spacing));
+                        level.interiorVolume, (long long)(level.estimatedValidPoints + 0.5),
+                        double(opt->spacing));
         }
     });
 }

@@ -80,7 +80,8 @@ void run(const RenderCommandOptions& opt) {
         ro.spp = *opt.spp;
     }
     if (opt.bounces) {
-        if (*opt.bounces < 0) throw InputError("--bounces " + std::to_string(*opt.bounces) + ": expected 0 or more");
+        if (*opt.bounces < 0)
+            throw InputError("--bounces " + std::to_string(*opt.bounces) + ": expected 0 or more");
         ro.bounces = *opt.bounces;
     }
     if (opt.seed) ro.seed = *opt.seed;
@@ -90,7 +91,8 @@ void run(const RenderCommandOptions& opt) {
     const EmbreeScene embree(scene);
     const PointState state = pointState(scene, embree, at);
     if (state != PointState::Valid)
-        std::fprintf(stderr, "probeplace: warning: --at %s is not a valid probe position (%s); rendering it anyway\n",
+        std::fprintf(stderr,
+                     "probeplace: warning: --at %s is not a valid probe position (%s); rendering it anyway\n",
                      formatVec(at).c_str(), stateName(state));
     const ProbeRenderer renderer(scene, embree);
     const uint64_t id = probeIdAt(scene, at);
@@ -105,9 +107,10 @@ void run(const RenderCommandOptions& opt) {
                    {"seed", std::to_string(ro.seed)},
                    {"probe_id", std::to_string(id)},
                    {"renderer", "path tracer, NEE + MIS, Lambert; see docs/renderer.md"}});
-    std::printf("wrote %s: %dx%d, %d spp, %d bounces, seed %llu, at (%s); %zu triangles, %.2f Mrays in %.2f s\n",
-                opt.output.c_str(), ro.width, ro.height, ro.spp, ro.bounces, (unsigned long long)ro.seed,
-                formatVec(at).c_str(), embree.triangleCount(), stats.rays * 1e-6, stats.seconds);
+    std::printf(
+        "wrote %s: %dx%d, %d spp, %d bounces, seed %llu, at (%s); %zu triangles, %.2f Mrays in %.2f s\n",
+        opt.output.c_str(), ro.width, ro.height, ro.spp, ro.bounces, (unsigned long long)ro.seed,
+        formatVec(at).c_str(), embree.triangleCount(), stats.rays * 1e-6, stats.seconds);
     if (stats.nonFiniteSamples)
         std::printf("dropped %llu NaN/Inf path samples\n", (unsigned long long)stats.nonFiniteSamples);
 }
@@ -116,7 +119,8 @@ void run(const RenderCommandOptions& opt) {
 
 void addRenderCommand(CLI::App& app) {
     auto opt = std::make_shared<RenderCommandOptions>();
-    auto* cmd = app.add_subcommand("render", "Render one probe at a position to an EXR (DESIGN.md §2 mapping)");
+    auto* cmd =
+        app.add_subcommand("render", "Render one probe at a position to an EXR (DESIGN.md §2 mapping)");
     cmd->add_option("scene", opt->scene, "scene file (JSON)")->required();
     cmd->add_option("--at", opt->at, "probe position X,Y,Z in metres")->required();
     cmd->add_option("-o,--output", opt->output, "output EXR")->capture_default_str();

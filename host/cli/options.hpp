@@ -21,6 +21,8 @@ inline glm::ivec2 parseResolution(const std::string& s, const std::string& optio
 }
 
 /// FNV-1a of a text, as 16 hex digits: the scene hash of probes.json.
-inline std::string textHash(const std::string& text) { return hex16(fnv1a(text)); }
+inline std::string textHash(const std::string& text) {
+    return hex16(fnv1a(text));
+}
 
 } // namespace pp::cli

@@ -8,10 +8,12 @@
 
 namespace pp {
 
-Candidates findCandidates(const ClusterGrid& grid, const std::vector<uint32_t>& endCellGrid, int minParticles) {
+Candidates findCandidates(const ClusterGrid& grid, const std::vector<uint32_t>& endCellGrid,
+                          int minParticles) {
     const size_t n = grid.gridIndex.size();
     std::unordered_map<uint32_t, uint32_t> count; // end cell grid index -> particles
-    for (uint32_t e : endCellGrid) ++count[e];
+    for (uint32_t e : endCellGrid)
+        ++count[e];
     std::vector<uint32_t> cells;
     for (auto& [g, c] : count)
         if (int(c) >= minParticles) cells.push_back(g);
@@ -60,18 +62,21 @@ std::vector<uint32_t> connectedComponents(const ClusterGrid& grid, const Candida
     std::vector<uint32_t> parent(m);
     std::iota(parent.begin(), parent.end(), 0u);
     auto find = [&](uint32_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+        while (parent[x] != x)
+            x = parent[x] = parent[parent[x]];
         return x;
     };
     std::unordered_map<uint32_t, uint32_t> candAt;
-    for (uint32_t k = 0; k < m; ++k) candAt[grid.gridIndex[c.point[k]]] = k;
+    for (uint32_t k = 0; k < m; ++k)
+        candAt[grid.gridIndex[c.point[k]]] = k;
     for (uint32_t k = 0; k < m; ++k) {
         const glm::ivec3 p = grid.coords(grid.gridIndex[c.point[k]]);
         for (int dz = -1; dz <= 1; ++dz)
             for (int dy = -1; dy <= 1; ++dy)
                 for (int dx = -1; dx <= 1; ++dx) {
                     const glm::ivec3 q = p + glm::ivec3(dx, dy, dz);
-                    if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= grid.dims.x || q.y >= grid.dims.y || q.z >= grid.dims.z)
+                    if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= grid.dims.x || q.y >= grid.dims.y ||
+                        q.z >= grid.dims.z)
                         continue;
                     auto it = candAt.find(uint32_t((q.z * grid.dims.y + q.y) * grid.dims.x + q.x));
                     if (it == candAt.end() || it->second <= k) continue; // each pair once
@@ -91,7 +96,8 @@ std::vector<uint32_t> connectedComponents(const ClusterGrid& grid, const Candida
     return out;
 }
 
-std::vector<uint32_t> completeLinkage(const std::vector<float>& dist, const std::vector<uint32_t>& order, int& groups) {
+std::vector<uint32_t> completeLinkage(const std::vector<float>& dist, const std::vector<uint32_t>& order,
+                                      int& groups) {
     const size_t m = order.size();
     std::vector<float> L = dist;
     std::vector<uint32_t> key = order; // lowest key of each active group
@@ -115,12 +121,14 @@ std::vector<uint32_t> completeLinkage(const std::vector<float>& dist, const std:
             if (best[i] == SIZE_MAX || better(d, i, j, L[i * m + best[i]], i, best[i])) best[i] = j;
         }
     };
-    for (size_t i = 0; i < m; ++i) refresh(i);
+    for (size_t i = 0; i < m; ++i)
+        refresh(i);
     for (;;) {
         size_t bi = SIZE_MAX;
         for (size_t i = 0; i < m; ++i) {
             if (!alive[i] || best[i] == SIZE_MAX) continue;
-            if (bi == SIZE_MAX || better(L[i * m + best[i]], i, best[i], L[bi * m + best[bi]], bi, best[bi])) bi = i;
+            if (bi == SIZE_MAX || better(L[i * m + best[i]], i, best[i], L[bi * m + best[bi]], bi, best[bi]))
+                bi = i;
         }
         if (bi == SIZE_MAX) break;
         size_t a = bi, b = best[bi];
@@ -144,22 +152,25 @@ std::vector<uint32_t> completeLinkage(const std::vector<float>& dist, const std:
         if (alive[i]) roots.push_back({key[i], uint32_t(i)});
     std::sort(roots.begin(), roots.end());
     std::vector<uint32_t> label(m);
-    for (size_t r = 0; r < roots.size(); ++r) label[roots[r].second] = uint32_t(r);
-    for (auto& g : group) g = label[g];
+    for (size_t r = 0; r < roots.size(); ++r)
+        label[roots[r].second] = uint32_t(r);
+    for (auto& g : group)
+        g = label[g];
     groups = int(roots.size());
     return group;
 }
 
 ClusterResult splitAndMerge(const ClusterGrid& grid, const Candidates& cands, const PairMetric& metric,
-                            const ClusterSettings& settings, const std::function<float(uint32_t)>& radiusScale,
-                            const Visibility& visible) {
+                            const ClusterSettings& settings,
+                            const std::function<float(uint32_t)>& radiusScale, const Visibility& visible) {
     ClusterResult out;
     out.initialOf = connectedComponents(grid, cands, out.initialCount, visible);
     const size_t m = cands.point.size();
 
     // Split: complete linkage inside each initial cluster; the medoid of each part under D.
     std::vector<std::vector<uint32_t>> members(out.initialCount); // candidate indices, ascending
-    for (uint32_t k = 0; k < m; ++k) members[out.initialOf[k]].push_back(k);
+    for (uint32_t k = 0; k < m; ++k)
+        members[out.initialOf[k]].push_back(k);
     struct Part {
         std::vector<uint32_t> cands;
         uint32_t medoid; // candidate index
@@ -183,11 +194,13 @@ ClusterResult splitAndMerge(const ClusterGrid& grid, const Candidates& cands, co
         const auto& mem = members[c];
         const size_t n = mem.size();
         std::vector<uint32_t> keys;
-        for (uint32_t k : mem) keys.push_back(grid.gridIndex[cands.point[k]]);
+        for (uint32_t k : mem)
+            keys.push_back(grid.gridIndex[cands.point[k]]);
         std::vector<float> L(n * n, 0.0f);
         size_t q = innerStart[c];
         for (size_t i = 0; i < n; ++i)
-            for (size_t j = i + 1; j < n; ++j, ++q) L[i * n + j] = L[j * n + i] = innerD[q];
+            for (size_t j = i + 1; j < n; ++j, ++q)
+                L[i * n + j] = L[j * n + i] = innerD[q];
         int groups = 0;
         const std::vector<uint32_t> g = completeLinkage(L, keys, groups);
         const size_t first = parts.size();
@@ -203,7 +216,8 @@ ClusterResult splitAndMerge(const ClusterGrid& grid, const Candidates& cands, co
             double bestSum = std::numeric_limits<double>::infinity();
             for (size_t ia : local[p]) {
                 double sum = 0;
-                for (size_t ib : local[p]) sum += L[ia * n + ib];
+                for (size_t ib : local[p])
+                    sum += L[ia * n + ib];
                 if (sum < bestSum) bestSum = sum, parts[first + p].medoid = mem[ia];
             }
         }
@@ -227,13 +241,15 @@ ClusterResult splitAndMerge(const ClusterGrid& grid, const Candidates& cands, co
         }
     const std::vector<float> d = metric(pairs);
     std::vector<float> L(np * np, std::numeric_limits<float>::infinity());
-    for (size_t i = 0; i < np; ++i) L[i * np + i] = 0.0f;
+    for (size_t i = 0; i < np; ++i)
+        L[i * np + i] = 0.0f;
     for (size_t k = 0; k < pairs.size(); ++k) {
         auto [i, j] = where[k];
         L[i * np + j] = L[j * np + i] = d[k];
     }
     std::vector<uint32_t> keys;
-    for (const Part& p : parts) keys.push_back(grid.gridIndex[cands.point[p.cands.front()]]);
+    for (const Part& p : parts)
+        keys.push_back(grid.gridIndex[cands.point[p.cands.front()]]);
     int groups = 0;
     const std::vector<uint32_t> g = completeLinkage(L, keys, groups);
     out.clusters.resize(groups);
@@ -242,10 +258,13 @@ ClusterResult splitAndMerge(const ClusterGrid& grid, const Candidates& cands, co
         Cluster& c = out.clusters[g[p]];
         if (c.candidates.empty()) c.initial = parts[p].initial, c.medoid = cands.point[parts[p].medoid];
         c.candidates.insert(c.candidates.end(), parts[p].cands.begin(), parts[p].cands.end());
-        for (uint32_t k : parts[p].cands) clusterOfCand[k] = g[p];
+        for (uint32_t k : parts[p].cands)
+            clusterOfCand[k] = g[p];
     }
-    for (Cluster& c : out.clusters) std::sort(c.candidates.begin(), c.candidates.end());
-    for (uint32_t v = 0; v < cands.basin.size(); ++v) out.clusters[clusterOfCand[cands.basin[v]]].region.push_back(v);
+    for (Cluster& c : out.clusters)
+        std::sort(c.candidates.begin(), c.candidates.end());
+    for (uint32_t v = 0; v < cands.basin.size(); ++v)
+        out.clusters[clusterOfCand[cands.basin[v]]].region.push_back(v);
     return out;
 }
 

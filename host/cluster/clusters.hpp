@@ -23,8 +23,8 @@ using PairMetric = std::function<std::vector<float>(const std::vector<std::array
 /// The points the clustering sees: valid points with their grid index and coordinates.
 struct ClusterGrid {
     glm::ivec3 dims{0};
-    std::vector<uint32_t> gridIndex;  ///< per valid point
-    std::vector<int32_t> validIndex;  ///< per grid point: its valid index, or -1
+    std::vector<uint32_t> gridIndex; ///< per valid point
+    std::vector<int32_t> validIndex; ///< per grid point: its valid index, or -1
     glm::ivec3 coords(uint32_t grid) const {
         return {int(grid % dims.x), int((grid / dims.x) % dims.y), int(grid / (uint32_t(dims.x) * dims.y))};
     }
@@ -39,7 +39,8 @@ struct Candidates {
 /// Candidates are the end cells where at least minParticles particles end. A particle whose end
 /// cell is not a candidate joins the candidate nearest that cell (ties: lowest grid index). When
 /// no cell reaches minParticles, the cell with the most particles is the one candidate.
-Candidates findCandidates(const ClusterGrid& grid, const std::vector<uint32_t>& endCellGrid, int minParticles);
+Candidates findCandidates(const ClusterGrid& grid, const std::vector<uint32_t>& endCellGrid,
+                          int minParticles);
 
 /// A line-of-sight test between two valid points (the pipeline asks Embree).
 using Visibility = std::function<bool(uint32_t, uint32_t)>;
@@ -54,7 +55,8 @@ std::vector<uint32_t> connectedComponents(const ClusterGrid& grid, const Candida
 /// +inf where two items may never share a group): merges the closest pair of groups while their
 /// link is <= 1. order[i] is the tie-break key of item i (its grid index). Returns the group of
 /// each item, groups numbered by their lowest key.
-std::vector<uint32_t> completeLinkage(const std::vector<float>& dist, const std::vector<uint32_t>& order, int& groups);
+std::vector<uint32_t> completeLinkage(const std::vector<float>& dist, const std::vector<uint32_t>& order,
+                                      int& groups);
 
 struct ClusterSettings {
     int minParticles = 2;
@@ -71,8 +73,8 @@ struct Cluster {
 
 struct ClusterResult {
     int initialCount = 0, splitCount = 0;
-    std::vector<uint32_t> initialOf;  ///< per candidate
-    std::vector<Cluster> clusters;    ///< final, ordered by their lowest candidate grid index
+    std::vector<uint32_t> initialOf; ///< per candidate
+    std::vector<Cluster> clusters;   ///< final, ordered by their lowest candidate grid index
 };
 
 /// Split and merge. radiusScale(valid index) multiplies the merge radius near a point (cluster

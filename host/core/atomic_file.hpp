@@ -9,7 +9,7 @@ namespace pp {
 /// Hands out a temporary path beside the target; commit() renames it into place. Destroyed
 /// without commit(), it removes the temporary.
 class AtomicFile {
-public:
+  public:
     explicit AtomicFile(std::filesystem::path target);
     ~AtomicFile();
     AtomicFile(const AtomicFile&) = delete;
@@ -18,7 +18,7 @@ public:
     const std::filesystem::path& temporary() const { return temp_; }
     void commit();
 
-private:
+  private:
     std::filesystem::path target_, temp_;
     bool committed_ = false;
 };

@@ -10,7 +10,7 @@
 namespace pp {
 
 class FloatStore {
-public:
+  public:
     FloatStore() = default;
     /// Copies are always owned, so that writing to one never shows in another.
     FloatStore(const FloatStore& other) : own_(other.begin(), other.end()) { point(); }
@@ -71,9 +71,11 @@ public:
     const float* end() const { return data_ + size_; }
     float& operator[](size_t i) { return data_[i]; }
     const float& operator[](size_t i) const { return data_[i]; }
-    bool operator==(const FloatStore& other) const { return std::equal(begin(), end(), other.begin(), other.end()); }
+    bool operator==(const FloatStore& other) const {
+        return std::equal(begin(), end(), other.begin(), other.end());
+    }
 
-private:
+  private:
     void point() {
         data_ = own_.data();
         size_ = own_.size();

@@ -12,7 +12,8 @@ constexpr uint64_t kFnvOffset = 1469598103934665603ull;
 
 /// FNV-1a of bytes, continuing from h (kFnvOffset to start).
 inline uint64_t fnv1a(std::string_view bytes, uint64_t h = kFnvOffset) {
-    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+    for (unsigned char c : bytes)
+        h = (h ^ c) * 1099511628211ull;
     return h;
 }
 

@@ -40,7 +40,7 @@ const imageio::Module& imageModule() {
         const imageio::Module* m = entry ? entry() : nullptr;
         if (!m || m->version != imageio::kModuleVersion)
             throw std::runtime_error(path.string() + ": not an image I/O module of this build of probeplace "
-                                     "(rebuild it)");
+                                                     "(rebuild it)");
         return m;
     }();
     return *module;
@@ -63,8 +63,7 @@ size_t countNonFinite(const float* values, size_t n) {
 PlanarImage readImage(const std::filesystem::path& file, size_t* clamped,
                       std::map<std::string, std::string>* attributes) {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(file, ec))
-        throw InputError(file.string() + ": no such image file");
+    if (!std::filesystem::is_regular_file(file, ec)) throw InputError(file.string() + ": no such image file");
     imageio::Pixels px;
     std::string error;
     if (!imageModule().read(file.string(), &px, &error))
@@ -102,12 +101,14 @@ void writeProbeExr(const std::filesystem::path& file, const PlanarImage& image,
     const int w = image.width, h = image.height;
     imageio::Pixels px{w, h, 3, std::vector<float>(size_t(w) * h * 3), {}};
     for (size_t p = 0; p < size_t(w) * h; ++p)
-        for (int c = 0; c < 3; ++c) px.interleaved[p * 3 + c] = image.pixels[size_t(c) * w * h + p];
+        for (int c = 0; c < 3; ++c)
+            px.interleaved[p * 3 + c] = image.pixels[size_t(c) * w * h + p];
     px.strings["probeplace:mapping"] =
         "equirect; row j from the top, column i: theta = pi*(j+0.5)/H from +Y, "
         "phi = 2*pi*(i+0.5)/W, d = (sin theta cos phi, cos theta, sin theta sin phi); "
         "linear radiance W/(sr m^2)";
-    for (const auto& [k, v] : attributes) px.strings["probeplace:" + k] = v;
+    for (const auto& [k, v] : attributes)
+        px.strings["probeplace:" + k] = v;
 
     AtomicFile out(file);
     std::string error;

@@ -17,8 +17,8 @@ inline constexpr int kModuleVersion = 1;
 
 struct Pixels {
     int width = 0, height = 0, channels = 0;
-    std::vector<float> interleaved;              ///< width * height * channels, rows from the top
-    std::map<std::string, std::string> strings;  ///< the file's string attributes
+    std::vector<float> interleaved;             ///< width * height * channels, rows from the top
+    std::map<std::string, std::string> strings; ///< the file's string attributes
 };
 
 struct Module {

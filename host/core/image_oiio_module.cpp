@@ -18,7 +18,7 @@ bool readPixels(const std::string& file, Pixels* out, std::string* error) {
     out->width = spec.width;
     out->height = spec.height;
     out->channels = spec.nchannels;
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1) return true;  // caller reports
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1) return true; // caller reports
     out->interleaved.assign(size_t(spec.width) * spec.height * spec.nchannels, 0.0f);
     if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, out->interleaved.data())) {
         *error = in->geterror();
@@ -32,8 +32,10 @@ bool readPixels(const std::string& file, Pixels* out, std::string* error) {
 
 bool writeExr(const std::string& file, const Pixels& px, std::string* error) {
     OIIO::ImageSpec spec(px.width, px.height, px.channels, OIIO::TypeDesc::FLOAT);
-    spec.attribute("compression", "zip:1"); // level 1: a third faster than the default, 1 % larger on path-traced probes
-    for (const auto& [k, v] : px.strings) spec.attribute(k, v);
+    spec.attribute("compression",
+                   "zip:1"); // level 1: a third faster than the default, 1 % larger on path-traced probes
+    for (const auto& [k, v] : px.strings)
+        spec.attribute(k, v);
     auto o = OIIO::ImageOutput::create(file);
     if (!o || !o->open(file, spec)) {
         *error = OIIO::geterror();

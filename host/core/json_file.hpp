@@ -15,7 +15,9 @@ namespace pp {
 /// Parses file; expected says what the file should be ("a probes.json of probeplace place").
 inline nlohmann::json readJsonFile(const std::filesystem::path& file, const std::string& expected) {
     std::ifstream f(file, std::ios::binary);
-    if (!f) throw InputError(file.string() + ": cannot open (" + std::strerror(errno) + "); expected " + expected);
+    if (!f)
+        throw InputError(file.string() + ": cannot open (" + std::strerror(errno) + "); expected " +
+                         expected);
     try {
         return nlohmann::json::parse(f);
     } catch (const nlohmann::json::parse_error& e) {

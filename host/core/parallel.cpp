@@ -28,11 +28,14 @@ void parallelFor(size_t n, int threads, const std::function<void(size_t, size_t)
     std::vector<std::thread> pool;
     size_t k = 0;
     try {
-        for (; k < t; ++k) pool.emplace_back(chunk, k);
+        for (; k < t; ++k)
+            pool.emplace_back(chunk, k);
     } catch (const std::system_error&) {
-        for (; k < t; ++k) chunk(k); // no thread to be had: the rest on this one
+        for (; k < t; ++k)
+            chunk(k); // no thread to be had: the rest on this one
     }
-    for (auto& th : pool) th.join();
+    for (auto& th : pool)
+        th.join();
     for (const auto& e : errors)
         if (e) std::rethrow_exception(e);
 }

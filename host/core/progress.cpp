@@ -14,7 +14,9 @@ Progress::Progress(std::string label, size_t total, bool enabled)
     if (active_) draw(0, false);
 }
 
-Progress::~Progress() { finish(); }
+Progress::~Progress() {
+    finish();
+}
 
 void Progress::advance(size_t n) {
     const size_t done = done_.fetch_add(n, std::memory_order_relaxed) + n;
@@ -40,7 +42,8 @@ void Progress::draw(size_t done, bool final) {
     constexpr int width = 30;
     const int filled = int(frac * width + 0.5);
     char bar[width + 1];
-    for (int k = 0; k < width; ++k) bar[k] = k < filled ? '#' : '-';
+    for (int k = 0; k < width; ++k)
+        bar[k] = k < filled ? '#' : '-';
     bar[width] = 0;
     char eta[32] = "";
     if (final)

@@ -12,7 +12,7 @@ namespace pp {
 
 /// Thread-safe; redraws at most ten times a second. finish() (or the destructor) ends the line.
 class Progress {
-public:
+  public:
     /// enabled = false silences it even on a terminal.
     Progress(std::string label, size_t total, bool enabled = true);
     ~Progress();
@@ -23,7 +23,7 @@ public:
     void finish();
     bool active() const { return active_; }
 
-private:
+  private:
     void draw(size_t done, bool final);
 
     std::string label_;

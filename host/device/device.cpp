@@ -35,8 +35,10 @@ std::filesystem::path binaryCacheDir() {
         if (std::string(p) == "off" || !*p) return {};
         return p;
     }
-    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::filesystem::path(x) / "probeplace" / "kernels";
-    if (const char* h = std::getenv("HOME"); h && *h) return std::filesystem::path(h) / ".cache" / "probeplace" / "kernels";
+    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x)
+        return std::filesystem::path(x) / "probeplace" / "kernels";
+    if (const char* h = std::getenv("HOME"); h && *h)
+        return std::filesystem::path(h) / ".cache" / "probeplace" / "kernels";
     return {};
 }
 
@@ -116,7 +118,8 @@ std::vector<Found> enumerate() {
 
 std::vector<DeviceInfo> listDevices() {
     std::vector<DeviceInfo> out;
-    for (auto& f : enumerate()) out.push_back(f.info);
+    for (auto& f : enumerate())
+        out.push_back(f.info);
     return out;
 }
 
@@ -191,8 +194,8 @@ cl::Kernel Device::kernel(const std::string& file, const std::string& name, cons
     auto it = sources.find(file);
     if (it == sources.end()) throw std::logic_error("no embedded kernel file " + file);
     const std::string fullOptions = "-cl-std=CL1.2 " + options;
-    const std::string key = std::to_string(fnv1a(it->second)) + "|" + fullOptions + "|" + info_.name + "|" +
-                            info_.driver;
+    const std::string key =
+        std::to_string(fnv1a(it->second)) + "|" + fullOptions + "|" + info_.name + "|" + info_.driver;
     auto cached = programs_.find(key);
     if (cached != programs_.end()) return namedKernel(cached->second, file, name);
     // The source goes through the driver's front end each time (PoCL: 10-20 ms of clang per
@@ -200,7 +203,8 @@ cl::Kernel Device::kernel(const std::string& file, const std::string& name, cons
     // source, the options, the device and the driver.
     const std::filesystem::path dir = binaryCacheDir();
     const std::string hex = hex16(fnv1a(key + "|" + info_.platform + "|" + info_.version));
-    const std::filesystem::path binary = dir.empty() ? std::filesystem::path() : dir / (file + "-" + hex + ".bin");
+    const std::filesystem::path binary =
+        dir.empty() ? std::filesystem::path() : dir / (file + "-" + hex + ".bin");
     if (!binary.empty())
         if (auto program = programFromBinary(context_, device_, binary, fullOptions)) {
             try {

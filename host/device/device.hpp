@@ -28,7 +28,7 @@ struct DeviceInfo {
 std::vector<DeviceInfo> listDevices();
 
 class Device {
-public:
+  public:
     /// Opens the device a selector names: "cpu", "gpu", an index, a name substring
     /// (case-insensitive, device or platform name) or "reference". Empty: PROBEPLACE_DEVICE,
     /// else the first GPU, else the first device. Throws DeviceError when none fits.
@@ -63,9 +63,10 @@ public:
     /// Programs built so far (for tests of the cache).
     size_t cachedPrograms() const { return programs_.size(); }
 
-private:
+  private:
     Device() = default;
-    static cl::Kernel namedKernel(const cl::Program& program, const std::string& file, const std::string& name);
+    static cl::Kernel namedKernel(const cl::Program& program, const std::string& file,
+                                  const std::string& name);
     bool reference_ = false;
     DeviceInfo info_;
     cl::Device device_;

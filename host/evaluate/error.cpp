@@ -38,7 +38,8 @@ glm::dvec3 direction(int j, int i, int w, int h) {
 const std::vector<float>& evalSolidAngles() {
     static const std::vector<float> w = [] {
         std::vector<float> v(EvalHeight);
-        for (int j = 0; j < EvalHeight; ++j) v[j] = float(solidAngle(j, EvalWidth, EvalHeight));
+        for (int j = 0; j < EvalHeight; ++j)
+            v[j] = float(solidAngle(j, EvalWidth, EvalHeight));
         return v;
     }();
     return w;
@@ -113,32 +114,38 @@ void reduceProbe(const float* image, int W, int H, float* out) {
             const float* px = image + size_t(c) * W * H + size_t(j) * W;
             if (W == 2 * EvalWidth) {
                 // The station's 64-wide probes: pairs, which vectorise.
-                for (int io = 0; io < EvalWidth; ++io) rowSum[io] = double(px[2 * io] + px[2 * io + 1]);
+                for (int io = 0; io < EvalWidth; ++io)
+                    rowSum[io] = double(px[2 * io] + px[2 * io + 1]);
             } else if (W % EvalWidth == 0) {
                 // Other multiples (128, 512 wide): W / 32 neighbours per target column.
                 const int g = W / EvalWidth;
                 for (int io = 0; io < EvalWidth; ++io) {
                     float t = 0;
-                    for (int k = 0; k < g; ++k) t += px[io * g + k];
+                    for (int k = 0; k < g; ++k)
+                        t += px[io * g + k];
                     rowSum[io] = t;
                 }
             } else {
                 rowSum.fill(0.0);
-                for (int i = 0; i < W; ++i) rowSum[column[i]] += px[i];
+                for (int i = 0; i < W; ++i)
+                    rowSum[column[i]] += px[i];
             }
             double* to = sum.data() + c * EvalPixels + jo * EvalWidth;
-            for (int io = 0; io < EvalWidth; ++io) to[io] += dOmega * rowSum[io];
+            for (int io = 0; io < EvalWidth; ++io)
+                to[io] += dOmega * rowSum[io];
         }
     }
     // A target pixel no source pixel fell in (a source smaller than 32×16) takes its nearest source.
     for (int o = 0; o < EvalPixels; ++o) {
         const double weight = rows[o / EvalWidth] * columns[o % EvalWidth];
         if (weight > 0) {
-            for (int c = 0; c < 3; ++c) out[c * EvalPixels + o] = float(sum[c * EvalPixels + o] / weight);
+            for (int c = 0; c < 3; ++c)
+                out[c * EvalPixels + o] = float(sum[c * EvalPixels + o] / weight);
         } else {
             const int j = std::min(H - 1, int((o / EvalWidth + 0.5) * H / EvalHeight));
             const int i = std::min(W - 1, int((o % EvalWidth + 0.5) * W / EvalWidth));
-            for (int c = 0; c < 3; ++c) out[c * EvalPixels + o] = image[size_t(c) * W * H + size_t(j) * W + i];
+            for (int c = 0; c < 3; ++c)
+                out[c * EvalPixels + o] = image[size_t(c) * W * H + size_t(j) * W + i];
         }
     }
 }
@@ -152,7 +159,8 @@ void prefilterMap(const float* in, float* out) {
     float twice[3][EvalHeight][2 * EvalWidth];
     for (int c = 0; c < 3; ++c)
         for (int j = 0; j < EvalHeight; ++j)
-            for (int i = 0; i < 2 * EvalWidth; ++i) twice[c][j][i] = in[c * EvalPixels + j * EvalWidth + i % EvalWidth];
+            for (int i = 0; i < 2 * EvalWidth; ++i)
+                twice[c][j][i] = in[c * EvalPixels + j * EvalWidth + i % EvalWidth];
     for (int jo = 0; jo < EvalHeight; ++jo) {
         Lanes acc[3][2] = {};
         for (uint32_t t = l.start[jo]; t < l.start[jo + 1]; ++t) {
@@ -184,10 +192,12 @@ namespace {
 // loader picks one per machine, which keeps the binary portable.
 
 template <int N>
-__attribute__((always_inline)) inline void squaredDistancesTo(const float* const* a, const float* b, double* out) {
+__attribute__((always_inline)) inline void squaredDistancesTo(const float* const* a, const float* b,
+                                                              double* out) {
     const auto& w = evalSolidAngles();
     Lanes acc[N];
-    for (int n = 0; n < N; ++n) acc[n] = Lanes{};
+    for (int n = 0; n < N; ++n)
+        acc[n] = Lanes{};
     for (int r = 0; r < 3 * EvalHeight; ++r) {
         const float wr = w[r % EvalHeight];
         Lanes b0, b1;
@@ -204,15 +214,18 @@ __attribute__((always_inline)) inline void squaredDistancesTo(const float* const
     }
     for (int n = 0; n < N; ++n) {
         double total = 0;
-        for (int l = 0; l < 16; ++l) total += double(acc[n][l]);
+        for (int l = 0; l < 16; ++l)
+            total += double(acc[n][l]);
         out[n] = total;
     }
 }
 
 PP_CLONES
 void squaredDistances(const float* const* a, int n, const float* b, double* out) {
-    for (; n >= 4; n -= 4, a += 4, out += 4) squaredDistancesTo<4>(a, b, out);
-    for (; n > 0; --n, ++a, ++out) squaredDistancesTo<1>(a, b, out);
+    for (; n >= 4; n -= 4, a += 4, out += 4)
+        squaredDistancesTo<4>(a, b, out);
+    for (; n > 0; --n, ++a, ++out)
+        squaredDistancesTo<1>(a, b, out);
 }
 
 double weightedSquaredDistance(const float* a, const float* b) {
@@ -239,7 +252,8 @@ double mapError(const float* a, const float* b) {
 
 double mapError(const EvalMaps& a, size_t i, const EvalMaps& b, size_t j, bool raw) {
     if (raw) return errorOf(weightedSquaredDistance(a.rawOf(i), b.rawOf(j)), a.rawNorm[i], b.rawNorm[j]);
-    return errorOf(weightedSquaredDistance(a.filteredOf(i), b.filteredOf(j)), a.filteredNorm[i], b.filteredNorm[j]);
+    return errorOf(weightedSquaredDistance(a.filteredOf(i), b.filteredOf(j)), a.filteredNorm[i],
+                   b.filteredNorm[j]);
 }
 
 void EvalMaps::add(const float* images, size_t n, int width, int height, size_t first) {
@@ -272,7 +286,8 @@ ErrorStats summarize(std::vector<double> e) {
     ErrorStats s;
     if (e.empty()) return s;
     double sum = 0;
-    for (double v : e) sum += v;
+    for (double v : e)
+        sum += v;
     s.mean = sum / e.size();
     std::sort(e.begin(), e.end());
     s.p95 = e[std::min(e.size() - 1, size_t(std::ceil(0.95 * e.size())) - 1)];
@@ -288,7 +303,8 @@ uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, cons
     auto stride = [&](size_t n) {
         if (sorted.size() <= n) return sorted;
         std::vector<uint32_t> picks;
-        for (size_t k = 0; k < n; ++k) picks.push_back(sorted[k * sorted.size() / n]);
+        for (size_t k = 0; k < n; ++k)
+            picks.push_back(sorted[k * sorted.size() / n]);
         return picks;
     };
     const std::vector<uint32_t> tried = stride(candidates), against = stride(reference);
@@ -298,7 +314,8 @@ uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, cons
     for (size_t t0 = 0; t0 < tried.size(); t0 += 4) {
         const int nb = int(std::min<size_t>(4, tried.size() - t0));
         const float* block[4];
-        for (int k = 0; k < nb; ++k) block[k] = maps.filteredOf(tried[t0 + k]);
+        for (int k = 0; k < nb; ++k)
+            block[k] = maps.filteredOf(tried[t0 + k]);
         double dd[4];
         for (uint32_t m : against) {
             squaredDistances(block, nb, maps.filteredOf(m), dd);

@@ -8,7 +8,8 @@
 
 namespace pp {
 
-std::vector<uint32_t> nearestProbe(const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& probes) {
+std::vector<uint32_t> nearestProbe(const std::vector<glm::vec3>& points,
+                                   const std::vector<glm::vec3>& probes) {
     std::vector<uint32_t> out(points.size(), 0);
     for (size_t p = 0; p < points.size(); ++p) {
         float best = std::numeric_limits<float>::infinity();
@@ -35,10 +36,13 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
         const size_t near = std::min<size_t>(8, probes.size());
         uint32_t order[8];
         for (size_t p = begin; p < end; ++p) {
-            for (size_t k = 0; k < probes.size(); ++k) dist[k] = glm::length(probes[k] - points[p]);
+            for (size_t k = 0; k < probes.size(); ++k)
+                dist[k] = glm::length(probes[k] - points[p]);
             // The nearest `near` probes by (distance, index), kept sorted by insertion: with
             // hundreds of probes a full partial sort per point was most of the evaluation.
-            auto before = [&](uint32_t a, uint32_t b) { return dist[a] != dist[b] ? dist[a] < dist[b] : a < b; };
+            auto before = [&](uint32_t a, uint32_t b) {
+                return dist[a] != dist[b] ? dist[a] < dist[b] : a < b;
+            };
             size_t filled = 0;
             for (uint32_t k = 0; k < uint32_t(probes.size()); ++k) {
                 if (filled == near && !before(k, order[near - 1])) continue;
@@ -60,7 +64,8 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
                         break;
                     }
                     const glm::vec3 d = (probes[k] - points[p]) / dist[k];
-                    if (!embree->occluded(points[p], d, embree->epsilon(), dist[k] - embree->epsilon(), MaskSurfaces)) {
+                    if (!embree->occluded(points[p], d, embree->epsilon(), dist[k] - embree->epsilon(),
+                                          MaskSurfaces)) {
                         pick = k;
                         break;
                     }
@@ -80,7 +85,8 @@ void addRawErrors(Evaluation& ev, const EvalMaps& pointMaps, const EvalMaps& pro
     ev.errorRaw.assign(ev.assigned.size(), 0.0);
     if (probeMaps.count == 0) return;
     parallelFor(ev.assigned.size(), threads, [&](size_t begin, size_t end) {
-        for (size_t p = begin; p < end; ++p) ev.errorRaw[p] = mapError(pointMaps, p, probeMaps, ev.assigned[p], true);
+        for (size_t p = begin; p < end; ++p)
+            ev.errorRaw[p] = mapError(pointMaps, p, probeMaps, ev.assigned[p], true);
     });
     ev.statsRaw = summarize(ev.errorRaw);
 }

@@ -15,8 +15,8 @@ namespace pp {
 class EmbreeScene;
 
 struct Evaluation {
-    std::vector<uint32_t> assigned;       ///< per point: the probe it uses
-    std::vector<double> error, errorRaw;  ///< per point: e on prefiltered and on raw maps
+    std::vector<uint32_t> assigned;      ///< per point: the probe it uses
+    std::vector<double> error, errorRaw; ///< per point: e on prefiltered and on raw maps
     ErrorStats stats, statsRaw;
 };
 
@@ -35,7 +35,7 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
 void addRawErrors(Evaluation& ev, const EvalMaps& pointMaps, const EvalMaps& probeMaps, int threads = 0);
 
 /// Nearest probe by position for every point (ties: the lowest probe index); no occlusion.
-std::vector<uint32_t> nearestProbe(const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& probes);
-
+std::vector<uint32_t> nearestProbe(const std::vector<glm::vec3>& points,
+                                   const std::vector<glm::vec3>& probes);
 
 } // namespace pp

@@ -14,15 +14,17 @@ std::vector<uint32_t> strideSample(std::vector<uint32_t> items, const std::vecto
     std::sort(items.begin(), items.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
     if (items.size() <= n) return items;
     std::vector<uint32_t> out;
-    for (size_t k = 0; k < n; ++k) out.push_back(items[k * items.size() / n]);
+    for (size_t k = 0; k < n; ++k)
+        out.push_back(items[k * items.size() / n]);
     return out;
 }
 
 } // namespace
 
-RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps, std::vector<glm::vec3>& probes,
-                    EvalMaps& probeMaps, Evaluation ev, const EmbreeScene* embree, const std::vector<uint32_t>& key,
-                    const RefineSettings& s, size_t budget) {
+RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
+                    std::vector<glm::vec3>& probes, EvalMaps& probeMaps, Evaluation ev,
+                    const EmbreeScene* embree, const std::vector<uint32_t>& key, const RefineSettings& s,
+                    size_t budget) {
     RefineResult out;
     const size_t n = points.size();
     std::vector<uint32_t> all(n);
@@ -63,7 +65,8 @@ RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps, 
             nextProbes.push_back(points[c]);
             EvalMaps nextMaps;
             nextMaps.resize(probeMaps.count + 1);
-            for (size_t k = 0; k < probeMaps.count; ++k) nextMaps.copyFrom(k, probeMaps, k);
+            for (size_t k = 0; k < probeMaps.count; ++k)
+                nextMaps.copyFrom(k, probeMaps, k);
             nextMaps.copyFrom(probeMaps.count, maps, c);
             Evaluation next = evaluatePlacement(points, maps, nextProbes, nextMaps, embree, 0, RawErrors::No);
             if (ev.stats.mean - next.stats.mean < s.minGain) continue; // it does not pay for itself

@@ -23,16 +23,17 @@ struct RefineSettings {
 };
 
 struct RefineResult {
-    std::vector<uint32_t> added; ///< valid indices of the new probes, in the order added
-    Evaluation evaluation;       ///< of all probes after refinement
+    std::vector<uint32_t> added;       ///< valid indices of the new probes, in the order added
+    Evaluation evaluation;             ///< of all probes after refinement
     std::vector<double> meanAfterEach; ///< the mean error after each accepted addition
 };
 
 /// probes/probeMaps are the current probes (positions and maps); ev is their evaluation. New
 /// probes sit on valid points and take those points' maps. budget: how many may be added at most
 /// (max_probes). key orders points for the samples (their grid index).
-RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps, std::vector<glm::vec3>& probes,
-                    EvalMaps& probeMaps, Evaluation ev, const EmbreeScene* embree, const std::vector<uint32_t>& key,
+RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
+                    std::vector<glm::vec3>& probes, EvalMaps& probeMaps, Evaluation ev,
+                    const EmbreeScene* embree, const std::vector<uint32_t>& key,
                     const RefineSettings& settings, size_t budget);
 
 } // namespace pp

@@ -25,12 +25,16 @@ constexpr size_t kMapBytes = EvalFloats * sizeof(float); ///< one evaluation map
 // 64 KiB: a multiple of the page size on every Linux target (4, 16 or 64 KiB pages).
 constexpr uint64_t kMapAlign = 65536;
 
-uint64_t alignUp(uint64_t v) { return (v + kMapAlign - 1) / kMapAlign * kMapAlign; }
+uint64_t alignUp(uint64_t v) {
+    return (v + kMapAlign - 1) / kMapAlign * kMapAlign;
+}
 
 struct Writer {
     std::string bytes;
     template <class T> void put(const T& v) { bytes.append(reinterpret_cast<const char*>(&v), sizeof v); }
-    template <class T> void putArray(const T* v, size_t n) { bytes.append(reinterpret_cast<const char*>(v), n * sizeof(T)); }
+    template <class T> void putArray(const T* v, size_t n) {
+        bytes.append(reinterpret_cast<const char*>(v), n * sizeof(T));
+    }
     void putString(const std::string& s) {
         put(uint32_t(s.size()));
         bytes += s;
@@ -104,7 +108,8 @@ void FeatureCache::writeShard(size_t begin, size_t end, const FeatureSet& f, con
     w.putString(key_);
     w.put(uint64_t(begin));
     w.put(uint64_t(end));
-    for (int v : {s.lumBins, s.hueBins, s.fftOrder, EvalFloats}) w.put(int32_t(v));
+    for (int v : {s.lumBins, s.hueBins, s.fftOrder, EvalFloats})
+        w.put(int32_t(v));
     w.put(s.lumMinLog2);
     w.put(s.lumMaxLog2);
     const size_t offsetsAt = w.bytes.size();
@@ -226,14 +231,16 @@ bool FeatureCache::load(CachedProbes& out, const FeatureSettings& s) const {
         if (fd < 0 || ::fstat(fd, &st) != 0 || st.st_size < 0) return false;
         const uint64_t size = uint64_t(st.st_size);
         Reader r;
-        if (!readPrefix(fd, std::min<uint64_t>(size, 4096), r) || !magicIs(r, kShardMagic) || r.getString() != key_)
+        if (!readPrefix(fd, std::min<uint64_t>(size, 4096), r) || !magicIs(r, kShardMagic) ||
+            r.getString() != key_)
             return false;
         sh.begin = r.get<uint64_t>(), sh.end = r.get<uint64_t>();
-        const int32_t lb = r.get<int32_t>(), hb = r.get<int32_t>(), fo = r.get<int32_t>(), ef = r.get<int32_t>();
+        const int32_t lb = r.get<int32_t>(), hb = r.get<int32_t>(), fo = r.get<int32_t>(),
+                      ef = r.get<int32_t>();
         const float lo = r.get<float>(), hi = r.get<float>();
         sh.rawOffset = r.get<uint64_t>(), sh.filteredOffset = r.get<uint64_t>();
-        if (!r.ok || sh.begin >= sh.end || sh.end > n || lb != s.lumBins || hb != s.hueBins || fo != s.fftOrder ||
-            ef != EvalFloats || lo != s.lumMinLog2 || hi != s.lumMaxLog2)
+        if (!r.ok || sh.begin >= sh.end || sh.end > n || lb != s.lumBins || hb != s.hueBins ||
+            fo != s.fftOrder || ef != EvalFloats || lo != s.lumMinLog2 || hi != s.lumMaxLog2)
             return false;
         // The layout, checked without sums that could wrap: header < raw <= filtered, each section
         // holds m maps, and the filtered section ends the file.

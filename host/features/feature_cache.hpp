@@ -27,7 +27,7 @@ struct CachedProbes {
 };
 
 class FeatureCache {
-public:
+  public:
     /// key names what was rendered (scene geometry and lights, grid, render and feature settings).
     FeatureCache(std::filesystem::path dir, std::string key);
 
@@ -42,7 +42,7 @@ public:
     /// Writes valid points [begin, end) of features and maps as one shard (atomically).
     void writeShard(size_t begin, size_t end, const FeatureSet& features, const EvalMaps& maps) const;
 
-private:
+  private:
     std::filesystem::path folder_;
     std::string key_;
 };

@@ -17,7 +17,8 @@ std::vector<FftCoefficient> fftCoefficients(int order) {
     std::vector<FftCoefficient> out;
     for (int ky = 0; ky <= order; ++ky) {
         int kmax = order - ky;
-        for (int kx = (ky == 0 ? 0 : -kmax); kx <= kmax; ++kx) out.push_back({kx, ky});
+        for (int kx = (ky == 0 ? 0 : -kmax); kx <= kmax; ++kx)
+            out.push_back({kx, ky});
     }
     return out;
 }
@@ -53,7 +54,9 @@ FeatureTwin featuresTwin(const float* image, int W, int H, const FeatureSettings
     const double pi = std::numbers::pi;
     const int K = s.fftOrder;
     const auto coefs = fftCoefficients(K);
-    FeatureTwin t{{0, 0, 0, 0}, std::vector<double>(s.lumBins), std::vector<double>(s.hueBins),
+    FeatureTwin t{{0, 0, 0, 0},
+                  std::vector<double>(s.lumBins),
+                  std::vector<double>(s.hueBins),
                   std::vector<double>(coefs.size())};
     std::vector<double> re(coefs.size()), im(coefs.size());
     const float *R = image, *G = image + size_t(W) * H, *B = image + 2 * size_t(W) * H;
@@ -79,7 +82,9 @@ FeatureTwin featuresTwin(const float* image, int W, int H, const FeatureSettings
                 rowIm[kx] -= y * std::sin(a);
             }
             int lb = 0;
-            if (y > 0) lb = int(std::floor((std::log2(y) - s.lumMinLog2) * s.lumBins / (s.lumMaxLog2 - s.lumMinLog2)));
+            if (y > 0)
+                lb = int(
+                    std::floor((std::log2(y) - s.lumMinLog2) * s.lumBins / (s.lumMaxLog2 - s.lumMinLog2)));
             t.lum[std::clamp(lb, 0, s.lumBins - 1)] += dOmega;
             const double mx = std::max({r, g, b}), mn = std::min({r, g, b}), c = mx - mn;
             double h = 0;
@@ -98,15 +103,21 @@ FeatureTwin featuresTwin(const float* image, int W, int H, const FeatureSettings
         }
     }
     double lumMass = 0, hueMass = grey;
-    for (double v : t.lum) lumMass += v;
-    for (double v : t.hue) hueMass += v;
-    for (double& v : t.lum) v /= lumMass;
-    for (double& v : t.hue) v = hueMass > 0 ? (v + grey / s.hueBins) / hueMass : 1.0 / s.hueBins;
-    for (size_t k = 0; k < coefs.size(); ++k) t.fft[k] = sumY > 0 ? std::hypot(re[k], im[k]) / sumY : 0.0;
+    for (double v : t.lum)
+        lumMass += v;
+    for (double v : t.hue)
+        hueMass += v;
+    for (double& v : t.lum)
+        v /= lumMass;
+    for (double& v : t.hue)
+        v = hueMass > 0 ? (v + grey / s.hueBins) / hueMass : 1.0 / s.hueBins;
+    for (size_t k = 0; k < coefs.size(); ++k)
+        t.fft[k] = sumY > 0 ? std::hypot(re[k], im[k]) / sumY : 0.0;
     return t;
 }
 
-void computeFeatures(Device& device, const float* images, size_t n, int W, int H, FeatureSet& out, size_t first) {
+void computeFeatures(Device& device, const float* images, size_t n, int W, int H, FeatureSet& out,
+                     size_t first) {
     const FeatureSettings& s = out.settings;
     checkSettings(s, W, H);
     if (out.count < first + n) throw std::logic_error("computeFeatures: FeatureSet too small");
@@ -123,15 +134,20 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
         for (size_t k = 0; k < n; ++k)
             for (size_t q = 0; q < size_t(W) * H; ++q) {
                 const float* px = images + k * stride + q;
-                bad += !std::isfinite(px[0]) || !std::isfinite(px[size_t(W) * H]) || !std::isfinite(px[2 * size_t(W) * H]);
+                bad += !std::isfinite(px[0]) || !std::isfinite(px[size_t(W) * H]) ||
+                       !std::isfinite(px[2 * size_t(W) * H]);
             }
         if (bad) throw nonFiniteError(bad);
         for (size_t k = 0; k < n; ++k) {
             FeatureTwin t = featuresTwin(images + k * stride, W, H, s);
-            for (int c = 0; c < 4; ++c) out.light[(first + k) * 4 + c] = float(t.light[c]);
-            for (int b = 0; b < s.lumBins; ++b) out.lum[(first + k) * s.lumBins + b] = float(t.lum[b]);
-            for (int b = 0; b < s.hueBins; ++b) out.hue[(first + k) * s.hueBins + b] = float(t.hue[b]);
-            for (int c = 0; c < nf; ++c) out.fft[(first + k) * nf + c] = float(t.fft[c]);
+            for (int c = 0; c < 4; ++c)
+                out.light[(first + k) * 4 + c] = float(t.light[c]);
+            for (int b = 0; b < s.lumBins; ++b)
+                out.lum[(first + k) * s.lumBins + b] = float(t.lum[b]);
+            for (int b = 0; b < s.hueBins; ++b)
+                out.hue[(first + k) * s.hueBins + b] = float(t.hue[b]);
+            for (int c = 0; c < nf; ++c)
+                out.fft[(first + k) * nf + c] = float(t.fft[c]);
         }
         return;
     }
@@ -167,8 +183,9 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
             r[4 + 2 * k] = float(std::sin(a));
         }
     }
-    const std::string options = "-DLUM_BINS=" + std::to_string(s.lumBins) + " -DHUE_BINS=" +
-                                std::to_string(s.hueBins) + " -DFFT_ORDER=" + std::to_string(K);
+    const std::string options = "-DLUM_BINS=" + std::to_string(s.lumBins) +
+                                " -DHUE_BINS=" + std::to_string(s.hueBins) +
+                                " -DFFT_ORDER=" + std::to_string(K);
     cl::Kernel kernel = device.kernel("features.cl", "features", options);
     cl::Buffer colBuf = device.upload(col.data(), col.size() * sizeof(float));
     cl::Buffer rowBuf = device.upload(rows.data(), rows.size() * sizeof(float));
@@ -186,8 +203,14 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
         cl::Buffer lum = device.allocate(m * s.lumBins * sizeof(float));
         cl::Buffer hue = device.allocate(m * s.hueBins * sizeof(float));
         cl::Buffer fft = device.allocate(m * nf * sizeof(float));
-        PpFeatureParams p{W, H, PW, pp_uint(m), s.lumMinLog2, s.lumBins / (s.lumMaxLog2 - s.lumMinLog2),
-                          s.hueBins / 6.0f, pp_uint(stride)};
+        PpFeatureParams p{W,
+                          H,
+                          PW,
+                          pp_uint(m),
+                          s.lumMinLog2,
+                          s.lumBins / (s.lumMaxLog2 - s.lumMinLog2),
+                          s.hueBins / 6.0f,
+                          pp_uint(stride)};
         kernel.setArg(0, img);
         kernel.setArg(1, colBuf);
         kernel.setArg(2, rowBuf);
@@ -203,7 +226,8 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
         device.run(kernel, m, device.info().isCpu ? 1 : 0);
         badPerProbe.resize(m);
         device.download(badBuf, badPerProbe.data(), m * sizeof(cl_uint));
-        for (auto b : badPerProbe) bad += b;
+        for (auto b : badPerProbe)
+            bad += b;
         const size_t at = first + start;
         device.download(light, out.light.data() + at * 4, m * 4 * sizeof(float));
         device.download(lum, out.lum.data() + at * s.lumBins, m * s.lumBins * sizeof(float));

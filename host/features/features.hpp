@@ -16,7 +16,7 @@ struct FeatureSettings {
     int fftOrder = 6; ///< K: keep |kx| + |ky| <= K
 
     float lumBinWidth() const { return (lumMaxLog2 - lumMinLog2) / lumBins; } ///< stops
-    float hueBinWidth() const { return 360.0f / hueBins; }                   ///< degrees
+    float hueBinWidth() const { return 360.0f / hueBins; }                    ///< degrees
     int fftCount() const { return fftOrder * fftOrder + fftOrder + 1; }
 };
 

@@ -10,7 +10,14 @@
 namespace pp {
 
 /// Why a grid point is not rendered; Valid points are.
-enum class PointState : uint8_t { Valid = 0, InsideGeometry, TooClose, Excluded, OutsideImportance, Unreachable };
+enum class PointState : uint8_t {
+    Valid = 0,
+    InsideGeometry,
+    TooClose,
+    Excluded,
+    OutsideImportance,
+    Unreachable
+};
 
 /// A regular grid, x fastest, then y, then z. Point (x,y,z) sits at min + spacing * (x,y,z).
 struct Grid {
@@ -28,7 +35,8 @@ struct Grid {
     bool valid(size_t i) const { return state[i] == PointState::Valid; }
     size_t validCount() const {
         size_t n = 0;
-        for (auto s : state) n += s == PointState::Valid;
+        for (auto s : state)
+            n += s == PointState::Valid;
         return n;
     }
 };

@@ -26,12 +26,18 @@ std::vector<glm::vec3> fibonacciDirections(int n) {
 
 const char* stateName(PointState s) {
     switch (s) {
-    case PointState::Valid: return "valid";
-    case PointState::InsideGeometry: return "inside_geometry";
-    case PointState::TooClose: return "too_close";
-    case PointState::Excluded: return "excluded";
-    case PointState::OutsideImportance: return "outside_importance";
-    case PointState::Unreachable: return "unreachable";
+    case PointState::Valid:
+        return "valid";
+    case PointState::InsideGeometry:
+        return "inside_geometry";
+    case PointState::TooClose:
+        return "too_close";
+    case PointState::Excluded:
+        return "excluded";
+    case PointState::OutsideImportance:
+        return "outside_importance";
+    case PointState::Unreachable:
+        return "unreachable";
     }
     return "unknown";
 }
@@ -41,12 +47,24 @@ GridCounts countStates(const Grid& g) {
     c.total = g.state.size();
     for (PointState s : g.state) {
         switch (s) {
-        case PointState::Valid: ++c.valid; break;
-        case PointState::InsideGeometry: ++c.insideGeometry; break;
-        case PointState::TooClose: ++c.tooClose; break;
-        case PointState::Excluded: ++c.excluded; break;
-        case PointState::OutsideImportance: ++c.outsideImportance; break;
-        case PointState::Unreachable: ++c.unreachable; break;
+        case PointState::Valid:
+            ++c.valid;
+            break;
+        case PointState::InsideGeometry:
+            ++c.insideGeometry;
+            break;
+        case PointState::TooClose:
+            ++c.tooClose;
+            break;
+        case PointState::Excluded:
+            ++c.excluded;
+            break;
+        case PointState::OutsideImportance:
+            ++c.outsideImportance;
+            break;
+        case PointState::Unreachable:
+            ++c.unreachable;
+            break;
         }
     }
     return c;
@@ -57,7 +75,8 @@ Grid gridLayout(const Scene& scene, const GridOptions& options) {
     const glm::vec3 extent = spec.max - spec.min;
     for (int a = 0; a < 3; ++a)
         if (!(extent[a] >= 0.0f))
-            throw InputError("grid: max must not be below min on any axis (axis " + std::string(1, "xyz"[a]) + ")");
+            throw InputError("grid: max must not be below min on any axis (axis " + std::string(1, "xyz"[a]) +
+                             ")");
     if (!(options.densityScale > 0.0f) || !std::isfinite(options.densityScale))
         throw InputError("--density-scale: expected a positive number");
 
@@ -93,13 +112,15 @@ Grid gridLayout(const Scene& scene, const GridOptions& options) {
         g.spacing = s;
         for (int a = 0; a < 3; ++a) {
             const double n = std::floor(double(extent[a]) / s + 1e-4) + 1.0;
-            if (n > 1e6) throw InputError("grid: more than a million points along one axis; raise the spacing");
+            if (n > 1e6)
+                throw InputError("grid: more than a million points along one axis; raise the spacing");
             g.dims[a] = int(n);
         }
     }
     const double total = double(g.dims.x) * g.dims.y * g.dims.z;
     if (total > 2e8)
-        throw InputError("grid: " + std::to_string(size_t(total)) + " points; at most 200 million, raise the spacing");
+        throw InputError("grid: " + std::to_string(size_t(total)) +
+                         " points; at most 200 million, raise the spacing");
     // Centre the points in [min, max]: what does not divide evenly is split between both ends.
     g.min = spec.min + 0.5f * (extent - g.spacing * glm::vec3(g.dims - 1));
     g.state.assign(g.size(), PointState::Valid);
@@ -177,16 +198,20 @@ Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions&
     auto worker = [&] {
         for (size_t c0; (c0 = next.fetch_add(Chunk)) < N;) {
             const size_t c1 = std::min(N, c0 + Chunk);
-            for (size_t i = c0; i < c1; ++i) g.state[i] = pointRules(scene, embree, g.position(i), dirs, clearance);
+            for (size_t i = c0; i < c1; ++i)
+                g.state[i] = pointRules(scene, embree, g.position(i), dirs, clearance);
             progress.advance(c1 - c0);
         }
     };
     const int hw = std::max(1u, std::thread::hardware_concurrency());
-    const int nt = int(std::max<size_t>(1, std::min<size_t>(options.threads > 0 ? options.threads : hw, N / Chunk + 1)));
+    const int nt =
+        int(std::max<size_t>(1, std::min<size_t>(options.threads > 0 ? options.threads : hw, N / Chunk + 1)));
     std::vector<std::thread> pool;
-    for (int t = 1; t < nt; ++t) pool.emplace_back(worker);
+    for (int t = 1; t < nt; ++t)
+        pool.emplace_back(worker);
     worker();
-    for (auto& t : pool) t.join();
+    for (auto& t : pool)
+        t.join();
     progress.finish();
 
     // Step 2: reachability from the player starts: a 6-neighbourhood flood fill through valid
@@ -214,9 +239,11 @@ Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions&
             }
         };
         pool.clear();
-        for (int t = 1; t < nt; ++t) pool.emplace_back(edges);
+        for (int t = 1; t < nt; ++t)
+            pool.emplace_back(edges);
         edges();
-        for (auto& t : pool) t.join();
+        for (auto& t : pool)
+            t.join();
 
         std::vector<uint8_t> reached(N, 0);
         std::queue<size_t> queue;

@@ -10,7 +10,8 @@ namespace pp {
 
 std::vector<float> fftWeights(int order, float base) {
     std::vector<float> w;
-    for (const auto& c : fftCoefficients(order)) w.push_back(float(std::pow(double(base), c.order())));
+    for (const auto& c : fftCoefficients(order))
+        w.push_back(float(std::pow(double(base), c.order())));
     return w;
 }
 
@@ -33,12 +34,14 @@ double emdLinearTwin(const float* a, const float* b, int bins, double width) {
 double emdCircularTwin(const float* a, const float* b, int bins, double width) {
     std::vector<double> D(bins);
     double d = 0;
-    for (int i = 0; i < bins; ++i) D[i] = d += double(a[i]) - double(b[i]);
+    for (int i = 0; i < bins; ++i)
+        D[i] = d += double(a[i]) - double(b[i]);
     std::vector<double> S = D;
     std::nth_element(S.begin(), S.begin() + (bins - 1) / 2, S.end());
     const double median = S[(bins - 1) / 2];
     double sum = 0;
-    for (double v : D) sum += std::fabs(v - median);
+    for (double v : D)
+        sum += std::fabs(v - median);
     return sum * width;
 }
 
@@ -65,8 +68,8 @@ PairDistances DistanceEngine::compute(const std::vector<IndexPair>& pairs, bool 
     const size_t n = pairs.size();
     for (const auto& p : pairs)
         if (p[0] >= features_.count || p[1] >= features_.count)
-            throw std::invalid_argument("distances: pair index beyond the " + std::to_string(features_.count) +
-                                        " probes");
+            throw std::invalid_argument("distances: pair index beyond the " +
+                                        std::to_string(features_.count) + " probes");
     PairDistances out;
     out.lum.resize(n);
     out.fft.resize(n);
@@ -74,9 +77,11 @@ PairDistances DistanceEngine::compute(const std::vector<IndexPair>& pairs, bool 
     if (device_->isReference()) {
         for (size_t k = 0; k < n; ++k) {
             const auto [a, b] = pairs[k];
-            out.lum[k] = float(emdLinearTwin(features_.lumOf(a), features_.lumOf(b), s.lumBins, s.lumBinWidth()));
+            out.lum[k] =
+                float(emdLinearTwin(features_.lumOf(a), features_.lumOf(b), s.lumBins, s.lumBinWidth()));
             if (withHue)
-                out.hue[k] = float(emdCircularTwin(features_.hueOf(a), features_.hueOf(b), s.hueBins, s.hueBinWidth()));
+                out.hue[k] = float(
+                    emdCircularTwin(features_.hueOf(a), features_.hueOf(b), s.hueBins, s.hueBinWidth()));
             out.fft[k] = float(fftDistanceTwin(features_.fftOf(a), features_.fftOf(b), weights_));
         }
         return out;

@@ -18,12 +18,12 @@ struct MatchSettings {
     // Defaults measured on the shipped scenes (docs/decisions.md): candidates of one room near a
     // visible lamp differ by up to ~3 in d_F and ~3 stops in d_L; rooms whose lights are 3 stops
     // apart differ by a median 3.3 stops.
-    float tauLum = 3.0f;   ///< stops
-    float tauHue = 60.0f;  ///< degrees
+    float tauLum = 3.0f;  ///< stops
+    float tauHue = 60.0f; ///< degrees
     float tauFft = 4.0f;
-    float fftWeightBase = 0.8f; ///< c
+    float fftWeightBase = 0.8f;  ///< c
     float aggressiveness = 1.0f; ///< multiplies all three thresholds
-    bool useHue = true;    ///< false when the scene has no colour: d_H is not computed
+    bool useHue = true;          ///< false when the scene has no colour: d_H is not computed
 };
 
 struct PairDistances {
@@ -34,12 +34,12 @@ struct PairDistances {
 
 /// Holds one FeatureSet on the device so that many pair lists can be compared against it.
 class DistanceEngine {
-public:
+  public:
     DistanceEngine(std::shared_ptr<Device> device, const FeatureSet& features, const MatchSettings& settings);
     PairDistances compute(const std::vector<IndexPair>& pairs, bool withHue) const;
     const FeatureSet& features() const { return features_; }
 
-private:
+  private:
     std::shared_ptr<Device> device_;
     const FeatureSet& features_;
     std::vector<float> weights_; ///< c^M per coefficient

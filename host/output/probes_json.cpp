@@ -10,7 +10,9 @@
 namespace pp {
 namespace {
 
-nlohmann::json vec(glm::vec3 v) { return {v.x, v.y, v.z}; }
+nlohmann::json vec(glm::vec3 v) {
+    return {v.x, v.y, v.z};
+}
 
 } // namespace
 
@@ -25,19 +27,24 @@ nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash
     j["counts"] = r.counts;
     json secs = json::object();
     double total = 0;
-    for (const auto& t : r.times) secs[t.stage] = t.seconds, total += t.seconds;
+    for (const auto& t : r.times)
+        secs[t.stage] = t.seconds, total += t.seconds;
     secs["total"] = total;
     secs["tracing_and_clustering"] = r.seconds("tracing") + r.seconds("clustering");
     j["seconds"] = secs;
     j["memory"] = {{"peak_rss_bytes", r.peakRssBytes}, {"peak_probe_pixel_bytes", r.peakPixelBytes}};
     json skipped = json::array();
-    for (const auto& s : r.skipped) skipped.push_back({{"what", s.what}, {"why", s.why}});
+    for (const auto& s : r.skipped)
+        skipped.push_back({{"what", s.what}, {"why", s.why}});
     j["skipped"] = skipped;
     j["device"] = r.device;
     j["error"] = {{"mean", r.evaluation.stats.mean},
                   {"p95", r.evaluation.stats.p95},
                   {"max", r.evaluation.stats.max},
-                  {"raw", {{"mean", r.evaluation.statsRaw.mean}, {"p95", r.evaluation.statsRaw.p95}, {"max", r.evaluation.statsRaw.max}}},
+                  {"raw",
+                   {{"mean", r.evaluation.statsRaw.mean},
+                    {"p95", r.evaluation.statsRaw.p95},
+                    {"max", r.evaluation.statsRaw.max}}},
                   {"mean_before_lloyd", r.errorBeforeLloyd},
                   {"mean_before_refine", r.errorBeforeRefine}};
     json probes = json::array();
@@ -81,9 +88,10 @@ void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, co
                 continue;
             }
             const glm::vec3 p = r.probes[k].position;
-            writeProbeExr(target, b.image,
-                          {{"scene", r.sceneName},
-                           {"position", std::to_string(p.x) + "," + std::to_string(p.y) + "," + std::to_string(p.z)}});
+            writeProbeExr(
+                target, b.image,
+                {{"scene", r.sceneName},
+                 {"position", std::to_string(p.x) + "," + std::to_string(p.y) + "," + std::to_string(p.z)}});
             if (b.cached.empty()) continue;
             try {
                 copyFileAtomic(target, b.cached); // the cache is a convenience: a failure only warns

@@ -322,7 +322,10 @@ std::string probePicture(const PlacementResult& r, const View& v) {
         const PlacedProbe& p = r.probes[k];
         if (!pic.inView(p.position)) continue;
         const double cx = pic.x(p.position.x), cz = pic.z(p.position.z);
-        pic.body += "<circle class=\"" + std::string(p.source == "existing" ? "probe existing" : p.source == "refine" ? "probe refine" : "probe") +
+        pic.body += "<circle class=\"" +
+                    std::string(p.source == "existing" ? "probe existing"
+                                : p.source == "refine" ? "probe refine"
+                                                       : "probe") +
                     "\" cx=\"" + px(cx) + "\" cy=\"" + px(cz) + "\" r=\"6\"/>";
         pic.body += svgText(cx + 7, cz - 6, std::to_string(k), "class=\"id\"");
     }

@@ -23,7 +23,8 @@ Edits loadEdits(const std::filesystem::path& file) {
         const std::string here = at + "edits[" + std::to_string(k) + "]";
         const auto& e = list[k];
         if (!e.is_object() || !e.contains("op") || !e["op"].is_string())
-            throw InputError(here + ".op: expected one of delete, add, move, lock, add_cluster, delete_cluster");
+            throw InputError(here +
+                             ".op: expected one of delete, add, move, lock, add_cluster, delete_cluster");
         auto vec = [&](const char* field) {
             if (!e.contains(field) || !e[field].is_array() || e[field].size() != 3)
                 throw InputError(here + "." + field + ": expected an array of 3 numbers (metres)");
@@ -37,15 +38,23 @@ Edits loadEdits(const std::filesystem::path& file) {
         };
         const std::string op = e["op"];
         Edit ed;
-        if (op == "delete") ed = {Edit::Op::Delete, vec("position"), {}};
-        else if (op == "add") ed = {Edit::Op::Add, vec("position"), {}};
-        else if (op == "move") ed = {Edit::Op::Move, vec("from"), vec("to")};
-        else if (op == "lock") ed = {Edit::Op::Lock, vec("position"), {}};
+        if (op == "delete")
+            ed = {Edit::Op::Delete, vec("position"), {}};
+        else if (op == "add")
+            ed = {Edit::Op::Add, vec("position"), {}};
+        else if (op == "move")
+            ed = {Edit::Op::Move, vec("from"), vec("to")};
+        else if (op == "lock")
+            ed = {Edit::Op::Lock, vec("position"), {}};
         else if (op == "add_cluster") {
             ed = {Edit::Op::AddCluster, vec("min"), vec("max")};
-            if (glm::any(glm::greaterThan(ed.a, ed.b))) throw InputError(here + ".min: expected min <= max on every axis");
-        } else if (op == "delete_cluster") ed = {Edit::Op::DeleteCluster, vec("position"), {}};
-        else throw InputError(here + ".op: '" + op + "': expected one of delete, add, move, lock, add_cluster, delete_cluster");
+            if (glm::any(glm::greaterThan(ed.a, ed.b)))
+                throw InputError(here + ".min: expected min <= max on every axis");
+        } else if (op == "delete_cluster")
+            ed = {Edit::Op::DeleteCluster, vec("position"), {}};
+        else
+            throw InputError(here + ".op: '" + op +
+                             "': expected one of delete, add, move, lock, add_cluster, delete_cluster");
         out.edits.push_back(ed);
     }
     return out;

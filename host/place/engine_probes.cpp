@@ -1,6 +1,5 @@
 #include "place/engine_probes.hpp"
 
-
 #include <nlohmann/json.hpp>
 
 #include "core/errors.hpp"
@@ -9,17 +8,21 @@
 
 namespace pp {
 
-std::filesystem::path probeFile(const std::filesystem::path& dir, uint32_t g) { return dir / (std::to_string(g) + ".exr"); }
+std::filesystem::path probeFile(const std::filesystem::path& dir, uint32_t g) {
+    return dir / (std::to_string(g) + ".exr");
+}
 
 Grid loadProbeGrid(const std::filesystem::path& dir) {
     const std::filesystem::path file = dir / "grid.json";
-    const nlohmann::json j = readJsonFile(file, "the grid of a --probes-dir folder (min, spacing, dims, valid)");
+    const nlohmann::json j =
+        readJsonFile(file, "the grid of a --probes-dir folder (min, spacing, dims, valid)");
     const std::string at = file.string() + ": ";
     auto numbers = [&](const char* field, int n) {
         if (!j.contains(field) || !j[field].is_array() || int(j[field].size()) != n)
             throw InputError(at + field + ": expected an array of " + std::to_string(n) + " numbers");
         for (const auto& v : j[field])
-            if (!v.is_number()) throw InputError(at + field + ": expected an array of " + std::to_string(n) + " numbers");
+            if (!v.is_number())
+                throw InputError(at + field + ": expected an array of " + std::to_string(n) + " numbers");
         return j[field];
     };
     Grid g;
@@ -38,7 +41,8 @@ Grid loadProbeGrid(const std::filesystem::path& dir) {
     if (j.contains("valid")) {
         const auto& v = j["valid"];
         if (!v.is_array() || v.size() != g.size())
-            throw InputError(at + "valid: expected an array of " + std::to_string(g.size()) + " flags (0 or 1, x fastest)");
+            throw InputError(at + "valid: expected an array of " + std::to_string(g.size()) +
+                             " flags (0 or 1, x fastest)");
         for (size_t k = 0; k < g.size(); ++k) {
             if (!v[k].is_number_integer() || (v[k].get<int>() != 0 && v[k].get<int>() != 1))
                 throw InputError(at + "valid[" + std::to_string(k) + "]: expected 0 or 1");
@@ -64,7 +68,8 @@ void readProbes(const std::filesystem::path& dir, const uint32_t* g, size_t n, i
         const PlanarImage img = readImage(file);
         if (img.width != w || img.height != h)
             throw InputError(file.string() + ": expected " + std::to_string(w) + "x" + std::to_string(h) +
-                             " like the other probes, got " + std::to_string(img.width) + "x" + std::to_string(img.height));
+                             " like the other probes, got " + std::to_string(img.width) + "x" +
+                             std::to_string(img.height));
         std::copy(img.pixels.begin(), img.pixels.end(), out + k * stride);
     }
 }

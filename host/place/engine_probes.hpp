@@ -20,7 +20,8 @@ void probeSize(const std::filesystem::path& dir, uint32_t gridIndex, int& width,
 /// Reads the probes of the given grid points into out (planar, probe k at out + k*3*W*H).
 /// Throws InputError naming the file when one is missing, unreadable, of another size, or holds
 /// NaN or Inf.
-void readProbes(const std::filesystem::path& dir, const uint32_t* gridIndex, size_t n, int width, int height, float* out);
+void readProbes(const std::filesystem::path& dir, const uint32_t* gridIndex, size_t n, int width, int height,
+                float* out);
 
 /// DIR/<grid index>.exr
 std::filesystem::path probeFile(const std::filesystem::path& dir, uint32_t gridIndex);

@@ -19,8 +19,8 @@
 #include "core/progress.hpp"
 #include "device/device.hpp"
 #include "features/feature_cache.hpp"
-#include "place/engine_probes.hpp"
 #include "grid/validity.hpp"
+#include "place/engine_probes.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
 
@@ -43,9 +43,12 @@ struct Timer {
     void lap(const std::string& stage) {
         const auto t1 = Clock::now();
         const double s = std::chrono::duration<double>(t1 - t0).count();
-        auto it = std::find_if(r.times.begin(), r.times.end(), [&](const StageTime& t) { return t.stage == stage; });
-        if (it == r.times.end()) r.times.push_back({stage, s});
-        else it->seconds += s;
+        auto it = std::find_if(r.times.begin(), r.times.end(),
+                               [&](const StageTime& t) { return t.stage == stage; });
+        if (it == r.times.end())
+            r.times.push_back({stage, s});
+        else
+            it->seconds += s;
         t0 = t1;
     }
 };
@@ -92,13 +95,14 @@ struct ProbeFactory {
 
     /// fill(start, m, pixels) writes probes [start, start+m) of n, each W×H; stage names its lap.
     void process(size_t n, int W, int H, const std::string& stage,
-                 const std::function<void(size_t, size_t, float*)>& fill, FeatureSet& features, EvalMaps& maps,
-                 Timer& timer, Progress* progress) {
+                 const std::function<void(size_t, size_t, float*)>& fill, FeatureSet& features,
+                 EvalMaps& maps, Timer& timer, Progress* progress) {
         const size_t stride = size_t(3) * W * H;
         // Every batch pays a features launch and its transfers (about 1 ms): 256 probes of 32×16
         // a batch spent more on that than on the kernel.
-        const size_t batch = this->batch ? this->batch
-                                         : std::clamp<size_t>((size_t(64) << 20) / (stride * sizeof(float)), 1, 1024);
+        const size_t batch = this->batch
+                                 ? this->batch
+                                 : std::clamp<size_t>((size_t(64) << 20) / (stride * sizeof(float)), 1, 1024);
         std::vector<float> pixels(std::min(batch, n) * stride);
         pixelBytes = std::max(pixelBytes, pixels.size() * sizeof(float));
         for (size_t start = 0; start < n; start += batch) {
@@ -107,7 +111,9 @@ struct ProbeFactory {
             timer.lap(stage);
             computeFeatures(device, pixels.data(), m, W, H, features, start);
             timer.lap("features");
-            parallelFor(m, 0, [&](size_t b, size_t e) { maps.add(pixels.data() + b * stride, e - b, W, H, start + b); });
+            parallelFor(m, 0, [&](size_t b, size_t e) {
+                maps.add(pixels.data() + b * stride, e - b, W, H, start + b);
+            });
             timer.lap("evaluation maps");
             if (progress) progress->advance(m);
         }
@@ -116,12 +122,13 @@ struct ProbeFactory {
     /// Renders probes at positions (their seeds from ids).
     void run(const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& ids, FeatureSet& features,
              EvalMaps& maps, Timer& timer, Progress* progress) {
-        process(positions.size(), options.width, options.height, "render",
-                [&](size_t start, size_t m, float* out) {
-                    renderer.render(std::span(positions).subspan(start, m), std::span(ids).subspan(start, m),
-                                    options, out);
-                },
-                features, maps, timer, progress);
+        process(
+            positions.size(), options.width, options.height, "render",
+            [&](size_t start, size_t m, float* out) {
+                renderer.render(std::span(positions).subspan(start, m), std::span(ids).subspan(start, m),
+                                options, out);
+            },
+            features, maps, timer, progress);
     }
 };
 
@@ -164,14 +171,14 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     if (!o.cacheDir.empty() && !o.shuffle && o.probesDir.empty()) {
         const auto& rs = scene.render;
         const FeatureSettings& fs = o.features;
-        const std::string what = o.sceneKey + "|" + std::to_string(rs.width) + "x" + std::to_string(rs.height) + "|" +
-                                 std::to_string(rs.spp) + "|" + std::to_string(rs.bounces) + "|" + std::to_string(rs.seed) +
-                                 "|" + (o.spacing ? std::to_string(*o.spacing) : "scene") + "|" +
-                                 std::to_string(o.densityScale) + "|" + std::to_string(fs.lumBins) + "," +
-                                 std::to_string(fs.hueBins) + "," + std::to_string(fs.fftOrder) + "," +
-                                 std::to_string(fs.lumMinLog2) + "," + std::to_string(fs.lumMaxLog2) + "|maps " +
-                                 std::to_string(EvalMapsRevision) + "|renderer " + std::to_string(RendererRevision) +
-                                 "|" PROBEPLACE_VERSION;
+        const std::string what =
+            o.sceneKey + "|" + std::to_string(rs.width) + "x" + std::to_string(rs.height) + "|" +
+            std::to_string(rs.spp) + "|" + std::to_string(rs.bounces) + "|" + std::to_string(rs.seed) + "|" +
+            (o.spacing ? std::to_string(*o.spacing) : "scene") + "|" + std::to_string(o.densityScale) + "|" +
+            std::to_string(fs.lumBins) + "," + std::to_string(fs.hueBins) + "," +
+            std::to_string(fs.fftOrder) + "," + std::to_string(fs.lumMinLog2) + "," +
+            std::to_string(fs.lumMaxLog2) + "|maps " + std::to_string(EvalMapsRevision) + "|renderer " +
+            std::to_string(RendererRevision) + "|" PROBEPLACE_VERSION;
         cache.emplace(o.cacheDir, hex16(fnv1a(what)));
         r.cacheFolder = cache->folder().string();
         CachedProbes cp;
@@ -198,20 +205,23 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     const GridCounts gc = countStates(grid);
     r.counts["grid_points"] = gc.total;
     r.counts["valid"] = gc.valid;
-    const std::pair<const char*, size_t> invalid[] = {{"inside geometry", gc.insideGeometry},
-                                                      {"closer than min_clearance", gc.tooClose},
-                                                      {"in an exclude volume", gc.excluded},
-                                                      {"outside importance volumes (only_importance)", gc.outsideImportance},
-                                                      {"not reachable from a player start", gc.unreachable}};
+    const std::pair<const char*, size_t> invalid[] = {
+        {"inside geometry", gc.insideGeometry},
+        {"closer than min_clearance", gc.tooClose},
+        {"in an exclude volume", gc.excluded},
+        {"outside importance volumes (only_importance)", gc.outsideImportance},
+        {"not reachable from a player start", gc.unreachable}};
     for (auto [why, n] : invalid)
         if (n) r.skipped.push_back({std::to_string(n) + " grid points not rendered", why});
     if (r.validGrid.empty())
-        throw InputError(scene.name + ": grid: no valid grid point (" + std::to_string(gc.total) +
-                         " points, all inside geometry, excluded or unreachable); expected a grid box inside the level");
+        throw InputError(
+            scene.name + ": grid: no valid grid point (" + std::to_string(gc.total) +
+            " points, all inside geometry, excluded or unreachable); expected a grid box inside the level");
     if (o.shuffle) std::shuffle(r.validGrid.begin(), r.validGrid.end(), std::mt19937_64(o.shuffleSeed));
     const size_t nValid = r.validGrid.size();
     std::vector<glm::vec3> points(nValid);
-    for (size_t v = 0; v < nValid; ++v) points[v] = grid.position(r.validGrid[v]);
+    for (size_t v = 0; v < nValid; ++v)
+        points[v] = grid.position(r.validGrid[v]);
     // Edits that place a probe must place it where a probe can be: checked before any rendering.
     auto admissible = [&](glm::vec3 p) {
         const glm::vec3 g = (p - grid.min) / grid.spacing;
@@ -241,7 +251,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     ProbeFactory factory{renderer, *device, renderOptionsFrom(scene.render), o.batchProbes};
     timer.lap("grid");
     if (r.fromCache) {
-        r.skipped.push_back({"rendering " + std::to_string(nValid) + " probes", "feature cache hit: " + r.cacheFolder});
+        r.skipped.push_back(
+            {"rendering " + std::to_string(nValid) + " probes", "feature cache hit: " + r.cacheFolder});
     } else if (!o.probesDir.empty()) {
         // The engine's probes, read in batches like rendered ones; the first fixes the size.
         int W = 0, H = 0;
@@ -251,7 +262,9 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         Progress progress("probes", nValid, o.progress);
         factory.process(
             nValid, W, H, "read probes",
-            [&](size_t start, size_t m, float* out) { readProbes(o.probesDir, r.validGrid.data() + start, m, W, H, out); },
+            [&](size_t start, size_t m, float* out) {
+                readProbes(o.probesDir, r.validGrid.data() + start, m, W, H, out);
+            },
             features, maps, timer, &progress);
         r.skipped.push_back({"rendering", "probes read from " + o.probesDir});
     } else {
@@ -270,7 +283,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             cacheWriter.start([&cache, &grid, &r, &features, &maps, nValid, &cacheError = cacheWriter.error] {
                 try {
                     cache->writeGrid(grid, r.validGrid);
-                    for (size_t b = 0; b < nValid; b += 4096) cache->writeShard(b, std::min(nValid, b + 4096), features, maps);
+                    for (size_t b = 0; b < nValid; b += 4096)
+                        cache->writeShard(b, std::min(nValid, b + 4096), features, maps);
                 } catch (const std::exception& e) {
                     cacheError = e.what();
                 }
@@ -283,7 +297,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     for (size_t v = 0; v < nValid; ++v) {
         r.flux[v] = features.light[4 * v + 3];
         const auto g = fieldTwin(&features.light[4 * v], true, o.advect.fieldEpsilon);
-        for (int c = 0; c < 3; ++c) r.field[3 * v + c] = float(g[c]);
+        for (int c = 0; c < 3; ++c)
+            r.field[3 * v + c] = float(g[c]);
     }
 
     // Stage 4: tracing.
@@ -297,14 +312,16 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     }
     r.advect = advect(*device, fg, light, r.validGrid, o.advect);
     timer.lap("tracing");
-    for (int t = 0; t < 4; ++t) r.counts[std::string("particles_") + terminationName(Termination(t))] = r.advect.counts[t];
+    for (int t = 0; t < 4; ++t)
+        r.counts[std::string("particles_") + terminationName(Termination(t))] = r.advect.counts[t];
 
     // Stage 5–6: candidates, basins, initial clusters, split and merge.
     ClusterGrid cg;
     cg.dims = grid.dims;
     cg.gridIndex = r.validGrid;
     cg.validIndex.assign(grid.size(), -1);
-    for (size_t v = 0; v < nValid; ++v) cg.validIndex[r.validGrid[v]] = int32_t(v);
+    for (size_t v = 0; v < nValid; ++v)
+        cg.validIndex[r.validGrid[v]] = int32_t(v);
     r.candidates = findCandidates(cg, r.advect.endCell, o.cluster.minParticles);
     r.counts["candidates"] = r.candidates.point.size();
 
@@ -327,7 +344,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     const auto visible = [&](uint32_t a, uint32_t b) {
         const glm::vec3 d = points[b] - points[a];
         const float len = glm::length(d);
-        return len < 1e-6f || !embree.occluded(points[a], d / len, embree.epsilon(), len - embree.epsilon(), MaskSurfaces);
+        return len < 1e-6f ||
+               !embree.occluded(points[a], d / len, embree.epsilon(), len - embree.epsilon(), MaskSurfaces);
     };
     ClusterResult clusters = splitAndMerge(
         cg, r.candidates, metric, o.cluster, [&](uint32_t v) { return radiusScale[v]; }, visible);
@@ -348,15 +366,18 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         const Cluster& cl = clusters.clusters[c];
         Rep rep;
         rep.probe.cluster = int(c);
-        for (uint32_t k : cl.candidates) rep.probe.members.push_back(r.validGrid[r.candidates.point[k]]);
+        for (uint32_t k : cl.candidates)
+            rep.probe.members.push_back(r.validGrid[r.candidates.point[k]]);
         rep.region = cl.region;
-        const uint32_t m = medoid(maps, cl.region.empty() ? std::vector<uint32_t>{cl.medoid} : cl.region, r.validGrid);
+        const uint32_t m =
+            medoid(maps, cl.region.empty() ? std::vector<uint32_t>{cl.medoid} : cl.region, r.validGrid);
         rep.probe.point = int32_t(m);
         rep.probe.position = points[m];
         rep.probe.representative = "medoid";
         if (o.representative == Representative::Mean) {
             glm::vec3 mean(0.0f);
-            for (uint32_t k : cl.candidates) mean += points[r.candidates.point[k]];
+            for (uint32_t k : cl.candidates)
+                mean += points[r.candidates.point[k]];
             mean /= float(cl.candidates.size());
             rep.probe.position = mean;
             rep.probe.point = -1;
@@ -367,13 +388,16 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     }
     // Existing probes, and probes the artist adds or moves, are rendered like any other probe.
     const size_t firstExisting = offGrid.size();
-    for (const auto& e : scene.existingProbes) offGrid.push_back(e);
+    for (const auto& e : scene.existingProbes)
+        offGrid.push_back(e);
     std::vector<size_t> editOff; // per edit: its probe's index in offGrid (add, move)
     if (o.edits)
         for (const Edit& e : o.edits->edits) {
             editOff.push_back(offGrid.size());
-            if (e.op == Edit::Op::Add || e.op == Edit::Op::Lock) offGrid.push_back(e.a);
-            else if (e.op == Edit::Op::Move) offGrid.push_back(e.b);
+            if (e.op == Edit::Op::Add || e.op == Edit::Op::Lock)
+                offGrid.push_back(e.a);
+            else if (e.op == Edit::Op::Move)
+                offGrid.push_back(e.b);
         }
     FeatureSet offFeatures;
     offFeatures.settings = o.features;
@@ -395,9 +419,12 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         all.emplace(features);
         all->resize(nValid + offGrid.size());
         std::copy(offFeatures.light.begin(), offFeatures.light.end(), all->light.begin() + 4 * nValid);
-        std::copy(offFeatures.lum.begin(), offFeatures.lum.end(), all->lum.begin() + nValid * o.features.lumBins);
-        std::copy(offFeatures.hue.begin(), offFeatures.hue.end(), all->hue.begin() + nValid * o.features.hueBins);
-        std::copy(offFeatures.fft.begin(), offFeatures.fft.end(), all->fft.begin() + nValid * o.features.fftCount());
+        std::copy(offFeatures.lum.begin(), offFeatures.lum.end(),
+                  all->lum.begin() + nValid * o.features.lumBins);
+        std::copy(offFeatures.hue.begin(), offFeatures.hue.end(),
+                  all->hue.begin() + nValid * o.features.hueBins);
+        std::copy(offFeatures.fft.begin(), offFeatures.fft.end(),
+                  all->fft.begin() + nValid * o.features.fftCount());
         offEngine.emplace(device, *all, match);
     }
     const DistanceEngine& allEngine = offEngine ? *offEngine : engine;
@@ -411,7 +438,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             if (D(uint32_t(nValid + c), med, weight[med]) > 1.0f) {
                 // The mean position does not look like the cluster: fall back to the region medoid.
                 const auto& region = reps[c].region;
-                const uint32_t m = medoid(maps, region.empty() ? std::vector<uint32_t>{med} : region, r.validGrid);
+                const uint32_t m =
+                    medoid(maps, region.empty() ? std::vector<uint32_t>{med} : region, r.validGrid);
                 reps[c].probe.point = int32_t(m);
                 reps[c].probe.position = points[m];
                 reps[c].probe.representative = "medoid";
@@ -435,8 +463,10 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             for (size_t e = 0; e < scene.existingProbes.size() && !suppressed; ++e)
                 suppressed = glm::distance(rep.probe.position, scene.existingProbes[e]) <= radius &&
                              D(a, uint32_t(nValid + firstExisting + e), w) <= 1.0f;
-            if (suppressed) ++dropped;
-            else kept.push_back(rep);
+            if (suppressed)
+                ++dropped;
+            else
+                kept.push_back(rep);
         }
         reps = std::move(kept);
     } else {
@@ -486,7 +516,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             ++budgetMerges;
         }
         if (reps.size() + existing > budget)
-            r.skipped.push_back({"max_probes " + std::to_string(budget), "the existing probes alone exceed it"});
+            r.skipped.push_back(
+                {"max_probes " + std::to_string(budget), "the existing probes alone exceed it"});
     } else {
         r.skipped.push_back({"max_probes", "no budget set"});
     }
@@ -500,8 +531,10 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     for (size_t k = 0; k < reps.size(); ++k) {
         r.probes.push_back(reps[k].probe);
         probePos.push_back(reps[k].probe.position);
-        if (reps[k].probe.point >= 0) finalMaps.copyFrom(k, maps, reps[k].probe.point);
-        else finalMaps.copyFrom(k, offMaps, reps[k].probe.cluster);
+        if (reps[k].probe.point >= 0)
+            finalMaps.copyFrom(k, maps, reps[k].probe.point);
+        else
+            finalMaps.copyFrom(k, offMaps, reps[k].probe.cluster);
     }
     for (size_t e = 0; e < existing; ++e) {
         PlacedProbe p;
@@ -523,13 +556,15 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         for (int round = 0; round < o.lloydRounds; ++round) {
             const std::vector<uint32_t> owner = nearestProbe(points, probePos);
             std::vector<std::vector<uint32_t>> served(probePos.size());
-            for (size_t v = 0; v < nValid; ++v) served[owner[v]].push_back(uint32_t(v));
+            for (size_t v = 0; v < nValid; ++v)
+                served[owner[v]].push_back(uint32_t(v));
             std::vector<glm::vec3> nextPos = probePos;
             std::vector<int32_t> nextPoint(reps.size());
             bool moved = false;
             parallelFor(reps.size(), 0, [&](size_t begin, size_t end) {
                 for (size_t k = begin; k < end; ++k)
-                    nextPoint[k] = served[k].empty() ? r.probes[k].point : int32_t(medoid(maps, served[k], r.validGrid));
+                    nextPoint[k] =
+                        served[k].empty() ? r.probes[k].point : int32_t(medoid(maps, served[k], r.validGrid));
             });
             for (size_t k = 0; k < reps.size(); ++k)
                 if (nextPoint[k] != r.probes[k].point) {
@@ -564,9 +599,11 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     if (o.refine) {
         r.errorBeforeRefine = ev.stats.mean;
         const size_t budget = scene.placement.maxProbes
-                                  ? size_t(std::max<ptrdiff_t>(0, ptrdiff_t(*scene.placement.maxProbes) - ptrdiff_t(r.probes.size())))
+                                  ? size_t(std::max<ptrdiff_t>(0, ptrdiff_t(*scene.placement.maxProbes) -
+                                                                      ptrdiff_t(r.probes.size())))
                                   : SIZE_MAX;
-        RefineResult rr = refine(points, maps, probePos, finalMaps, std::move(ev), &embree, r.validGrid, o.refineSettings, budget);
+        RefineResult rr = refine(points, maps, probePos, finalMaps, std::move(ev), &embree, r.validGrid,
+                                 o.refineSettings, budget);
         for (uint32_t v : rr.added) {
             PlacedProbe p;
             p.position = points[v];
@@ -578,8 +615,9 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         refined = rr.added.size();
         ev = std::move(rr.evaluation);
         if (!refined)
-            r.skipped.push_back({"refinement", "no area above e = " + std::to_string(o.refineSettings.threshold) +
-                                                   " that an added probe would improve"});
+            r.skipped.push_back(
+                {"refinement", "no area above e = " + std::to_string(o.refineSettings.threshold) +
+                                   " that an added probe would improve"});
     } else {
         r.skipped.push_back({"refinement", "--no-refine"});
     }
@@ -593,14 +631,16 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         size_t ignored = 0;
         auto note = [&](size_t k, const std::string& why) {
             ++ignored;
-            std::fprintf(stderr, "probeplace: warning: %s: edits[%zu]: %s; edit ignored\n", o.edits->file.c_str(), k, why.c_str());
+            std::fprintf(stderr, "probeplace: warning: %s: edits[%zu]: %s; edit ignored\n",
+                         o.edits->file.c_str(), k, why.c_str());
         };
         // The probe an edit names: the nearest within one grid spacing, ties to the lowest index.
         auto named = [&](glm::vec3 p) -> size_t {
             size_t which = SIZE_MAX;
             float best = grid.spacing * 1.0001f;
             for (size_t i = 0; i < r.probes.size(); ++i)
-                if (float d = glm::distance(r.probes[i].position, p); d <= best && (which == SIZE_MAX || d < best))
+                if (float d = glm::distance(r.probes[i].position, p);
+                    d <= best && (which == SIZE_MAX || d < best))
                     best = d, which = i;
             return which;
         };
@@ -618,7 +658,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             probePos.push_back(p.position);
             EvalMaps m;
             m.resize(finalMaps.count + 1);
-            for (size_t k = 0; k < finalMaps.count; ++k) m.copyFrom(k, finalMaps, k);
+            for (size_t k = 0; k < finalMaps.count; ++k)
+                m.copyFrom(k, finalMaps, k);
             m.copyFrom(finalMaps.count, from, index);
             finalMaps = std::move(m);
         };
@@ -636,22 +677,31 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             switch (e.op) {
             case Edit::Op::Delete: {
                 const size_t i = named(e.a);
-                if (i == SIZE_MAX) note(k, none);
-                else erase(i);
+                if (i == SIZE_MAX)
+                    note(k, none);
+                else
+                    erase(i);
                 break;
             }
             case Edit::Op::DeleteCluster: {
                 const size_t i = named(e.a);
-                if (i == SIZE_MAX) note(k, none);
-                else if (r.probes[i].source == "existing") note(k, "it names an existing or added probe, which has no cluster");
-                else erase(i);
+                if (i == SIZE_MAX)
+                    note(k, none);
+                else if (r.probes[i].source == "existing")
+                    note(k, "it names an existing or added probe, which has no cluster");
+                else
+                    erase(i);
                 break;
             }
-            case Edit::Op::Add: append(artist(e.a, -1), offMaps, editOff[k]); break;
+            case Edit::Op::Add:
+                append(artist(e.a, -1), offMaps, editOff[k]);
+                break;
             case Edit::Op::Move: {
                 const size_t i = named(e.a);
-                if (i == SIZE_MAX) note(k, none);
-                else erase(i);
+                if (i == SIZE_MAX)
+                    note(k, none);
+                else
+                    erase(i);
                 append(artist(e.b, -1), offMaps, editOff[k]);
                 break;
             }
@@ -683,8 +733,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         }
         r.counts["edits"] = o.edits->edits.size();
         r.counts["edits_ignored"] = ignored;
-        r.counts["existing_probes"] =
-            size_t(std::count_if(r.probes.begin(), r.probes.end(), [](const PlacedProbe& p) { return p.source == "existing"; }));
+        r.counts["existing_probes"] = size_t(std::count_if(
+            r.probes.begin(), r.probes.end(), [](const PlacedProbe& p) { return p.source == "existing"; }));
         ev = evaluatePlacement(points, maps, probePos, finalMaps, &embree, 0, RawErrors::No);
         timer.lap("edits");
     }
@@ -694,7 +744,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     timer.lap("evaluation");
 
     // Basins and influence boxes follow the evaluation's assignment (nearest probe in sight).
-    for (auto& p : r.probes) p.influenceMin = glm::vec3(std::numeric_limits<float>::infinity()), p.influenceMax = -p.influenceMin;
+    for (auto& p : r.probes)
+        p.influenceMin = glm::vec3(std::numeric_limits<float>::infinity()), p.influenceMax = -p.influenceMin;
     for (size_t v = 0; v < nValid; ++v) {
         PlacedProbe& p = r.probes[ev.assigned[v]];
         ++p.basinSize;
@@ -715,13 +766,15 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     // The luminance distance around the probe with the largest basin (the paper's figure 11).
     size_t bestProbe = SIZE_MAX;
     for (size_t k = 0; k < r.probes.size(); ++k)
-        if (r.probes[k].point >= 0 && (bestProbe == SIZE_MAX || r.probes[k].basinSize > r.probes[bestProbe].basinSize))
+        if (r.probes[k].point >= 0 &&
+            (bestProbe == SIZE_MAX || r.probes[k].basinSize > r.probes[bestProbe].basinSize))
             bestProbe = k;
     if (bestProbe != SIZE_MAX) {
         r.lumDistanceProbe = int(bestProbe);
         std::vector<std::array<uint32_t, 2>> pairs;
         const uint32_t a = uint32_t(r.probes[bestProbe].point);
-        for (uint32_t v = 0; v < nValid; ++v) pairs.push_back({std::min(a, v), std::max(a, v)});
+        for (uint32_t v = 0; v < nValid; ++v)
+            pairs.push_back({std::min(a, v), std::max(a, v)});
         r.lumDistance = engine.compute(pairs, false).lum;
     }
 
@@ -738,14 +791,16 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             const uint64_t h = fnv1a(std::string_view(reinterpret_cast<const char*>(&p), sizeof p));
             PlacementResult::Baked b;
             if (cache) {
-                const uint64_t named =
-                    fnv1a(scene.name + "|renderer " + std::to_string(RendererRevision) + "|" PROBEPLACE_VERSION, h);
+                const uint64_t named = fnv1a(
+                    scene.name + "|renderer " + std::to_string(RendererRevision) + "|" PROBEPLACE_VERSION, h);
                 b.cached = (cache->folder() / "bake" /
-                            (std::to_string(bake.width) + "x" + std::to_string(bake.height) + "-" + hex16(named) + ".exr"))
+                            (std::to_string(bake.width) + "x" + std::to_string(bake.height) + "-" +
+                             hex16(named) + ".exr"))
                                .string();
                 // A hit is a whole file (written atomically; an empty one is left by a crash at worst).
                 std::error_code ec;
-                if (std::filesystem::is_regular_file(b.cached, ec) && std::filesystem::file_size(b.cached, ec) > 0 && !ec) {
+                if (std::filesystem::is_regular_file(b.cached, ec) &&
+                    std::filesystem::file_size(b.cached, ec) > 0 && !ec) {
                     ++fromCache;
                     r.baked.push_back(std::move(b));
                     continue;
@@ -761,33 +816,35 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         r.skipped.push_back({"bake", "--bake-resolution 0"});
     }
     if (cacheWriter.wait()) timer.lap("feature cache (writing)");
-    if (!cacheWriter.error.empty()) r.skipped.push_back({"feature cache", "not written: " + cacheWriter.error});
+    if (!cacheWriter.error.empty())
+        r.skipped.push_back({"feature cache", "not written: " + cacheWriter.error});
     r.peakPixelBytes = factory.pixelBytes;
     r.peakRssBytes = peakRss();
 
     const auto& rs = scene.render;
-    r.parameters = {{"resolution", std::to_string(rs.width) + "x" + std::to_string(rs.height)},
-                    {"spp", std::to_string(rs.spp)},
-                    {"bounces", std::to_string(rs.bounces)},
-                    {"seed", std::to_string(rs.seed)},
-                    {"spacing", std::to_string(grid.spacing)},
-                    {"density_scale", std::to_string(o.densityScale)},
-                    {"aggressiveness", std::to_string(match.aggressiveness)},
-                    {"tau_lum", std::to_string(match.tauLum)},
-                    {"tau_hue", std::to_string(match.tauHue)},
-                    {"tau_fft", std::to_string(match.tauFft)},
-                    {"fft_weight_base", std::to_string(match.fftWeightBase)},
-                    {"fft_order", std::to_string(o.features.fftOrder)},
-                    {"lum_bins", std::to_string(o.features.lumBins)},
-                    {"hue_bins", std::to_string(o.features.hueBins)},
-                    {"step", std::to_string(o.advect.step)},
-                    {"min_particles", std::to_string(o.cluster.minParticles)},
-                    {"merge_radius", std::to_string(o.cluster.mergeRadius)},
-                    {"representative", o.representative == Representative::Mean ? "mean" : "medoid"},
-                    {"lloyd", o.lloyd ? "on" : "off"},
-                    {"refine", o.refine ? "on" : "off"},
-                    {"refine_threshold", std::to_string(o.refineSettings.threshold)},
-                    {"max_probes", scene.placement.maxProbes ? std::to_string(*scene.placement.maxProbes) : "none"}};
+    r.parameters = {
+        {"resolution", std::to_string(rs.width) + "x" + std::to_string(rs.height)},
+        {"spp", std::to_string(rs.spp)},
+        {"bounces", std::to_string(rs.bounces)},
+        {"seed", std::to_string(rs.seed)},
+        {"spacing", std::to_string(grid.spacing)},
+        {"density_scale", std::to_string(o.densityScale)},
+        {"aggressiveness", std::to_string(match.aggressiveness)},
+        {"tau_lum", std::to_string(match.tauLum)},
+        {"tau_hue", std::to_string(match.tauHue)},
+        {"tau_fft", std::to_string(match.tauFft)},
+        {"fft_weight_base", std::to_string(match.fftWeightBase)},
+        {"fft_order", std::to_string(o.features.fftOrder)},
+        {"lum_bins", std::to_string(o.features.lumBins)},
+        {"hue_bins", std::to_string(o.features.hueBins)},
+        {"step", std::to_string(o.advect.step)},
+        {"min_particles", std::to_string(o.cluster.minParticles)},
+        {"merge_radius", std::to_string(o.cluster.mergeRadius)},
+        {"representative", o.representative == Representative::Mean ? "mean" : "medoid"},
+        {"lloyd", o.lloyd ? "on" : "off"},
+        {"refine", o.refine ? "on" : "off"},
+        {"refine_threshold", std::to_string(o.refineSettings.threshold)},
+        {"max_probes", scene.placement.maxProbes ? std::to_string(*scene.placement.maxProbes) : "none"}};
     return r;
 }
 

@@ -26,7 +26,8 @@ glm::vec3 closestPointOnTriangle(const glm::vec3& p, const glm::vec3& a, const g
     const float vb = d5 * d2 - d1 * d6;
     if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
     const float va = d3 * d6 - d5 * d4;
-    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
     const float denom = 1.0f / (va + vb + vc);
     return a + ab * (vb * denom) + ac * (vc * denom);
 }
@@ -45,7 +46,8 @@ bool pointQueryCallback(RTCPointQueryFunctionArguments* args) {
     if (args->geomID != st->surfaceGeom) return false;
     const glm::uvec3 tri = st->triangles[args->primID];
     const glm::vec3 p(args->query->x, args->query->y, args->query->z);
-    const glm::vec3 q = closestPointOnTriangle(p, st->positions[tri.x], st->positions[tri.y], st->positions[tri.z]);
+    const glm::vec3 q =
+        closestPointOnTriangle(p, st->positions[tri.x], st->positions[tri.y], st->positions[tri.z]);
     const float d = glm::length(q - p);
     if (d < st->best) {
         st->best = d;
@@ -55,7 +57,8 @@ bool pointQueryCallback(RTCPointQueryFunctionArguments* args) {
     return false;
 }
 
-void fillRayHit(RTCRayHit& rh, const glm::vec3& o, const glm::vec3& d, float tnear, float tfar, uint32_t mask) {
+void fillRayHit(RTCRayHit& rh, const glm::vec3& o, const glm::vec3& d, float tnear, float tfar,
+                uint32_t mask) {
     rh.ray.org_x = o.x;
     rh.ray.org_y = o.y;
     rh.ray.org_z = o.z;
@@ -91,8 +94,9 @@ void EmbreeScene::check(const char* what) const {
 
 EmbreeScene::EmbreeScene(const Scene& scene) {
     device_ = rtcNewDevice(nullptr);
-    if (!device_) throw std::runtime_error("cannot create an Embree device (error " +
-                                           std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+    if (!device_)
+        throw std::runtime_error("cannot create an Embree device (error " +
+                                 std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
     rtcSetDeviceErrorFunction(device_, &EmbreeScene::errorCallback, this);
     scene_ = rtcNewScene(device_);
     rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
@@ -119,11 +123,13 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
         for (size_t k = 0; k < m.triangles.size(); ++k) {
             const glm::uvec3 t = m.triangles[k];
             if (t.x >= m.positions.size() || t.y >= m.positions.size() || t.z >= m.positions.size())
-                throw std::runtime_error(m.source + ": triangle " + std::to_string(k) + " indexes past its vertices");
+                throw std::runtime_error(m.source + ": triangle " + std::to_string(k) +
+                                         " indexes past its vertices");
             const uint32_t mat = k < m.materialIds.size() ? m.materialIds[k] : 0u;
             if (mat >= scene.materials.size())
                 throw std::runtime_error(m.source + ": triangle " + std::to_string(k) + " names material " +
-                                         std::to_string(mat) + " of " + std::to_string(scene.materials.size()));
+                                         std::to_string(mat) + " of " +
+                                         std::to_string(scene.materials.size()));
             const glm::vec3 a = m.positions[t.x], b = m.positions[t.y], c = m.positions[t.z];
             glm::vec3 n = glm::cross(b - a, c - a);
             const float len = glm::length(n);
@@ -136,7 +142,8 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
                 const bool flipped = glm::dot(n, glm::cross(b - a, c - a)) < 0.0f;
                 // Keep the winding that matches the front normal so e1 x e2 points along it.
                 const glm::vec3 p1 = flipped ? c : b, p2 = flipped ? b : c;
-                emissive_.push_back({uint32_t(tris_.size() - 1), a, p1 - a, p2 - a, n, 0.5f * len, mm.emission});
+                emissive_.push_back(
+                    {uint32_t(tris_.size() - 1), a, p1 - a, p2 - a, n, 0.5f * len, mm.emission});
             }
         }
     }
@@ -149,8 +156,8 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
         RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
         auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                               3 * sizeof(float), positions_.size()));
-        auto* ix = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                  3 * sizeof(unsigned), triangles_.size()));
+        auto* ix = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+            g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), triangles_.size()));
         check("allocating the triangle buffers");
         for (size_t k = 0; k < positions_.size(); ++k) {
             v[3 * k] = positions_[k].x;
@@ -176,8 +183,8 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
         RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_QUAD);
         auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                               3 * sizeof(float), 4 * quadLights_.size()));
-        auto* ix = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4,
-                                                                  4 * sizeof(unsigned), quadLights_.size()));
+        auto* ix = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+            g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, 4 * sizeof(unsigned), quadLights_.size()));
         check("allocating the quad light buffers");
         for (size_t q = 0; q < quadLights_.size(); ++q) {
             const Light& l = scene.lights[quadLights_[q]];
@@ -211,7 +218,8 @@ EmbreeScene::~EmbreeScene() {
     if (device_) rtcReleaseDevice(device_);
 }
 
-Hit EmbreeScene::intersect(const glm::vec3& o, const glm::vec3& d, float tnear, float tfar, uint32_t mask) const {
+Hit EmbreeScene::intersect(const glm::vec3& o, const glm::vec3& d, float tnear, float tfar,
+                           uint32_t mask) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     RTCRayHit rh;
@@ -226,7 +234,8 @@ Hit EmbreeScene::intersect(const glm::vec3& o, const glm::vec3& d, float tnear, 
     return h;
 }
 
-bool EmbreeScene::occluded(const glm::vec3& o, const glm::vec3& d, float tnear, float tfar, uint32_t mask) const {
+bool EmbreeScene::occluded(const glm::vec3& o, const glm::vec3& d, float tnear, float tfar,
+                           uint32_t mask) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     RTCRay r;
@@ -298,7 +307,8 @@ void EmbreeScene::occluded16(const Ray16Input& in, bool out[16], uint32_t mask) 
         r.flags[k] = 0;
     }
     rtcOccluded16(in.valid, scene_, &ctx, &r);
-    for (int k = 0; k < 16; ++k) out[k] = in.valid[k] && r.tfar[k] < 0.0f;
+    for (int k = 0; k < 16; ++k)
+        out[k] = in.valid[k] && r.tfar[k] < 0.0f;
 }
 
 // One point query: the closest surface distance found within radius, starting from best (and

@@ -34,11 +34,11 @@ struct Hit {
 
 /// An emissive surface triangle, for next-event estimation. Emits on its front side only.
 struct EmissiveTriangle {
-    uint32_t prim;          ///< surface triangle index
-    glm::vec3 p0, e1, e2;   ///< p = p0 + s e1 + t e2, s,t >= 0, s+t <= 1
-    glm::vec3 normal;       ///< unit front normal
-    float area;             ///< m^2
-    glm::vec3 emission;     ///< radiance W/(sr m^2)
+    uint32_t prim;        ///< surface triangle index
+    glm::vec3 p0, e1, e2; ///< p = p0 + s e1 + t e2, s,t >= 0, s+t <= 1
+    glm::vec3 normal;     ///< unit front normal
+    float area;           ///< m^2
+    glm::vec3 emission;   ///< radiance W/(sr m^2)
 };
 
 /// A ray of a 16-wide packet query; tfar = inf means unbounded.
@@ -50,7 +50,7 @@ struct Ray16Input {
 /// RAII owner of an RTCDevice and an RTCScene built from a pp::Scene. Thread-safe for queries.
 /// Embree errors become std::runtime_error (registered once, in the constructor).
 class EmbreeScene {
-public:
+  public:
     explicit EmbreeScene(const Scene& scene);
     ~EmbreeScene();
     EmbreeScene(const EmbreeScene&) = delete;
@@ -90,7 +90,7 @@ public:
 
     RTCScene handle() const { return scene_; }
 
-private:
+  private:
     void check(const char* what) const;
     float pointQuery(const glm::vec3& p, float radius, float best, bool anyHit) const;
     static void errorCallback(void* user, RTCError code, const char* message);
@@ -104,7 +104,7 @@ private:
         uint32_t material;
     };
     std::vector<TriangleInfo> tris_;
-    std::vector<glm::vec3> positions_;  ///< flattened surface vertices, for point queries
+    std::vector<glm::vec3> positions_; ///< flattened surface vertices, for point queries
     std::vector<glm::uvec3> triangles_;
     std::vector<uint32_t> quadLights_;
     std::vector<EmissiveTriangle> emissive_;

@@ -22,7 +22,15 @@ constexpr float InvPi = 1.0f / Pi;
 // Sample dimensions: two for the pixel jitter, then DimsPerVertex per path vertex.
 constexpr uint32_t DimsPerVertex = 7;
 // A 2-D sample takes one dimension (rnd2); the unused neighbours keep the layout simple.
-enum VertexDim : uint32_t { DimSelect = 0, DimLight0, DimLight1, DimTriangle, DimBsdf0, DimBsdf1, DimRoulette };
+enum VertexDim : uint32_t {
+    DimSelect = 0,
+    DimLight0,
+    DimLight1,
+    DimTriangle,
+    DimBsdf0,
+    DimBsdf1,
+    DimRoulette
+};
 
 inline uint64_t mix64(uint64_t z) {
     // splitmix64's finaliser: a bijective, well-avalanched 64-bit hash.
@@ -47,8 +55,12 @@ inline uint64_t pathKey(uint64_t seed, uint64_t pixel, uint64_t sample) {
     return mix64(seed ^ mix64((pixel << 24) ^ sample ^ 0x632be59bd9b4e019ull));
 }
 
-inline float luminance(const glm::vec3& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
-inline float maxComponent(const glm::vec3& c) { return std::max(c.x, std::max(c.y, c.z)); }
+inline float luminance(const glm::vec3& c) {
+    return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z;
+}
+inline float maxComponent(const glm::vec3& c) {
+    return std::max(c.x, std::max(c.y, c.z));
+}
 
 inline float powerHeuristic(float a, float b) {
     const float a2 = a * a, b2 = b * b;
@@ -175,10 +187,12 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
         plQuad_.push_back(quad ? 1.0f : 0.0f);
     }
     quadEntry_.resize(embree.quadLightCount());
-    for (size_t q = 0; q < embree.quadLightCount(); ++q) quadEntry_[q] = uint32_t(entryOfLight[embree.quadLight(q)]);
+    for (size_t q = 0; q < embree.quadLightCount(); ++q)
+        quadEntry_[q] = uint32_t(entryOfLight[embree.quadLight(q)]);
 
     for (const Material& m : scene.materials)
-        shading_.push_back({m.albedo, m.emission, maxComponent(m.emission) > 0.0f, maxComponent(m.albedo) > 0.0f});
+        shading_.push_back(
+            {m.albedo, m.emission, maxComponent(m.emission) > 0.0f, maxComponent(m.albedo) > 0.0f});
 
     // Step 2: emissive triangles in spatial groups (at most MaxEmissiveGroups, split where they
     // spread over more than a metre), so that the panel in this room is picked more often than
@@ -187,7 +201,8 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
     emissiveOfPrim_.assign(embree.triangleCount(), -1);
     emissiveProb_.assign(em.size(), 0.0f);
     emissiveGroupOf_.assign(em.size(), -1);
-    for (size_t k = 0; k < em.size(); ++k) emissiveOfPrim_[em[k].prim] = int32_t(k);
+    for (size_t k = 0; k < em.size(); ++k)
+        emissiveOfPrim_[em[k].prim] = int32_t(k);
     struct Range {
         size_t begin, end;
         glm::vec3 lo, hi;
@@ -205,13 +220,15 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
         }
     };
     emissiveOrder_.resize(em.size());
-    for (size_t k = 0; k < em.size(); ++k) emissiveOrder_[k] = uint32_t(k);
+    for (size_t k = 0; k < em.size(); ++k)
+        emissiveOrder_[k] = uint32_t(k);
     std::vector<Range> ranges;
     if (!em.empty()) {
         ranges.push_back({0, em.size(), {}, {}});
         bounds(ranges[0]);
     }
-    constexpr size_t MaxEmissiveGroups = 8; // on station 8 and 32 groups cut the error 3 % vs 1; more only costs
+    constexpr size_t MaxEmissiveGroups =
+        8;                              // on station 8 and 32 groups cut the error 3 % vs 1; more only costs
     constexpr float GroupExtent = 1.0f; // metres of bounding-box diagonal below which a group stays whole
     while (ranges.size() < MaxEmissiveGroups) {
         size_t widest = ranges.size();
@@ -228,8 +245,8 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
         const glm::vec3 ext = r.hi - r.lo;
         const int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : ext.y >= ext.z ? 1 : 2;
         const size_t mid = (r.begin + r.end) / 2;
-        std::nth_element(emissiveOrder_.begin() + r.begin, emissiveOrder_.begin() + mid, emissiveOrder_.begin() + r.end,
-                         [&](uint32_t a, uint32_t b) {
+        std::nth_element(emissiveOrder_.begin() + r.begin, emissiveOrder_.begin() + mid,
+                         emissiveOrder_.begin() + r.end, [&](uint32_t a, uint32_t b) {
                              const float ca = centroid(a)[axis], cb = centroid(b)[axis];
                              return ca < cb || (ca == cb && a < b);
                          });
@@ -268,12 +285,13 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
         hasAreaLights_ = true;
     }
     firstGroup_ = lights_.size();
-    while (firstGroup_ > 0 && lights_[firstGroup_ - 1].kind == Kind::Emissive) --firstGroup_;
+    while (firstGroup_ > 0 && lights_[firstGroup_ - 1].kind == Kind::Emissive)
+        --firstGroup_;
     for (size_t k = firstGroup_; k < lights_.size(); ++k) {
         const LightEntry& e = lights_[k];
         for (int a = 0; a < 3; ++a) {
             gCentre_[a].push_back(0.5f * (e.corner[a] + e.u[a])); // centre
-            gHalf_[a].push_back(0.5f * (e.u[a] - e.corner[a])); // half extent
+            gHalf_[a].push_back(0.5f * (e.u[a] - e.corner[a]));   // half extent
         }
         gPow_.push_back(e.lum);
         gArea_.push_back(e.area);
@@ -360,7 +378,8 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
     // The running sum, for picking a light by binary search.
     sel.cdf.resize(lights_.size());
     float total = 0.0f;
-    for (size_t k = 0; k < lights_.size(); ++k) sel.cdf[k] = total += w[k];
+    for (size_t k = 0; k < lights_.size(); ++k)
+        sel.cdf[k] = total += w[k];
     sel.total = total;
 }
 
@@ -373,7 +392,8 @@ glm::vec3 ProbeRenderer::directLight(const glm::vec3& x, const glm::vec3& n, uin
     const float target = rnd(key, dim + DimSelect) * sel.total;
     size_t k = size_t(std::upper_bound(sel.cdf.begin(), sel.cdf.end(), target) - sel.cdf.begin());
     if (k >= lights_.size()) k = lights_.size() - 1;
-    while (sel.weights[k] <= 0.0f && k > 0) --k; // rounding at the very end
+    while (sel.weights[k] <= 0.0f && k > 0)
+        --k; // rounding at the very end
     const float pSel = sel.weights[k] / sel.total;
     if (!(pSel > 0.0f)) return glm::vec3(0.0f);
     const LightEntry& e = lights_[k];
@@ -407,7 +427,8 @@ glm::vec3 ProbeRenderer::directLight(const glm::vec3& x, const glm::vec3& n, uin
         const float phi = 2.0f * Pi * u2;
         glm::vec3 t, b;
         basis(e.axis, t, b);
-        const glm::vec3 wi = glm::normalize(t * (sinA * std::cos(phi)) + b * (sinA * std::sin(phi)) + e.axis * cosA);
+        const glm::vec3 wi =
+            glm::normalize(t * (sinA * std::cos(phi)) + b * (sinA * std::sin(phi)) + e.axis * cosA);
         const float cosT = glm::dot(n, wi);
         if (cosT <= 0.0f) return glm::vec3(0.0f);
         ++c.rays;
@@ -426,7 +447,8 @@ glm::vec3 ProbeRenderer::directLight(const glm::vec3& x, const glm::vec3& n, uin
         } else {
             const float ut = rnd(key, dim + DimTriangle);
             const auto first = emissiveCdf_.begin() + e.begin, last = emissiveCdf_.begin() + e.end;
-            const size_t i = std::min(size_t(std::upper_bound(first, last, ut) - emissiveCdf_.begin()), size_t(e.end - 1));
+            const size_t i =
+                std::min(size_t(std::upper_bound(first, last, ut) - emissiveCdf_.begin()), size_t(e.end - 1));
             const uint32_t t = emissiveOrder_[i];
             const EmissiveTriangle& tri = embree_.emissiveTriangles()[t];
             const float su = std::sqrt(u1);
@@ -476,7 +498,8 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
             if (cosL > 0.0f) {
                 float w = 1.0f;
                 if (depth > 0 && areaLights && sel.total > 0.0f) {
-                    const float pdfLight = sel.weights[quadEntry_[hit.prim]] / sel.total * hit.t * hit.t / (cosL * e.area);
+                    const float pdfLight =
+                        sel.weights[quadEntry_[hit.prim]] / sel.total * hit.t * hit.t / (cosL * e.area);
                     w = powerHeuristic(pdfBsdf, pdfLight);
                 }
                 radiance += beta * e.color * w;
@@ -493,8 +516,8 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
             const int32_t t = emissiveOfPrim_[hit.prim];
             if (depth > 0 && areaLights && sel.total > 0.0f && emissiveGroupOf_[t] >= 0) {
                 const float cosL = -glm::dot(ng, dir);
-                const float pdfLight = sel.weights[emissiveGroupOf_[t]] / sel.total * emissiveProb_[t] * hit.t *
-                                       hit.t / (cosL * embree_.emissiveTriangles()[t].area);
+                const float pdfLight = sel.weights[emissiveGroupOf_[t]] / sel.total * emissiveProb_[t] *
+                                       hit.t * hit.t / (cosL * embree_.emissiveTriangles()[t].area);
                 w = powerHeuristic(pdfBsdf, pdfLight);
             }
             radiance += beta * m.emission * w;
@@ -541,7 +564,8 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
         for (int i0 = 0; i0 < W; i0 += 16) {
             const int n = std::min(16, W - i0);
             glm::vec3 sum[16];
-            for (int k = 0; k < 16; ++k) sum[k] = glm::vec3(0.0f);
+            for (int k = 0; k < 16; ++k)
+                sum[k] = glm::vec3(0.0f);
             for (int s = 0; s < o.spp; ++s) {
                 // Step 1: a packet of camera rays, jittered uniformly in solid angle inside each pixel.
                 for (int k = 0; k < 16; ++k) {
@@ -592,7 +616,8 @@ void validate(const RenderOptions& o) {
         throw InputError("render: resolution " + std::to_string(o.width) + "x" + std::to_string(o.height) +
                          ": expected positive width and height");
     if (o.spp <= 0) throw InputError("render: spp " + std::to_string(o.spp) + ": expected at least 1");
-    if (o.bounces < 0) throw InputError("render: bounces " + std::to_string(o.bounces) + ": expected 0 or more");
+    if (o.bounces < 0)
+        throw InputError("render: bounces " + std::to_string(o.bounces) + ": expected 0 or more");
 }
 int threadCount(int requested, size_t work) {
     const int hw = std::max(1u, std::thread::hardware_concurrency());
@@ -605,8 +630,8 @@ void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const
                            const RenderOptions& o, float* out, RenderStats* stats) const {
     validate(o);
     if (positions.size() != probeIds.size())
-        throw std::invalid_argument("ProbeRenderer::render: " + std::to_string(positions.size()) + " positions but " +
-                                    std::to_string(probeIds.size()) + " probe ids");
+        throw std::invalid_argument("ProbeRenderer::render: " + std::to_string(positions.size()) +
+                                    " positions but " + std::to_string(probeIds.size()) + " probe ids");
     const auto start = std::chrono::steady_clock::now();
     // Work items are bands of rows of one probe, handed out by an atomic counter: a batch of one
     // probe keeps every thread busy, and no pixel depends on which thread rendered it.
@@ -615,9 +640,11 @@ void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const
     const size_t itemsPerProbe = size_t((o.height + rowsPerItem - 1) / rowsPerItem);
     const size_t items = positions.size() * itemsPerProbe;
     std::vector<uint64_t> seeds(positions.size());
-    for (size_t k = 0; k < positions.size(); ++k) seeds[k] = probeSeed(o.seed, probeIds[k]);
+    for (size_t k = 0; k < positions.size(); ++k)
+        seeds[k] = probeSeed(o.seed, probeIds[k]);
     std::unique_ptr<std::atomic<size_t>[]> bandsDone(new std::atomic<size_t>[positions.size()]);
-    for (size_t k = 0; k < positions.size(); ++k) bandsDone[k] = 0;
+    for (size_t k = 0; k < positions.size(); ++k)
+        bandsDone[k] = 0;
     std::atomic<size_t> next{0};
     std::atomic<uint64_t> rays{0}, samples{0}, nonFinite{0};
     Progress progress("render", positions.size(), o.progress);
@@ -626,7 +653,8 @@ void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const
         for (size_t item; (item = next.fetch_add(1)) < items;) {
             const size_t k = item / itemsPerProbe;
             const int row0 = int(item % itemsPerProbe) * rowsPerItem;
-            renderRows(positions[k], seeds[k], o, row0, std::min(o.height, row0 + rowsPerItem), out + k * probeSize, c);
+            renderRows(positions[k], seeds[k], o, row0, std::min(o.height, row0 + rowsPerItem),
+                       out + k * probeSize, c);
             if (bandsDone[k].fetch_add(1) + 1 == itemsPerProbe) progress.advance(1);
         }
         rays += c.rays;
@@ -635,9 +663,11 @@ void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const
     };
     const int nt = threadCount(o.threads, items);
     std::vector<std::thread> pool;
-    for (int t = 1; t < nt; ++t) pool.emplace_back(worker);
+    for (int t = 1; t < nt; ++t)
+        pool.emplace_back(worker);
     worker();
-    for (auto& t : pool) t.join();
+    for (auto& t : pool)
+        t.join();
     progress.finish();
     if (stats) {
         stats->rays += rays;
@@ -651,8 +681,8 @@ PlanarImage ProbeRenderer::renderOne(glm::vec3 position, uint64_t probeId, const
                                      RenderStats* stats) const {
     validate(o);
     PlanarImage img{o.width, o.height, std::vector<float>(size_t(3) * o.width * o.height)};
-    render(std::span<const glm::vec3>(&position, 1), std::span<const uint64_t>(&probeId, 1), o, img.pixels.data(),
-           stats);
+    render(std::span<const glm::vec3>(&position, 1), std::span<const uint64_t>(&probeId, 1), o,
+           img.pixels.data(), stats);
     return img;
 }
 

@@ -32,9 +32,9 @@ struct RenderOptions {
 RenderOptions renderOptionsFrom(const RenderSettings& settings);
 
 struct RenderStats {
-    uint64_t rays = 0;            ///< camera, bounce and shadow rays traced
-    uint64_t samples = 0;         ///< path samples (pixels x spp)
-    uint64_t nonFiniteSamples = 0;///< samples dropped because they were NaN or Inf
+    uint64_t rays = 0;             ///< camera, bounce and shadow rays traced
+    uint64_t samples = 0;          ///< path samples (pixels x spp)
+    uint64_t nonFiniteSamples = 0; ///< samples dropped because they were NaN or Inf
     double seconds = 0.0;
 };
 
@@ -43,7 +43,7 @@ uint64_t probeSeed(uint64_t renderSeed, uint64_t probeId);
 
 /// Renders probes of one scene; thread-safe, holds no per-render state.
 class ProbeRenderer {
-public:
+  public:
     /// Both must outlive the renderer.
     ProbeRenderer(const Scene& scene, const EmbreeScene& embree);
 
@@ -58,7 +58,7 @@ public:
     PlanarImage renderOne(glm::vec3 position, uint64_t probeId, const RenderOptions& options,
                           RenderStats* stats = nullptr) const;
 
-private:
+  private:
     enum class Kind : uint8_t { Point, Spot, Sun, Quad, Emissive };
     struct LightEntry {
         Kind kind;
@@ -68,8 +68,8 @@ private:
         float cosOuter = -1.0f, outer = 0.0f, inner = 0.0f; ///< spot cone; sun: cosOuter = cos(half-angle)
         float solidAngle = 0.0f, sinOuter = 0.0f;           ///< sun
         glm::vec3 corner{0.0f}, u{0.0f}, v{0.0f}, normal{0.0f}; ///< quad
-        float area = 0.0f;                    ///< quad; emissive group: total area (corner/u: its box)
-        uint32_t begin = 0, end = 0;          ///< emissive group: its range of emissiveOrder_
+        float area = 0.0f;           ///< quad; emissive group: total area (corner/u: its box)
+        uint32_t begin = 0, end = 0; ///< emissive group: its range of emissiveOrder_
     };
     /// What a hit needs of its material, compact (Scene::Material also holds its name).
     struct Shading {
@@ -95,20 +95,20 @@ private:
 
     const Scene& scene_;
     const EmbreeScene& embree_;
-    std::vector<Shading> shading_;       ///< per Scene::materials entry
-    std::vector<LightEntry> lights_;     ///< points and quads, spots, suns, then the emissive groups
-    std::vector<uint32_t> quadEntry_;    ///< quad light q of EmbreeScene -> index into lights_
-    std::vector<uint32_t> emissiveOrder_;///< emissive triangle indices, each group's contiguous
-    std::vector<float> emissiveCdf_;     ///< along emissiveOrder_: running power within the group, 1 at its end
-    std::vector<float> emissiveProb_;    ///< per emissive triangle: its probability inside its group
-    std::vector<int32_t> emissiveGroupOf_;///< per emissive triangle: index into lights_ of its group, or -1
-    std::vector<int32_t> emissiveOfPrim_;///< surface triangle -> emissive triangle index, or -1
+    std::vector<Shading> shading_;        ///< per Scene::materials entry
+    std::vector<LightEntry> lights_;      ///< points and quads, spots, suns, then the emissive groups
+    std::vector<uint32_t> quadEntry_;     ///< quad light q of EmbreeScene -> index into lights_
+    std::vector<uint32_t> emissiveOrder_; ///< emissive triangle indices, each group's contiguous
+    std::vector<float> emissiveCdf_;  ///< along emissiveOrder_: running power within the group, 1 at its end
+    std::vector<float> emissiveProb_; ///< per emissive triangle: its probability inside its group
+    std::vector<int32_t> emissiveGroupOf_; ///< per emissive triangle: index into lights_ of its group, or -1
+    std::vector<int32_t> emissiveOfPrim_;  ///< surface triangle -> emissive triangle index, or -1
     bool hasAreaLights_ = false;
-    size_t numPointLike_ = 0;            ///< lights_[0, numPointLike_) are points and quads, also as arrays:
+    size_t numPointLike_ = 0; ///< lights_[0, numPointLike_) are points and quads, also as arrays:
     std::vector<float> plX_, plY_, plZ_, plNx_, plNy_, plNz_, plLumA_, plArea_, plReach_, plQuad_;
-    size_t firstGroup_ = 0;              ///< lights_[firstGroup_, end) are the emissive groups, also as arrays:
+    size_t firstGroup_ = 0; ///< lights_[firstGroup_, end) are the emissive groups, also as arrays:
     std::vector<float> gCentre_[3], gHalf_[3], gPow_, gArea_; ///< box centre, half extent, power, area
-    std::vector<uint32_t> suns_;         ///< indices into lights_ of the suns, for camera rays
+    std::vector<uint32_t> suns_; ///< indices into lights_ of the suns, for camera rays
 };
 
 } // namespace pp

@@ -11,7 +11,8 @@
 namespace pp::shapes {
 
 /// Adds a material and returns its index.
-uint32_t addMaterial(Scene& scene, const std::string& name, glm::vec3 albedo, glm::vec3 emission = glm::vec3(0.0f));
+uint32_t addMaterial(Scene& scene, const std::string& name, glm::vec3 albedo,
+                     glm::vec3 emission = glm::vec3(0.0f));
 
 /// Appends an axis-aligned box as one mesh of 12 triangles. inward = true makes it a room (front
 /// faces and normals inside), false a solid obstacle (normals outside).

@@ -24,8 +24,8 @@ namespace {
 
 using Json = nlohmann::ordered_json;
 
-constexpr double kSlot = 15.0;       ///< lattice pitch, metres
-constexpr double kGap = 0.2;         ///< wall thickness between two spaces
+constexpr double kSlot = 15.0; ///< lattice pitch, metres
+constexpr double kGap = 0.2;   ///< wall thickness between two spaces
 constexpr double kDoorWidth = 1.2, kDoorHeight = 2.2;
 constexpr double kCorridorWidth = 2.0, kCorridorHeight = 2.6;
 
@@ -41,15 +41,21 @@ struct Rng {
     uint64_t below(uint64_t n) {
         uint64_t limit = UINT64_MAX - UINT64_MAX % n;
         uint64_t x;
-        do x = gen(); while (x >= limit);
+        do
+            x = gen();
+        while (x >= limit);
         return x % n;
     }
     bool chance(double p) { return uniform() < p; }
 };
 
 /// Rounds to centimetres, so that the file reads cleanly and parses back to the same floats.
-double cm(double v) { return std::round(v * 100.0) / 100.0; }
-Json vec(double x, double y, double z) { return Json::array({cm(x), cm(y), cm(z)}); }
+double cm(double v) {
+    return std::round(v * 100.0) / 100.0;
+}
+Json vec(double x, double y, double z) {
+    return Json::array({cm(x), cm(y), cm(z)});
+}
 Json colour(double r, double g, double b) {
     auto q = [](double v) { return std::round(v * 1000.0) / 1000.0; };
     return Json::array({q(r), q(g), q(b)});
@@ -111,10 +117,14 @@ std::string dumpCompact(const Json& j, int indent, int lead, int width) {
 
 } // namespace
 
-std::string formatSceneJson(const std::string& text) { return dumpCompact(Json::parse(text), 0, 0, 110) + "\n"; }
+std::string formatSceneJson(const std::string& text) {
+    return dumpCompact(Json::parse(text), 0, 0, 110) + "\n";
+}
 
 GeneratedLevel generateLevel(const GeneratorOptions& o) {
-    if (o.rooms < 1 || o.rooms > 100000) throw InputError("generate: --rooms: expected an integer in [1, 100000], got " + std::to_string(o.rooms));
+    if (o.rooms < 1 || o.rooms > 100000)
+        throw InputError("generate: --rooms: expected an integer in [1, 100000], got " +
+                         std::to_string(o.rooms));
     if (!(o.spacing > 0.0f) || !std::isfinite(o.spacing))
         throw InputError("generate: --spacing: expected a number > 0, got " + std::to_string(o.spacing));
     Rng rng(o.seed);
@@ -150,7 +160,8 @@ GeneratedLevel generateLevel(const GeneratorOptions& o) {
         double cx = s.first * kSlot, cz = s.second * kSlot;
         double hx = cm(rng.uniform(2.5, 5.5)), hz = cm(rng.uniform(2.5, 5.5));
         double ox = cm(rng.uniform(-0.4, 0.4) * (hx - 2.5)), oz = cm(rng.uniform(-0.4, 0.4) * (hz - 2.5));
-        rooms.push_back(space(cm(cx + ox - hx), cm(cx + ox + hx), cm(cz + oz - hz), cm(cz + oz + hz), cm(rng.uniform(3.0, 4.5))));
+        rooms.push_back(space(cm(cx + ox - hx), cm(cx + ox + hx), cm(cz + oz - hz), cm(cz + oz + hz),
+                              cm(rng.uniform(3.0, 4.5))));
     }
 
     // Step 3: corridors and doorways. A corridor runs between the facing walls of two rooms,
@@ -195,10 +206,14 @@ GeneratedLevel generateLevel(const GeneratorOptions& o) {
     materials["corridor"] = Json{{"albedo", colour(0.45, 0.47, 0.5)}};
     materials["crate"] = Json{{"albedo", colour(0.35, 0.3, 0.22)}};
     materials["lamp_housing"] = Json{{"albedo", colour(0.1, 0.1, 0.1)}};
-    for (const Accent& a : kAccents) materials[a.name] = Json{{"emission", colour(a.r, a.g, a.b)}};
+    for (const Accent& a : kAccents)
+        materials[a.name] = Json{{"emission", colour(a.r, a.g, a.b)}};
     Json shapes = Json::array(), lights = Json::array();
     auto addSpace = [&](const Space& s, const char* material) {
-        Json j{{"type", "room"}, {"min", vec(s.x0, 0.0, s.z0)}, {"max", vec(s.x1, s.h, s.z1)}, {"material", material}};
+        Json j{{"type", "room"},
+               {"min", vec(s.x0, 0.0, s.z0)},
+               {"max", vec(s.x1, s.h, s.z1)},
+               {"material", material}};
         if (!s.openings.empty()) j["openings"] = s.openings;
         shapes.push_back(j);
         level.interiorVolume += s.volume();
@@ -213,19 +228,27 @@ GeneratedLevel generateLevel(const GeneratorOptions& o) {
         for (int i = 0; i < nx; ++i) {
             for (int k = 0; k < nz; ++k) {
                 double px = s.x0 + sx * (i + 0.5) / nx, pz = s.z0 + sz * (k + 0.5) / nz;
-                lights.push_back(Json{{"type", "quad"}, {"corner", vec(px - 0.5, s.h - 0.01, pz - 0.3)},
-                                      {"u", vec(1.0, 0.0, 0.0)}, {"v", vec(0.0, 0.0, 0.6)},
+                lights.push_back(Json{{"type", "quad"},
+                                      {"corner", vec(px - 0.5, s.h - 0.01, pz - 0.3)},
+                                      {"u", vec(1.0, 0.0, 0.0)},
+                                      {"v", vec(0.0, 0.0, 0.6)},
                                       {"radiance", colour(10.0, 8.8 - 1.2 * warm, 7.0 - 2.5 * warm)}});
             }
         }
         // Obstacles: a few crates, kept 1.5 m clear of the walls so that doors stay open.
         int crates = int(rng.below(3));
         for (int k = 0; k < crates && sx > 4.0 && sz > 4.0; ++k) {
-            double w = cm(rng.uniform(0.6, 1.4)), d = cm(rng.uniform(0.6, 1.4)), h = cm(rng.uniform(0.5, 1.6));
-            double x = cm(rng.uniform(s.x0 + 1.5, s.x1 - 1.5 - w)), z = cm(rng.uniform(s.z0 + 1.5, s.z1 - 1.5 - d));
+            double w = cm(rng.uniform(0.6, 1.4)), d = cm(rng.uniform(0.6, 1.4)),
+                   h = cm(rng.uniform(0.5, 1.6));
+            double x = cm(rng.uniform(s.x0 + 1.5, s.x1 - 1.5 - w)),
+                   z = cm(rng.uniform(s.z0 + 1.5, s.z1 - 1.5 - d));
             double mx = 0.5 * (s.x0 + s.x1), mz = 0.5 * (s.z0 + s.z1);
-            if (r == 0 && x < mx + 1.0 && x + w > mx - 1.0 && z < mz + 1.0 && z + d > mz - 1.0) continue; // the player start
-            shapes.push_back(Json{{"type", "box"}, {"min", vec(x, 0.0, z)}, {"max", vec(x + w, h, z + d)}, {"material", "crate"}});
+            if (r == 0 && x < mx + 1.0 && x + w > mx - 1.0 && z < mz + 1.0 && z + d > mz - 1.0)
+                continue; // the player start
+            shapes.push_back(Json{{"type", "box"},
+                                  {"min", vec(x, 0.0, z)},
+                                  {"max", vec(x + w, h, z + d)},
+                                  {"material", "crate"}});
             level.interiorVolume -= w * d * h;
         }
         // An occasional coloured accent lamp: an emissive face on a dark housing, on a wall.
@@ -237,30 +260,48 @@ GeneratedLevel generateLevel(const GeneratorOptions& o) {
             double x = cm(s.x0 + 0.5 + t * (sx - 1.0)), z = cm(s.z0 + 0.5 + t * (sz - 1.0));
             bool blocksDoor = false;
             for (auto& door : s.doors)
-                if (int(door[0]) == wall && (wall < 2 ? x : z) + 0.5 > door[1] && (wall < 2 ? x : z) - 0.5 < door[2]) blocksDoor = true;
+                if (int(door[0]) == wall && (wall < 2 ? x : z) + 0.5 > door[1] &&
+                    (wall < 2 ? x : z) - 0.5 < door[2])
+                    blocksDoor = true;
             if (blocksDoor) continue;
             // housing 0.4 wide, 0.3 tall, 0.12 deep; the glowing face 1 cm proud of it, facing the room
             if (wall < 2) {
                 double zw = wall == 0 ? s.z0 : s.z1, inward = wall == 0 ? 1.0 : -1.0;
                 double za = zw, zb = cm(zw + inward * 0.12);
-                shapes.push_back(Json{{"type", "box"}, {"min", vec(x - 0.2, y, std::min(za, zb))},
-                                      {"max", vec(x + 0.2, y + 0.3, std::max(za, zb))}, {"material", "lamp_housing"}});
+                shapes.push_back(Json{{"type", "box"},
+                                      {"min", vec(x - 0.2, y, std::min(za, zb))},
+                                      {"max", vec(x + 0.2, y + 0.3, std::max(za, zb))},
+                                      {"material", "lamp_housing"}});
                 double zf = cm(zb + inward * 0.01);
                 // corner + u x v must face the room: u = +x, v = +y gives +z
-                Json quad = inward > 0 ? Json{{"type", "quad"}, {"corner", vec(x - 0.18, y + 0.02, zf)}, {"u", vec(0.36, 0, 0)}, {"v", vec(0, 0.26, 0)}}
-                                       : Json{{"type", "quad"}, {"corner", vec(x - 0.18, y + 0.02, zf)}, {"u", vec(0, 0.26, 0)}, {"v", vec(0.36, 0, 0)}};
+                Json quad = inward > 0 ? Json{{"type", "quad"},
+                                              {"corner", vec(x - 0.18, y + 0.02, zf)},
+                                              {"u", vec(0.36, 0, 0)},
+                                              {"v", vec(0, 0.26, 0)}}
+                                       : Json{{"type", "quad"},
+                                              {"corner", vec(x - 0.18, y + 0.02, zf)},
+                                              {"u", vec(0, 0.26, 0)},
+                                              {"v", vec(0.36, 0, 0)}};
                 quad["material"] = a.name;
                 shapes.push_back(quad);
                 level.interiorVolume -= 0.4 * 0.3 * 0.12;
             } else {
                 double xw = wall == 2 ? s.x0 : s.x1, inward = wall == 2 ? 1.0 : -1.0;
                 double xa = xw, xb = cm(xw + inward * 0.12);
-                shapes.push_back(Json{{"type", "box"}, {"min", vec(std::min(xa, xb), y, z - 0.2)},
-                                      {"max", vec(std::max(xa, xb), y + 0.3, z + 0.2)}, {"material", "lamp_housing"}});
+                shapes.push_back(Json{{"type", "box"},
+                                      {"min", vec(std::min(xa, xb), y, z - 0.2)},
+                                      {"max", vec(std::max(xa, xb), y + 0.3, z + 0.2)},
+                                      {"material", "lamp_housing"}});
                 double xf = cm(xb + inward * 0.01);
                 // u = +y, v = +z gives +x
-                Json quad = inward > 0 ? Json{{"type", "quad"}, {"corner", vec(xf, y + 0.02, z - 0.18)}, {"u", vec(0, 0.26, 0)}, {"v", vec(0, 0, 0.36)}}
-                                       : Json{{"type", "quad"}, {"corner", vec(xf, y + 0.02, z - 0.18)}, {"u", vec(0, 0, 0.36)}, {"v", vec(0, 0.26, 0)}};
+                Json quad = inward > 0 ? Json{{"type", "quad"},
+                                              {"corner", vec(xf, y + 0.02, z - 0.18)},
+                                              {"u", vec(0, 0.26, 0)},
+                                              {"v", vec(0, 0, 0.36)}}
+                                       : Json{{"type", "quad"},
+                                              {"corner", vec(xf, y + 0.02, z - 0.18)},
+                                              {"u", vec(0, 0, 0.36)},
+                                              {"v", vec(0, 0.26, 0)}};
                 quad["material"] = a.name;
                 shapes.push_back(quad);
                 level.interiorVolume -= 0.4 * 0.3 * 0.12;
@@ -275,23 +316,31 @@ GeneratedLevel generateLevel(const GeneratorOptions& o) {
         int n = std::max(1, int(std::lround(len / 4.0)));
         for (int i = 0; i < n; ++i) {
             double t = (i + 0.5) / n;
-            double px = alongX ? s.x0 + t * len : 0.5 * (s.x0 + s.x1), pz = alongX ? 0.5 * (s.z0 + s.z1) : s.z0 + t * len;
-            lights.push_back(Json{{"type", "quad"}, {"corner", vec(px - 0.2, s.h - 0.01, pz - 0.2)}, {"u", vec(0.4, 0.0, 0.0)},
-                                  {"v", vec(0.0, 0.0, 0.4)}, {"radiance", colour(6.0, 7.0, 8.5)}});
+            double px = alongX ? s.x0 + t * len : 0.5 * (s.x0 + s.x1),
+                   pz = alongX ? 0.5 * (s.z0 + s.z1) : s.z0 + t * len;
+            lights.push_back(Json{{"type", "quad"},
+                                  {"corner", vec(px - 0.2, s.h - 0.01, pz - 0.2)},
+                                  {"u", vec(0.4, 0.0, 0.0)},
+                                  {"v", vec(0.0, 0.0, 0.4)},
+                                  {"radiance", colour(6.0, 7.0, 8.5)}});
         }
     }
-    for (const Space& s : doorways) addSpace(s, "corridor");
+    for (const Space& s : doorways)
+        addSpace(s, "corridor");
 
     // Step 5: the grid over the whole layout, and a player start in the first room, so that the
     // grid keeps only the points reachable from inside.
     double bx0 = 1e30, bx1 = -1e30, bz0 = 1e30, bz1 = -1e30, by1 = 0.0;
     for (const Space& s : rooms) {
-        bx0 = std::min(bx0, s.x0), bx1 = std::max(bx1, s.x1), bz0 = std::min(bz0, s.z0), bz1 = std::max(bz1, s.z1);
+        bx0 = std::min(bx0, s.x0), bx1 = std::max(bx1, s.x1), bz0 = std::min(bz0, s.z0),
+        bz1 = std::max(bz1, s.z1);
         by1 = std::max(by1, s.h);
     }
     const double sp = o.spacing, half = 0.5 * o.spacing;
-    Json grid{{"min", vec(bx0 + half, half, bz0 + half)}, {"max", vec(bx1 - half, by1 - half, bz1 - half)},
-              {"spacing", std::round(sp * 1e6) / 1e6}, {"min_clearance", cm(std::min(0.1, 0.25 * sp))}};
+    Json grid{{"min", vec(bx0 + half, half, bz0 + half)},
+              {"max", vec(bx1 - half, by1 - half, bz1 - half)},
+              {"spacing", std::round(sp * 1e6) / 1e6},
+              {"min_clearance", cm(std::min(0.1, 0.25 * sp))}};
     const Space& first = rooms.front();
     double startX = 0.5 * (first.x0 + first.x1), startZ = 0.5 * (first.z0 + first.z1);
 
@@ -303,10 +352,12 @@ GeneratedLevel generateLevel(const GeneratorOptions& o) {
 
     Json scene;
     scene["name"] = "generated_rooms" + std::to_string(o.rooms) + "_seed" + std::to_string(o.seed);
-    scene["notes"] = "Written by `probeplace generate --rooms " + std::to_string(o.rooms) + " --seed " + std::to_string(o.seed) +
-                     "`: " + std::to_string(level.rooms) + " rooms, " + std::to_string(level.corridors) + " corridors, " +
-                     std::to_string(level.doors) + " doorways; warm ceiling panels, cool corridor strips, coloured accent lamps " +
-                     "(emissive quads on dark housings). About " + std::to_string(int64_t(std::llround(level.estimatedValidPoints))) +
+    scene["notes"] = "Written by `probeplace generate --rooms " + std::to_string(o.rooms) + " --seed " +
+                     std::to_string(o.seed) + "`: " + std::to_string(level.rooms) + " rooms, " +
+                     std::to_string(level.corridors) + " corridors, " + std::to_string(level.doors) +
+                     " doorways; warm ceiling panels, cool corridor strips, coloured accent lamps " +
+                     "(emissive quads on dark housings). About " +
+                     std::to_string(int64_t(std::llround(level.estimatedValidPoints))) +
                      " valid grid points (interior volume / spacing^3).";
     scene["materials"] = materials;
     scene["shapes"] = shapes;

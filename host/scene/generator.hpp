@@ -10,15 +10,15 @@
 namespace pp {
 
 struct GeneratorOptions {
-    int rooms = 12;        ///< number of rooms, >= 1
+    int rooms = 12; ///< number of rooms, >= 1
     uint64_t seed = 1;
-    float spacing = 0.5f;  ///< grid spacing written into the level, metres
+    float spacing = 0.5f; ///< grid spacing written into the level, metres
 };
 
 struct GeneratedLevel {
-    std::string json;               ///< the scene file's text
+    std::string json; ///< the scene file's text
     int rooms = 0, corridors = 0, doors = 0, lights = 0;
-    double interiorVolume = 0.0;    ///< m^3 of walkable space (rooms, corridors, doorways, minus obstacles)
+    double interiorVolume = 0.0; ///< m^3 of walkable space (rooms, corridors, doorways, minus obstacles)
     double estimatedValidPoints = 0.0; ///< interiorVolume / spacing^3
 };
 

@@ -19,23 +19,23 @@ struct Material {
 
 /// All geometry is triangles after loading: rooms, boxes, quads and meshes alike.
 struct TriangleMesh {
-    std::string source;                 ///< "shapes[3]" or the mesh file, for messages
-    std::vector<glm::vec3> positions;   ///< world space, metres
-    std::vector<glm::vec3> normals;     ///< per vertex, world space; computed when the file has none
-    std::vector<glm::uvec3> triangles;  ///< indices into positions/normals
-    std::vector<uint32_t> materialIds;  ///< per triangle, index into Scene::materials
+    std::string source;                ///< "shapes[3]" or the mesh file, for messages
+    std::vector<glm::vec3> positions;  ///< world space, metres
+    std::vector<glm::vec3> normals;    ///< per vertex, world space; computed when the file has none
+    std::vector<glm::uvec3> triangles; ///< indices into positions/normals
+    std::vector<uint32_t> materialIds; ///< per triangle, index into Scene::materials
 };
 
 enum class LightType { Point, Spot, Quad, Sun };
 
 struct Light {
     LightType type = LightType::Point;
-    glm::vec3 position{0.0f};   ///< point, spot
+    glm::vec3 position{0.0f};               ///< point, spot
     glm::vec3 direction{0.0f, -1.0f, 0.0f}; ///< spot: cone axis; sun: the way its light travels (unit)
-    glm::vec3 intensity{0.0f};  ///< point, spot: radiant intensity W/sr
-    glm::vec3 radiance{0.0f};   ///< quad, sun: radiance W/(sr m^2)
-    float angleDeg = 0.0f;      ///< spot: half-angle of the cone; sun: angular diameter
-    float blend = 0.15f;        ///< spot: outer fraction of the cone over which it fades to zero
+    glm::vec3 intensity{0.0f};              ///< point, spot: radiant intensity W/sr
+    glm::vec3 radiance{0.0f};               ///< quad, sun: radiance W/(sr m^2)
+    float angleDeg = 0.0f;                  ///< spot: half-angle of the cone; sun: angular diameter
+    float blend = 0.15f;                    ///< spot: outer fraction of the cone over which it fades to zero
     glm::vec3 corner{0.0f}, u{0.0f}, v{0.0f}; ///< quad: corner + s u + t v, s,t in [0,1]; emits towards u x v
 };
 
@@ -58,15 +58,15 @@ struct ClusterScaleVolume {
 
 struct GridSpec {
     glm::vec3 min{0.0f}, max{0.0f};
-    std::optional<float> spacing;         ///< metres; either spacing or dims
+    std::optional<float> spacing; ///< metres; either spacing or dims
     std::optional<glm::ivec3> dims;
-    float minClearance = 0.0f;            ///< metres
+    float minClearance = 0.0f; ///< metres
 };
 
 struct RenderSettings {
     int width = 128, height = 64;
     int spp = 16;
-    int bounces = 3;  ///< diffuse bounces after the first hit (Cycles' counting): 0 = direct only
+    int bounces = 3; ///< diffuse bounces after the first hit (Cycles' counting): 0 = direct only
     uint64_t seed = 1;
 };
 
@@ -77,11 +77,11 @@ struct PlacementSettings {
 
 struct Scene {
     std::string name;
-    std::filesystem::path file;  ///< the scene file, empty for built-in scenes
+    std::filesystem::path file; ///< the scene file, empty for built-in scenes
     std::vector<Material> materials;
     std::vector<TriangleMesh> meshes;
     std::vector<Light> lights;
-    glm::vec3 sky{0.0f};         ///< constant radiance of rays that escape
+    glm::vec3 sky{0.0f}; ///< constant radiance of rays that escape
     GridSpec grid;
     RenderSettings render;
     PlacementSettings placement;

@@ -48,21 +48,32 @@ std::string fmtNumber(double v) {
 /// "a string", "an array of 2 elements", "the number 3": what a value is, for "got ..." messages.
 std::string describe(const json& j) {
     switch (j.type()) {
-    case json::value_t::null: return "null";
-    case json::value_t::boolean: return j.get<bool>() ? "true" : "false";
-    case json::value_t::string: return "a string";
+    case json::value_t::null:
+        return "null";
+    case json::value_t::boolean:
+        return j.get<bool>() ? "true" : "false";
+    case json::value_t::string:
+        return "a string";
     case json::value_t::array:
-        return j.size() == 1 ? "an array of 1 element" : "an array of " + std::to_string(j.size()) + " elements";
-    case json::value_t::object: return "an object";
+        return j.size() == 1 ? "an array of 1 element"
+                             : "an array of " + std::to_string(j.size()) + " elements";
+    case json::value_t::object:
+        return "an object";
     case json::value_t::number_integer:
     case json::value_t::number_unsigned:
-    case json::value_t::number_float: return "the number " + j.dump();
-    default: return "an unsupported value";
+    case json::value_t::number_float:
+        return "the number " + j.dump();
+    default:
+        return "an unsupported value";
     }
 }
 
-std::string child(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
-std::string item(const std::string& path, size_t i) { return path + "[" + std::to_string(i) + "]"; }
+std::string child(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+}
+std::string item(const std::string& path, size_t i) {
+    return path + "[" + std::to_string(i) + "]";
+}
 
 struct Ctx {
     std::string label;
@@ -85,14 +96,17 @@ struct Ctx {
 // ---- typed access ---------------------------------------------------------------------------
 
 /// Checks that j is an object whose keys are all in `allowed`.
-void checkObject(const Ctx& c, const json& j, const std::string& path, std::initializer_list<const char*> allowed) {
+void checkObject(const Ctx& c, const json& j, const std::string& path,
+                 std::initializer_list<const char*> allowed) {
     if (!j.is_object()) c.fail(path, "expected an object, got " + describe(j));
     for (auto it = j.begin(); it != j.end(); ++it) {
         bool ok = false;
-        for (const char* a : allowed) ok = ok || it.key() == a;
+        for (const char* a : allowed)
+            ok = ok || it.key() == a;
         if (!ok) {
             std::string list;
-            for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+            for (const char* a : allowed)
+                list += std::string(list.empty() ? "" : ", ") + a;
             c.fail(child(path, it.key()), "unknown field (expected one of: " + list + ")");
         }
     }
@@ -112,8 +126,8 @@ double number(const Ctx& c, const json& j, const std::string& path) {
 }
 
 /// A number with lo <= v (or lo < v when openLo) and v <= hi (or v < hi when openHi).
-double numberIn(const Ctx& c, const json& j, const std::string& path, double lo, double hi, bool openLo = false,
-                bool openHi = false) {
+double numberIn(const Ctx& c, const json& j, const std::string& path, double lo, double hi,
+                bool openLo = false, bool openHi = false) {
     double v = number(c, j, path);
     bool ok = (openLo ? v > lo : v >= lo) && (openHi ? v < hi : v <= hi);
     if (!ok) {
@@ -121,7 +135,8 @@ double numberIn(const Ctx& c, const json& j, const std::string& path, double lo,
         if (hi == std::numeric_limits<double>::infinity())
             range = std::string(openLo ? "> " : ">= ") + fmtNumber(lo);
         else
-            range = std::string("in ") + (openLo ? "(" : "[") + fmtNumber(lo) + ", " + fmtNumber(hi) + (openHi ? ")" : "]");
+            range = std::string("in ") + (openLo ? "(" : "[") + fmtNumber(lo) + ", " + fmtNumber(hi) +
+                    (openHi ? ")" : "]");
         c.fail(path, "expected a number " + range + ", got " + j.dump());
     }
     return v;
@@ -130,10 +145,12 @@ double numberIn(const Ctx& c, const json& j, const std::string& path, double lo,
 int64_t integer(const Ctx& c, const json& j, const std::string& path, int64_t lo, int64_t hi) {
     if (!j.is_number_integer()) c.fail(path, "expected an integer, got " + describe(j));
     if (j.is_number_unsigned() && j.get<uint64_t>() > uint64_t(std::numeric_limits<int64_t>::max()))
-        c.fail(path, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + j.dump());
+        c.fail(path, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
+                         j.dump());
     int64_t v = j.get<int64_t>();
     if (v < lo || v > hi)
-        c.fail(path, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + j.dump());
+        c.fail(path, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
+                         j.dump());
     return v;
 }
 
@@ -157,7 +174,8 @@ glm::vec3 vec3(const Ctx& c, const json& j, const std::string& path) {
     glm::vec3 v;
     for (int k = 0; k < 3; ++k) {
         if (!j[k].is_number())
-            c.fail(path, "expected an array of 3 numbers, but element " + std::to_string(k) + " is " + describe(j[k]));
+            c.fail(path, "expected an array of 3 numbers, but element " + std::to_string(k) + " is " +
+                             describe(j[k]));
         v[k] = float(number(c, j[k], item(path, k)));
     }
     return v;
@@ -182,7 +200,9 @@ glm::vec3 direction(const Ctx& c, const json& j, const std::string& path) {
     return v / len;
 }
 
-glm::vec3 position(const Ctx& c, const json& j, const std::string& path) { return c.scale * vec3(c, j, path); }
+glm::vec3 position(const Ctx& c, const json& j, const std::string& path) {
+    return c.scale * vec3(c, j, path);
+}
 
 /// {"min": [..], "max": [..]} with min < max on every axis; extra keys are the caller's.
 Box box(const Ctx& c, const json& j, const std::string& path) {
@@ -193,11 +213,13 @@ Box box(const Ctx& c, const json& j, const std::string& path) {
     Box b{position(c, *mn, child(path, "min")), position(c, *mx, child(path, "max"))};
     for (int k = 0; k < 3; ++k)
         if (!(b.min[k] < b.max[k]))
-            c.fail(path, "expected min < max on every axis, got min " + mn->dump() + " and max " + mx->dump());
+            c.fail(path,
+                   "expected min < max on every axis, got min " + mn->dump() + " and max " + mx->dump());
     return b;
 }
 
-const json& required(const Ctx& c, const json& obj, const char* key, const std::string& path, const char* what) {
+const json& required(const Ctx& c, const json& obj, const char* key, const std::string& path,
+                     const char* what) {
     const json* v = find(obj, key);
     if (!v) c.fail(child(path, key), std::string("required field is missing (expected ") + what + ")");
     return *v;
@@ -228,8 +250,10 @@ struct Materials {
         if (it != byName.end()) return it->second;
         if (name == "default") return fallback();
         std::string known;
-        for (auto& [n, id] : byName) known += (known.empty() ? "" : ", ") + n;
-        c.fail(path, "unknown material \"" + name + "\" (the scene defines: " + (known.empty() ? "none" : known) + ")");
+        for (auto& [n, id] : byName)
+            known += (known.empty() ? "" : ", ") + n;
+        c.fail(path, "unknown material \"" + name +
+                         "\" (the scene defines: " + (known.empty() ? "none" : known) + ")");
     }
 };
 
@@ -251,7 +275,8 @@ void readMaterials(const Ctx& c, const json& j, Materials& mats) {
 
 } // namespace
 
-void appendQuad(TriangleMesh& mesh, const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v, uint32_t material) {
+void appendQuad(TriangleMesh& mesh, const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v,
+                uint32_t material) {
     glm::vec3 n = glm::normalize(glm::cross(u, v));
     uint32_t base = uint32_t(mesh.positions.size());
     for (const glm::vec3& p : {corner, corner + u, corner + u + v, corner + v}) {
@@ -264,19 +289,23 @@ void appendQuad(TriangleMesh& mesh, const glm::vec3& corner, const glm::vec3& u,
     mesh.materialIds.push_back(material);
 }
 
-void appendBox(TriangleMesh& mesh, const Box& b, bool inward, uint32_t material, const std::vector<Box>& openings) {
+void appendBox(TriangleMesh& mesh, const Box& b, bool inward, uint32_t material,
+               const std::vector<Box>& openings) {
     for (int a = 0; a < 3; ++a) {
         const int i = (a + 1) % 3, k = (a + 2) % 3; // e_i x e_k = e_a
         for (int side = 0; side < 2; ++side) {
             const float plane = side ? b.max[a] : b.min[a];
             const bool normalPlus = (side == 1) != inward; // outward normal of the max face is +e_a
             // Step 1: the openings that cut this face, as rectangles in (i, k).
-            struct Rect { float i0, i1, k0, k1; };
+            struct Rect {
+                float i0, i1, k0, k1;
+            };
             std::vector<Rect> holes;
             for (const Box& o : openings) {
-                if (!(o.min[a] < plane && plane < o.max[a])) continue; // it must pass through the face's plane
-                Rect r{std::max(o.min[i], b.min[i]), std::min(o.max[i], b.max[i]), std::max(o.min[k], b.min[k]),
-                       std::min(o.max[k], b.max[k])};
+                if (!(o.min[a] < plane && plane < o.max[a]))
+                    continue; // it must pass through the face's plane
+                Rect r{std::max(o.min[i], b.min[i]), std::min(o.max[i], b.max[i]),
+                       std::max(o.min[k], b.min[k]), std::min(o.max[k], b.max[k])};
                 if (r.i0 < r.i1 && r.k0 < r.k1) holes.push_back(r);
             }
             // Step 2: cut the face along the hole edges and keep the cells outside every hole.
@@ -293,7 +322,8 @@ void appendBox(TriangleMesh& mesh, const Box& b, bool inward, uint32_t material,
                 for (size_t y = 0; y + 1 < ks.size(); ++y) {
                     float ci = 0.5f * (is[x] + is[x + 1]), ck = 0.5f * (ks[y] + ks[y + 1]);
                     bool open = false;
-                    for (const Rect& r : holes) open = open || (ci > r.i0 && ci < r.i1 && ck > r.k0 && ck < r.k1);
+                    for (const Rect& r : holes)
+                        open = open || (ci > r.i0 && ci < r.i1 && ck > r.k0 && ck < r.k1);
                     if (open) continue;
                     glm::vec3 corner(0.0f), du(0.0f), dv(0.0f);
                     corner[a] = plane;
@@ -318,7 +348,8 @@ namespace {
 
 glm::mat4 toGlm(const aiMatrix4x4& m) {
     // assimp is row-major (a1..a4 is the first row), glm column-major.
-    return glm::mat4(m.a1, m.b1, m.c1, m.d1, m.a2, m.b2, m.c2, m.d2, m.a3, m.b3, m.c3, m.d3, m.a4, m.b4, m.c4, m.d4);
+    return glm::mat4(m.a1, m.b1, m.c1, m.d1, m.a2, m.b2, m.c2, m.d2, m.a3, m.b3, m.c3, m.d3, m.a4, m.b4, m.c4,
+                     m.d4);
 }
 
 /// The glTF JSON of a .gltf or .glb file, or null when it cannot be read (assimp then reports why).
@@ -340,17 +371,20 @@ json readGltfJson(const fs::path& file) {
 }
 
 struct MeshTransform {
-    glm::mat4 world{1.0f}; ///< JSON scale, rotate_deg, translate and the scene's scale, after the file's nodes
+    glm::mat4 world{
+        1.0f}; ///< JSON scale, rotate_deg, translate and the scene's scale, after the file's nodes
 };
 
 void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scene& scene, Materials& mats) {
-    checkObject(c, shape, path, {"type", "file", "scale", "translate", "rotate_deg", "material", "flip_winding"});
+    checkObject(c, shape, path,
+                {"type", "file", "scale", "translate", "rotate_deg", "material", "flip_winding"});
     const std::string fileField = child(path, "file");
     std::string name = string(c, required(c, shape, "file", path, "a mesh file path"), fileField);
     if (name.empty()) c.fail(fileField, "expected a mesh file path, got an empty string");
     fs::path file = fs::path(name).is_absolute() ? fs::path(name) : c.baseDir / name;
     std::error_code ec;
-    if (!fs::is_regular_file(file, ec)) c.fail(fileField, "mesh file not found: " + file.lexically_normal().string());
+    if (!fs::is_regular_file(file, ec))
+        c.fail(fileField, "mesh file not found: " + file.lexically_normal().string());
 
     // Step 1: the JSON transform, p' = sceneScale * (T + R (S p)), R = Rz Ry Rx (XYZ Euler).
     glm::vec3 s(1.0f), t(0.0f), r(0.0f);
@@ -383,19 +417,22 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
     Assimp::Importer importer;
     importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
     importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 45.0f);
-    const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals | aiProcess_JoinIdenticalVertices |
-                           aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+    const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals |
+                           aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
+                           aiProcess_ValidateDataStructure;
     const aiScene* ai = importer.ReadFile(file.string(), flags);
     if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
         c.fail(fileField, "cannot read mesh file " + file.string() + ": " + importer.GetErrorString());
 
     std::string ext = file.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char ch) { return char(std::tolower(ch)); });
     const bool gltf = ext == ".gltf" || ext == ".glb";
 
     // Step 3: materials. glTF puts assimp's default material after its own ones; OBJ names it.
     json gj = gltf ? readGltfJson(file) : json();
-    size_t gltfMaterials = gj.is_object() && gj.contains("materials") && gj["materials"].is_array() ? gj["materials"].size() : 0;
+    size_t gltfMaterials =
+        gj.is_object() && gj.contains("materials") && gj["materials"].is_array() ? gj["materials"].size() : 0;
     std::vector<uint32_t> matIds(ai->mNumMaterials, fallback);
     std::set<std::string> missingTextures;
     const std::string stem = file.filename().string();
@@ -405,12 +442,13 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
         am->Get(AI_MATKEY_NAME, aname);
         std::string mname = aname.C_Str();
         bool isDefault = mname == AI_DEFAULT_MATERIAL_NAME || (gltf && i == gltfMaterials);
-        for (aiTextureType tt : {aiTextureType_DIFFUSE, aiTextureType_BASE_COLOR, aiTextureType_EMISSIVE,
-                                 aiTextureType_SPECULAR, aiTextureType_NORMALS, aiTextureType_HEIGHT,
-                                 aiTextureType_OPACITY, aiTextureType_AMBIENT}) {
+        for (aiTextureType tt :
+             {aiTextureType_DIFFUSE, aiTextureType_BASE_COLOR, aiTextureType_EMISSIVE, aiTextureType_SPECULAR,
+              aiTextureType_NORMALS, aiTextureType_HEIGHT, aiTextureType_OPACITY, aiTextureType_AMBIENT}) {
             for (unsigned k = 0; k < am->GetTextureCount(tt); ++k) {
                 aiString tp;
-                if (am->GetTexture(tt, k, &tp) != AI_SUCCESS || tp.length == 0 || tp.C_Str()[0] == '*') continue;
+                if (am->GetTexture(tt, k, &tp) != AI_SUCCESS || tp.length == 0 || tp.C_Str()[0] == '*')
+                    continue;
                 std::string tex = tp.C_Str();
                 if (tex.rfind("data:", 0) == 0) continue;
                 fs::path tpath = fs::path(tex).is_absolute() ? fs::path(tex) : file.parent_path() / tex;
@@ -449,7 +487,8 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
     }
     if (!missingTextures.empty())
         c.warn(stem + ": " + std::to_string(missingTextures.size()) + " texture file" +
-               (missingTextures.size() == 1 ? " is" : "s are") + " missing (first: " + *missingTextures.begin() +
+               (missingTextures.size() == 1 ? " is" : "s are") +
+               " missing (first: " + *missingTextures.begin() +
                "); textures are not used, the materials' colours (Kd / base colour) are");
 
     // Step 4: walk the node tree, applying node transforms, then the JSON transform.
@@ -473,23 +512,29 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
                     const aiVector3D& p = mesh->mVertices[v];
                     out.positions.push_back(glm::vec3(g * glm::vec4(p.x, p.y, p.z, 1.0f)));
                     glm::vec3 n(0.0f);
-                    if (mesh->mNormals) n = nm * glm::vec3(mesh->mNormals[v].x, mesh->mNormals[v].y, mesh->mNormals[v].z);
+                    if (mesh->mNormals)
+                        n = nm * glm::vec3(mesh->mNormals[v].x, mesh->mNormals[v].y, mesh->mNormals[v].z);
                     float len = glm::length(n);
                     out.normals.push_back(std::isfinite(len) && len > 1e-20f ? n / len : glm::vec3(0.0f));
                 }
-                uint32_t mat = mesh->mMaterialIndex < matIds.size() ? matIds[mesh->mMaterialIndex] : matIds.back();
+                uint32_t mat =
+                    mesh->mMaterialIndex < matIds.size() ? matIds[mesh->mMaterialIndex] : matIds.back();
                 for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
                     const aiFace& face = mesh->mFaces[f];
                     if (face.mNumIndices != 3) continue;
                     glm::uvec3 tri(base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]);
-                    glm::vec3 e1 = out.positions[tri.y] - out.positions[tri.x], e2 = out.positions[tri.z] - out.positions[tri.x];
-                    if (!(glm::length(glm::cross(e1, e2)) > 1e-7f * glm::dot(e1, e1) + 1e-7f * glm::dot(e2, e2))) continue;
+                    glm::vec3 e1 = out.positions[tri.y] - out.positions[tri.x],
+                              e2 = out.positions[tri.z] - out.positions[tri.x];
+                    if (!(glm::length(glm::cross(e1, e2)) >
+                          1e-7f * glm::dot(e1, e1) + 1e-7f * glm::dot(e2, e2)))
+                        continue;
                     if (flip) std::swap(tri.y, tri.z);
                     out.triangles.push_back(tri);
                     out.materialIds.push_back(mat);
                 }
             }
-            for (unsigned ci = 0; ci < node->mNumChildren; ++ci) (*this)(node->mChildren[ci], g);
+            for (unsigned ci = 0; ci < node->mNumChildren; ++ci)
+                (*this)(node->mChildren[ci], g);
         }
     };
     if (matIds.empty()) matIds.push_back(fallback);
@@ -498,14 +543,18 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
     // Step 5: any vertex still without a normal gets the area-weighted normal of its faces.
     std::vector<glm::vec3> acc(out.positions.size(), glm::vec3(0.0f));
     bool needed = false;
-    for (auto& n : out.normals) needed = needed || n == glm::vec3(0.0f);
+    for (auto& n : out.normals)
+        needed = needed || n == glm::vec3(0.0f);
     if (needed) {
         for (auto& tri : out.triangles) {
-            glm::vec3 fn = glm::cross(out.positions[tri.y] - out.positions[tri.x], out.positions[tri.z] - out.positions[tri.x]);
-            for (int k = 0; k < 3; ++k) acc[tri[k]] += fn;
+            glm::vec3 fn = glm::cross(out.positions[tri.y] - out.positions[tri.x],
+                                      out.positions[tri.z] - out.positions[tri.x]);
+            for (int k = 0; k < 3; ++k)
+                acc[tri[k]] += fn;
         }
         for (size_t v = 0; v < out.normals.size(); ++v)
-            if (out.normals[v] == glm::vec3(0.0f) && glm::length(acc[v]) > 0.0f) out.normals[v] = glm::normalize(acc[v]);
+            if (out.normals[v] == glm::vec3(0.0f) && glm::length(acc[v]) > 0.0f)
+                out.normals[v] = glm::normalize(acc[v]);
     }
     if (out.triangles.empty()) c.warn(fileField + ": " + file.filename().string() + " has no triangles");
     scene.meshes.push_back(std::move(out));
@@ -522,8 +571,10 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
         glm::mat4 g = m;
         if (node) {
             std::vector<const aiNode*> chain;
-            for (const aiNode* n = node; n; n = n->mParent) chain.push_back(n);
-            for (auto it = chain.rbegin(); it != chain.rend(); ++it) g = g * toGlm((*it)->mTransformation);
+            for (const aiNode* n = node; n; n = n->mParent)
+                chain.push_back(n);
+            for (auto it = chain.rbegin(); it != chain.rend(); ++it)
+                g = g * toGlm((*it)->mTransformation);
         }
         glm::vec3 colour(al->mColorDiffuse.r, al->mColorDiffuse.g, al->mColorDiffuse.b);
         Light l;
@@ -567,7 +618,8 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
 
 void readShape(const Ctx& c, const json& j, const std::string& path, Scene& scene, Materials& mats) {
     if (!j.is_object()) c.fail(path, "expected an object, got " + describe(j));
-    const std::string type = string(c, required(c, j, "type", path, "\"room\", \"box\", \"quad\" or \"mesh\""), child(path, "type"));
+    const std::string type = string(
+        c, required(c, j, "type", path, "\"room\", \"box\", \"quad\" or \"mesh\""), child(path, "type"));
     TriangleMesh mesh;
     mesh.source = path + " (" + type + ")";
     if (type == "room" || type == "box") {
@@ -588,10 +640,12 @@ void readShape(const Ctx& c, const json& j, const std::string& path, Scene& scen
         appendBox(mesh, b, type == "room", mat, openings);
     } else if (type == "quad") {
         checkObject(c, j, path, {"type", "corner", "u", "v", "material"});
-        glm::vec3 corner = position(c, required(c, j, "corner", path, "an array of 3 numbers"), child(path, "corner"));
+        glm::vec3 corner =
+            position(c, required(c, j, "corner", path, "an array of 3 numbers"), child(path, "corner"));
         glm::vec3 u = c.scale * vec3(c, required(c, j, "u", path, "an array of 3 numbers"), child(path, "u"));
         glm::vec3 v = c.scale * vec3(c, required(c, j, "v", path, "an array of 3 numbers"), child(path, "v"));
-        if (!(glm::length(glm::cross(u, v)) > 1e-9f * glm::length(u) * glm::length(v)) || glm::length(u) == 0.0f)
+        if (!(glm::length(glm::cross(u, v)) > 1e-9f * glm::length(u) * glm::length(v)) ||
+            glm::length(u) == 0.0f)
             c.fail(path, "expected u and v to be non-zero and not parallel");
         uint32_t mat = mats.lookup(c, find(j, "material"), child(path, "material"));
         appendQuad(mesh, corner, u, v, mat);
@@ -599,14 +653,16 @@ void readShape(const Ctx& c, const json& j, const std::string& path, Scene& scen
         loadMeshFile(c, j, path, scene, mats);
         return;
     } else {
-        c.fail(child(path, "type"), "unknown shape type \"" + type + "\" (expected \"room\", \"box\", \"quad\" or \"mesh\")");
+        c.fail(child(path, "type"),
+               "unknown shape type \"" + type + "\" (expected \"room\", \"box\", \"quad\" or \"mesh\")");
     }
     scene.meshes.push_back(std::move(mesh));
 }
 
 void readLight(const Ctx& c, const json& j, const std::string& path, Scene& scene) {
     if (!j.is_object()) c.fail(path, "expected an object, got " + describe(j));
-    const std::string type = string(c, required(c, j, "type", path, "\"point\", \"spot\", \"quad\" or \"sun\""), child(path, "type"));
+    const std::string type = string(
+        c, required(c, j, "type", path, "\"point\", \"spot\", \"quad\" or \"sun\""), child(path, "type"));
     Light l;
     l.angleDeg = 0.0f;
     if (type == "point" || type == "spot") {
@@ -618,19 +674,23 @@ void readLight(const Ctx& c, const json& j, const std::string& path, Scene& scen
             l.type = LightType::Spot;
             l.angleDeg = 45.0f;
             if (auto* d = find(j, "direction")) l.direction = direction(c, *d, child(path, "direction"));
-            if (auto* a = find(j, "angle_deg")) l.angleDeg = float(numberIn(c, *a, child(path, "angle_deg"), 0.0, 90.0, true));
+            if (auto* a = find(j, "angle_deg"))
+                l.angleDeg = float(numberIn(c, *a, child(path, "angle_deg"), 0.0, 90.0, true));
             if (auto* b = find(j, "blend")) l.blend = float(numberIn(c, *b, child(path, "blend"), 0.0, 1.0));
         }
-        l.position = position(c, required(c, j, "position", path, "an array of 3 numbers"), child(path, "position"));
+        l.position =
+            position(c, required(c, j, "position", path, "an array of 3 numbers"), child(path, "position"));
         l.intensity = glm::vec3(1.0f);
         if (auto* i = find(j, "intensity")) l.intensity = colour(c, *i, child(path, "intensity"));
     } else if (type == "quad") {
         checkObject(c, j, path, {"type", "corner", "u", "v", "radiance"});
         l.type = LightType::Quad;
-        l.corner = position(c, required(c, j, "corner", path, "an array of 3 numbers"), child(path, "corner"));
+        l.corner =
+            position(c, required(c, j, "corner", path, "an array of 3 numbers"), child(path, "corner"));
         l.u = c.scale * vec3(c, required(c, j, "u", path, "an array of 3 numbers"), child(path, "u"));
         l.v = c.scale * vec3(c, required(c, j, "v", path, "an array of 3 numbers"), child(path, "v"));
-        if (!(glm::length(glm::cross(l.u, l.v)) > 1e-9f * glm::length(l.u) * glm::length(l.v)) || glm::length(l.u) == 0.0f)
+        if (!(glm::length(glm::cross(l.u, l.v)) > 1e-9f * glm::length(l.u) * glm::length(l.v)) ||
+            glm::length(l.u) == 0.0f)
             c.fail(path, "expected u and v to be non-zero and not parallel");
         l.radiance = glm::vec3(1.0f);
         if (auto* r = find(j, "radiance")) l.radiance = colour(c, *r, child(path, "radiance"));
@@ -641,16 +701,19 @@ void readLight(const Ctx& c, const json& j, const std::string& path, Scene& scen
         l.radiance = glm::vec3(1.0f);
         if (auto* d = find(j, "direction")) l.direction = direction(c, *d, child(path, "direction"));
         if (auto* r = find(j, "radiance")) l.radiance = colour(c, *r, child(path, "radiance"));
-        if (auto* a = find(j, "angle_deg")) l.angleDeg = float(numberIn(c, *a, child(path, "angle_deg"), 0.0, 90.0));
+        if (auto* a = find(j, "angle_deg"))
+            l.angleDeg = float(numberIn(c, *a, child(path, "angle_deg"), 0.0, 90.0));
     } else {
-        c.fail(child(path, "type"), "unknown light type \"" + type + "\" (expected \"point\", \"spot\", \"quad\" or \"sun\")");
+        c.fail(child(path, "type"),
+               "unknown light type \"" + type + "\" (expected \"point\", \"spot\", \"quad\" or \"sun\")");
     }
     scene.lights.push_back(l);
 }
 
 std::vector<glm::vec3> points(const Ctx& c, const json& j, const std::string& path) {
     std::vector<glm::vec3> out;
-    for (size_t k = 0; k < array(c, j, path).size(); ++k) out.push_back(position(c, j[k], item(path, k)));
+    for (size_t k = 0; k < array(c, j, path).size(); ++k)
+        out.push_back(position(c, j[k], item(path, k)));
     return out;
 }
 
@@ -691,14 +754,17 @@ json parseStrict(const Ctx& c, const std::string& text) {
 Scene readScene(const Ctx& base, const json& root) {
     Ctx c = base;
     Scene scene;
-    checkObject(c, root, "", {"name", "notes", "scale", "materials", "shapes", "lights", "sky", "grid", "render",
-                              "placement", "importance", "exclude", "only_importance", "cluster_scale",
-                              "player_starts", "existing_probes"});
-    if (auto* s = find(root, "scale")) c.scale = float(numberIn(c, *s, "scale", 0.0, std::numeric_limits<double>::infinity(), true));
+    checkObject(c, root, "",
+                {"name", "notes", "scale", "materials", "shapes", "lights", "sky", "grid", "render",
+                 "placement", "importance", "exclude", "only_importance", "cluster_scale", "player_starts",
+                 "existing_probes"});
+    if (auto* s = find(root, "scale"))
+        c.scale = float(numberIn(c, *s, "scale", 0.0, std::numeric_limits<double>::infinity(), true));
     if (auto* n = find(root, "name")) scene.name = string(c, *n, "name");
     if (auto* n = find(root, "notes")) {
         if (n->is_array()) {
-            for (size_t k = 0; k < n->size(); ++k) string(c, (*n)[k], item("notes", k));
+            for (size_t k = 0; k < n->size(); ++k)
+                string(c, (*n)[k], item("notes", k));
         } else {
             string(c, *n, "notes");
         }
@@ -708,9 +774,11 @@ Scene readScene(const Ctx& base, const json& root) {
     Materials mats{&scene.materials, {}};
     if (auto* m = find(root, "materials")) readMaterials(c, *m, mats);
     if (auto* s = find(root, "shapes"))
-        for (size_t k = 0; k < array(c, *s, "shapes").size(); ++k) readShape(c, (*s)[k], item("shapes", k), scene, mats);
+        for (size_t k = 0; k < array(c, *s, "shapes").size(); ++k)
+            readShape(c, (*s)[k], item("shapes", k), scene, mats);
     if (auto* l = find(root, "lights"))
-        for (size_t k = 0; k < array(c, *l, "lights").size(); ++k) readLight(c, (*l)[k], item("lights", k), scene);
+        for (size_t k = 0; k < array(c, *l, "lights").size(); ++k)
+            readLight(c, (*l)[k], item("lights", k), scene);
     if (auto* s = find(root, "sky")) {
         checkObject(c, *s, "sky", {"radiance"});
         if (auto* r = find(*s, "radiance")) scene.sky = colour(c, *r, "sky.radiance");
@@ -722,17 +790,22 @@ Scene readScene(const Ctx& base, const json& root) {
     if (gj) checkObject(c, *gj, "grid", {"min", "max", "spacing", "dims", "min_clearance"});
     const json empty = json::object();
     const json& gr = gj ? *gj : empty;
-    if (auto* s = find(gr, "spacing")) g.spacing = c.scale * float(numberIn(c, *s, "grid.spacing", 0.0, std::numeric_limits<double>::infinity(), true));
+    if (auto* s = find(gr, "spacing"))
+        g.spacing = c.scale * float(numberIn(c, *s, "grid.spacing", 0.0,
+                                             std::numeric_limits<double>::infinity(), true));
     if (auto* d = find(gr, "dims")) {
         if (g.spacing) c.fail("grid", "give either spacing or dims, not both");
-        if (!d->is_array() || d->size() != 3) c.fail("grid.dims", "expected an array of 3 integers, got " + describe(*d));
+        if (!d->is_array() || d->size() != 3)
+            c.fail("grid.dims", "expected an array of 3 integers, got " + describe(*d));
         glm::ivec3 dims;
-        for (int k = 0; k < 3; ++k) dims[k] = int(integer(c, (*d)[k], item("grid.dims", k), 1, 100000));
+        for (int k = 0; k < 3; ++k)
+            dims[k] = int(integer(c, (*d)[k], item("grid.dims", k), 1, 100000));
         g.dims = dims;
     }
     if (!g.spacing && !g.dims) g.spacing = 0.5f;
     if (auto* cl = find(gr, "min_clearance"))
-        g.minClearance = c.scale * float(numberIn(c, *cl, "grid.min_clearance", 0.0, std::numeric_limits<double>::infinity()));
+        g.minClearance = c.scale * float(numberIn(c, *cl, "grid.min_clearance", 0.0,
+                                                  std::numeric_limits<double>::infinity()));
     const json* gmin = find(gr, "min");
     const json* gmax = find(gr, "max");
     if (gmin) g.min = position(c, *gmin, "grid.min");
@@ -744,7 +817,9 @@ Scene readScene(const Ctx& base, const json& root) {
                 lo = glm::min(lo, p);
                 hi = glm::max(hi, p);
             }
-        if (lo.x > hi.x) c.fail(gmin ? "grid.max" : "grid.min", "required when the scene has no geometry (expected an array of 3 numbers)");
+        if (lo.x > hi.x)
+            c.fail(gmin ? "grid.max" : "grid.min",
+                   "required when the scene has no geometry (expected an array of 3 numbers)");
         float inset = g.spacing ? 0.5f * *g.spacing : 0.25f;
         if (!gmin) g.min = glm::min(lo + inset, 0.5f * (lo + hi));
         if (!gmax) g.max = glm::max(hi - inset, 0.5f * (lo + hi));
@@ -757,14 +832,17 @@ Scene readScene(const Ctx& base, const json& root) {
         checkObject(c, *r, "render", {"resolution", "spp", "bounces", "seed"});
         if (auto* res = find(*r, "resolution")) {
             if (!res->is_array() || res->size() != 2)
-                c.fail("render.resolution", "expected an array of 2 integers [width, height], got " + describe(*res));
+                c.fail("render.resolution",
+                       "expected an array of 2 integers [width, height], got " + describe(*res));
             scene.render.width = int(integer(c, (*res)[0], "render.resolution[0]", 1, 16384));
             scene.render.height = int(integer(c, (*res)[1], "render.resolution[1]", 1, 16384));
         }
         if (auto* s = find(*r, "spp")) scene.render.spp = int(integer(c, *s, "render.spp", 1, 1 << 20));
-        if (auto* b = find(*r, "bounces")) scene.render.bounces = int(integer(c, *b, "render.bounces", 0, 64));
+        if (auto* b = find(*r, "bounces"))
+            scene.render.bounces = int(integer(c, *b, "render.bounces", 0, 64));
         if (auto* s = find(*r, "seed")) {
-            if (!s->is_number_integer() || (s->is_number_integer() && !s->is_number_unsigned() && s->get<int64_t>() < 0))
+            if (!s->is_number_integer() ||
+                (s->is_number_integer() && !s->is_number_unsigned() && s->get<int64_t>() < 0))
                 c.fail("render.seed", "expected a non-negative integer, got " + describe(*s));
             scene.render.seed = s->get<uint64_t>();
         }
@@ -772,10 +850,11 @@ Scene readScene(const Ctx& base, const json& root) {
     if (auto* p = find(root, "placement")) {
         checkObject(c, *p, "placement", {"aggressiveness", "max_probes"});
         if (auto* a = find(*p, "aggressiveness"))
-            scene.placement.aggressiveness =
-                float(numberIn(c, *a, "placement.aggressiveness", 0.0, std::numeric_limits<double>::infinity(), true));
+            scene.placement.aggressiveness = float(numberIn(c, *a, "placement.aggressiveness", 0.0,
+                                                            std::numeric_limits<double>::infinity(), true));
         if (auto* m = find(*p, "max_probes"); m && !m->is_null())
-            scene.placement.maxProbes = int(integer(c, *m, "placement.max_probes", 1, std::numeric_limits<int>::max()));
+            scene.placement.maxProbes =
+                int(integer(c, *m, "placement.max_probes", 1, std::numeric_limits<int>::max()));
     }
 
     // Step 4: control volumes and points.
@@ -785,7 +864,8 @@ Scene readScene(const Ctx& base, const json& root) {
             checkObject(c, (*v)[k], p, {"min", "max", "weight"});
             ImportanceVolume iv{box(c, (*v)[k], p), 1.0f};
             if (auto* w = find((*v)[k], "weight"))
-                iv.weight = float(numberIn(c, *w, child(p, "weight"), 0.0, std::numeric_limits<double>::infinity(), true));
+                iv.weight = float(
+                    numberIn(c, *w, child(p, "weight"), 0.0, std::numeric_limits<double>::infinity(), true));
             scene.importance.push_back(iv);
         }
     }
@@ -804,7 +884,8 @@ Scene readScene(const Ctx& base, const json& root) {
             checkObject(c, (*v)[k], p, {"min", "max", "scale"});
             ClusterScaleVolume cs{box(c, (*v)[k], p), 1.0f};
             if (auto* s = find((*v)[k], "scale"))
-                cs.scale = float(numberIn(c, *s, child(p, "scale"), 0.0, std::numeric_limits<double>::infinity(), true));
+                cs.scale = float(
+                    numberIn(c, *s, child(p, "scale"), 0.0, std::numeric_limits<double>::infinity(), true));
             scene.clusterScale.push_back(cs);
         }
     }
@@ -843,20 +924,24 @@ Scene loadScene(const std::filesystem::path& file, SceneWarnings* warnings) {
 
 std::vector<std::string> embeddedSceneNames() {
     std::vector<std::string> names;
-    for (auto& [file, text] : embeddedScenes()) names.push_back(fs::path(file).stem().string());
+    for (auto& [file, text] : embeddedScenes())
+        names.push_back(fs::path(file).stem().string());
     return names;
 }
 
 Scene loadEmbeddedScene(const std::string& name, SceneWarnings* warnings) {
-    std::string file = name.size() > 5 && name.compare(name.size() - 5, 5, ".json") == 0 ? name : name + ".json";
+    std::string file =
+        name.size() > 5 && name.compare(name.size() - 5, 5, ".json") == 0 ? name : name + ".json";
     auto& all = embeddedScenes();
     auto it = all.find(file);
     if (it == all.end()) {
         std::string known;
-        for (auto& n : embeddedSceneNames()) known += (known.empty() ? "" : ", ") + n;
+        for (auto& n : embeddedSceneNames())
+            known += (known.empty() ? "" : ", ") + n;
         throw InputError("no built-in scene named \"" + name + "\" (built in: " + known + ")");
     }
-    return loadSceneText(it->second, fs::path(PROBEPLACE_SOURCE_DIR) / "scenes", file + " (embedded)", warnings);
+    return loadSceneText(it->second, fs::path(PROBEPLACE_SOURCE_DIR) / "scenes", file + " (embedded)",
+                         warnings);
 }
 
 } // namespace pp

@@ -14,10 +14,14 @@ static_assert(sizeof(PpAdvectParams) == 20, "PpAdvectParams must match kernels/a
 
 const char* terminationName(Termination t) {
     switch (t) {
-    case Termination::Stagnated: return "stagnated";
-    case Termination::Trapped: return "trapped";
-    case Termination::Blocked: return "blocked";
-    case Termination::Unterminated: return "unterminated";
+    case Termination::Stagnated:
+        return "stagnated";
+    case Termination::Trapped:
+        return "trapped";
+    case Termination::Blocked:
+        return "blocked";
+    case Termination::Unterminated:
+        return "unterminated";
     }
     return "?";
 }
@@ -39,10 +43,18 @@ namespace {
 struct Vec {
     double x, y, z;
 };
-Vec operator+(Vec a, Vec b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Vec operator-(Vec a, Vec b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Vec operator*(double s, Vec a) { return {s * a.x, s * a.y, s * a.z}; }
-double norm(Vec a) { return std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z); }
+Vec operator+(Vec a, Vec b) {
+    return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+Vec operator-(Vec a, Vec b) {
+    return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+Vec operator*(double s, Vec a) {
+    return {s * a.x, s * a.y, s * a.z};
+}
+double norm(Vec a) {
+    return std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z);
+}
 
 struct TwinGrid {
     const FieldGrid& g;
@@ -129,7 +141,8 @@ void advectTwin(const FieldGrid& grid, const std::vector<std::array<double, 4>>&
     if (reason == Termination::Trapped) {
         // The centre of the closed loop: the mean of the trap window (see kernels/advect.cl).
         Vec centre{0, 0, 0};
-        for (const Vec& q : ring) centre = centre + q;
+        for (const Vec& q : ring)
+            centre = centre + q;
         centre = (1.0 / PP_TRAP_WINDOW) * centre;
         if (g.admissible(centre)) endCell = uint32_t(g.nearest(centre));
     }
@@ -142,7 +155,8 @@ AdvectResult advect(Device& device, const FieldGrid& grid, const std::vector<flo
     if (grid.valid.size() != n || light.size() != 4 * n)
         throw std::invalid_argument("advect: expected one validity flag and 4 light floats per grid point");
     for (uint32_t st : starts)
-        if (st >= n || !grid.valid[st]) throw std::invalid_argument("advect: a particle starts off the valid points");
+        if (st >= n || !grid.valid[st])
+            throw std::invalid_argument("advect: a particle starts off the valid points");
     AdvectResult r;
     r.endCell.resize(np);
     r.steps.resize(np);
@@ -151,13 +165,16 @@ AdvectResult advect(Device& device, const FieldGrid& grid, const std::vector<flo
 
     if (device.isReference()) {
         std::vector<std::array<double, 4>> field(n);
-        for (size_t k = 0; k < n; ++k) field[k] = fieldTwin(&light[4 * k], grid.valid[k], s.fieldEpsilon);
+        for (size_t k = 0; k < n; ++k)
+            field[k] = fieldTwin(&light[4 * k], grid.valid[k], s.fieldEpsilon);
         AdvectSettings t = s;
         t.maxSteps = maxSteps;
-        for (size_t k = 0; k < np; ++k) advectTwin(grid, field, starts[k], t, r.endCell[k], r.steps[k], r.reason[k]);
+        for (size_t k = 0; k < np; ++k)
+            advectTwin(grid, field, starts[k], t, r.endCell[k], r.steps[k], r.reason[k]);
     } else {
         std::vector<uint8_t> state(n);
-        for (size_t k = 0; k < n; ++k) state[k] = grid.valid[k] ? 0 : 1;
+        for (size_t k = 0; k < n; ++k)
+            state[k] = grid.valid[k] ? 0 : 1;
         cl::Buffer lightBuf = device.upload(light.data(), light.size() * sizeof(float));
         cl::Buffer stateBuf = device.upload(state.data(), n);
         cl::Buffer fieldBuf = device.allocate(n * 4 * sizeof(float));
@@ -190,7 +207,8 @@ AdvectResult advect(Device& device, const FieldGrid& grid, const std::vector<flo
         device.download(stepBuf, r.steps.data(), np * sizeof(uint32_t));
         device.download(reasonBuf, r.reason.data(), np);
     }
-    for (auto t : r.reason) ++r.counts[size_t(t)];
+    for (auto t : r.reason)
+        ++r.counts[size_t(t)];
     return r;
 }
 

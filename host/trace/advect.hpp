@@ -15,10 +15,10 @@ enum class Termination : uint8_t { Stagnated = 0, Trapped = 1, Blocked = 2, Unte
 const char* terminationName(Termination t);
 
 struct AdvectSettings {
-    float step = 0.5f;                ///< h, in grid cells
-    float fieldEpsilon = 1e-6f;       ///< g = 0 where |f| <= eps Σ Y ΔΩ of the same probe
-    float stagnationEpsilon = 1e-6f;  ///< interpolated |g| below this stagnates
-    int maxSteps = 0;                 ///< 0: 8 (nx + ny + nz) / h + 64
+    float step = 0.5f;               ///< h, in grid cells
+    float fieldEpsilon = 1e-6f;      ///< g = 0 where |f| <= eps Σ Y ΔΩ of the same probe
+    float stagnationEpsilon = 1e-6f; ///< interpolated |g| below this stagnates
+    int maxSteps = 0;                ///< 0: 8 (nx + ny + nz) / h + 64
 };
 
 /// The grid the particles move in: dims and a validity flag per point (x fastest).

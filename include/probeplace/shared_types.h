@@ -14,11 +14,11 @@ typedef std::uint32_t pp_uint;
 /* Features of one probe image (DESIGN.md §3). Bin and coefficient counts are
  * compile-time (-D LUM_BINS, HUE_BINS, FFT_ORDER); these are the run-time rest. */
 typedef struct PpFeatureParams {
-    int width;          /* W, pixels per row */
-    int height;         /* H, rows */
-    int paddedWidth;    /* W rounded up to the kernel's vector width: the column tables' stride */
-    pp_uint probeCount; /* probes in this batch */
-    float lumMinLog2;   /* lower end of the luminance histogram, stops */
+    int width;            /* W, pixels per row */
+    int height;           /* H, rows */
+    int paddedWidth;      /* W rounded up to the kernel's vector width: the column tables' stride */
+    pp_uint probeCount;   /* probes in this batch */
+    float lumMinLog2;     /* lower end of the luminance histogram, stops */
     float lumInvBinWidth; /* LUM_BINS / (max - min) */
     float hueBinsPerUnit; /* HUE_BINS / 6: hue is computed in sextants [0, 6) */
     pp_uint imageStride;  /* floats from one probe's image to the next: 3 * W * H */
@@ -32,10 +32,10 @@ typedef struct PpGridParams {
 
 /* RK2 advection (DESIGN.md §5). Positions are in grid cells. */
 typedef struct PpAdvectParams {
-    float step;         /* h, cells per step */
-    float trapDistance; /* 2h: moved less than this over the trap window -> trapped */
+    float step;              /* h, cells per step */
+    float trapDistance;      /* 2h: moved less than this over the trap window -> trapped */
     float stagnationEpsilon; /* |interpolated g| below this (relative to the corner weights) -> stagnated */
-    int maxSteps;       /* step cap; reaching it is "unterminated" */
+    int maxSteps;            /* step cap; reaching it is "unterminated" */
     pp_uint particleCount;
 } PpAdvectParams;
 

@@ -27,7 +27,8 @@ fs::path writeProbe(const fs::path& dir, const std::string& name, float s) {
         for (int i = 0; i < 64; ++i) {
             const bool lamp = j < 4 && i > 20 && i < 30;
             const float c[3] = {lamp ? 20.0f : 0.4f, lamp ? 20.0f : 0.3f, lamp ? 20.0f : 0.2f};
-            for (int k = 0; k < 3; ++k) img.plane(k)[j * 64 + i] = s * c[k];
+            for (int k = 0; k < 3; ++k)
+                img.plane(k)[j * 64 + i] = s * c[k];
         }
     const fs::path p = dir / name;
     writeProbeExr(p, img);
@@ -39,7 +40,8 @@ fs::path writeProbe(const fs::path& dir, const std::string& name, float s) {
 TEST_CASE("features --json prints the features of DESIGN.md §3", "[cli]") {
     const fs::path dir = tempDir();
     const fs::path a = writeProbe(dir, "a.exr", 1.0f);
-    const test::CliResult r = test::runCli("features '" + a.string() + "' --json --device " + test::deviceSelector());
+    const test::CliResult r =
+        test::runCli("features '" + a.string() + "' --json --device " + test::deviceSelector());
     INFO(r.output);
     REQUIRE(r.exitCode == 0);
     const auto j = nlohmann::json::parse(r.output);
@@ -109,13 +111,15 @@ TEST_CASE("no usable OpenCL device exits 3 and says how to install PoCL", "[cli]
     const fs::path a = writeProbe(dir, "a.exr", 1.0f);
     // An empty vendor folder: the ICD loader finds no platform at all.
     fs::create_directories(dir / "icd");
-    const test::CliResult r =
-        test::runCli("features '" + a.string() + "' --device cpu", "OCL_ICD_VENDORS='" + (dir / "icd").string() + "'");
+    const test::CliResult r = test::runCli("features '" + a.string() + "' --device cpu",
+                                           "OCL_ICD_VENDORS='" + (dir / "icd").string() + "'");
     INFO(r.output);
     CHECK(r.exitCode == 3);
     CHECK(r.output.find("pocl-opencl-icd") != std::string::npos);
     // The reference needs no OpenCL.
-    CHECK(test::runCli("features '" + a.string() + "' --device reference", "OCL_ICD_VENDORS='" + (dir / "icd").string() + "'").exitCode == 0);
+    CHECK(test::runCli("features '" + a.string() + "' --device reference",
+                       "OCL_ICD_VENDORS='" + (dir / "icd").string() + "'")
+              .exitCode == 0);
     fs::remove_all(dir);
 }
 
@@ -136,8 +140,10 @@ TEST_CASE("devices lists the OpenCL devices and the reference", "[cli]") {
 
 TEST_CASE("place: a bad scene exits 2 naming the file and the field, and writes nothing", "[cli]") {
     const fs::path dir = tempDir();
-    std::ofstream(dir / "bad.json") << R"({"name": "x", "grid": {"min": [0,0,0], "max": [1,1,1], "spacing": "big"}})";
-    const test::CliResult r = test::runCli("place '" + (dir / "bad.json").string() + "' -o '" + (dir / "out").string() + "'");
+    std::ofstream(dir / "bad.json")
+        << R"({"name": "x", "grid": {"min": [0,0,0], "max": [1,1,1], "spacing": "big"}})";
+    const test::CliResult r =
+        test::runCli("place '" + (dir / "bad.json").string() + "' -o '" + (dir / "out").string() + "'");
     INFO(r.output);
     CHECK(r.exitCode == 2);
     CHECK(r.output.find("bad.json") != std::string::npos);

@@ -14,9 +14,11 @@ TEST_CASE("parallelFor visits every index once and passes a chunk's exception on
     for (size_t n : {0u, 1u, 7u, 1000u}) {
         std::vector<std::atomic<int>> seen(n);
         parallelFor(n, 3, [&](size_t b, size_t e) {
-            for (size_t k = b; k < e; ++k) ++seen[k];
+            for (size_t k = b; k < e; ++k)
+                ++seen[k];
         });
-        for (size_t k = 0; k < n; ++k) CHECK(seen[k] == 1);
+        for (size_t k = 0; k < n; ++k)
+            CHECK(seen[k] == 1);
     }
     std::atomic<int> finished{0};
     CHECK_THROWS_WITH(parallelFor(100, 4,

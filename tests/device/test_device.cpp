@@ -41,7 +41,8 @@ TEST_CASE("built programs are kept on disk, and a bad kept binary is built again
     auto kept = [&] {
         std::vector<fs::path> files;
         if (fs::is_directory(dir))
-            for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
+            for (const auto& e : fs::directory_iterator(dir))
+                files.push_back(e.path());
         return files;
     };
     Device::open(test::deviceSelector())->kernel("emd.cl", "emd_linear", "-DBINS=64");

@@ -14,7 +14,8 @@ namespace {
 std::vector<float> randomMap(std::mt19937_64& rng) {
     std::uniform_real_distribution<float> u(0, 1);
     std::vector<float> m(EvalFloats);
-    for (float& v : m) v = u(rng) * u(rng) * 4;
+    for (float& v : m)
+        v = u(rng) * u(rng) * 4;
     return m;
 }
 
@@ -25,7 +26,8 @@ TEST_CASE("e is 0 for equal maps, 1/3 against twice the map, 1 against black, an
     INFO("seed " << test::freshSeed());
     const std::vector<float> a = randomMap(rng), b = randomMap(rng);
     std::vector<float> twice = a, black(EvalFloats, 0.0f);
-    for (float& v : twice) v *= 2;
+    for (float& v : twice)
+        v *= 2;
     CHECK(mapError(a.data(), a.data()) == 0.0);
     CHECK(mapError(a.data(), twice.data()) == Approx(1.0 / 3.0).epsilon(1e-6));
     CHECK(mapError(a.data(), black.data()) == Approx(1.0));
@@ -33,8 +35,10 @@ TEST_CASE("e is 0 for equal maps, 1/3 against twice the map, 1 against black, an
     CHECK(mapError(a.data(), b.data()) == Approx(mapError(b.data(), a.data())));
     // Exposure does not change it.
     std::vector<float> a8 = a, b8 = b;
-    for (float& v : a8) v *= 8;
-    for (float& v : b8) v *= 8;
+    for (float& v : a8)
+        v *= 8;
+    for (float& v : b8)
+        v *= 8;
     CHECK(mapError(a8.data(), b8.data()) == Approx(mapError(a.data(), b.data())).epsilon(1e-6));
 }
 
@@ -43,7 +47,8 @@ TEST_CASE("the stored-norm error equals the direct one, raw and prefiltered", "[
     const int w = 64, h = 32;
     std::vector<float> images(2 * 3 * w * h);
     std::uniform_real_distribution<float> u(0, 2);
-    for (float& v : images) v = u(rng);
+    for (float& v : images)
+        v = u(rng);
     EvalMaps m;
     m.resize(2);
     m.add(images.data(), 2, w, h, 0);
@@ -58,7 +63,8 @@ TEST_CASE("the stored-norm error equals the direct one, raw and prefiltered", "[
 TEST_CASE("a constant probe reduces and prefilters to the same constant", "[evaluate]") {
     for (auto [w, h] : {std::pair{128, 64}, {64, 32}, {40, 20}, {8, 4}}) {
         std::vector<float> img(size_t(3) * w * h);
-        for (int c = 0; c < 3; ++c) std::fill_n(img.begin() + size_t(c) * w * h, size_t(w) * h, 0.5f + c);
+        for (int c = 0; c < 3; ++c)
+            std::fill_n(img.begin() + size_t(c) * w * h, size_t(w) * h, 0.5f + c);
         std::vector<float> reduced(EvalFloats), filtered(EvalFloats);
         reduceProbe(img.data(), w, h, reduced.data());
         prefilterMap(reduced.data(), filtered.data());
@@ -73,11 +79,13 @@ TEST_CASE("a constant probe reduces and prefilters to the same constant", "[eval
 TEST_CASE("the cos^8 lobe spreads a bright pixel around its direction only", "[evaluate]") {
     std::vector<float> m(EvalFloats, 0.0f), f(EvalFloats);
     const int j = 8, i = 5;
-    for (int c = 0; c < 3; ++c) m[c * EvalPixels + j * EvalWidth + i] = 100.0f;
+    for (int c = 0; c < 3; ++c)
+        m[c * EvalPixels + j * EvalWidth + i] = 100.0f;
     prefilterMap(m.data(), f.data());
     const float peak = f[j * EvalWidth + i];
     CHECK(peak > 0);
-    for (int p = 0; p < EvalPixels; ++p) CHECK(f[p] <= peak);
+    for (int p = 0; p < EvalPixels; ++p)
+        CHECK(f[p] <= peak);
     // The opposite direction (row 15 - j, column i + 16) receives nothing.
     CHECK(f[(EvalHeight - 1 - j) * EvalWidth + (i + EvalWidth / 2) % EvalWidth] == 0.0f);
 }
@@ -90,7 +98,8 @@ TEST_CASE("the medoid of a set is its most typical member and ignores the number
     m.resize(10);
     std::vector<float> images;
     for (int k = 0; k < 10; ++k) {
-        for (int p = 0; p < EvalFloats; ++p) m.filtered[k * EvalFloats + p] = k == 3 ? odd[p] : base[p] * (1 + k / 100.0f);
+        for (int p = 0; p < EvalFloats; ++p)
+            m.filtered[k * EvalFloats + p] = k == 3 ? odd[p] : base[p] * (1 + k / 100.0f);
         m.filteredNorm[k] = mapNorm(m.filteredOf(k));
     }
     std::vector<uint32_t> members{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, key{9, 8, 7, 6, 5, 4, 3, 2, 1, 0};
@@ -110,7 +119,8 @@ double referenceError(const float* a, const float* b) {
             const double t0 = M_PI * j / EvalHeight, t1 = M_PI * (j + 1) / EvalHeight;
             const double w = 2 * M_PI / EvalWidth * (std::cos(t0) - std::cos(t1));
             for (int i = 0; i < EvalWidth; ++i) {
-                const double x = a[c * EvalPixels + j * EvalWidth + i], y = b[c * EvalPixels + j * EvalWidth + i];
+                const double x = a[c * EvalPixels + j * EvalWidth + i],
+                             y = b[c * EvalPixels + j * EvalWidth + i];
                 dd += w * (x - y) * (x - y);
                 na += w * x * x;
                 nb += w * y * y;
@@ -132,11 +142,13 @@ TEST_CASE("e and the tiled medoid agree with a float64 reference", "[evaluate]")
         const std::vector<float> base = randomMap(rng);
         for (size_t k = 0; k < n; ++k) {
             const std::vector<float> noise = randomMap(rng);
-            for (int p = 0; p < EvalFloats; ++p) m.filtered[k * EvalFloats + p] = base[p] + 0.3f * noise[p];
+            for (int p = 0; p < EvalFloats; ++p)
+                m.filtered[k * EvalFloats + p] = base[p] + 0.3f * noise[p];
         }
         m.refreshNorms();
         std::vector<uint32_t> members(n), key(n);
-        for (size_t k = 0; k < n; ++k) members[k] = uint32_t(k), key[k] = uint32_t(k);
+        for (size_t k = 0; k < n; ++k)
+            members[k] = uint32_t(k), key[k] = uint32_t(k);
         std::vector<double> cost(n, 0.0);
         for (size_t a = 0; a < n; ++a)
             for (size_t b = 0; b < n; ++b) {
@@ -165,7 +177,8 @@ TEST_CASE("reduction and prefilter agree with float64 references of DESIGN.md §
     // Widths that take each path of the reduction: pairs (64), multiples of 32 (96), any (50).
     for (auto [w, h] : {std::pair{64, 32}, {96, 48}, {50, 24}}) {
         std::vector<float> img(size_t(3) * w * h);
-        for (float& v : img) v = float(u(rng) * u(rng));
+        for (float& v : img)
+            v = float(u(rng) * u(rng));
         // The ΔΩ-weighted box filter: each source pixel into the target its centre falls in.
         std::vector<double> sum(EvalFloats, 0.0), weight(EvalPixels, 0.0);
         for (int j = 0; j < h; ++j)
@@ -173,11 +186,13 @@ TEST_CASE("reduction and prefilter agree with float64 references of DESIGN.md §
                 const int o = std::min(EvalHeight - 1, int((j + 0.5) * EvalHeight / h)) * EvalWidth +
                               std::min(EvalWidth - 1, int((i + 0.5) * EvalWidth / w));
                 weight[o] += solidAngle(j, w, h);
-                for (int c = 0; c < 3; ++c) sum[c * EvalPixels + o] += solidAngle(j, w, h) * img[size_t(c) * w * h + j * w + i];
+                for (int c = 0; c < 3; ++c)
+                    sum[c * EvalPixels + o] += solidAngle(j, w, h) * img[size_t(c) * w * h + j * w + i];
             }
         std::vector<float> reduced(EvalFloats), filtered(EvalFloats);
         reduceProbe(img.data(), w, h, reduced.data());
-        for (int k = 0; k < EvalFloats; ++k) CHECK(reduced[k] == Approx(sum[k] / weight[k % EvalPixels]).epsilon(1e-6));
+        for (int k = 0; k < EvalFloats; ++k)
+            CHECK(reduced[k] == Approx(sum[k] / weight[k % EvalPixels]).epsilon(1e-6));
         // The lobe: weights cos^8 ΔΩ over the half space, cut below 1e-4 of the peak, normalised.
         prefilterMap(reduced.data(), filtered.data());
         for (int o = 0; o < EvalPixels; o += 7) {
@@ -189,9 +204,11 @@ TEST_CASE("reduction and prefilter agree with float64 references of DESIGN.md §
                 if (c <= 0 || std::pow(c, 8.0) < 1e-4) continue;
                 const double wgt = std::pow(c, 8.0) * solidAngle(p / EvalWidth, EvalWidth, EvalHeight);
                 total += wgt;
-                for (int ch = 0; ch < 3; ++ch) acc[ch] += wgt * reduced[ch * EvalPixels + p];
+                for (int ch = 0; ch < 3; ++ch)
+                    acc[ch] += wgt * reduced[ch * EvalPixels + p];
             }
-            for (int ch = 0; ch < 3; ++ch) CHECK(filtered[ch * EvalPixels + o] == Approx(acc[ch] / total).epsilon(1e-5));
+            for (int ch = 0; ch < 3; ++ch)
+                CHECK(filtered[ch * EvalPixels + o] == Approx(acc[ch] / total).epsilon(1e-5));
         }
     }
 }

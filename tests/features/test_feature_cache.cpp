@@ -7,8 +7,8 @@
 
 #include <unistd.h>
 
-#include "../fixture.hpp"
 #include "../cli/cli_run.hpp"
+#include "../fixture.hpp"
 #include "core/image.hpp"
 #include "features/feature_cache.hpp"
 #include "output/outputs.hpp"
@@ -51,7 +51,8 @@ TEST_CASE("a re-run from the feature cache renders nothing and places the same p
     CHECK(again.counts.at("rendered") == 0);
     CHECK(again.seconds("render") == 0.0);
     REQUIRE(again.probes.size() == first.probes.size());
-    for (size_t k = 0; k < first.probes.size(); ++k) CHECK(again.probes[k].position == first.probes[k].position);
+    for (size_t k = 0; k < first.probes.size(); ++k)
+        CHECK(again.probes[k].position == first.probes[k].position);
     CHECK(again.evaluation.error == first.evaluation.error);
 
     // Other placement parameters still hit; another render setting misses.
@@ -76,7 +77,8 @@ TEST_CASE("a re-run from the feature cache renders nothing and places the same p
     fs::remove_all(dir);
 }
 
-TEST_CASE("a feature cache that cannot be written is skipped with a note, not an error", "[features][cache]") {
+TEST_CASE("a feature cache that cannot be written is skipped with a note, not an error",
+          "[features][cache]") {
     const Scene s = loadScene(kTwoRooms);
     PlaceOptions o = cachedTwoRooms("/proc/probeplace-no-such-folder"); // nobody can create folders there
     o.lloyd = false;
@@ -102,8 +104,10 @@ TEST_CASE("shards written apart merge into one cache", "[features][cache]") {
     f.resize(order.size());
     EvalMaps m;
     m.resize(order.size());
-    for (size_t k = 0; k < f.light.size(); ++k) f.light[k] = float(k);
-    for (size_t k = 0; k < m.filtered.size(); ++k) m.filtered[k] = float(k % 97);
+    for (size_t k = 0; k < f.light.size(); ++k)
+        f.light[k] = float(k);
+    for (size_t k = 0; k < m.filtered.size(); ++k)
+        m.filtered[k] = float(k % 97);
     FeatureCache cache(dir, "k");
     cache.writeGrid(g, order);
     // Two "machines" write their ranges; the order of writing does not matter.
@@ -188,7 +192,8 @@ TEST_CASE("a re-run bakes only the probes at new positions, to the same bits", "
     }
     // An artist adds one probe: only it is rendered; the others come from the cache.
     PlaceOptions edited = o;
-    edited.edits = Edits{"edits.json", s.name, {Edit{Edit::Op::Add, first.grid.position(first.validGrid[0])}}};
+    edited.edits =
+        Edits{"edits.json", s.name, {Edit{Edit::Op::Add, first.grid.position(first.validGrid[0])}}};
     const PlacementResult third = place(s, edited);
     CHECK(third.probes.size() == first.probes.size() + 1);
     CHECK(third.counts.at("baked_rendered") == 1);

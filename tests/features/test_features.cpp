@@ -26,7 +26,8 @@ Probe randomProbe(std::mt19937_64& rng, int w, int h) {
     for (int j = 0; j < h; ++j)
         for (int i = 0; i < w; ++i) {
             const float y = exposure * std::exp2(4.0f * u(rng) - 2.0f);
-            for (int c = 0; c < 3; ++c) p.at(c, j, i) = y * u(rng) * (u(rng) < 0.05f ? 0.0f : 1.0f);
+            for (int c = 0; c < 3; ++c)
+                p.at(c, j, i) = y * u(rng) * (u(rng) < 0.05f ? 0.0f : 1.0f);
         }
     return p;
 }
@@ -42,7 +43,8 @@ FeatureSet featuresOf(const std::vector<const Probe*>& probes, FeatureSettings s
 
 double sum(const float* v, int n) {
     double s = 0;
-    for (int k = 0; k < n; ++k) s += v[k];
+    for (int k = 0; k < n; ++k)
+        s += v[k];
     return s;
 }
 
@@ -58,9 +60,11 @@ TEST_CASE("features kernel agrees with its float64 twin on random probes", "[ker
     for (auto [w, h] : {std::pair{128, 64}, {37, 19}, {8, 4}, {1, 1}, {256, 128}}) {
         const int n = w * h > 10000 ? 3 : 12;
         std::vector<Probe> probes;
-        for (int k = 0; k < n; ++k) probes.push_back(randomProbe(rng, w, h));
+        for (int k = 0; k < n; ++k)
+            probes.push_back(randomProbe(rng, w, h));
         std::vector<float> batch;
-        for (auto& p : probes) batch.insert(batch.end(), p.px.begin(), p.px.end());
+        for (auto& p : probes)
+            batch.insert(batch.end(), p.px.begin(), p.px.end());
         FeatureSet f;
         f.settings = s;
         f.resize(n);
@@ -71,17 +75,22 @@ TEST_CASE("features kernel agrees with its float64 twin on random probes", "[ker
                 worstLight = std::max(worstLight, std::fabs(f.light[4 * k + c] - t.light[c]) / t.light[3]);
             worstLight = std::max(worstLight, std::fabs(f.light[4 * k + 3] - t.light[3]) / t.light[3]);
             std::vector<float> tl(t.lum.begin(), t.lum.end()), th(t.hue.begin(), t.hue.end());
-            for (int b = 0; b < s.lumBins; ++b) worstHist = std::max(worstHist, std::fabs(f.lumOf(k)[b] - t.lum[b]));
-            for (int b = 0; b < s.hueBins; ++b) worstHist = std::max(worstHist, std::fabs(f.hueOf(k)[b] - t.hue[b]));
+            for (int b = 0; b < s.lumBins; ++b)
+                worstHist = std::max(worstHist, std::fabs(f.lumOf(k)[b] - t.lum[b]));
+            for (int b = 0; b < s.hueBins; ++b)
+                worstHist = std::max(worstHist, std::fabs(f.hueOf(k)[b] - t.hue[b]));
             worstEmd = std::max(worstEmd, emdLinearTwin(f.lumOf(k), tl.data(), s.lumBins, s.lumBinWidth()));
-            worstEmd = std::max(worstEmd, emdCircularTwin(f.hueOf(k), th.data(), s.hueBins, s.hueBinWidth()) / 360.0);
-            for (int c = 0; c < s.fftCount(); ++c) worstFft = std::max(worstFft, std::fabs(f.fftOf(k)[c] - t.fft[c]));
+            worstEmd = std::max(worstEmd,
+                                emdCircularTwin(f.hueOf(k), th.data(), s.hueBins, s.hueBinWidth()) / 360.0);
+            for (int c = 0; c < s.fftCount(); ++c)
+                worstFft = std::max(worstFft, std::fabs(f.fftOf(k)[c] - t.fft[c]));
         }
     }
     // float32 sums over up to 32k pixels: about 1e-6 relative; a pixel whose float log2 or hue
     // falls on the other side of a bin edge moves its solid angle (< 1e-3 of the mass) by one bin.
     WARN("features worst errors: light/flux " << worstLight << ", histogram bin " << worstHist
-                                               << ", EMD(device, twin) " << worstEmd << ", FFT |F| " << worstFft);
+                                              << ", EMD(device, twin) " << worstEmd << ", FFT |F| "
+                                              << worstFft);
     CHECK(worstLight < 2e-5);
     CHECK(worstHist < 1e-3);
     CHECK(worstEmd < 1e-3);
@@ -91,7 +100,8 @@ TEST_CASE("features kernel agrees with its float64 twin on random probes", "[ker
 TEST_CASE("solid angles of an equirect probe sum to 4 pi", "[features]") {
     for (auto [w, h] : {std::pair{128, 64}, {32, 16}, {7, 3}, {1, 1}}) {
         double total = 0;
-        for (int j = 0; j < h; ++j) total += w * pixelSolidAngle(j, w, h);
+        for (int j = 0; j < h; ++j)
+            total += w * pixelSolidAngle(j, w, h);
         CHECK(std::fabs(total - 4 * std::numbers::pi) < 1e-6);
     }
 }
@@ -99,7 +109,8 @@ TEST_CASE("solid angles of an equirect probe sum to 4 pi", "[features]") {
 TEST_CASE("a uniform map has no light vector, one DC coefficient, and unit-mass histograms",
           "[features][device]") {
     Probe p{128, 64, std::vector<float>(3 * 128 * 64, 0.0f)};
-    for (size_t k = 0; k < p.px.size(); ++k) p.px[k] = k < 128 * 64 ? 2.0f : (k < 2 * 128 * 64 ? 1.0f : 0.5f);
+    for (size_t k = 0; k < p.px.size(); ++k)
+        p.px[k] = k < 128 * 64 ? 2.0f : (k < 2 * 128 * 64 ? 1.0f : 0.5f);
     FeatureSet f = featuresOf({&p});
     const double flux = f.light[3];
     CHECK(std::fabs(flux - 4 * std::numbers::pi * (0.2126 * 2 + 0.7152 + 0.0722 * 0.5)) < 1e-4 * flux);
@@ -123,13 +134,15 @@ TEST_CASE("one bright pixel gives a light vector along its direction", "[feature
     const int w = 64, h = 32;
     for (auto [j, i] : {std::pair{3, 5}, {16, 40}, {31, 63}, {10, 0}}) {
         Probe p{w, h, std::vector<float>(3 * w * h, 0.0f)};
-        for (int c = 0; c < 3; ++c) p.at(c, j, i) = 100.0f;
+        for (int c = 0; c < 3; ++c)
+            p.at(c, j, i) = 100.0f;
         FeatureSet f = featuresOf({&p});
         const double th = std::numbers::pi * (j + 0.5) / h, ph = 2 * std::numbers::pi * (i + 0.5) / w;
         const double d[3] = {std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph)};
         const double len = std::hypot(f.light[0], f.light[1], f.light[2]);
         CHECK(len == Approx(100.0 * pixelSolidAngle(j, w, h)).epsilon(1e-5));
-        for (int c = 0; c < 3; ++c) CHECK(f.light[c] / len == Approx(d[c]).margin(1e-5));
+        for (int c = 0; c < 3; ++c)
+            CHECK(f.light[c] / len == Approx(d[c]).margin(1e-5));
     }
 }
 
@@ -142,14 +155,17 @@ TEST_CASE("the low-order DFT agrees with a direct float64 DFT over all pixels", 
     const auto coefs = fftCoefficients(f.settings.fftOrder);
     double sumY = 0;
     std::vector<double> y(w * h);
-    for (int k = 0; k < w * h; ++k) sumY += y[k] = 0.2126 * p.px[k] + 0.7152 * p.px[w * h + k] + 0.0722 * p.px[2 * w * h + k];
+    for (int k = 0; k < w * h; ++k)
+        sumY += y[k] = 0.2126 * p.px[k] + 0.7152 * p.px[w * h + k] + 0.0722 * p.px[2 * w * h + k];
     const double mean = sumY / (w * h);
     for (size_t c = 0; c < coefs.size(); ++c) {
         std::complex<double> F = 0;
         for (int j = 0; j < h; ++j)
             for (int i = 0; i < w; ++i)
                 F += y[j * w + i] / mean *
-                     std::exp(std::complex<double>(0, -2 * std::numbers::pi * (double(coefs[c].kx) * i / w + double(coefs[c].ky) * j / h)));
+                     std::exp(std::complex<double>(
+                         0, -2 * std::numbers::pi *
+                                (double(coefs[c].kx) * i / w + double(coefs[c].ky) * j / h)));
         F /= double(w * h);
         INFO("kx " << coefs[c].kx << " ky " << coefs[c].ky);
         CHECK(f.fft[c] == Approx(std::abs(F)).margin(2e-6));
@@ -160,36 +176,48 @@ TEST_CASE("a black probe: all luminance in the first bin, flat hue, zero FFT, ze
     Probe p{32, 16, std::vector<float>(3 * 32 * 16, 0.0f)};
     FeatureSet f = featuresOf({&p});
     CHECK(f.lumOf(0)[0] == Approx(1.0));
-    for (int b = 0; b < f.settings.hueBins; ++b) CHECK(f.hueOf(0)[b] == Approx(1.0 / f.settings.hueBins));
-    for (int c = 0; c < f.settings.fftCount(); ++c) CHECK(f.fft[c] == 0.0f);
-    for (int c = 0; c < 4; ++c) CHECK(f.light[c] == 0.0f);
+    for (int b = 0; b < f.settings.hueBins; ++b)
+        CHECK(f.hueOf(0)[b] == Approx(1.0 / f.settings.hueBins));
+    for (int c = 0; c < f.settings.fftCount(); ++c)
+        CHECK(f.fft[c] == 0.0f);
+    for (int c = 0; c < 4; ++c)
+        CHECK(f.light[c] == 0.0f);
 }
 
-TEST_CASE("radiance 1e-12 and 1e12: features stay finite and scale as they should", "[features][extreme][device]") {
+TEST_CASE("radiance 1e-12 and 1e12: features stay finite and scale as they should",
+          "[features][extreme][device]") {
     std::mt19937_64 rng(test::freshSeed());
     INFO("seed " << test::freshSeed());
     Probe base = randomProbe(rng, 64, 32);
     // Normalise the base to a mean of about 1 so the scaled copies land near 1e-12 and 1e12.
     double mean = 0;
-    for (float v : base.px) mean += v;
+    for (float v : base.px)
+        mean += v;
     mean /= base.px.size();
-    for (float& v : base.px) v = float(v / mean);
+    for (float& v : base.px)
+        v = float(v / mean);
     for (double scale : {1e-12, 1e12}) {
         Probe p = base;
-        for (float& v : p.px) v = float(v * scale);
+        for (float& v : p.px)
+            v = float(v * scale);
         FeatureSet f = featuresOf({&base, &p});
-        for (float v : f.light) CHECK(std::isfinite(v));
-        for (int c = 0; c < 3; ++c) CHECK(f.light[4 + c] / scale == Approx(f.light[c]).margin(1e-5 * f.light[3]));
+        for (float v : f.light)
+            CHECK(std::isfinite(v));
+        for (int c = 0; c < 3; ++c)
+            CHECK(f.light[4 + c] / scale == Approx(f.light[c]).margin(1e-5 * f.light[3]));
         // Structure and colour do not depend on exposure; the luminance histogram moves by log2(scale).
-        for (int c = 0; c < f.settings.fftCount(); ++c) CHECK(f.fftOf(1)[c] == Approx(f.fftOf(0)[c]).margin(1e-5));
+        for (int c = 0; c < f.settings.fftCount(); ++c)
+            CHECK(f.fftOf(1)[c] == Approx(f.fftOf(0)[c]).margin(1e-5));
         CHECK(emdCircularTwin(f.hueOf(0), f.hueOf(1), f.settings.hueBins, 10.0) < 0.05);
         // The luminance histogram moves towards the clamped end of the range: as far as the
         // float64 twin says on the same pixels, which is at least 10 stops here.
         const FeatureTwin t0 = featuresTwin(base.px.data(), 64, 32, f.settings);
         const FeatureTwin t1 = featuresTwin(p.px.data(), 64, 32, f.settings);
         std::vector<float> h0(t0.lum.begin(), t0.lum.end()), h1(t1.lum.begin(), t1.lum.end());
-        const double expected = emdLinearTwin(h0.data(), h1.data(), f.settings.lumBins, f.settings.lumBinWidth());
-        const double shift = emdLinearTwin(f.lumOf(0), f.lumOf(1), f.settings.lumBins, f.settings.lumBinWidth());
+        const double expected =
+            emdLinearTwin(h0.data(), h1.data(), f.settings.lumBins, f.settings.lumBinWidth());
+        const double shift =
+            emdLinearTwin(f.lumOf(0), f.lumOf(1), f.settings.lumBins, f.settings.lumBinWidth());
         CHECK(expected > 10.0);
         CHECK(shift == Approx(expected).margin(1e-3));
         CHECK(sum(f.lumOf(1), f.settings.lumBins) == Approx(1.0).margin(1e-5));
@@ -204,5 +232,6 @@ TEST_CASE("NaN or Inf pixels are an input error that counts them", "[features][e
     FeatureSet f;
     f.resize(1);
     REQUIRE_THROWS_AS(computeFeatures(test::device(), p.px.data(), 1, 16, 8, f), InputError);
-    REQUIRE_THROWS_WITH(computeFeatures(test::device(), p.px.data(), 1, 16, 8, f), Catch::Contains("3 pixel(s) hold NaN or Inf"));
+    REQUIRE_THROWS_WITH(computeFeatures(test::device(), p.px.data(), 1, 16, 8, f),
+                        Catch::Contains("3 pixel(s) hold NaN or Inf"));
 }

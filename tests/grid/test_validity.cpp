@@ -21,7 +21,9 @@ Scene pillarRoom() {
     return s;
 }
 
-bool inPillar(const glm::vec3& p) { return p.x > 4 && p.x < 6 && p.z > 2 && p.z < 4; }
+bool inPillar(const glm::vec3& p) {
+    return p.x > 4 && p.x < 6 && p.z > 2 && p.z < 4;
+}
 
 float distanceToSurfaces(const glm::vec3& p) {
     float d = std::min({p.x, 10 - p.x, p.y, 3 - p.y, p.z, 6 - p.z});

@@ -57,18 +57,22 @@ TEST_CASE("distance kernels agree with their float64 twins on random histograms"
     FeatureSet f = histograms(n);
     auto fill = [&](float* h, int bins) {
         double s = 0;
-        for (int b = 0; b < bins; ++b) s += h[b] = u(rng) < 0.3f ? std::pow(u(rng), 4.0f) : 0.0f;
+        for (int b = 0; b < bins; ++b)
+            s += h[b] = u(rng) < 0.3f ? std::pow(u(rng), 4.0f) : 0.0f;
         if (s == 0) h[0] = 1, s = 1;
-        for (int b = 0; b < bins; ++b) h[b] = float(h[b] / s);
+        for (int b = 0; b < bins; ++b)
+            h[b] = float(h[b] / s);
     };
     for (size_t k = 0; k < n; ++k) {
         fill(f.lum.data() + k * f.settings.lumBins, f.settings.lumBins);
         fill(f.hue.data() + k * f.settings.hueBins, f.settings.hueBins);
-        for (int c = 0; c < f.settings.fftCount(); ++c) f.fft[k * f.settings.fftCount() + c] = c == 0 ? 1 : 0.3f * u(rng);
+        for (int c = 0; c < f.settings.fftCount(); ++c)
+            f.fft[k * f.settings.fftCount() + c] = c == 0 ? 1 : 0.3f * u(rng);
     }
     std::vector<IndexPair> pairs;
     std::uniform_int_distribution<uint32_t> pick(0, n - 1);
-    for (int k = 0; k < 5000; ++k) pairs.push_back({pick(rng), pick(rng)});
+    for (int k = 0; k < 5000; ++k)
+        pairs.push_back({pick(rng), pick(rng)});
     MatchSettings ms;
     DistanceEngine e(test::devicePtr(), f, ms);
     PairDistances d = e.compute(pairs, true);
@@ -76,14 +80,16 @@ TEST_CASE("distance kernels agree with their float64 twins on random histograms"
     double worstL = 0, worstH = 0, worstF = 0;
     for (size_t k = 0; k < pairs.size(); ++k) {
         const auto [a, b] = pairs[k];
-        worstL = std::max(worstL, std::fabs(d.lum[k] - emdLinearTwin(f.lumOf(a), f.lumOf(b), 64, f.settings.lumBinWidth())));
-        worstH = std::max(worstH, std::fabs(d.hue[k] - emdCircularTwin(f.hueOf(a), f.hueOf(b), 36, f.settings.hueBinWidth())));
+        worstL = std::max(worstL, std::fabs(d.lum[k] - emdLinearTwin(f.lumOf(a), f.lumOf(b), 64,
+                                                                     f.settings.lumBinWidth())));
+        worstH = std::max(worstH, std::fabs(d.hue[k] - emdCircularTwin(f.hueOf(a), f.hueOf(b), 36,
+                                                                       f.settings.hueBinWidth())));
         worstF = std::max(worstF, std::fabs(d.fft[k] - fftDistanceTwin(f.fftOf(a), f.fftOf(b), w)));
     }
     WARN("distances worst absolute errors: linear EMD " << worstL << " stops, circular EMD " << worstH
-                                                         << " degrees, FFT " << worstF);
-    CHECK(worstL < 1e-4);  // of distances up to 48 stops
-    CHECK(worstH < 2e-3);  // of distances up to 180 degrees
+                                                        << " degrees, FFT " << worstF);
+    CHECK(worstL < 1e-4); // of distances up to 48 stops
+    CHECK(worstH < 2e-3); // of distances up to 180 degrees
     CHECK(worstF < 1e-6);
 }
 

@@ -33,14 +33,16 @@ fs::path exportProbes(const Scene& s, const fs::path& dir, Grid& grid) {
         writeProbeExr(probeFile(dir, uint32_t(k)), renderer.renderOne(grid.position(k), k, ro));
     }
     std::ofstream(dir / "grid.json") << "{\"min\": [" << grid.min.x << "," << grid.min.y << "," << grid.min.z
-                                     << "], \"spacing\": " << grid.spacing << ", \"dims\": [" << grid.dims.x << ","
-                                     << grid.dims.y << "," << grid.dims.z << "], \"valid\": [" << valid << "]}";
+                                     << "], \"spacing\": " << grid.spacing << ", \"dims\": [" << grid.dims.x
+                                     << "," << grid.dims.y << "," << grid.dims.z << "], \"valid\": [" << valid
+                                     << "]}";
     return dir;
 }
 
 } // namespace
 
-TEST_CASE("probes from an engine's folder place exactly what rendering them places", "[pipeline][probes-dir]") {
+TEST_CASE("probes from an engine's folder place exactly what rendering them places",
+          "[pipeline][probes-dir]") {
     const fs::path dir = fs::temp_directory_path() / ("probeplace-engine-" + std::to_string(::getpid()));
     fs::remove_all(dir);
     const Scene s = loadScene(fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "room_single_light.json");
@@ -55,7 +57,8 @@ TEST_CASE("probes from an engine's folder place exactly what rendering them plac
     CHECK(read.counts.at("rendered") == 0);
     CHECK(read.counts.at("valid") == rendered.counts.at("valid"));
     REQUIRE(read.probes.size() == rendered.probes.size());
-    for (size_t k = 0; k < read.probes.size(); ++k) CHECK(read.probes[k].position == rendered.probes[k].position);
+    for (size_t k = 0; k < read.probes.size(); ++k)
+        CHECK(read.probes[k].position == rendered.probes[k].position);
     CHECK(read.evaluation.error == rendered.evaluation.error);
 
     // A probe of another size, one with a NaN, and a missing one: exit 2 naming the file.
@@ -64,7 +67,8 @@ TEST_CASE("probes from an engine's folder place exactly what rendering them plac
             if (grid.valid(k)) return uint32_t(k);
         return 0u;
     }();
-    const std::string cmd = "place --probes-dir '" + dir.string() + "' --no-cache -o '" + (dir / "out").string() + "'";
+    const std::string cmd =
+        "place --probes-dir '" + dir.string() + "' --no-cache -o '" + (dir / "out").string() + "'";
     const fs::path victim = probeFile(dir, g0 + 7);
     REQUIRE(fs::exists(victim));
     const fs::path keep = dir / "keep.bin";
@@ -97,7 +101,8 @@ TEST_CASE("probes from an engine's folder place exactly what rendering them plac
 TEST_CASE("a bad grid.json names the field", "[probes-dir]") {
     const fs::path dir = fs::temp_directory_path() / ("probeplace-grid-" + std::to_string(::getpid()));
     fs::create_directories(dir);
-    std::ofstream(dir / "grid.json") << R"({"min": [0,0,0], "spacing": 0.5, "dims": [2,2,2], "valid": [1,1,0]})";
+    std::ofstream(dir / "grid.json")
+        << R"({"min": [0,0,0], "spacing": 0.5, "dims": [2,2,2], "valid": [1,1,0]})";
     CHECK_THROWS_WITH(loadProbeGrid(dir), Catch::Contains("grid.json") && Catch::Contains("valid"));
     std::ofstream(dir / "grid.json") << R"({"min": [0,0,0], "spacing": -1, "dims": [2,2,2]})";
     CHECK_THROWS_WITH(loadProbeGrid(dir), Catch::Contains("spacing"));

@@ -37,21 +37,25 @@ PlaceOptions paper() {
     return o;
 }
 
-PlacementResult run(const Scene& s, PlaceOptions o = quick()) { return place(s, o); }
+PlacementResult run(const Scene& s, PlaceOptions o = quick()) {
+    return place(s, o);
+}
 
 std::string describe(const PlacementResult& r) {
     std::string s = std::to_string(r.probes.size()) + " probes:";
     for (const auto& p : r.probes)
-        s += " (" + std::to_string(p.position.x) + "," + std::to_string(p.position.y) + "," + std::to_string(p.position.z) +
-             " " + p.source + ")";
+        s += " (" + std::to_string(p.position.x) + "," + std::to_string(p.position.y) + "," +
+             std::to_string(p.position.z) + " " + p.source + ")";
     s += "; candidates " + std::to_string(r.candidates.point.size()) + ", blocked " +
-         std::to_string(r.counts.at("particles_blocked")) + ", trapped " + std::to_string(r.counts.at("particles_trapped")) +
-         ", stagnated " + std::to_string(r.counts.at("particles_stagnated"));
+         std::to_string(r.counts.at("particles_blocked")) + ", trapped " +
+         std::to_string(r.counts.at("particles_trapped")) + ", stagnated " +
+         std::to_string(r.counts.at("particles_stagnated"));
     return s;
 }
 
 size_t probesIn(const PlacementResult& r, const Box& b) {
-    return size_t(std::count_if(r.probes.begin(), r.probes.end(), [&](const PlacedProbe& p) { return b.contains(p.position); }));
+    return size_t(std::count_if(r.probes.begin(), r.probes.end(),
+                                [&](const PlacedProbe& p) { return b.contains(p.position); }));
 }
 
 } // namespace
@@ -111,9 +115,12 @@ TEST_CASE("lift_shaft: probes at both ends and at most one in between", "[pipeli
     const float y0 = s.grid.min.y, y1 = s.grid.max.y, h = y1 - y0;
     size_t bottom = 0, top = 0, middle = 0;
     for (const auto& p : r.probes) {
-        if (p.position.y < y0 + 0.25f * h) ++bottom;
-        else if (p.position.y > y1 - 0.25f * h) ++top;
-        else ++middle;
+        if (p.position.y < y0 + 0.25f * h)
+            ++bottom;
+        else if (p.position.y > y1 - 0.25f * h)
+            ++top;
+        else
+            ++middle;
     }
     CHECK(bottom >= 1);
     CHECK(top >= 1);
@@ -163,17 +170,19 @@ TEST_CASE("an existing probe suppresses the automatic probe that matches it", "[
 }
 
 TEST_CASE("Lloyd refinement never raises the error and stops within its rounds", "[pipeline]") {
-    for (const char* name : {"room_single_light", "room_pillar", "two_rooms", "wall_two_lights_door_open", "lift_shaft",
-                             "ring_room"}) {
+    for (const char* name : {"room_single_light", "room_pillar", "two_rooms", "wall_two_lights_door_open",
+                             "lift_shaft", "ring_room"}) {
         const PlacementResult r = run(shipped(name));
-        INFO(name << ": " << describe(r) << ", before " << r.errorBeforeLloyd << " after " << r.evaluation.stats.mean);
+        INFO(name << ": " << describe(r) << ", before " << r.errorBeforeLloyd << " after "
+                  << r.evaluation.stats.mean);
         REQUIRE(r.errorBeforeLloyd >= 0);
         CHECK(r.evaluation.stats.mean <= r.errorBeforeLloyd + 1e-12);
         CHECK(r.lloydRounds <= 10);
     }
 }
 
-TEST_CASE("the order of grid points does not change the probes; the same seed repeats", "[pipeline][device]") {
+TEST_CASE("the order of grid points does not change the probes; the same seed repeats",
+          "[pipeline][device]") {
     const Scene s = shipped("two_rooms");
     const PlacementResult a = run(s);
     PlaceOptions o = quick();
@@ -191,7 +200,8 @@ TEST_CASE("the order of grid points does not change the probes; the same seed re
     CHECK(a.evaluation.error == c.evaluation.error);
     // probes.json of two runs with one seed are identical but for timings and memory.
     nlohmann::json ja = probesJson(a, "h"), jc = probesJson(c, "h");
-    for (auto* j : {&ja, &jc}) j->erase("seconds"), j->erase("memory");
+    for (auto* j : {&ja, &jc})
+        j->erase("seconds"), j->erase("memory");
     CHECK(ja.dump() == jc.dump());
 }
 
@@ -206,7 +216,8 @@ TEST_CASE("PoCL and the float64 reference place the same probes", "[pipeline]") 
         INFO(name << "\ndevice: " << describe(dev) << "\nreference: " << describe(ref));
         REQUIRE(dev.probes.size() == ref.probes.size());
         for (size_t k = 0; k < dev.probes.size(); ++k)
-            CHECK(glm::distance(dev.probes[k].position, ref.probes[k].position) <= dev.grid.spacing * 1.0001f * std::sqrt(3.0f));
+            CHECK(glm::distance(dev.probes[k].position, ref.probes[k].position) <=
+                  dev.grid.spacing * 1.0001f * std::sqrt(3.0f));
     }
 }
 
@@ -233,7 +244,8 @@ TEST_CASE("refinement puts a probe in the pillar's shadow and lowers the error",
         inShadow += shadowed(p.position);
     }
     CHECK(plain.probes.size() == 1);
-    CHECK(std::none_of(plain.probes.begin(), plain.probes.end(), [&](const PlacedProbe& p) { return shadowed(p.position); }));
+    CHECK(std::none_of(plain.probes.begin(), plain.probes.end(),
+                       [&](const PlacedProbe& p) { return shadowed(p.position); }));
     CHECK(refined >= 1);
     CHECK(inShadow >= 1);
     CHECK(r.evaluation.stats.mean < plain.evaluation.stats.mean);

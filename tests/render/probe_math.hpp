@@ -22,7 +22,8 @@ inline double pixelSolidAngle(int j, int W, int H) {
 }
 
 /// Σ weight(d) · value(c) · ΔΩ over all pixels, for channel c.
-inline double weightedSum(const PlanarImage& img, int c, const std::function<double(const glm::dvec3&)>& weight) {
+inline double weightedSum(const PlanarImage& img, int c,
+                          const std::function<double(const glm::dvec3&)>& weight) {
     double s = 0;
     for (int j = 0; j < img.height; ++j)
         for (int i = 0; i < img.width; ++i)
@@ -32,7 +33,8 @@ inline double weightedSum(const PlanarImage& img, int c, const std::function<dou
 }
 
 /// The average of f over pixel (i,j), uniform in solid angle (as the renderer jitters), n x n points.
-inline double pixelAverage(int i, int j, int W, int H, const std::function<double(const glm::dvec3&)>& f, int n = 8) {
+inline double pixelAverage(int i, int j, int W, int H, const std::function<double(const glm::dvec3&)>& f,
+                           int n = 8) {
     const double c0 = std::cos(Pi * j / H), c1 = std::cos(Pi * (j + 1) / H);
     double s = 0;
     for (int a = 0; a < n; ++a)

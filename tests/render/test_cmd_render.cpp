@@ -5,8 +5,8 @@
 
 #include <unistd.h>
 
-#include <catch2/catch.hpp>
 #include <CLI/CLI.hpp>
+#include <catch2/catch.hpp>
 
 #include "cli/commands.hpp"
 #include "core/errors.hpp"
@@ -34,7 +34,8 @@ void runCli(std::vector<std::string> args) {
     CLI::App app;
     pp::cli::addRenderCommand(app);
     std::vector<const char*> argv{"probeplace"};
-    for (auto& a : args) argv.push_back(a.c_str());
+    for (auto& a : args)
+        argv.push_back(a.c_str());
     app.parse(int(argv.size()), argv.data());
 }
 
@@ -43,8 +44,8 @@ void runCli(std::vector<std::string> args) {
 TEST_CASE("probeplace render writes one probe EXR with the mapping in its metadata", "[render][cli]") {
     const fs::path dir = fs::temp_directory_path() / ("pp_render_cli_" + std::to_string(::getpid()));
     const fs::path scene = writeScene(dir), out = dir / "probe.exr";
-    runCli({"render", scene.string(), "--at", "2,1.5,2", "-o", out.string(), "--resolution", "24x12", "--spp", "3",
-            "--bounces", "0", "--seed", "9"});
+    runCli({"render", scene.string(), "--at", "2,1.5,2", "-o", out.string(), "--resolution", "24x12", "--spp",
+            "3", "--bounces", "0", "--seed", "9"});
     std::map<std::string, std::string> meta;
     const pp::PlanarImage img = pp::readImage(out, nullptr, &meta);
     CHECK(img.width == 24);
@@ -65,15 +66,16 @@ TEST_CASE("probeplace render writes one probe EXR with the mapping in its metada
 
     // On a grid point the probe is that grid point's probe; re-rendering gives the same bits.
     const fs::path again = dir / "again.exr";
-    runCli({"render", scene.string(), "--at", "2,1.5,2", "-o", again.string(), "--resolution", "24x12", "--spp", "3",
-            "--bounces", "0", "--seed", "9"});
+    runCli({"render", scene.string(), "--at", "2,1.5,2", "-o", again.string(), "--resolution", "24x12",
+            "--spp", "3", "--bounces", "0", "--seed", "9"});
     CHECK(pp::readImage(again).pixels == img.pixels);
 
     CHECK_THROWS_WITH(runCli({"render", scene.string(), "--at", "2,1.5"}), Catch::Contains("--at"));
     CHECK_THROWS_AS(runCli({"render", scene.string(), "--at", "a,b,c"}), pp::InputError);
     CHECK_THROWS_WITH(runCli({"render", scene.string(), "--at", "1,1,1", "--resolution", "32"}),
                       Catch::Contains("--resolution"));
-    CHECK_THROWS_AS(runCli({"render", scene.string(), "--at", "1,1,1", "--resolution", "0x8"}), pp::InputError);
+    CHECK_THROWS_AS(runCli({"render", scene.string(), "--at", "1,1,1", "--resolution", "0x8"}),
+                    pp::InputError);
     CHECK_THROWS_AS(runCli({"render", scene.string(), "--at", "1,1,1", "--spp", "0"}), pp::InputError);
     CHECK_FALSE(fs::exists(dir / "probe.exr.tmp"));
     fs::remove_all(dir);

@@ -25,7 +25,9 @@ RenderOptions options(int w, int h, int spp, int bounces, uint64_t seed = 7) {
     return o;
 }
 
-double meanRadiance(const PlanarImage& img, int c) { return weightedSum(img, c, [](auto&) { return 1.0; }) / (4 * Pi); }
+double meanRadiance(const PlanarImage& img, int c) {
+    return weightedSum(img, c, [](auto&) { return 1.0; }) / (4 * Pi);
+}
 
 // A huge floor at y = 0, front side up.
 Scene floorScene(float albedo) {
@@ -47,16 +49,19 @@ TEST_CASE("white furnace: emitting walls of albedo a give E times the truncated 
     for (int bounces : {0, 3, 200}) {
         // Camera sees E; the first hit's direct light adds E a; each bounce one more power of a.
         double expected = 0;
-        for (int k = 0; k <= bounces + 1; ++k) expected += E * std::pow(a, k);
+        for (int k = 0; k <= bounces + 1; ++k)
+            expected += E * std::pow(a, k);
         RenderStats stats;
         const PlanarImage img = r.renderOne({0.1f, -0.2f, 0.3f}, 1, options(32, 16, 64, bounces), &stats);
         INFO("bounces " << bounces << " expected " << expected);
         CHECK(countNonFinite(img.pixels.data(), img.pixels.size()) == 0);
         CHECK(stats.nonFiniteSamples == 0);
-        for (int c = 0; c < 3; ++c) CHECK(meanRadiance(img, c) == Approx(expected).epsilon(0.01));
+        for (int c = 0; c < 3; ++c)
+            CHECK(meanRadiance(img, c) == Approx(expected).epsilon(0.01));
         // Per pixel: 64 paths each, so only a loose bound; the mean above is the tight check.
         double worst = 0;
-        for (float v : img.pixels) worst = std::max(worst, std::abs(v / expected - 1));
+        for (float v : img.pixels)
+            worst = std::max(worst, std::abs(v / expected - 1));
         INFO("worst pixel off by " << worst);
         CHECK(worst < (bounces == 0 ? 0.1 : bounces < 10 ? 0.2 : 0.3));
     }
@@ -119,10 +124,12 @@ TEST_CASE("spot light: a point light inside its cone, nothing outside", "[render
     const PlanarImage img = r.renderOne({0, 1, 0}, 0, options(W, H, 16, 0));
     // Straight down the floor point is on the axis: full intensity, cos = 1, r = 2.
     double bottom = 0;
-    for (int i = 0; i < W; ++i) bottom += img.plane(0)[(H - 1) * W + i] / W;
+    for (int i = 0; i < W; ++i)
+        bottom += img.plane(0)[(H - 1) * W + i] / W;
     CHECK(bottom == Approx(0.8 / Pi * 20 / 4).epsilon(0.02));
     // Just below the horizon the floor is far outside the 30° cone.
-    for (int i = 0; i < W; ++i) CHECK(img.plane(0)[(H / 2) * W + i] == 0.0f);
+    for (int i = 0; i < W; ++i)
+        CHECK(img.plane(0)[(H / 2) * W + i] == 0.0f);
 }
 
 TEST_CASE("sun: its disc holds L times its solid angle, the floor sees albedo/pi L Omega cos", "[render]") {
@@ -141,7 +148,8 @@ TEST_CASE("sun: its disc holds L times its solid angle, the floor sees albedo/pi
     CHECK(disc == Approx(100 * omega).epsilon(0.04));
     const double cosSun = -l.direction.y;
     double bottom = 0;
-    for (int i = 0; i < 64; ++i) bottom += img.plane(0)[31 * 64 + i] / 64;
+    for (int i = 0; i < 64; ++i)
+        bottom += img.plane(0)[31 * 64 + i] / 64;
     CHECK(bottom == Approx(0.5 / Pi * 100 * omega * cosSun).epsilon(0.01));
 }
 
@@ -159,7 +167,8 @@ TEST_CASE("quad light: upper hemisphere irradiance and floor radiance match the 
     CHECK(up == Approx(L * Pi * 4 * formFactorCorner(1, 1, 1)).epsilon(0.01));
     // The floor 2 m under it: L_floor = albedo/pi E, E = L pi F; the bottom row looks straight down.
     double bottom = 0;
-    for (int i = 0; i < W; ++i) bottom += img.plane(0)[(H - 1) * W + i] / W;
+    for (int i = 0; i < W; ++i)
+        bottom += img.plane(0)[(H - 1) * W + i] / W;
     CHECK(bottom == Approx(0.5 * L * 4 * formFactorCorner(1, 1, 2)).epsilon(0.03));
     CHECK(stats.rays > 0);
     CHECK(stats.samples == uint64_t(W) * H * 16);
@@ -244,7 +253,8 @@ TEST_CASE("EmbreeScene: counts, normals, materials and queries", "[render]") {
     CHECK(e.quadLightCount() == 1);
     REQUIRE(e.emissiveTriangles().size() == 12);
     double area = 0;
-    for (const auto& t : e.emissiveTriangles()) area += t.area;
+    for (const auto& t : e.emissiveTriangles())
+        area += t.area;
     CHECK(area == Approx(6.0));
     // Down from the centre of the top of the small box: its +Y face, front side up.
     const Hit h = e.intersect({1.5f, 3, 1.5f}, {0, -1, 0});

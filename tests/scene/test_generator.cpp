@@ -47,7 +47,8 @@ TEST_CASE("the generator is deterministic and its levels load", "[scene]") {
     // The player start lies inside the first room, which is the first shape.
     const auto& first = s.meshes[0];
     glm::vec3 lo(1e9f), hi(-1e9f);
-    for (auto& p : first.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    for (auto& p : first.positions)
+        lo = glm::min(lo, p), hi = glm::max(hi, p);
     CHECK(pp::Box{lo, hi}.contains(s.playerStarts[0]));
     // Stable text: formatting the output again changes nothing.
     CHECK(pp::formatSceneJson(a.json) == a.json);
@@ -83,7 +84,8 @@ TEST_CASE("probeplace generate writes the same bytes for the same seed", "[scene
     fs::path dir = fs::temp_directory_path() / ("pp_generate_test_" + std::to_string(::getpid()));
     fs::create_directories(dir);
     auto run = [&](const std::string& args) {
-        std::string cmd = "\"" + exe.string() + "\" generate " + args + " > \"" + (dir / "stdout.txt").string() + "\" 2>&1";
+        std::string cmd =
+            "\"" + exe.string() + "\" generate " + args + " > \"" + (dir / "stdout.txt").string() + "\" 2>&1";
         int rc = std::system(cmd.c_str());
         return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
     };

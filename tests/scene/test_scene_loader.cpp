@@ -27,7 +27,8 @@ struct TempDir {
     fs::path path;
     TempDir() {
         static std::atomic<int> counter{0};
-        path = fs::temp_directory_path() / ("pp_scene_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+        path = fs::temp_directory_path() /
+               ("pp_scene_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
         fs::create_directories(path);
     }
     ~TempDir() {
@@ -40,7 +41,9 @@ struct TempDir {
     }
 };
 
-fs::path sharedScenes() { return fs::path(PROBEPLACE_SHARED_DIR) / "scenes"; }
+fs::path sharedScenes() {
+    return fs::path(PROBEPLACE_SHARED_DIR) / "scenes";
+}
 
 /// Loads scene JSON (mesh paths relative to dir) and returns the InputError's message, or "" if none.
 std::string loadError(const std::string& json, const fs::path& dir = fs::temp_directory_path()) {
@@ -55,19 +58,22 @@ std::string loadError(const std::string& json, const fs::path& dir = fs::temp_di
 
 size_t triangleCount(const pp::Scene& s) {
     size_t n = 0;
-    for (auto& m : s.meshes) n += m.triangles.size();
+    for (auto& m : s.meshes)
+        n += m.triangles.size();
     return n;
 }
 
 glm::vec3 faceNormal(const pp::TriangleMesh& m, size_t t) {
     auto tri = m.triangles[t];
-    return glm::normalize(glm::cross(m.positions[tri.y] - m.positions[tri.x], m.positions[tri.z] - m.positions[tri.x]));
+    return glm::normalize(
+        glm::cross(m.positions[tri.y] - m.positions[tri.x], m.positions[tri.z] - m.positions[tri.x]));
 }
 
 float totalArea(const pp::TriangleMesh& m) {
     float a = 0.0f;
     for (auto tri : m.triangles)
-        a += 0.5f * glm::length(glm::cross(m.positions[tri.y] - m.positions[tri.x], m.positions[tri.z] - m.positions[tri.x]));
+        a += 0.5f * glm::length(glm::cross(m.positions[tri.y] - m.positions[tri.x],
+                                           m.positions[tri.z] - m.positions[tri.x]));
     return a;
 }
 
@@ -111,14 +117,17 @@ TEST_CASE("every shipped scene loads", "[scene]") {
         pp::Scene s = pp::loadEmbeddedScene(file, &warnings);
         CHECK(s.name == fs::path(file).stem().string());
         CHECK(triangleCount(s) > 0);
-        CHECK((s.lights.size() > 0 || std::any_of(s.materials.begin(), s.materials.end(),
-                                                  [](const pp::Material& m) { return m.emission != glm::vec3(0.0f); })));
+        CHECK((s.lights.size() > 0 ||
+               std::any_of(s.materials.begin(), s.materials.end(),
+                           [](const pp::Material& m) { return m.emission != glm::vec3(0.0f); })));
         CHECK((s.grid.spacing || s.grid.dims));
-        for (int k = 0; k < 3; ++k) CHECK(s.grid.min[k] <= s.grid.max[k]);
+        for (int k = 0; k < 3; ++k)
+            CHECK(s.grid.min[k] <= s.grid.max[k]);
         for (auto& m : s.meshes) {
             CHECK(m.normals.size() == m.positions.size());
             CHECK(m.materialIds.size() == m.triangles.size());
-            for (auto id : m.materialIds) REQUIRE(id < s.materials.size());
+            for (auto id : m.materialIds)
+                REQUIRE(id < s.materials.size());
         }
         // The file on disk is the embedded text, and reads the same.
         fs::path onDisk = fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / file;
@@ -150,7 +159,8 @@ TEST_CASE("the small test scenes have the grid sizes the tests expect", "[scene]
 TEST_CASE("a room's normals point inward and a box's outward", "[scene]") {
     pp::Scene s = pp::loadSceneText(R"({
         "shapes": [{"type": "room", "min": [0, 0, 0], "max": [4, 3, 2]},
-                   {"type": "box", "min": [1, 0, 0.5], "max": [2, 1, 1.5]}]})", ".", "t.json");
+                   {"type": "box", "min": [1, 0, 0.5], "max": [2, 1, 1.5]}]})",
+                                    ".", "t.json");
     REQUIRE(s.meshes.size() == 2);
     const glm::vec3 roomCentre(2, 1.5, 1), boxCentre(1.5, 0.5, 1);
     for (int which = 0; which < 2; ++which) {
@@ -164,7 +174,8 @@ TEST_CASE("a room's normals point inward and a box's outward", "[scene]") {
                 CHECK(glm::dot(n, toCentre) > 0.0f); // inward
             else
                 CHECK(glm::dot(n, toCentre) < 0.0f); // outward
-            for (int k = 0; k < 3; ++k) CHECK(glm::dot(m.normals[m.triangles[t][k]], n) == Approx(1.0f));
+            for (int k = 0; k < 3; ++k)
+                CHECK(glm::dot(m.normals[m.triangles[t][k]], n) == Approx(1.0f));
         }
     }
     // The default material is grey 0.5.
@@ -175,14 +186,18 @@ TEST_CASE("a room's normals point inward and a box's outward", "[scene]") {
 TEST_CASE("room openings cut exactly the doorway out of the walls", "[scene]") {
     pp::Scene s = pp::loadSceneText(R"({
         "shapes": [{"type": "room", "min": [0, 0, 0], "max": [4, 3, 2],
-                    "openings": [{"min": [3.95, 0, 0.4], "max": [4.05, 2.2, 1.6]}]}]})", ".", "t.json");
+                    "openings": [{"min": [3.95, 0, 0.4], "max": [4.05, 2.2, 1.6]}]}]})",
+                                    ".", "t.json");
     const auto& m = s.meshes[0];
     const float full = 2 * (4 * 3 + 4 * 2 + 3 * 2);
     CHECK(totalArea(m) == Approx(full - 2.2f * 1.2f));
     // The floor (plane y = 0) touches the opening but is not cut: it does not pass through it.
     float floorArea = 0.0f;
     for (size_t t = 0; t < m.triangles.size(); ++t)
-        if (faceNormal(m, t).y > 0.5f) floorArea += 0.5f * glm::length(glm::cross(m.positions[m.triangles[t].y] - m.positions[m.triangles[t].x], m.positions[m.triangles[t].z] - m.positions[m.triangles[t].x]));
+        if (faceNormal(m, t).y > 0.5f)
+            floorArea +=
+                0.5f * glm::length(glm::cross(m.positions[m.triangles[t].y] - m.positions[m.triangles[t].x],
+                                              m.positions[m.triangles[t].z] - m.positions[m.triangles[t].x]));
     CHECK(floorArea == Approx(8.0f));
     // No triangle of the x = 4 wall covers the doorway's centre.
     for (size_t t = 0; t < m.triangles.size(); ++t) {
@@ -209,7 +224,8 @@ TEST_CASE("quad shapes face u x v; lights, grid and settings are read with their
         "importance": [{"min": [0, 0, 0], "max": [1, 1, 1], "weight": 2}],
         "exclude": [{"min": [0, 0, 0], "max": [0.5, 0.5, 0.5]}], "only_importance": true,
         "cluster_scale": [{"min": [0, 0, 0], "max": [1, 1, 1], "scale": 0.5}],
-        "player_starts": [[0.5, 0.5, 0.5]], "existing_probes": [[0.25, 0.25, 0.25]]})", ".", "t.json");
+        "player_starts": [[0.5, 0.5, 0.5]], "existing_probes": [[0.25, 0.25, 0.25]]})",
+                                    ".", "t.json");
     CHECK(s.name == "t");
     CHECK(glm::dot(faceNormal(s.meshes[0], 0), glm::vec3(0, -1, 0)) == Approx(1.0f));
     CHECK(s.meshes[0].positions[1] == glm::vec3(2, 2, 0)); // scale 2 applies to positions
@@ -232,7 +248,8 @@ TEST_CASE("quad shapes face u x v; lights, grid and settings are read with their
     CHECK(s.existingProbes[0] == glm::vec3(0.5f));
 
     // Defaults: grid box = geometry bounds half a spacing inside, spacing 0.5, render 128x64.
-    pp::Scene d = pp::loadSceneText(R"({"shapes": [{"type": "room", "min": [0, 0, 0], "max": [4, 3, 2]}]})", ".", "d.json");
+    pp::Scene d = pp::loadSceneText(R"({"shapes": [{"type": "room", "min": [0, 0, 0], "max": [4, 3, 2]}]})",
+                                    ".", "d.json");
     CHECK(d.name == "d");
     CHECK(*d.grid.spacing == 0.5f);
     CHECK(d.grid.min == glm::vec3(0.25f));
@@ -249,30 +266,35 @@ TEST_CASE("OBJ with negative indices, no normals and a missing texture", "[scene
                        "newmtl white\nKd 1.2 1 1\n");
     dir.write("m.obj", "mtllib m.mtl\n"
                        "v 0 0 0\nv 1 0 0\nv 1 0 1\nv 0 0 1\n"
-                       "usemtl red\nf -4 -1 -2 -3\n"  // the floor, wound so that its normal is +y
+                       "usemtl red\nf -4 -1 -2 -3\n" // the floor, wound so that its normal is +y
                        "v 0 1 0\nv 1 1 0\nv 1 1 1\n"
                        "usemtl lamp\nf -3 -2 -1\n"
                        "v 0 2 0\nv 1 2 0\nv 1 2 1\n"
                        "usemtl white\nf -3 -2 -1\n");
     pp::SceneWarnings warnings;
-    pp::Scene s = pp::loadSceneText(R"({"shapes": [{"type": "mesh", "file": "m.obj", "translate": [10, 0, 0]}]})",
-                                    dir.path, "obj.json", &warnings);
+    pp::Scene s =
+        pp::loadSceneText(R"({"shapes": [{"type": "mesh", "file": "m.obj", "translate": [10, 0, 0]}]})",
+                          dir.path, "obj.json", &warnings);
     REQUIRE(s.meshes.size() == 1);
     const auto& m = s.meshes[0];
     REQUIRE(m.triangles.size() == 4);
     // Negative indices resolved: the quad spans x 10..11, z 0..1 at y 0.
     glm::vec3 lo(1e9f), hi(-1e9f);
-    for (auto& p : m.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    for (auto& p : m.positions)
+        lo = glm::min(lo, p), hi = glm::max(hi, p);
     CHECK(lo == glm::vec3(10, 0, 0));
     CHECK(hi == glm::vec3(11, 2, 1));
     // Normals computed, unit length, agreeing with the winding.
     for (size_t t = 0; t < m.triangles.size(); ++t)
-        for (int k = 0; k < 3; ++k) CHECK(glm::dot(m.normals[m.triangles[t][k]], faceNormal(m, t)) == Approx(1.0f).margin(1e-4));
+        for (int k = 0; k < 3; ++k)
+            CHECK(glm::dot(m.normals[m.triangles[t][k]], faceNormal(m, t)) == Approx(1.0f).margin(1e-4));
     CHECK(faceNormal(m, 0).y == Approx(1.0f));
     // Materials: Kd to albedo (clamped below 1), Ke to emission; the texture is a warning only.
     auto mat = [&](const std::string& suffix) {
         for (auto& x : s.materials)
-            if (x.name.size() >= suffix.size() && x.name.compare(x.name.size() - suffix.size(), suffix.size(), suffix) == 0) return x;
+            if (x.name.size() >= suffix.size() &&
+                x.name.compare(x.name.size() - suffix.size(), suffix.size(), suffix) == 0)
+                return x;
         FAIL("no material " << suffix);
         return pp::Material{};
     };
@@ -287,8 +309,10 @@ TEST_CASE("glTF: emissive material with emissive strength and KHR_lights_punctua
     TempDir dir;
     // One quad at y = 0 facing +y, indices 0 2 1 / 0 3 2.
     std::vector<uint8_t> buf;
-    for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f, 0.f, 1.f, 0.f, 0.f, 1.f}) append(buf, v);
-    for (uint16_t i : {0, 2, 1, 0, 3, 2}) append(buf, i);
+    for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f, 0.f, 1.f, 0.f, 0.f, 1.f})
+        append(buf, v);
+    for (uint16_t i : {0, 2, 1, 0, 3, 2})
+        append(buf, i);
     std::string gltf = R"({
       "asset": {"version": "2.0"},
       "extensionsUsed": ["KHR_lights_punctual", "KHR_materials_emissive_strength"],
@@ -304,14 +328,17 @@ TEST_CASE("glTF: emissive material with emissive strength and KHR_lights_punctua
                      "emissiveFactor": [1, 0.5, 0.25],
                      "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4}}}],
       "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
-      "buffers": [{"byteLength": )" + std::to_string(buf.size()) + R"(, "uri": "data:application/octet-stream;base64,)" + base64(buf) + R"("}],
+      "buffers": [{"byteLength": )" +
+                       std::to_string(buf.size()) + R"(, "uri": "data:application/octet-stream;base64,)" +
+                       base64(buf) + R"("}],
       "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 12}],
       "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 0, 1]},
                     {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}]
     })";
     dir.write("lamp.gltf", gltf);
     pp::SceneWarnings warnings;
-    pp::Scene s = pp::loadSceneText(R"({"shapes": [{"type": "mesh", "file": "lamp.gltf"}]})", dir.path, "g.json", &warnings);
+    pp::Scene s = pp::loadSceneText(R"({"shapes": [{"type": "mesh", "file": "lamp.gltf"}]})", dir.path,
+                                    "g.json", &warnings);
     CHECK(warnings.empty());
     REQUIRE(s.meshes.size() == 1);
     REQUIRE(s.meshes[0].triangles.size() == 2);
@@ -407,8 +434,9 @@ Connections:  {
 	C: "OO",3000,2000
 }
 )");
-    pp::Scene s = pp::loadSceneText(R"({"shapes": [{"type": "mesh", "file": "quad.fbx", "rotate_deg": [0, 90, 0]}]})",
-                                    dir.path, "f.json");
+    pp::Scene s =
+        pp::loadSceneText(R"({"shapes": [{"type": "mesh", "file": "quad.fbx", "rotate_deg": [0, 90, 0]}]})",
+                          dir.path, "f.json");
     REQUIRE(s.meshes.size() == 1);
     const auto& m = s.meshes[0];
     REQUIRE(m.triangles.size() == 2);
@@ -442,7 +470,8 @@ TEST_CASE("the real Cornell box loads with its light material emissive", "[scene
     CHECK(found);
     // Negative indices: the floor lies at y = 0 with its normal up, inside the box.
     glm::vec3 lo(1e9f), hi(-1e9f);
-    for (auto& p : s.meshes[0].positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    for (auto& p : s.meshes[0].positions)
+        lo = glm::min(lo, p), hi = glm::max(hi, p);
     CHECK(lo.y == Approx(0.0f));
     CHECK(hi.y == Approx(1.99f));
 }
@@ -470,12 +499,14 @@ TEST_CASE("malformed scenes throw InputError naming the field", "[scene]") {
         INFO(msg);
         REQUIRE_FALSE(msg.empty());
         CHECK(msg.rfind("bad.json: ", 0) == 0);
-        for (const char* p : parts) CHECK(msg.find(p) != std::string::npos);
+        for (const char* p : parts)
+            CHECK(msg.find(p) != std::string::npos);
     };
     const std::string room = R"({"type": "room", "min": [0, 0, 0], "max": [1, 1, 1]})";
     SECTION("unknown field") {
         expect(R"({"shapes": [)" + room + R"(], "colour": 1})", {"colour", "unknown field"});
-        expect(R"({"shapes": [)" + room + R"(, {"type": "box", "min": [0, 0, 0], "max": [1, 1, 1], "colur": "x"}]})",
+        expect(R"({"shapes": [)" + room +
+                   R"(, {"type": "box", "min": [0, 0, 0], "max": [1, 1, 1], "colur": "x"}]})",
                {"shapes[1].colur", "unknown field"});
         expect(R"({"materials": {"w": {"albedo": [0.5, 0.5, 0.5], "rough": 1}}})", {"materials.w.rough"});
         expect(R"({"shapes": [)" + room + R"(], "render": {"sp": 4}})", {"render.sp"});
@@ -483,23 +514,29 @@ TEST_CASE("malformed scenes throw InputError naming the field", "[scene]") {
     SECTION("wrong type") {
         expect(R"({"shapes": [{"type": "room", "min": "zero", "max": [1, 1, 1]}]})",
                {"shapes[0].min", "expected an array of 3 numbers, got a string"});
-        expect(R"({"shapes": [)" + room + R"(], "render": {"spp": 2.5}})", {"render.spp", "expected an integer"});
-        expect(R"({"shapes": [)" + room + R"(], "only_importance": "yes"})", {"only_importance", "true or false"});
+        expect(R"({"shapes": [)" + room + R"(], "render": {"spp": 2.5}})",
+               {"render.spp", "expected an integer"});
+        expect(R"({"shapes": [)" + room + R"(], "only_importance": "yes"})",
+               {"only_importance", "true or false"});
         expect(R"({"shapes": {}})", {"shapes", "expected an array"});
         expect(R"({"shapes": [{"type": "sphere"}]})", {"shapes[0].type", "sphere"});
-        expect(R"({"shapes": [)" + room + R"(], "lights": [{"type": "point", "position": [0, 0, 0], "intensity": [1, "a", 1]}]})",
+        expect(R"({"shapes": [)" + room +
+                   R"(], "lights": [{"type": "point", "position": [0, 0, 0], "intensity": [1, "a", 1]}]})",
                {"lights[0].intensity", "element 1 is a string"});
     }
     SECTION("wrong length") {
         expect(R"({"shapes": [{"type": "room", "min": [0, 0], "max": [1, 1, 1]}]})",
                {"shapes[0].min", "expected an array of 3 numbers, got an array of 2 elements"});
-        expect(R"({"shapes": [)" + room + R"(], "render": {"resolution": [32]}})", {"render.resolution", "2 integers"});
+        expect(R"({"shapes": [)" + room + R"(], "render": {"resolution": [32]}})",
+               {"render.resolution", "2 integers"});
     }
     SECTION("missing mesh file") {
-        expect(R"({"shapes": [{"type": "mesh", "file": "nowhere/level.obj"}]})", {"shapes[0].file", "mesh file not found", "level.obj"});
+        expect(R"({"shapes": [{"type": "mesh", "file": "nowhere/level.obj"}]})",
+               {"shapes[0].file", "mesh file not found", "level.obj"});
     }
     SECTION("negative or zero spacing") {
-        expect(R"({"shapes": [)" + room + R"(], "grid": {"spacing": -0.5}})", {"grid.spacing", "> 0", "-0.5"});
+        expect(R"({"shapes": [)" + room + R"(], "grid": {"spacing": -0.5}})",
+               {"grid.spacing", "> 0", "-0.5"});
         expect(R"({"shapes": [)" + room + R"(], "grid": {"spacing": 0}})", {"grid.spacing"});
     }
     SECTION("bad JSON, with line and column") {
@@ -508,15 +545,20 @@ TEST_CASE("malformed scenes throw InputError naming the field", "[scene]") {
     }
     SECTION("ranges and references") {
         expect(R"({"materials": {"w": {"albedo": [1, 0.5, 0.5]}}})", {"materials.w.albedo", "[0, 1)"});
-        expect(R"({"shapes": [{"type": "room", "min": [0, 0, 0], "max": [1, -1, 1]}]})", {"shapes[0]", "min < max"});
+        expect(R"({"shapes": [{"type": "room", "min": [0, 0, 0], "max": [1, -1, 1]}]})",
+               {"shapes[0]", "min < max"});
         expect(R"({"shapes": [{"type": "box", "min": [0, 0, 0], "max": [1, 1, 1], "material": "steel"}]})",
                {"shapes[0].material", "unknown material \"steel\""});
-        expect(R"({"shapes": [)" + room + R"(], "render": {"resolution": [0, 16]}})", {"render.resolution[0]"});
-        expect(R"({"shapes": [)" + room + R"(], "lights": [{"type": "spot", "position": [0, 0, 0], "angle_deg": 120}]})",
+        expect(R"({"shapes": [)" + room + R"(], "render": {"resolution": [0, 16]}})",
+               {"render.resolution[0]"});
+        expect(R"({"shapes": [)" + room +
+                   R"(], "lights": [{"type": "spot", "position": [0, 0, 0], "angle_deg": 120}]})",
                {"lights[0].angle_deg"});
-        expect(R"({"shapes": [)" + room + R"(], "lights": [{"type": "quad", "corner": [0, 0, 0], "u": [1, 0, 0], "v": [2, 0, 0]}]})",
+        expect(R"({"shapes": [)" + room +
+                   R"(], "lights": [{"type": "quad", "corner": [0, 0, 0], "u": [1, 0, 0], "v": [2, 0, 0]}]})",
                {"lights[0]", "parallel"});
-        expect(R"({"shapes": [)" + room + R"(], "grid": {"spacing": 0.5, "dims": [2, 2, 2]}})", {"grid", "not both"});
+        expect(R"({"shapes": [)" + room + R"(], "grid": {"spacing": 0.5, "dims": [2, 2, 2]}})",
+               {"grid", "not both"});
         expect(R"({"shapes": [)" + room + R"(], "only_importance": true})", {"only_importance"});
         expect(R"({"shapes": [)" + room + R"(], "placement": {"max_probes": 0}})", {"placement.max_probes"});
         expect(R"({"name": "a", "name": "b"})", {"\"name\"", "twice"});
@@ -528,7 +570,8 @@ TEST_CASE("a mesh file assimp cannot read is an InputError naming the field", "[
     TempDir dir;
     dir.write("junk.fbx", "Kaydara FBX Binary  \x00\x1a\x00 garbage");
     for (const char* f : {"junk.fbx"}) {
-        std::string msg = loadError(std::string(R"({"shapes": [{"type": "mesh", "file": ")") + f + "\"}]}", dir.path);
+        std::string msg =
+            loadError(std::string(R"({"shapes": [{"type": "mesh", "file": ")") + f + "\"}]}", dir.path);
         INFO(msg);
         CHECK(msg.find("shapes[0].file") != std::string::npos);
     }

@@ -21,7 +21,9 @@ using nlohmann::json;
 
 namespace {
 
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string quoted(const fs::path& p) {
+    return "'" + p.string() + "'";
+}
 
 bool near3(const json& v, double x, double y, double z) {
     return v.is_array() && v.size() == 3 && std::abs(v[0].get<double>() - x) < 1e-4 &&
@@ -97,19 +99,21 @@ TEST_CASE("Blender add-on imports probes.json and exports the artist edits", "[t
     std::ofstream(dir / "edit.py") << kEditScript;
     const std::string blender = "cd " + quoted(dir) + " && timeout 120 blender -b --factory-startup ";
 
-    const pp::test::CliResult imp = pp::test::runCommand(blender + "--python " + quoted(script) + " -- --import " + quoted(dir / "probes.json") +
-                        " --save " + quoted(dir / "level.blend"));
+    const pp::test::CliResult imp =
+        pp::test::runCommand(blender + "--python " + quoted(script) + " -- --import " +
+                             quoted(dir / "probes.json") + " --save " + quoted(dir / "level.blend"));
     INFO(imp.output);
     REQUIRE(imp.exitCode == 0);
     REQUIRE(fs::exists(dir / "level.blend"));
 
-    const pp::test::CliResult edit = pp::test::runCommand(blender + quoted(dir / "level.blend") + " --python-exit-code 3 --python " +
-                         quoted(dir / "edit.py"));
+    const pp::test::CliResult edit = pp::test::runCommand(
+        blender + quoted(dir / "level.blend") + " --python-exit-code 3 --python " + quoted(dir / "edit.py"));
     INFO(edit.output);
     REQUIRE(edit.exitCode == 0);
 
-    const pp::test::CliResult exp = pp::test::runCommand(blender + quoted(dir / "level.blend") + " --python " + quoted(script) +
-                        " -- --export-edits " + quoted(dir / "edits.json"));
+    const pp::test::CliResult exp =
+        pp::test::runCommand(blender + quoted(dir / "level.blend") + " --python " + quoted(script) +
+                             " -- --export-edits " + quoted(dir / "edits.json"));
     INFO(exp.output);
     REQUIRE(exp.exitCode == 0);
 
@@ -147,8 +151,9 @@ TEST_CASE("Blender add-on imports probes.json and exports the artist edits", "[t
     // Bad input exits 2 and names the file and the field.
     std::ofstream(dir / "bad.json") << R"({"scene": {"name": "x"}, "grid": {"spacing": 0.5},
         "probes": [{"id": 0, "position": [1, 2]}]})";
-    const pp::test::CliResult bad = pp::test::runCommand(blender + "--python " + quoted(script) + " -- --import " + quoted(dir / "bad.json") +
-                        " --save " + quoted(dir / "bad.blend"));
+    const pp::test::CliResult bad =
+        pp::test::runCommand(blender + "--python " + quoted(script) + " -- --import " +
+                             quoted(dir / "bad.json") + " --save " + quoted(dir / "bad.blend"));
     INFO(bad.output);
     CHECK(bad.exitCode == 2);
     CHECK(bad.output.find("probes[0].position") != std::string::npos);

@@ -29,11 +29,13 @@ struct Field {
     void set(size_t k, glm::dvec3 dir, double magnitude = 1.0) {
         const double len = glm::length(dir);
         if (len == 0) {
-            for (int c = 0; c < 4; ++c) light[4 * k + c] = 0;
+            for (int c = 0; c < 4; ++c)
+                light[4 * k + c] = 0;
             light[4 * k + 3] = float(magnitude);
             return;
         }
-        for (int c = 0; c < 3; ++c) light[4 * k + c] = float(dir[c] / len * magnitude);
+        for (int c = 0; c < 3; ++c)
+            light[4 * k + c] = float(dir[c] / len * magnitude);
         light[4 * k + 3] = float(2 * magnitude);
     }
     std::vector<uint32_t> starts() const {
@@ -42,7 +44,9 @@ struct Field {
             if (grid.valid[k]) s.push_back(uint32_t(k));
         return s;
     }
-    AdvectResult run(const AdvectSettings& s = {}) const { return advect(test::device(), grid, light, starts(), s); }
+    AdvectResult run(const AdvectSettings& s = {}) const {
+        return advect(test::device(), grid, light, starts(), s);
+    }
 };
 
 Field radialSink(int nx, int ny, int nz, glm::ivec3 sink, std::mt19937_64* magnitudes = nullptr) {
@@ -68,7 +72,8 @@ TEST_CASE("a radial sink field sends every particle to the sink cell", "[kernel]
 
 TEST_CASE("two sinks split the grid at the plane between them", "[kernel][trace][device]") {
     Field f(20, 5, 6);
-    const glm::vec3 a(3, 2, 3), b(15, 2, 3); // midplane x = 9: no grid point on it? x = 9 is; use the 2-sink field
+    const glm::vec3 a(3, 2, 3),
+        b(15, 2, 3); // midplane x = 9: no grid point on it? x = 9 is; use the 2-sink field
     for (size_t k = 0; k < f.grid.size(); ++k) {
         const glm::vec3 p = f.pos(k);
         f.set(k, glm::dvec3((glm::distance(p, a) < glm::distance(p, b) ? a : b) - p));
@@ -87,7 +92,8 @@ TEST_CASE("particles never enter a masked obstacle", "[kernel][trace][device]") 
     // A wall of invalid points at x = 8 between the particles and a sink at x = 14.
     Field f = radialSink(18, 7, 7, {14, 3, 3});
     for (int z = 0; z < 7; ++z)
-        for (int y = 0; y < 7; ++y) f.grid.valid[f.index(8, y, z)] = 0;
+        for (int y = 0; y < 7; ++y)
+            f.grid.valid[f.index(8, y, z)] = 0;
     AdvectResult r = f.run();
     const auto starts = f.starts();
     for (size_t k = 0; k < starts.size(); ++k) {
@@ -126,7 +132,8 @@ TEST_CASE("an inward spiral ends as trapped", "[kernel][trace][device]") {
     CHECK(inner > 200);
 }
 
-TEST_CASE("field magnitudes from 1e-30 to 1e30 in one grid trace like a unit field", "[trace][extreme][device]") {
+TEST_CASE("field magnitudes from 1e-30 to 1e30 in one grid trace like a unit field",
+          "[trace][extreme][device]") {
     std::mt19937_64 rng(test::freshSeed());
     INFO("seed " << test::freshSeed());
     Field unit = radialSink(13, 7, 9, {4, 3, 6});
@@ -167,7 +174,8 @@ TEST_CASE("degenerate grids: one valid point, 1x1xN and Nx1x1", "[trace][extreme
             const glm::ivec3 sink = dims / 3;
             Field f = radialSink(dims.x, dims.y, dims.z, sink);
             AdvectResult r = f.run();
-            for (auto e : r.endCell) CHECK(e == f.index(sink.x, sink.y, sink.z));
+            for (auto e : r.endCell)
+                CHECK(e == f.index(sink.x, sink.y, sink.z));
             CHECK(r.counts[size_t(Termination::Unterminated)] == 0);
         }
     }
@@ -184,7 +192,8 @@ TEST_CASE("advection kernel agrees with its float64 twin", "[kernel][trace][devi
     const glm::dvec3 sinks[3] = {{4, 3, 4}, {18, 6, 12}, {9, 2, 15}};
     for (size_t k = 0; k < f.grid.size(); ++k) {
         glm::dvec3 p(f.pos(k)), g(0);
-        for (auto s : sinks) g += (s - p) / std::pow(glm::length(s - p) + 1.0, 2.0);
+        for (auto s : sinks)
+            g += (s - p) / std::pow(glm::length(s - p) + 1.0, 2.0);
         g += 0.05 * glm::dvec3(u(rng), u(rng), u(rng));
         f.set(k, g, std::pow(10.0, 6 * u(rng)));
         if (u(rng) > 0.85) f.grid.valid[k] = 0;
@@ -192,7 +201,8 @@ TEST_CASE("advection kernel agrees with its float64 twin", "[kernel][trace][devi
     const auto starts = f.starts();
     AdvectResult dev = f.run();
     std::vector<std::array<double, 4>> field(f.grid.size());
-    for (size_t k = 0; k < field.size(); ++k) field[k] = fieldTwin(&f.light[4 * k], f.grid.valid[k], 1e-6);
+    for (size_t k = 0; k < field.size(); ++k)
+        field[k] = fieldTwin(&f.light[4 * k], f.grid.valid[k], 1e-6);
     size_t same = 0, sameReason = 0;
     for (size_t k = 0; k < starts.size(); ++k) {
         uint32_t end, steps;
@@ -205,7 +215,8 @@ TEST_CASE("advection kernel agrees with its float64 twin", "[kernel][trace][devi
     }
     const double share = double(same) / starts.size();
     WARN("advection: " << same << " of " << starts.size() << " particles (" << 100 * share
-                       << " %) end in the same cell in float32 and float64; " << sameReason << " with the same reason");
+                       << " %) end in the same cell in float32 and float64; " << sameReason
+                       << " with the same reason");
     // Trajectories that graze a cell boundary or a hole can part ways in float32.
     CHECK(share >= 0.98);
     CHECK(dev.counts[size_t(Termination::Unterminated)] == 0);
