@@ -1,5 +1,9 @@
-// OpenCL platform/device discovery, selection and the program cache.
+// OpenCL platform/device discovery, selection, the program cache, buffers and
+// launches. The only file that includes the OpenCL headers; every cl::Error
+// becomes a DeviceError in guarded() below.
 #include "device/device.hpp"
+
+#include <CL/opencl.hpp>
 
 #include <algorithm>
 #include <cctype>
@@ -104,6 +108,8 @@ std::vector<Found> enumerate() {
             i.isCpu = type & CL_DEVICE_TYPE_CPU;
             i.computeUnits = d.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>();
             i.globalMemory = d.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
+            i.maxWorkGroupSize = d.getInfo<CL_DEVICE_MAX_WORK_GROUP_SIZE>();
+            i.localMemory = d.getInfo<CL_DEVICE_LOCAL_MEM_SIZE>();
             i.fp64 = d.getInfo<CL_DEVICE_EXTENSIONS>().find("cl_khr_fp64") != std::string::npos;
             // Trim the NUL that some drivers leave in strings.
             for (auto* s : {&i.platform, &i.name, &i.vendor, &i.version, &i.driver})
@@ -114,7 +120,111 @@ std::vector<Found> enumerate() {
     return out;
 }
 
+const char* errorName(cl_int code) {
+    switch (code) {
+    case CL_DEVICE_NOT_AVAILABLE:
+        return "CL_DEVICE_NOT_AVAILABLE";
+    case CL_MEM_OBJECT_ALLOCATION_FAILURE:
+        return "CL_MEM_OBJECT_ALLOCATION_FAILURE";
+    case CL_OUT_OF_RESOURCES:
+        return "CL_OUT_OF_RESOURCES";
+    case CL_OUT_OF_HOST_MEMORY:
+        return "CL_OUT_OF_HOST_MEMORY";
+    case CL_BUILD_PROGRAM_FAILURE:
+        return "CL_BUILD_PROGRAM_FAILURE";
+    case CL_INVALID_VALUE:
+        return "CL_INVALID_VALUE";
+    case CL_INVALID_BUFFER_SIZE:
+        return "CL_INVALID_BUFFER_SIZE";
+    case CL_INVALID_KERNEL_NAME:
+        return "CL_INVALID_KERNEL_NAME";
+    case CL_INVALID_KERNEL_ARGS:
+        return "CL_INVALID_KERNEL_ARGS";
+    case CL_INVALID_ARG_INDEX:
+        return "CL_INVALID_ARG_INDEX";
+    case CL_INVALID_ARG_SIZE:
+        return "CL_INVALID_ARG_SIZE";
+    case CL_INVALID_WORK_GROUP_SIZE:
+        return "CL_INVALID_WORK_GROUP_SIZE";
+    case CL_INVALID_WORK_ITEM_SIZE:
+        return "CL_INVALID_WORK_ITEM_SIZE";
+    case CL_INVALID_GLOBAL_WORK_SIZE:
+        return "CL_INVALID_GLOBAL_WORK_SIZE";
+    case CL_INVALID_MEM_OBJECT:
+        return "CL_INVALID_MEM_OBJECT";
+    case CL_INVALID_HOST_PTR:
+        return "CL_INVALID_HOST_PTR";
+    case CL_INVALID_OPERATION:
+        return "CL_INVALID_OPERATION";
+    default:
+        return "OpenCL error";
+    }
+}
+
+// The one place where OpenCL failures become the device error (exit 3): the message names
+// the call that failed (cl::Error's what() is the C API function), its status and what we
+// were doing.
+template <class F> auto guarded(const std::string& doing, F&& f) -> decltype(f()) {
+    try {
+        return f();
+    } catch (const cl::Error& e) {
+        throw DeviceError(std::string(e.what()) + " failed with " + errorName(e.err()) + " (" +
+                          std::to_string(e.err()) + ") while " + doing);
+    }
+}
+
 } // namespace
+
+namespace detail {
+
+struct BufferHandle {
+    cl::Buffer buffer;
+};
+
+struct KernelHandle {
+    cl::Kernel kernel;
+    cl::CommandQueue queue;
+    std::string label; ///< "kernels/FILE: NAME", for messages
+};
+
+void setBufferArg(KernelHandle& k, unsigned index, const BufferHandle* buffer) {
+    if (!buffer)
+        throw std::logic_error(k.label + ": argument " + std::to_string(index) + " is an empty buffer");
+    guarded("setting argument " + std::to_string(index) + " of " + k.label,
+            [&] { k.kernel.setArg(index, buffer->buffer); });
+}
+
+void setValueArg(KernelHandle& k, unsigned index, const void* value, size_t bytes) {
+    guarded("setting argument " + std::to_string(index) + " of " + k.label,
+            [&] { k.kernel.setArg(index, bytes, value); });
+}
+
+void enqueue(KernelHandle& k, size_t items, size_t localSize) {
+    guarded("running " + k.label + " over " + std::to_string(items) + " items", [&] {
+        if (localSize) {
+            const size_t global = (items + localSize - 1) / localSize * localSize;
+            k.queue.enqueueNDRangeKernel(k.kernel, cl::NullRange, cl::NDRange(global),
+                                         cl::NDRange(localSize));
+        } else {
+            k.queue.enqueueNDRangeKernel(k.kernel, cl::NullRange, cl::NDRange(items), cl::NullRange);
+        }
+    });
+}
+
+} // namespace detail
+
+struct Device::Impl {
+    cl::Device device;
+    cl::Context context;
+    cl::CommandQueue queue;
+    std::map<std::string, cl::Program> programs;
+
+    cl::Program program(const std::string& file, const std::string& name, const std::string& fullOptions,
+                        const DeviceInfo& info);
+};
+
+Device::Device() : impl_(std::make_unique<Impl>()) {}
+Device::~Device() = default;
 
 std::vector<DeviceInfo> listDevices() {
     std::vector<DeviceInfo> out;
@@ -172,14 +282,11 @@ std::shared_ptr<Device> Device::open(const std::string& requested) {
     }
 
     dev->info_ = pick->info;
-    dev->device_ = pick->device;
-    try {
-        dev->context_ = cl::Context(dev->device_);
-        dev->queue_ = cl::CommandQueue(dev->context_, dev->device_);
-    } catch (const cl::Error& e) {
-        throw DeviceError(std::string("cannot open OpenCL device ") + pick->info.name + ": " + e.what() +
-                          " (error " + std::to_string(e.err()) + ")");
-    }
+    guarded("opening OpenCL device " + pick->info.name, [&] {
+        dev->impl_->device = pick->device;
+        dev->impl_->context = cl::Context(pick->device);
+        dev->impl_->queue = cl::CommandQueue(dev->impl_->context, pick->device);
+    });
     return dev;
 }
 
@@ -188,54 +295,13 @@ std::string Device::description() const {
     return info_.name + " (" + info_.platform + ", " + info_.version + ")";
 }
 
-cl::Kernel Device::kernel(const std::string& file, const std::string& name, const std::string& options) {
-    if (reference_) throw std::logic_error("kernel() called on the reference device");
-    const auto& sources = embeddedKernels();
-    auto it = sources.find(file);
-    if (it == sources.end()) throw std::logic_error("no embedded kernel file " + file);
-    const std::string fullOptions = "-cl-std=CL1.2 " + options;
-    const std::string key =
-        std::to_string(fnv1a(it->second)) + "|" + fullOptions + "|" + info_.name + "|" + info_.driver;
-    auto cached = programs_.find(key);
-    if (cached != programs_.end()) return namedKernel(cached->second, file, name);
-    // The source goes through the driver's front end each time (PoCL: 10-20 ms of clang per
-    // file even when its own cache has the code), so the binary is kept on disk, keyed by the
-    // source, the options, the device and the driver.
-    const std::filesystem::path dir = binaryCacheDir();
-    const std::string hex = hex16(fnv1a(key + "|" + info_.platform + "|" + info_.version));
-    const std::filesystem::path binary =
-        dir.empty() ? std::filesystem::path() : dir / (file + "-" + hex + ".bin");
-    if (!binary.empty())
-        if (auto program = programFromBinary(context_, device_, binary, fullOptions)) {
-            try {
-                cl::Kernel k = namedKernel(*program, file, name);
-                programs_.emplace(key, *program);
-                return k;
-            } catch (const DeviceError&) {
-                // A binary that builds but lacks the kernel is not this source's: build it anew.
-                std::error_code ec;
-                std::filesystem::remove(binary, ec);
-            }
-        }
-    {
-        cl::Program program(context_, it->second);
-        try {
-            program.build(std::vector<cl::Device>{device_}, fullOptions.c_str());
-        } catch (const cl::Error&) {
-            std::string log;
-            try {
-                log = program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(device_);
-            } catch (const cl::Error&) {
-            }
-            throw DeviceError("kernels/" + file + " does not build on " + info_.name + " with options \"" +
-                              fullOptions + "\"; build log:\n" + log);
-        }
-        if (!binary.empty()) keepBinary(program, binary);
-        return namedKernel(programs_.emplace(key, program).first->second, file, name);
-    }
+size_t Device::cachedPrograms() const {
+    return impl_->programs.size();
 }
 
-cl::Kernel Device::namedKernel(const cl::Program& program, const std::string& file, const std::string& name) {
+namespace {
+
+cl::Kernel namedKernel(const cl::Program& program, const std::string& file, const std::string& name) {
     try {
         return cl::Kernel(program, name.c_str());
     } catch (const cl::Error& e) {
@@ -243,35 +309,100 @@ cl::Kernel Device::namedKernel(const cl::Program& program, const std::string& fi
     }
 }
 
-cl::Buffer Device::upload(const void* data, size_t bytes) {
-    // A zero-sized buffer is invalid in OpenCL; callers may have nothing to upload.
-    size_t n = std::max<size_t>(bytes, 4);
-    cl::Buffer b(context_, CL_MEM_READ_ONLY, n);
-    if (bytes) queue_.enqueueWriteBuffer(b, CL_TRUE, 0, bytes, data);
-    return b;
-}
+} // namespace
 
-cl::Buffer Device::wrap(const void* data, size_t bytes) {
-    if (bytes == 0) return allocate(4);
-    return cl::Buffer(context_, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, bytes, const_cast<void*>(data));
-}
-
-cl::Buffer Device::allocate(size_t bytes) {
-    return cl::Buffer(context_, CL_MEM_READ_WRITE, std::max<size_t>(bytes, 4));
-}
-
-void Device::download(const cl::Buffer& buffer, void* data, size_t bytes) {
-    if (bytes) queue_.enqueueReadBuffer(buffer, CL_TRUE, 0, bytes, data);
-}
-
-void Device::run(cl::Kernel& kernel, size_t n, size_t localSize) {
-    if (n == 0) return;
-    if (localSize) {
-        size_t global = (n + localSize - 1) / localSize * localSize;
-        queue_.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global), cl::NDRange(localSize));
-    } else {
-        queue_.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(n), cl::NullRange);
+cl::Program Device::Impl::program(const std::string& file, const std::string& name,
+                                  const std::string& fullOptions, const DeviceInfo& info) {
+    const auto& sources = embeddedKernels();
+    auto it = sources.find(file);
+    if (it == sources.end()) throw std::logic_error("no embedded kernel file " + file);
+    const std::string key =
+        std::to_string(fnv1a(it->second)) + "|" + fullOptions + "|" + info.name + "|" + info.driver;
+    auto cached = programs.find(key);
+    if (cached != programs.end()) return cached->second;
+    // The source goes through the driver's front end each time (PoCL: 10-20 ms of clang per
+    // file even when its own cache has the code), so the binary is kept on disk, keyed by the
+    // source, the options, the device and the driver.
+    const std::filesystem::path dir = binaryCacheDir();
+    const std::string hex = hex16(fnv1a(key + "|" + info.platform + "|" + info.version));
+    const std::filesystem::path binary =
+        dir.empty() ? std::filesystem::path() : dir / (file + "-" + hex + ".bin");
+    if (!binary.empty())
+        if (auto kept = programFromBinary(context, device, binary, fullOptions)) {
+            // A binary that builds but lacks the kernel is not this source's: build it anew.
+            try {
+                namedKernel(*kept, file, name);
+                return programs.emplace(key, *kept).first->second;
+            } catch (const DeviceError&) {
+                std::error_code ec;
+                std::filesystem::remove(binary, ec);
+            }
+        }
+    cl::Program built(context, it->second);
+    try {
+        built.build(std::vector<cl::Device>{device}, fullOptions.c_str());
+    } catch (const cl::Error&) {
+        std::string log;
+        try {
+            log = built.getBuildInfo<CL_PROGRAM_BUILD_LOG>(device);
+        } catch (const cl::Error&) {
+        }
+        throw DeviceError("kernels/" + file + " does not build on " + info.name + " with options \"" +
+                          fullOptions + "\"; build log:\n" + log);
     }
+    if (!binary.empty()) keepBinary(built, binary);
+    return programs.emplace(key, built).first->second;
+}
+
+std::shared_ptr<detail::KernelHandle> Device::kernel(const std::string& file, const std::string& name,
+                                                     const std::string& options) {
+    if (reference_) throw std::logic_error("kernel() called on the reference device");
+    const std::string fullOptions = "-cl-std=CL1.2 " + options;
+    return guarded("building kernels/" + file + " with \"" + fullOptions + "\"", [&] {
+        cl::Program program = impl_->program(file, name, fullOptions, info_);
+        auto h = std::make_shared<detail::KernelHandle>();
+        h->kernel = namedKernel(program, file, name);
+        h->queue = impl_->queue;
+        h->label = "kernels/" + file + ": " + name;
+        return h;
+    });
+}
+
+std::shared_ptr<detail::BufferHandle> Device::uploadBytes(const void* data, size_t bytes) {
+    // A zero-sized buffer is invalid in OpenCL; callers may have nothing to upload.
+    return guarded("uploading " + std::to_string(bytes) + " bytes to " + info_.name, [&] {
+        auto h = std::make_shared<detail::BufferHandle>();
+        h->buffer = cl::Buffer(impl_->context, CL_MEM_READ_ONLY, std::max<size_t>(bytes, 4));
+        if (bytes) impl_->queue.enqueueWriteBuffer(h->buffer, CL_TRUE, 0, bytes, data);
+        return h;
+    });
+}
+
+std::shared_ptr<detail::BufferHandle> Device::wrapBytes(const void* data, size_t bytes) {
+    if (bytes == 0) return allocateBytes(4);
+    return guarded("wrapping " + std::to_string(bytes) + " bytes of host memory for " + info_.name, [&] {
+        auto h = std::make_shared<detail::BufferHandle>();
+        h->buffer = cl::Buffer(impl_->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, bytes,
+                               const_cast<void*>(data));
+        return h;
+    });
+}
+
+std::shared_ptr<detail::BufferHandle> Device::allocateBytes(size_t bytes) {
+    return guarded("allocating " + std::to_string(bytes) + " bytes on " + info_.name, [&] {
+        auto h = std::make_shared<detail::BufferHandle>();
+        h->buffer = cl::Buffer(impl_->context, CL_MEM_READ_WRITE, std::max<size_t>(bytes, 4));
+        return h;
+    });
+}
+
+void Device::downloadBytes(const detail::BufferHandle* buffer, size_t capacity, void* data, size_t bytes) {
+    if (!bytes) return;
+    if (!buffer || bytes > capacity)
+        throw std::logic_error("download of " + std::to_string(bytes) + " bytes from a buffer of " +
+                               std::to_string(capacity));
+    guarded("downloading " + std::to_string(bytes) + " bytes from " + info_.name,
+            [&] { impl_->queue.enqueueReadBuffer(buffer->buffer, CL_TRUE, 0, bytes, data); });
 }
 
 } // namespace pp

@@ -186,53 +186,43 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
     const std::string options = "-DLUM_BINS=" + std::to_string(s.lumBins) +
                                 " -DHUE_BINS=" + std::to_string(s.hueBins) +
                                 " -DFFT_ORDER=" + std::to_string(K);
-    cl::Kernel kernel = device.kernel("features.cl", "features", options);
-    cl::Buffer colBuf = device.upload(col.data(), col.size() * sizeof(float));
-    cl::Buffer rowBuf = device.upload(rows.data(), rows.size() * sizeof(float));
+    Kernel<Buffer<float>, Buffer<float>, Buffer<float>, PpFeatureParams, Buffer<float>, Buffer<float>,
+           Buffer<float>, Buffer<float>, Buffer<pp_uint>>
+        kernel(device, "features.cl", "features", options);
+    const Buffer<float> colBuf = device.upload(col), rowBuf = device.upload(rows);
 
     // Batches bound the device memory: about 64 MiB of pixels at a time. The pixels are used
     // in place where the device shares host memory (a CPU device): no copy.
     const size_t batch = std::max<size_t>(1, (64u << 20) / (stride * sizeof(float)));
     size_t bad = 0;
-    std::vector<cl_uint> badPerProbe;
+    std::vector<pp_uint> badPerProbe;
     for (size_t start = 0; start < n; start += batch) {
         const size_t m = std::min(batch, n - start);
-        cl::Buffer img = device.wrap(images + start * stride, m * stride * sizeof(float));
-        cl::Buffer badBuf = device.allocate(m * sizeof(cl_uint));
-        cl::Buffer light = device.allocate(m * 4 * sizeof(float));
-        cl::Buffer lum = device.allocate(m * s.lumBins * sizeof(float));
-        cl::Buffer hue = device.allocate(m * s.hueBins * sizeof(float));
-        cl::Buffer fft = device.allocate(m * nf * sizeof(float));
-        PpFeatureParams p{W,
-                          H,
-                          PW,
-                          pp_uint(m),
-                          s.lumMinLog2,
-                          s.lumBins / (s.lumMaxLog2 - s.lumMinLog2),
-                          s.hueBins / 6.0f,
-                          pp_uint(stride)};
-        kernel.setArg(0, img);
-        kernel.setArg(1, colBuf);
-        kernel.setArg(2, rowBuf);
-        kernel.setArg(3, sizeof p, &p);
-        kernel.setArg(4, light);
-        kernel.setArg(5, lum);
-        kernel.setArg(6, hue);
-        kernel.setArg(7, fft);
-        kernel.setArg(8, badBuf);
+        const Buffer<float> img = device.wrap(images + start * stride, m * stride);
+        const auto badBuf = device.allocate<pp_uint>(m);
+        const auto light = device.allocate<float>(m * 4), lum = device.allocate<float>(m * s.lumBins),
+                   hue = device.allocate<float>(m * s.hueBins), fft = device.allocate<float>(m * nf);
+        const PpFeatureParams p{W,
+                                H,
+                                PW,
+                                pp_uint(m),
+                                s.lumMinLog2,
+                                s.lumBins / (s.lumMaxLog2 - s.lumMinLog2),
+                                s.hueBins / 6.0f,
+                                pp_uint(stride)};
         // One work-item per work-group on a CPU device: PoCL then keeps one probe's private
         // histograms and DFT sums in L1 instead of a work-group's worth of them
         // (bench_kernels: 86-101 -> 30-36 us a 128x64 probe). A GPU gets the driver's choice.
-        device.run(kernel, m, device.info().isCpu ? 1 : 0);
+        kernel.run({m, device.info().isCpu ? 1u : 0u}, img, colBuf, rowBuf, p, light, lum, hue, fft, badBuf);
         badPerProbe.resize(m);
-        device.download(badBuf, badPerProbe.data(), m * sizeof(cl_uint));
+        device.download(badBuf, badPerProbe.data(), m);
         for (auto b : badPerProbe)
             bad += b;
         const size_t at = first + start;
-        device.download(light, out.light.data() + at * 4, m * 4 * sizeof(float));
-        device.download(lum, out.lum.data() + at * s.lumBins, m * s.lumBins * sizeof(float));
-        device.download(hue, out.hue.data() + at * s.hueBins, m * s.hueBins * sizeof(float));
-        device.download(fft, out.fft.data() + at * nf, m * nf * sizeof(float));
+        device.download(light, out.light.data() + at * 4, m * 4);
+        device.download(lum, out.lum.data() + at * s.lumBins, m * s.lumBins);
+        device.download(hue, out.hue.data() + at * s.hueBins, m * s.hueBins);
+        device.download(fft, out.fft.data() + at * nf, m * nf);
     }
     if (bad) throw nonFiniteError(bad);
 }

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "probeplace/shared_types.h"
+
 namespace pp {
 
 std::vector<float> fftWeights(int order, float base) {
@@ -57,10 +59,10 @@ double fftDistanceTwin(const float* a, const float* b, const std::vector<float>&
 DistanceEngine::DistanceEngine(std::shared_ptr<Device> device, const FeatureSet& f, const MatchSettings& s)
     : device_(std::move(device)), features_(f), weights_(fftWeights(f.settings.fftOrder, s.fftWeightBase)) {
     if (device_->isReference()) return;
-    lum_ = device_->upload(f.lum.data(), f.lum.size() * sizeof(float));
-    hue_ = device_->upload(f.hue.data(), f.hue.size() * sizeof(float));
-    fft_ = device_->upload(f.fft.data(), f.fft.size() * sizeof(float));
-    weight_ = device_->upload(weights_.data(), weights_.size() * sizeof(float));
+    lum_ = device_->upload(f.lum);
+    hue_ = device_->upload(f.hue);
+    fft_ = device_->upload(f.fft);
+    weight_ = device_->upload(weights_);
 }
 
 PairDistances DistanceEngine::compute(const std::vector<IndexPair>& pairs, bool withHue) const {
@@ -88,28 +90,21 @@ PairDistances DistanceEngine::compute(const std::vector<IndexPair>& pairs, bool 
     }
     if (n == 0) return out;
     Device& dev = *device_;
-    cl::Buffer pairBuf = dev.upload(pairs.data(), n * sizeof(IndexPair));
-    cl::Buffer result = dev.allocate(n * sizeof(float));
-    auto emd = [&](const char* name, const cl::Buffer& hist, int bins, float width, std::vector<float>& dst) {
-        cl::Kernel k = dev.kernel("emd.cl", name, "-DBINS=" + std::to_string(bins));
-        k.setArg(0, hist);
-        k.setArg(1, pairBuf);
-        k.setArg(2, cl_uint(n));
-        k.setArg(3, width);
-        k.setArg(4, result);
-        dev.run(k, n);
-        dev.download(result, dst.data(), n * sizeof(float));
+    const Buffer<IndexPair> pairBuf = dev.upload(pairs);
+    const auto result = dev.allocate<float>(n);
+    auto emd = [&](const char* name, const Buffer<float>& hist, int bins, float width,
+                   std::vector<float>& dst) {
+        Kernel<Buffer<float>, Buffer<IndexPair>, pp_uint, float, Buffer<float>> k(
+            dev, "emd.cl", name, "-DBINS=" + std::to_string(bins));
+        k.run({n}, hist, pairBuf, pp_uint(n), width, result);
+        dev.download(result, dst.data(), n);
     };
     emd("emd_linear", lum_, s.lumBins, s.lumBinWidth(), out.lum);
     if (withHue) emd("emd_circular", hue_, s.hueBins, s.hueBinWidth(), out.hue);
-    cl::Kernel k = dev.kernel("fft_distance.cl", "fft_distance", "-DCOUNT=" + std::to_string(s.fftCount()));
-    k.setArg(0, fft_);
-    k.setArg(1, weight_);
-    k.setArg(2, pairBuf);
-    k.setArg(3, cl_uint(n));
-    k.setArg(4, result);
-    dev.run(k, n);
-    dev.download(result, out.fft.data(), n * sizeof(float));
+    Kernel<Buffer<float>, Buffer<float>, Buffer<IndexPair>, pp_uint, Buffer<float>> k(
+        dev, "fft_distance.cl", "fft_distance", "-DCOUNT=" + std::to_string(s.fftCount()));
+    k.run({n}, fft_, weight_, pairBuf, pp_uint(n), result);
+    dev.download(result, out.fft.data(), n);
     return out;
 }
 

@@ -43,7 +43,7 @@ class DistanceEngine {
     std::shared_ptr<Device> device_;
     const FeatureSet& features_;
     std::vector<float> weights_; ///< c^M per coefficient
-    cl::Buffer lum_, hue_, fft_, weight_;
+    Buffer<float> lum_, hue_, fft_, weight_;
 };
 
 /// The float64 twins, per pair as in the kernels.

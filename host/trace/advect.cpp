@@ -175,36 +175,26 @@ AdvectResult advect(Device& device, const FieldGrid& grid, const std::vector<flo
         std::vector<uint8_t> state(n);
         for (size_t k = 0; k < n; ++k)
             state[k] = grid.valid[k] ? 0 : 1;
-        cl::Buffer lightBuf = device.upload(light.data(), light.size() * sizeof(float));
-        cl::Buffer stateBuf = device.upload(state.data(), n);
-        cl::Buffer fieldBuf = device.allocate(n * 4 * sizeof(float));
-        cl::Kernel prep = device.kernel("advect.cl", "field_prepare");
-        prep.setArg(0, lightBuf);
-        prep.setArg(1, stateBuf);
-        prep.setArg(2, pp_uint(n));
-        prep.setArg(3, s.fieldEpsilon);
-        prep.setArg(4, fieldBuf);
-        device.run(prep, n);
+        const Buffer<float> lightBuf = device.upload(light);
+        const Buffer<uint8_t> stateBuf = device.upload(state);
+        const auto fieldBuf = device.allocate<float>(n * 4);
+        Kernel<Buffer<float>, Buffer<uint8_t>, pp_uint, float, Buffer<float>> prep(device, "advect.cl",
+                                                                                   "field_prepare");
+        prep.run({n}, lightBuf, stateBuf, pp_uint(n), s.fieldEpsilon, fieldBuf);
 
-        cl::Buffer startBuf = device.upload(starts.data(), np * sizeof(uint32_t));
-        cl::Buffer endBuf = device.allocate(np * sizeof(uint32_t));
-        cl::Buffer stepBuf = device.allocate(np * sizeof(uint32_t));
-        cl::Buffer reasonBuf = device.allocate(np);
-        PpGridParams gp{grid.nx, grid.ny, grid.nz, pp_uint(n)};
-        PpAdvectParams ap{s.step, 2.0f * s.step, s.stagnationEpsilon, maxSteps, pp_uint(np)};
-        cl::Kernel k = device.kernel("advect.cl", "advect");
-        k.setArg(0, fieldBuf);
-        k.setArg(1, sizeof gp, &gp);
-        k.setArg(2, sizeof ap, &ap);
-        k.setArg(3, startBuf);
-        k.setArg(4, endBuf);
-        k.setArg(5, stepBuf);
-        k.setArg(6, reasonBuf);
+        const Buffer<uint32_t> startBuf = device.upload(starts);
+        const auto endBuf = device.allocate<uint32_t>(np), stepBuf = device.allocate<uint32_t>(np);
+        const auto reasonBuf = device.allocate<Termination>(np);
+        const PpGridParams gp{grid.nx, grid.ny, grid.nz, pp_uint(n)};
+        const PpAdvectParams ap{s.step, 2.0f * s.step, s.stagnationEpsilon, maxSteps, pp_uint(np)};
+        Kernel<Buffer<float>, PpGridParams, PpAdvectParams, Buffer<uint32_t>, Buffer<uint32_t>,
+               Buffer<uint32_t>, Buffer<Termination>>
+            k(device, "advect.cl", "advect");
         // One particle per work-group on a CPU device, as for the features kernel: PoCL keeps its
         // trap window in L1 (bench_kernels: 215-248 -> 176-179 ms for 66,716 particles).
-        device.run(k, np, device.info().isCpu ? 1 : 0);
-        device.download(endBuf, r.endCell.data(), np * sizeof(uint32_t));
-        device.download(stepBuf, r.steps.data(), np * sizeof(uint32_t));
+        k.run({np, device.info().isCpu ? 1u : 0u}, fieldBuf, gp, ap, startBuf, endBuf, stepBuf, reasonBuf);
+        device.download(endBuf, r.endCell.data(), np);
+        device.download(stepBuf, r.steps.data(), np);
         device.download(reasonBuf, r.reason.data(), np);
     }
     for (auto t : r.reason)
