@@ -20,6 +20,8 @@ find_package(embree 3 REQUIRED)
 # OpenCV is absent; its pkg-config file has no such problem.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+# xxHash (libxxhash-dev): the checksums of the feature cache files.
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 find_package(glm REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -70,7 +72,7 @@ set_source_files_properties(host/scene/scene_loader.cpp host/cli/cmd_bench.cpp h
   PROPERTIES COMPILE_DEFINITIONS PROBEPLACE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(probeplace_lib PUBLIC -Wall -Wextra -Wno-ignored-attributes -Wno-deprecated-declarations)
 target_link_libraries(probeplace_lib PUBLIC OpenCL::OpenCL embree glm::glm
-  nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads ${CMAKE_DL_LIBS})
+  nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads PkgConfig::XXHASH ${CMAKE_DL_LIBS})
 
 # OpenImageIO pulls in some 260 shared libraries whose symbol lookup costs ~0.2 s at every
 # process start, so it lives in a module that host/core/image.cpp loads with dlopen() on the

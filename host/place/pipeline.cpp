@@ -182,13 +182,20 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         cache.emplace(o.cacheDir, hex16(fnv1a(what)));
         r.cacheFolder = cache->folder().string();
         CachedProbes cp;
-        if (cache->load(cp, o.features)) {
+        CacheScan scan;
+        if (cache->load(cp, o.features, &scan)) {
             r.grid = std::move(cp.grid);
             r.validGrid = std::move(cp.validGrid);
             features = std::move(cp.features);
             maps = std::move(cp.maps);
             r.fromCache = true;
         }
+        // Damaged or stray files are passed over (a miss renders again); shards that
+        // render-cache was to write and did not are the user's to run.
+        for (const std::string& note : scan.notes)
+            r.skipped.push_back({"feature cache file", note});
+        if (!r.fromCache)
+            if (auto missing = missingShards(scan, cache->folder())) throw InputError(*missing);
         timer.lap("feature cache");
     }
     if (!o.probesDir.empty()) {
@@ -280,11 +287,9 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             // thread of their own while the stages go on (the grid, features and maps are only
             // read from here on): the kernel's page cache takes 126 MB of the station in 0.5 s and
             // 885 MB at 72,000 points in 3.7 s. A cache that cannot be written only warns.
-            cacheWriter.start([&cache, &grid, &r, &features, &maps, nValid, &cacheError = cacheWriter.error] {
+            cacheWriter.start([&cache, &grid, &r, &features, &maps, &cacheError = cacheWriter.error] {
                 try {
-                    cache->writeGrid(grid, r.validGrid);
-                    for (size_t b = 0; b < nValid; b += 4096)
-                        cache->writeShard(b, std::min(nValid, b + 4096), features, maps);
+                    cache->writeAll(grid, r.validGrid, features, maps);
                 } catch (const std::exception& e) {
                     cacheError = e.what();
                 }

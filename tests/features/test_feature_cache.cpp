@@ -1,11 +1,14 @@
 // The feature cache: a re-run renders nothing and places the same probes; other render
 // settings miss; shards must cover the grid exactly once.
 #include <algorithm>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include <unistd.h>
+#include <xxhash.h>
 
 #include "../cli/cli_run.hpp"
 #include "../fixture.hpp"
@@ -197,5 +200,183 @@ TEST_CASE("a re-run bakes only the probes at new positions, to the same bits", "
     const PlacementResult third = place(s, edited);
     CHECK(third.probes.size() == first.probes.size() + 1);
     CHECK(third.counts.at("baked_rendered") == 1);
+    fs::remove_all(dir);
+}
+
+namespace {
+
+// The 9-point cache of the shard tests, in two shards and with a plan.
+struct SmallCache {
+    Grid g;
+    std::vector<uint32_t> order{0, 1, 2, 4, 5, 6, 7, 8, 9};
+    FeatureSet f;
+    EvalMaps m;
+    SmallCache() {
+        g.dims = {5, 1, 2};
+        g.spacing = 0.5f;
+        g.state.assign(g.size(), PointState::Valid);
+        g.state[3] = PointState::InsideGeometry;
+        f.resize(order.size());
+        m.resize(order.size());
+        for (size_t k = 0; k < f.light.size(); ++k)
+            f.light[k] = float(k);
+        for (size_t k = 0; k < m.filtered.size(); ++k)
+            m.filtered[k] = float(k % 97);
+    }
+    void write(const FeatureCache& c) const {
+        c.writeGrid(g, order);
+        c.writeShard(0, 4, f, m);
+        c.writeShard(4, 9, f, m);
+        c.writePlan({2, order.size()});
+    }
+};
+
+// Rewrites a file with its checksum made right again: the damage then has to be caught by the
+// range checks alone.
+void reseal(const fs::path& file, std::string body) {
+    const uint64_t sum = XXH3_64bits(body.data(), body.size());
+    body.append(reinterpret_cast<const char*>(&sum), 8);
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << body;
+}
+
+} // namespace
+
+TEST_CASE("a damaged byte anywhere in a cache file never gives other data", "[features][cache]") {
+    const fs::path dir = fs::temp_directory_path() / ("probeplace-damage-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const SmallCache sc;
+    const FeatureCache cache(dir, "k");
+    sc.write(cache);
+    CachedProbes clean;
+    REQUIRE(cache.load(clean, sc.f.settings));
+    std::mt19937 rng(unsigned(test::freshSeed()));
+    INFO("seed " << test::freshSeed());
+    size_t tried = 0, loadedSame = 0;
+    for (const auto& entry : std::vector<fs::directory_entry>(fs::directory_iterator(dir / "k"), {})) {
+        const fs::path file = entry.path();
+        const std::string good = test::readText(file);
+        // Every byte of the small files and of the shards' headers and tails; a sample of the maps.
+        std::vector<size_t> at;
+        for (size_t k = 0; k < good.size(); ++k)
+            if (good.size() < 8192 || k < 1024 || k + 64 >= good.size()) at.push_back(k);
+        for (int k = 0; k < 300; ++k)
+            at.push_back(std::uniform_int_distribution<size_t>(0, good.size() - 1)(rng));
+        for (size_t k : at) {
+            std::string bad = good;
+            bad[k] = char(bad[k] ^ (1 << (k % 8)));
+            std::ofstream(file, std::ios::binary | std::ios::trunc) << bad;
+            CachedProbes cp;
+            CacheScan scan;
+            bool loaded = false;
+            REQUIRE_NOTHROW(loaded = cache.load(cp, sc.f.settings, &scan));
+            ++tried;
+            if (!loaded) {
+                CHECK_FALSE(scan.notes.empty()); // a miss says which file and why
+                continue;
+            }
+            // Only plan.bin may be damaged and still load: it holds no data.
+            INFO(file.filename().string() << " byte " << k);
+            CHECK(file.filename() == "plan.bin");
+            CHECK_FALSE(scan.plan);
+            CHECK(cp.validGrid == clean.validGrid);
+            CHECK(cp.features.light == clean.features.light);
+            CHECK(cp.maps.filtered == clean.maps.filtered);
+            ++loadedSame;
+        }
+        std::ofstream(file, std::ios::binary | std::ios::trunc) << good;
+    }
+    CHECK(tried > 1000);
+    CHECK(loadedSame > 0);
+    CachedProbes back;
+    CHECK(cache.load(back, sc.f.settings));
+    fs::remove_all(dir);
+}
+
+TEST_CASE("grid.bin indices and counts are range-checked even under a good checksum", "[features][cache]") {
+    const fs::path dir = fs::temp_directory_path() / ("probeplace-ranges-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const SmallCache sc;
+    const FeatureCache cache(dir, "k");
+    sc.write(cache);
+    const fs::path grid = dir / "k" / "grid.bin";
+    const std::string good = test::readText(grid);
+    const std::string body = good.substr(0, good.size() - 8);
+    Grid g;
+    std::vector<uint32_t> valid;
+    std::string why;
+    // The last valid[] entry past the grid (the heap overflow the pipeline once wrote through).
+    std::string past = body;
+    const uint32_t beyond = 1000;
+    std::memcpy(past.data() + past.size() - 4, &beyond, 4);
+    reseal(grid, past);
+    CHECK_FALSE(cache.loadGrid(g, valid, &why));
+    CHECK(why.find("valid-point entry 8") != std::string::npos);
+    CachedProbes cp;
+    CHECK_FALSE(cache.load(cp, sc.f.settings));
+    // A count of 2^64 - 1 is refused before anything is sized by it.
+    std::string huge = body;
+    const uint64_t all = ~uint64_t(0);
+    std::memcpy(huge.data() + huge.size() - 4 * sc.order.size() - 8, &all, 8);
+    reseal(grid, huge);
+    CHECK_NOTHROW(cache.loadGrid(g, valid, &why));
+    CHECK(why.find("count") != std::string::npos);
+    // A point state outside the enum.
+    std::string state = body;
+    state[8 + 4 + 1 + 12 + 4 + 12 + 8] = char(77);
+    reseal(grid, state);
+    CHECK_FALSE(cache.loadGrid(g, valid, &why));
+    CHECK(why.find("out of range") != std::string::npos);
+    reseal(grid, body);
+    CHECK(cache.loadGrid(g, valid, &why));
+    fs::remove_all(dir);
+}
+
+TEST_CASE("stray files are ignored with a note and old temporaries are removed", "[features][cache]") {
+    const fs::path dir = fs::temp_directory_path() / ("probeplace-stray-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const SmallCache sc;
+    const FeatureCache cache(dir, "k");
+    sc.write(cache);
+    std::ofstream(dir / "k" / "shard-zz.bin") << "stray";
+    const fs::path old = dir / "k" / ".shard-00000000-00000004.tmp4242-0.bin",
+                   young = dir / "k" / ".grid.tmp4243-0.bin";
+    std::ofstream(old) << "half";
+    std::ofstream(young) << "half";
+    fs::last_write_time(old, fs::file_time_type::clock::now() - std::chrono::hours(1));
+    CachedProbes cp;
+    CacheScan scan;
+    CHECK(cache.load(cp, sc.f.settings, &scan));
+    REQUIRE(scan.notes.size() == 1);
+    CHECK(scan.notes[0].find("shard-zz.bin: not a feature-cache file") != std::string::npos);
+    CHECK_FALSE(fs::exists(old));
+    CHECK(fs::exists(young)); // may belong to a writer at work
+    fs::remove_all(dir);
+}
+
+TEST_CASE("place re-renders past a damaged shard to the clean run's probes, and rewrites it",
+          "[features][cache]") {
+    const fs::path dir = fs::temp_directory_path() / ("probeplace-redo-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const Scene s = loadScene(kTwoRooms);
+    PlaceOptions o = cachedTwoRooms(dir);
+    o.lloyd = false;
+    const PlacementResult first = place(s, o);
+    REQUIRE_FALSE(first.fromCache);
+    fs::path shard;
+    for (const auto& e : fs::directory_iterator(first.cacheFolder))
+        if (e.path().filename().string().rfind("shard-", 0) == 0) shard = e.path();
+    REQUIRE_FALSE(shard.empty());
+    std::string bytes = test::readText(shard);
+    bytes[bytes.size() / 2] ^= 0x10;
+    std::ofstream(shard, std::ios::binary | std::ios::trunc) << bytes;
+    const PlacementResult second = place(s, o);
+    CHECK_FALSE(second.fromCache);
+    CHECK(std::any_of(second.skipped.begin(), second.skipped.end(), [](const auto& k) {
+        return k.what == "feature cache file" && k.why.find("checksum mismatch") != std::string::npos;
+    }));
+    REQUIRE(second.probes.size() == first.probes.size());
+    for (size_t k = 0; k < first.probes.size(); ++k)
+        CHECK(second.probes[k].position == first.probes[k].position);
+    CHECK(place(s, o).fromCache); // written anew
     fs::remove_all(dir);
 }
