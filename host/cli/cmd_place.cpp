@@ -11,6 +11,7 @@
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
 #include "core/embedded.hpp"
+#include "features/render_cache.hpp"
 #include "output/outputs.hpp"
 #include "place/pipeline.hpp"
 #include "scene/scene_loader.hpp"
@@ -47,17 +48,14 @@ std::string renderKey(const std::string& text, const std::filesystem::path& base
     return textHash(all);
 }
 
-void run(PlaceCommand& c) {
-    PlaceOptions o = c.options;
-    if (!c.edits.empty()) o.edits = loadEdits(c.edits); // checked before any work
-    std::string text, label;
+// The scene a place-like command names (none: the embedded station), its text and a label.
+Scene loadCommandScene(const PlaceCommand& c, std::string& text, std::string& label) {
     Scene scene;
     if (c.scene.empty() && !c.probesDir.empty()) {
         // Probes from an engine and no scene: no geometry (no line-of-sight tests), no bake.
         label = c.probesDir + " (no scene)";
         scene.name = std::filesystem::path(c.probesDir).lexically_normal().filename().string();
         if (scene.name.empty()) scene.name = "probes";
-        c.bake = "0x0";
     } else if (c.scene.empty()) {
         label = "station.json (embedded)";
         text = embeddedScenes().at("station.json");
@@ -70,6 +68,20 @@ void run(PlaceCommand& c) {
         text = ss.str();
         label = c.scene;
     }
+    return scene;
+}
+
+std::string sceneKeyOf(const PlaceCommand& c, const std::string& text) {
+    return renderKey(text, c.scene.empty() ? std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes"
+                                           : std::filesystem::path(c.scene).parent_path());
+}
+
+void run(PlaceCommand& c) {
+    PlaceOptions o = c.options;
+    if (!c.edits.empty()) o.edits = loadEdits(c.edits); // checked before any work
+    std::string text, label;
+    const Scene scene = loadCommandScene(c, text, label);
+    if (c.scene.empty() && !c.probesDir.empty()) c.bake = "0x0";
     o.device = c.device.selector();
     o.spacing = c.spacing;
     o.aggressiveness = c.aggressiveness;
@@ -86,8 +98,7 @@ void run(PlaceCommand& c) {
     o.probesDir = c.probesDir;
     if (!c.noCache) {
         o.cacheDir = c.cache;
-        o.sceneKey = renderKey(text, c.scene.empty() ? std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes"
-                                                     : std::filesystem::path(c.scene).parent_path());
+        o.sceneKey = sceneKeyOf(c, text);
     }
     o.refine = !c.noRefine;
     if (o.densityScale <= 0) throw InputError("--density-scale: expected a positive number");
@@ -145,6 +156,27 @@ void run(PlaceCommand& c) {
                 (dir / "probes.json").string().c_str());
 }
 
+// The options that decide what is rendered and where it is kept: place and render-cache share
+// them, so a shard and the place run after it name the same cache entry.
+void addRenderGridOptions(CLI::App& cmd, PlaceCommand& c) {
+    PlaceOptions& o = c.options;
+    c.device.add(cmd);
+    cmd.add_option("--spacing", c.spacing, "grid spacing in metres (overrides the scene)");
+    cmd.add_option("--density-scale", o.densityScale, "K times the grid points per axis")
+        ->capture_default_str();
+    cmd.add_option("--resolution", c.resolution, "probe resolution WxH (overrides the scene)");
+    cmd.add_option("--spp", c.spp, "samples per pixel (overrides the scene)");
+    cmd.add_option("--bounces", c.bounces, "diffuse bounces after the first hit (overrides the scene)");
+    cmd.add_option("--seed", c.seed, "render seed (overrides the scene)");
+    cmd.add_option("--fft-order", o.features.fftOrder, "K: keep |kx|+|ky| <= K")->capture_default_str();
+    cmd.add_option(
+           "--batch", o.batchProbes,
+           "probes rendered at once (bounds memory); 0: as many as 64 MiB of pixels hold, at most 1,024")
+        ->capture_default_str();
+    cmd.add_option("--cache", c.cache, "feature cache folder (features and maps of rendered probes)")
+        ->capture_default_str();
+}
+
 } // namespace
 
 void addPlaceCommand(CLI::App& app) {
@@ -154,14 +186,7 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("SCENE", c->scene,
                     "scene file (DESIGN.md §10); default the embedded scenes/station.json");
     cmd->add_option("-o,--output", c->out, "output folder, default out/<scene name>/");
-    c->device.add(*cmd);
-    cmd->add_option("--spacing", c->spacing, "grid spacing in metres (overrides the scene)");
-    cmd->add_option("--density-scale", o.densityScale, "K times the grid points per axis")
-        ->capture_default_str();
-    cmd->add_option("--resolution", c->resolution, "probe resolution WxH (overrides the scene)");
-    cmd->add_option("--spp", c->spp, "samples per pixel (overrides the scene)");
-    cmd->add_option("--bounces", c->bounces, "diffuse bounces after the first hit (overrides the scene)");
-    cmd->add_option("--seed", c->seed, "render seed (overrides the scene)");
+    addRenderGridOptions(*cmd, *c);
     cmd->add_option("--aggressiveness", c->aggressiveness,
                     "multiplies all matching thresholds (overrides the scene)");
     cmd->add_option("--max-probes", c->maxProbes, "probe budget (overrides the scene)");
@@ -183,21 +208,51 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--tau-fft", o.match.tauFft, "FFT threshold")->capture_default_str();
     cmd->add_option("--fft-weight-base", o.match.fftWeightBase, "c of the c^M weights")
         ->capture_default_str();
-    cmd->add_option("--fft-order", o.features.fftOrder, "K: keep |kx|+|ky| <= K")->capture_default_str();
     cmd->add_option("--step", o.advect.step, "RK2 step h in grid cells")->capture_default_str();
     cmd->add_option("--min-particles", o.cluster.minParticles, "particles that make an end cell a candidate")
         ->capture_default_str();
     cmd->add_option("--merge-radius", o.cluster.mergeRadius, "cells between medoids that may merge")
         ->capture_default_str();
-    cmd->add_option(
-           "--batch", o.batchProbes,
-           "probes rendered at once (bounds memory); 0: as many as 64 MiB of pixels hold, at most 1,024")
-        ->capture_default_str();
-    cmd->add_option("--cache", c->cache, "feature cache folder (features and maps of rendered probes)")
-        ->capture_default_str();
     cmd->add_flag("--no-cache", c->noCache, "neither read nor write the feature cache");
     cmd->add_flag("--json", c->json, "print probes.json to stdout");
     cmd->callback([c] { run(*c); });
+}
+
+void addRenderCacheCommand(CLI::App& app) {
+    auto* cmd = app.add_subcommand(
+        "render-cache",
+        "Render one shard of a scene's grid points into a shared feature cache (docs/scale-out.md)");
+    auto c = std::make_shared<PlaceCommand>();
+    auto shard = std::make_shared<std::string>();
+    auto shardCount = std::make_shared<std::optional<size_t>>();
+    cmd->add_option("SCENE", c->scene, "scene file; default the embedded scenes/station.json");
+    cmd->add_option("--shard", *shard,
+                    "I/N: render shard I of N (else from SLURM_ARRAY_TASK_ID, JOB_COMPLETION_INDEX or "
+                    "OMPI_COMM_WORLD_RANK)");
+    cmd->add_option("--shard-count", *shardCount, "N, with Kubernetes' JOB_COMPLETION_INDEX");
+    addRenderGridOptions(*cmd, *c);
+    cmd->callback([c, shard, shardCount] {
+        const ShardSpec spec = shardFromEnvironment(*shard, *shardCount);
+        std::string text, label;
+        Scene scene = loadCommandScene(*c, text, label);
+        const PlaceOptions& o = c->options;
+        if (!c->resolution.empty()) {
+            const glm::ivec2 r = parseResolution(c->resolution, "--resolution");
+            scene.render.width = r.x, scene.render.height = r.y;
+        }
+        if (c->spp) scene.render.spp = *c->spp;
+        if (c->bounces) scene.render.bounces = *c->bounces;
+        if (c->seed) scene.render.seed = *c->seed;
+        if (o.densityScale <= 0) throw InputError("--density-scale: expected a positive number");
+        const ShardJob job{c->device.selector(), c->spacing, o.densityScale,       o.features,
+                           o.batchProbes,        c->cache,   sceneKeyOf(*c, text), bool(::isatty(2))};
+        const ShardResult r = renderCacheShard(scene, job, spec);
+        std::printf("probeplace render-cache %s: shard %zu/%zu (from %s): valid points %zu..%zu of %zu, %zu "
+                    "rendered in %zu file(s)%s, %.2f s\n  cache: %s\n",
+                    label.c_str(), spec.index, spec.count, spec.source.c_str(), r.begin, r.end, r.validPoints,
+                    r.rendered, r.files, r.rendered ? "" : " (already complete)", r.seconds,
+                    r.folder.c_str());
+    });
 }
 
 } // namespace pp::cli

@@ -20,6 +20,7 @@ void addDistanceCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
 void addGenerateCommand(CLI::App& app);
 void addPlaceCommand(CLI::App& app);
+void addRenderCacheCommand(CLI::App& app);
 void addEvaluateCommand(CLI::App&);
 void addBenchCommand(CLI::App&);
 

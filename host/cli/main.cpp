@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     app.set_version_flag("--version", PROBEPLACE_VERSION);
     pp::cli::addPlaceCommand(app);
+    pp::cli::addRenderCacheCommand(app);
     pp::cli::addEvaluateCommand(app);
     pp::cli::addBenchCommand(app);
     pp::cli::addRenderCommand(app);
