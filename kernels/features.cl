@@ -8,8 +8,9 @@
  *      fftMag [FFT_COUNT] per probe; the coefficient order is that of fftCoefficients();
  *      nonFinite: the NaN and Inf values of each probe, which the host turns into an
  *      error before any feature is used (one pass over the pixels instead of two).
- * NDRange: 1-D, one work-item per probe; each walks its rows 8 pixels at a time
- *      in float8, so that a CPU device gets its SIMD lanes from the vector type.
+ * NDRange: features(): 1-D, one work-item per probe; each walks its rows 8 pixels at
+ *      a time in float8, so that a CPU device gets its SIMD lanes from the vector type.
+ *      features_wg() (for GPUs, below): one work-group of WG_SIZE items per probe.
  * Twin: featuresTwin() in host/features/features.cpp. */
 #include "probeplace/shared_types.h"
 
@@ -171,4 +172,155 @@ __kernel void features(__global const float* images, __global const float* colTa
     light[probe] = (float4)(fx, fy, fz, flux);
     const int4 b4 = bad.lo + bad.hi; /* each lane counted -1 per pixel with a bad channel */
     nonFinite[probe] = (uint)(-(b4.x + b4.y + b4.z + b4.w));
+}
+
+/* ---- The GPU path: one work-group of WG_SIZE work-items per probe (NDRange: probes *
+ * WG_SIZE items, local size WG_SIZE, a power of two). Consecutive work-items read consecutive
+ * pixels of a row (coalesced); each keeps partial light, DFT and grey sums in private memory,
+ * which a fixed-order tree in local memory adds up at the end. The histograms live in local
+ * memory without atomics: per tile of WG_SIZE pixels every work-item posts its pixel's bin and
+ * weight, and the work-item that owns a bin adds that bin's weights in tile order, so a probe's
+ * features are the same bits on every run. Same definitions and outputs as features(). */
+#ifndef WG_SIZE
+#define WG_SIZE 64
+#endif
+#define LUM_PER_ITEM ((LUM_BINS + WG_SIZE - 1) / WG_SIZE)
+#define HUE_PER_ITEM ((HUE_BINS + WG_SIZE - 1) / WG_SIZE)
+
+/* The sum of v over the work-group, in a fixed order; every work-item gets it. */
+static float groupSum(__local float* red, float v) {
+    const int lid = get_local_id(0);
+    barrier(CLK_LOCAL_MEM_FENCE); /* the last call's readers are done with red */
+    red[lid] = v;
+    barrier(CLK_LOCAL_MEM_FENCE);
+    for (int s = WG_SIZE / 2; s > 0; s >>= 1) {
+        if (lid < s) red[lid] += red[lid + s];
+        barrier(CLK_LOCAL_MEM_FENCE);
+    }
+    return red[0];
+}
+
+/* Adds the weights posted for each bin this work-item owns (bin = lid + q * WG_SIZE). */
+static void addOwnedBins(__local const int* bin, __local const float* weight, float* acc, int bins, int per) {
+    const int lid = get_local_id(0);
+    for (int q = 0; q < per; ++q) {
+        const int mine = lid + q * WG_SIZE;
+        if (mine >= bins) break;
+        float s = 0.0f;
+        for (int e = 0; e < WG_SIZE; ++e) s += bin[e] == mine ? weight[e] : 0.0f;
+        acc[q] += s;
+    }
+}
+
+__kernel __attribute__((reqd_work_group_size(WG_SIZE, 1, 1))) void
+features_wg(__global const float* images, __global const float* colTable, __global const float* rowTable,
+            const PpFeatureParams p, __global float4* light, __global float* lumHist, __global float* hueHist,
+            __global float* fftMag, __global uint* nonFinite) {
+    const uint probe = get_group_id(0);
+    const int lid = get_local_id(0);
+    if (probe >= p.probeCount) return; /* the whole group leaves together */
+    const int W = p.width, H = p.height, PW = p.paddedWidth;
+    __global const float* R = images + (size_t)probe * p.imageStride;
+    __global const float* G = R + W * H;
+    __global const float* B = G + W * H;
+    __global const float* phiCos = colTable + 2 * (FFT_ORDER + 1) * PW;
+    __global const float* phiSin = phiCos + PW;
+
+    __local int lumBin[WG_SIZE], hueBin[WG_SIZE];
+    __local float lumW[WG_SIZE], hueW[WG_SIZE], red[WG_SIZE];
+    float lumAcc[LUM_PER_ITEM], hueAcc[HUE_PER_ITEM];
+    for (int q = 0; q < LUM_PER_ITEM; ++q) lumAcc[q] = 0.0f;
+    for (int q = 0; q < HUE_PER_ITEM; ++q) hueAcc[q] = 0.0f;
+    float2 coef[FFT_COUNT];
+    for (int c = 0; c < FFT_COUNT; ++c) coef[c] = (float2)(0.0f, 0.0f);
+    float fx = 0.0f, fy = 0.0f, fz = 0.0f, flux = 0.0f, sumY = 0.0f, greyMass = 0.0f;
+    uint bad = 0;
+
+    for (int j = 0; j < H; ++j) {
+        __global const float* row = rowTable + j * ROW_STRIDE;
+        const float sinT = row[0], cosT = row[1], dOmega = row[2];
+        float rc[FFT_ORDER + 1], rs[FFT_ORDER + 1];
+        for (int k = 0; k <= FFT_ORDER; ++k) rc[k] = rs[k] = 0.0f;
+        float pc = 0.0f, ps = 0.0f, rowMin = 0.0f;
+        for (int i0 = 0; i0 < W; i0 += WG_SIZE) {
+            const int i = i0 + lid;
+            const bool live = i < W;
+            const int o = j * W + i;
+            const float r = live ? R[o] : 0.0f, g = live ? G[o] : 0.0f, b = live ? B[o] : 0.0f;
+            bad += (isnan(r) || isinf(r) || isnan(g) || isinf(g) || isnan(b) || isinf(b)) ? 1u : 0u;
+            const float y = 0.2126f * r + 0.7152f * g + 0.0722f * b;
+            if (live) {
+                pc += y * phiCos[i];
+                ps += y * phiSin[i];
+                for (int k = 0; k <= FFT_ORDER; ++k) {
+                    rc[k] += y * colTable[(2 * k) * PW + i];
+                    rs[k] += y * colTable[(2 * k + 1) * PW + i];
+                }
+            }
+            /* The bins exactly as features() finds them. */
+            const float l2 = log2Positive((float8)(fmax(y, FLT_MIN))).s0;
+            const float lbf = clamp(floor((l2 - p.lumMinLog2) * p.lumInvBinWidth), 0.0f, (float)(LUM_BINS - 1));
+            const float mx = fmax(r, fmax(g, b)), mn = fmin(r, fmin(g, b)), chroma = mx - mn;
+            const float inv = chroma > FLT_MIN ? 1.0f / chroma : 0.0f;
+            float h = mx == r ? (g - b) * inv : mx == g ? (b - r) * inv + 2.0f : (r - g) * inv + 4.0f;
+            if (h < 0.0f) h += 6.0f;
+            rowMin += mn;
+            lumBin[lid] = live ? (y <= 0.0f ? 0 : (int)lbf) : -1;
+            lumW[lid] = dOmega;
+            hueBin[lid] = live ? (int)clamp(floor(h * p.hueBinsPerUnit), 0.0f, (float)(HUE_BINS - 1)) : -1;
+            hueW[lid] = chroma * dOmega;
+            barrier(CLK_LOCAL_MEM_FENCE);
+            addOwnedBins(lumBin, lumW, lumAcc, LUM_BINS, LUM_PER_ITEM);
+            addOwnedBins(hueBin, hueW, hueAcc, HUE_BINS, HUE_PER_ITEM);
+            barrier(CLK_LOCAL_MEM_FENCE); /* the tile is read before the next is posted */
+        }
+        /* This work-item's part of the row sums, then of the column DFT. */
+        fx += dOmega * sinT * pc;
+        fy += dOmega * cosT * rc[0];
+        fz += dOmega * sinT * ps;
+        flux += dOmega * rc[0];
+        sumY += rc[0];
+        greyMass += dOmega * rowMin;
+        int c = 0;
+        for (int ky = 0; ky <= FFT_ORDER; ++ky) {
+            const float cy = row[3 + 2 * ky], sy = row[4 + 2 * ky];
+            const int kmax = FFT_ORDER - ky;
+            for (int kx = (ky == 0 ? 0 : -kmax); kx <= kmax; ++kx, ++c) {
+                const int a = abs(kx);
+                const float re = rc[a], im = kx < 0 ? rs[a] : -rs[a];
+                coef[c] += (float2)(re * cy + im * sy, im * cy - re * sy);
+            }
+        }
+    }
+
+    /* The reduction, then the normalisation of features(). */
+    fx = groupSum(red, fx);
+    fy = groupSum(red, fy);
+    fz = groupSum(red, fz);
+    flux = groupSum(red, flux);
+    sumY = groupSum(red, sumY);
+    greyMass = groupSum(red, greyMass);
+    const float badAll = groupSum(red, (float)bad);
+    float ownedLum = 0.0f, ownedHue = 0.0f;
+    for (int q = 0; q < LUM_PER_ITEM; ++q) ownedLum += lumAcc[q];
+    for (int q = 0; q < HUE_PER_ITEM; ++q) ownedHue += hueAcc[q];
+    const float lumMass = groupSum(red, ownedLum), hueMass = greyMass + groupSum(red, ownedHue);
+    __global float* lo = lumHist + (size_t)probe * LUM_BINS;
+    for (int q = 0; q < LUM_PER_ITEM; ++q)
+        if (lid + q * WG_SIZE < LUM_BINS) lo[lid + q * WG_SIZE] = lumAcc[q] / lumMass;
+    __global float* ho = hueHist + (size_t)probe * HUE_BINS;
+    const float grey = greyMass / HUE_BINS;
+    for (int q = 0; q < HUE_PER_ITEM; ++q)
+        if (lid + q * WG_SIZE < HUE_BINS)
+            ho[lid + q * WG_SIZE] = hueMass > 0.0f ? (hueAcc[q] + grey) / hueMass : 1.0f / HUE_BINS;
+    __global float* fo = fftMag + (size_t)probe * FFT_COUNT;
+    const float invY = sumY > 0.0f ? 1.0f / sumY : 0.0f;
+    for (int c = 0; c < FFT_COUNT; ++c) {
+        const float re = groupSum(red, coef[c].x), im = groupSum(red, coef[c].y);
+        if (lid == 0) fo[c] = hypot(re, im) * invY;
+    }
+    if (lid == 0) {
+        light[probe] = (float4)(fx, fy, fz, flux);
+        nonFinite[probe] = (uint)badAll;
+    }
 }

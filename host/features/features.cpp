@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
 #include <string>
 
@@ -116,6 +117,17 @@ FeatureTwin featuresTwin(const float* image, int W, int H, const FeatureSettings
     return t;
 }
 
+FeaturePath featurePath(const DeviceInfo& info) {
+    const char* forced = std::getenv("PROBEPLACE_FEATURES_KERNEL");
+    const std::string f = forced ? forced : "";
+    if (f == "workgroup") return FeaturePath::WorkGroup;
+    if (f == "item") return FeaturePath::PerItem;
+    if (!f.empty())
+        throw InputError("PROBEPLACE_FEATURES_KERNEL '" + f + "': expected item or workgroup (or unset)");
+    return info.isGpu && info.maxWorkGroupSize >= kFeatureGroupSize ? FeaturePath::WorkGroup
+                                                                    : FeaturePath::PerItem;
+}
+
 void computeFeatures(Device& device, const float* images, size_t n, int W, int H, FeatureSet& out,
                      size_t first) {
     const FeatureSettings& s = out.settings;
@@ -183,12 +195,13 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
             r[4 + 2 * k] = float(std::sin(a));
         }
     }
-    const std::string options = "-DLUM_BINS=" + std::to_string(s.lumBins) +
-                                " -DHUE_BINS=" + std::to_string(s.hueBins) +
-                                " -DFFT_ORDER=" + std::to_string(K);
+    const FeaturePath path = featurePath(device.info());
+    const std::string options =
+        "-DLUM_BINS=" + std::to_string(s.lumBins) + " -DHUE_BINS=" + std::to_string(s.hueBins) +
+        " -DFFT_ORDER=" + std::to_string(K) + " -DWG_SIZE=" + std::to_string(kFeatureGroupSize);
     Kernel<Buffer<float>, Buffer<float>, Buffer<float>, PpFeatureParams, Buffer<float>, Buffer<float>,
            Buffer<float>, Buffer<float>, Buffer<pp_uint>>
-        kernel(device, "features.cl", "features", options);
+        kernel(device, "features.cl", path == FeaturePath::WorkGroup ? "features_wg" : "features", options);
     const Buffer<float> colBuf = device.upload(col), rowBuf = device.upload(rows);
 
     // Batches bound the device memory: about 64 MiB of pixels at a time. The pixels are used
@@ -210,10 +223,13 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
                                 s.lumBins / (s.lumMaxLog2 - s.lumMinLog2),
                                 s.hueBins / 6.0f,
                                 pp_uint(stride)};
-        // One work-item per work-group on a CPU device: PoCL then keeps one probe's private
-        // histograms and DFT sums in L1 instead of a work-group's worth of them
-        // (bench_kernels: 86-101 -> 30-36 us a 128x64 probe). A GPU gets the driver's choice.
-        kernel.run({m, device.info().isCpu ? 1u : 0u}, img, colBuf, rowBuf, p, light, lum, hue, fft, badBuf);
+        // Per item: one work-item per work-group on a CPU device, so PoCL keeps one probe's private
+        // histograms and DFT sums in L1 instead of a work-group's worth of them (bench_kernels:
+        // 86-101 -> 30-36 us a 128x64 probe). Per group: a work-group per probe.
+        const Launch launch = path == FeaturePath::WorkGroup
+                                  ? Launch{m * kFeatureGroupSize, kFeatureGroupSize}
+                                  : Launch{m, device.info().isCpu ? 1u : 0u};
+        kernel.run(launch, img, colBuf, rowBuf, p, light, lum, hue, fft, badBuf);
         badPerProbe.resize(m);
         device.download(badBuf, badPerProbe.data(), m);
         for (auto b : badPerProbe)

@@ -45,6 +45,14 @@ struct FeatureSet {
     const float* fftOf(size_t k) const { return fft.data() + k * settings.fftCount(); }
 };
 
+/// Which kernel of kernels/features.cl computes features: one work-item per probe (CPUs), or one
+/// work-group per probe with its histograms in local memory (GPUs).
+enum class FeaturePath { PerItem, WorkGroup };
+constexpr size_t kFeatureGroupSize = 64; ///< work-items per probe on the work-group path
+/// The work-group path on a GPU, else per item; PROBEPLACE_FEATURES_KERNEL=item|workgroup forces
+/// one (so that CI tests the GPU path on PoCL).
+FeaturePath featurePath(const DeviceInfo& info);
+
 /// Computes the features of n probes of W×H (planar RGB, probe k at images + k*3*W*H) into
 /// out[first .. first+n). out must already hold at least first+n probes with out.settings.
 /// Throws InputError on NaN/Inf pixels (naming how many) and on sizes it cannot handle.

@@ -1,8 +1,11 @@
 // Features (DESIGN.md §3): kernel against float64 twin, analytic cases, extremes.
 #include <cmath>
 #include <complex>
+#include <cstdlib>
+#include <limits>
 #include <numbers>
 #include <random>
+#include <tuple>
 
 #include "../fixture.hpp"
 #include "core/errors.hpp"
@@ -234,4 +237,65 @@ TEST_CASE("NaN or Inf pixels are an input error that counts them", "[features][e
     REQUIRE_THROWS_AS(computeFeatures(test::device(), p.px.data(), 1, 16, 8, f), InputError);
     REQUIRE_THROWS_WITH(computeFeatures(test::device(), p.px.data(), 1, 16, 8, f),
                         Catch::Contains("3 pixel(s) hold NaN or Inf"));
+}
+
+TEST_CASE("the work-group (GPU) path of the features kernel agrees with the twin, run after run",
+          "[kernel][features][device]") {
+    PP_REQUIRE_OPENCL();
+    const uint64_t seed = test::freshSeed();
+    INFO("seed " << seed);
+    std::mt19937_64 rng(seed);
+    ::setenv("PROBEPLACE_FEATURES_KERNEL", "workgroup", 1);
+    CHECK(featurePath(test::device().info()) == FeaturePath::WorkGroup);
+    FeatureSettings s;
+    double worstLight = 0, worstHist = 0, worstFft = 0;
+    // Rows shorter than, equal to and longer than a work-group, and more bins than work-items.
+    for (auto [w, h, lumBins] :
+         {std::tuple{128, 64, 64}, {37, 19, 64}, {64, 8, 100}, {1, 1, 64}, {200, 7, 64}}) {
+        s.lumBins = lumBins;
+        const int n = 5;
+        std::vector<Probe> probes;
+        std::vector<float> batch;
+        for (int k = 0; k < n; ++k) {
+            probes.push_back(randomProbe(rng, w, h));
+            batch.insert(batch.end(), probes.back().px.begin(), probes.back().px.end());
+        }
+        FeatureSet f, again;
+        f.settings = again.settings = s;
+        f.resize(n);
+        again.resize(n);
+        computeFeatures(test::device(), batch.data(), n, w, h, f);
+        computeFeatures(test::device(), batch.data(), n, w, h, again);
+        // No atomics: the same bits every run.
+        CHECK(f.light == again.light);
+        CHECK(f.lum == again.lum);
+        CHECK(f.hue == again.hue);
+        CHECK(f.fft == again.fft);
+        for (int k = 0; k < n; ++k) {
+            const FeatureTwin t = featuresTwin(probes[k].px.data(), w, h, s);
+            for (int c = 0; c < 4; ++c)
+                worstLight = std::max(worstLight, std::fabs(f.light[4 * k + c] - t.light[c]) / t.light[3]);
+            for (int b = 0; b < s.lumBins; ++b)
+                worstHist = std::max(worstHist, std::fabs(f.lumOf(k)[b] - t.lum[b]));
+            for (int b = 0; b < s.hueBins; ++b)
+                worstHist = std::max(worstHist, std::fabs(f.hueOf(k)[b] - t.hue[b]));
+            for (int c = 0; c < s.fftCount(); ++c)
+                worstFft = std::max(worstFft, std::fabs(f.fftOf(k)[c] - t.fft[c]));
+        }
+    }
+    // NaN is still counted per pixel.
+    Probe nan = randomProbe(rng, 70, 3);
+    nan.at(1, 2, 69) = std::numeric_limits<float>::quiet_NaN();
+    FeatureSet f;
+    f.settings = s;
+    f.resize(1);
+    CHECK_THROWS_WITH(computeFeatures(test::device(), nan.px.data(), 1, 70, 3, f),
+                      Catch::Contains("1 pixel(s)"));
+    ::unsetenv("PROBEPLACE_FEATURES_KERNEL");
+    WARN("work-group path worst errors: light/flux " << worstLight << ", histogram bin " << worstHist
+                                                     << ", FFT |F| " << worstFft);
+    // The tolerances of the per-item kernel's test above.
+    CHECK(worstLight < 2e-5);
+    CHECK(worstHist < 1e-3);
+    CHECK(worstFft < 2e-5);
 }
