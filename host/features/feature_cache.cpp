@@ -322,8 +322,8 @@ void FeatureCache::writeShard(size_t begin, size_t end, const FeatureSet& f, con
     w.put(s.lumMinLog2);
     w.put(s.lumMaxLog2);
     const size_t offsetsAt = w.bytes.size();
-    w.put(uint64_t(0)); // rawOffset, filled in below
-    w.put(uint64_t(0)); // filteredOffset
+    w.put(uint64_t(0));                               // rawOffset, filled in below
+    w.put(uint64_t(0));                               // filteredOffset
     const size_t n = end - begin, at = begin - first; // at: where begin sits in f and m
     if (begin < first || at + n > f.count || at + n > m.count)
         throw std::logic_error("writeShard: the range is not in the features and maps given");
@@ -444,8 +444,11 @@ size_t FeatureCache::cleanTemporaries(double olderThanSeconds) const {
 namespace {
 
 // Every sound shard of a folder; the others, and the names that are no cache file at all, noted.
+// Only the files whose names overlap [lo, hi) are opened (a shard checks its own range without
+// reading the whole cache).
 std::vector<Shard> scanShards(const std::filesystem::path& folder, const std::string& key,
-                              const FeatureSettings& s, size_t n, std::vector<std::string>& notes) {
+                              const FeatureSettings& s, size_t n, std::vector<std::string>& notes,
+                              size_t lo = 0, size_t hi = SIZE_MAX) {
     std::vector<Shard> shards;
     std::error_code ec;
     for (const auto& entry : std::filesystem::directory_iterator(folder, ec)) {
@@ -455,10 +458,12 @@ std::vector<Shard> scanShards(const std::filesystem::path& folder, const std::st
             (name == "bake" && entry.is_directory(ec)))
             continue;
         if (!parseShardName(name, b, e)) {
-            warn((folder / name).string() + ": not a feature-cache file; ignored");
+            if (lo == 0 && hi == SIZE_MAX)
+                warn((folder / name).string() + ": not a feature-cache file; ignored");
             notes.push_back(name + ": not a feature-cache file; ignored");
             continue;
         }
+        if (e <= lo || b >= hi) continue;
         std::string why;
         if (auto sh = openShard(entry.path(), key, s, n, why))
             shards.push_back(std::move(*sh));
@@ -497,7 +502,7 @@ bool readFront(const Shard& sh, const FeatureSettings& s, FeatureSet& fs, EvalMa
 
 bool FeatureCache::covers(size_t begin, size_t end, size_t n, const FeatureSettings& s) const {
     std::vector<std::string> notes;
-    return !findCover(scanShards(folder_, key_, s, n, notes), begin, end).empty() || begin == end;
+    return begin == end || !findCover(scanShards(folder_, key_, s, n, notes, begin, end), begin, end).empty();
 }
 
 bool FeatureCache::load(CachedProbes& out, const FeatureSettings& s, CacheScan* scanOut) const {
