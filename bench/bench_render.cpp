@@ -20,8 +20,8 @@
 #include "grid/validity.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
-#include "render/shapes.hpp"
 #include "scene/scene_loader.hpp"
+#include "scene/shapes.hpp"
 
 using namespace pp;
 using Clock = std::chrono::steady_clock;

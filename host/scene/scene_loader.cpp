@@ -7,35 +7,25 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <limits>
 #include <map>
 #include <set>
 #include <sstream>
 
-#include <assimp/Importer.hpp>
-#include <assimp/light.h>
-#include <assimp/material.h>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 #include <glm/gtc/matrix_transform.hpp>
 #include <nlohmann/json.hpp>
 
 #include "core/embedded.hpp"
 #include "core/errors.hpp"
+#include "scene/mesh_import.hpp"
+#include "scene/shapes.hpp"
 
 namespace pp {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-/// Luminous efficacy used to turn photometric glTF lights (candela, lux) into W/sr and W/m^2:
-/// the 683 lm/W of the SI definition, the convention of glTF tools such as Blender's importer.
-constexpr double kLumensPerWatt = 683.0;
-/// Albedos read from mesh files are clamped to this, so that no surface reflects all it gets.
-constexpr float kMaxFileAlbedo = 0.99f;
 
 // ---- messages -------------------------------------------------------------------------------
 
@@ -271,109 +261,7 @@ void readMaterials(const Ctx& c, const json& j, Materials& mats) {
     }
 }
 
-// ---- analytic shapes ------------------------------------------------------------------------
-
-} // namespace
-
-void appendQuad(TriangleMesh& mesh, const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v,
-                uint32_t material) {
-    glm::vec3 n = glm::normalize(glm::cross(u, v));
-    uint32_t base = uint32_t(mesh.positions.size());
-    for (const glm::vec3& p : {corner, corner + u, corner + u + v, corner + v}) {
-        mesh.positions.push_back(p);
-        mesh.normals.push_back(n);
-    }
-    mesh.triangles.push_back({base, base + 1, base + 2});
-    mesh.triangles.push_back({base, base + 2, base + 3});
-    mesh.materialIds.push_back(material);
-    mesh.materialIds.push_back(material);
-}
-
-void appendBox(TriangleMesh& mesh, const Box& b, bool inward, uint32_t material,
-               const std::vector<Box>& openings) {
-    for (int a = 0; a < 3; ++a) {
-        const int i = (a + 1) % 3, k = (a + 2) % 3; // e_i x e_k = e_a
-        for (int side = 0; side < 2; ++side) {
-            const float plane = side ? b.max[a] : b.min[a];
-            const bool normalPlus = (side == 1) != inward; // outward normal of the max face is +e_a
-            // Step 1: the openings that cut this face, as rectangles in (i, k).
-            struct Rect {
-                float i0, i1, k0, k1;
-            };
-            std::vector<Rect> holes;
-            for (const Box& o : openings) {
-                if (!(o.min[a] < plane && plane < o.max[a]))
-                    continue; // it must pass through the face's plane
-                Rect r{std::max(o.min[i], b.min[i]), std::min(o.max[i], b.max[i]),
-                       std::max(o.min[k], b.min[k]), std::min(o.max[k], b.max[k])};
-                if (r.i0 < r.i1 && r.k0 < r.k1) holes.push_back(r);
-            }
-            // Step 2: cut the face along the hole edges and keep the cells outside every hole.
-            std::vector<float> is{b.min[i], b.max[i]}, ks{b.min[k], b.max[k]};
-            for (const Rect& r : holes) {
-                is.insert(is.end(), {r.i0, r.i1});
-                ks.insert(ks.end(), {r.k0, r.k1});
-            }
-            std::sort(is.begin(), is.end());
-            is.erase(std::unique(is.begin(), is.end()), is.end());
-            std::sort(ks.begin(), ks.end());
-            ks.erase(std::unique(ks.begin(), ks.end()), ks.end());
-            for (size_t x = 0; x + 1 < is.size(); ++x) {
-                for (size_t y = 0; y + 1 < ks.size(); ++y) {
-                    float ci = 0.5f * (is[x] + is[x + 1]), ck = 0.5f * (ks[y] + ks[y + 1]);
-                    bool open = false;
-                    for (const Rect& r : holes)
-                        open = open || (ci > r.i0 && ci < r.i1 && ck > r.k0 && ck < r.k1);
-                    if (open) continue;
-                    glm::vec3 corner(0.0f), du(0.0f), dv(0.0f);
-                    corner[a] = plane;
-                    corner[i] = is[x];
-                    corner[k] = ks[y];
-                    du[i] = is[x + 1] - is[x];
-                    dv[k] = ks[y + 1] - ks[y];
-                    // Step 3: wind it so that du x dv is the wanted normal.
-                    if (normalPlus)
-                        appendQuad(mesh, corner, du, dv, material);
-                    else
-                        appendQuad(mesh, corner, dv, du, material);
-                }
-            }
-        }
-    }
-}
-
-namespace {
-
 // ---- mesh files -----------------------------------------------------------------------------
-
-glm::mat4 toGlm(const aiMatrix4x4& m) {
-    // assimp is row-major (a1..a4 is the first row), glm column-major.
-    return glm::mat4(m.a1, m.b1, m.c1, m.d1, m.a2, m.b2, m.c2, m.d2, m.a3, m.b3, m.c3, m.d3, m.a4, m.b4, m.c4,
-                     m.d4);
-}
-
-/// The glTF JSON of a .gltf or .glb file, or null when it cannot be read (assimp then reports why).
-json readGltfJson(const fs::path& file) {
-    std::ifstream in(file, std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    try {
-        if (bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0) {
-            uint32_t len = 0, type = 0;
-            std::memcpy(&len, bytes.data() + 12, 4);
-            std::memcpy(&type, bytes.data() + 16, 4);
-            if (type != 0x4E4F534Au || size_t(len) + 20 > bytes.size()) return nullptr;
-            return json::parse(bytes.substr(20, len));
-        }
-        return json::parse(bytes);
-    } catch (const json::exception&) {
-        return nullptr;
-    }
-}
-
-struct MeshTransform {
-    glm::mat4 world{
-        1.0f}; ///< JSON scale, rotate_deg, translate and the scene's scale, after the file's nodes
-};
 
 void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scene& scene, Materials& mats) {
     checkObject(c, shape, path,
@@ -411,209 +299,8 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
     m = glm::scale(m, s);
     const uint32_t fallback = mats.lookup(c, find(shape, "material"), child(path, "material"));
 
-    // Step 2: import. Normals are generated only where the file has none; points and lines and
-    // zero-area triangles are dropped below (living_room.glb: 3,520 of its 5,088 repeat a vertex).
-    // No assimp logger is created, so it prints nothing.
-    Assimp::Importer importer;
-    importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-    importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 45.0f);
-    const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals |
-                           aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
-                           aiProcess_ValidateDataStructure;
-    const aiScene* ai = importer.ReadFile(file.string(), flags);
-    if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
-        c.fail(fileField, "cannot read mesh file " + file.string() + ": " + importer.GetErrorString());
-
-    std::string ext = file.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char ch) { return char(std::tolower(ch)); });
-    const bool gltf = ext == ".gltf" || ext == ".glb";
-
-    // Step 3: materials. glTF puts assimp's default material after its own ones; OBJ names it.
-    json gj = gltf ? readGltfJson(file) : json();
-    size_t gltfMaterials =
-        gj.is_object() && gj.contains("materials") && gj["materials"].is_array() ? gj["materials"].size() : 0;
-    std::vector<uint32_t> matIds(ai->mNumMaterials, fallback);
-    std::set<std::string> missingTextures;
-    const std::string stem = file.filename().string();
-    for (unsigned i = 0; i < ai->mNumMaterials; ++i) {
-        const aiMaterial* am = ai->mMaterials[i];
-        aiString aname;
-        am->Get(AI_MATKEY_NAME, aname);
-        std::string mname = aname.C_Str();
-        bool isDefault = mname == AI_DEFAULT_MATERIAL_NAME || (gltf && i == gltfMaterials);
-        for (aiTextureType tt :
-             {aiTextureType_DIFFUSE, aiTextureType_BASE_COLOR, aiTextureType_EMISSIVE, aiTextureType_SPECULAR,
-              aiTextureType_NORMALS, aiTextureType_HEIGHT, aiTextureType_OPACITY, aiTextureType_AMBIENT}) {
-            for (unsigned k = 0; k < am->GetTextureCount(tt); ++k) {
-                aiString tp;
-                if (am->GetTexture(tt, k, &tp) != AI_SUCCESS || tp.length == 0 || tp.C_Str()[0] == '*')
-                    continue;
-                std::string tex = tp.C_Str();
-                if (tex.rfind("data:", 0) == 0) continue;
-                fs::path tpath = fs::path(tex).is_absolute() ? fs::path(tex) : file.parent_path() / tex;
-                if (!fs::exists(tpath, ec)) missingTextures.insert(tex);
-            }
-        }
-        if (isDefault) continue;
-        Material pm;
-        pm.name = stem + "/" + (mname.empty() ? "material" + std::to_string(i) : mname);
-        aiColor4D base;
-        aiColor3D kd(0.5f, 0.5f, 0.5f), ke(0.0f, 0.0f, 0.0f);
-        if (am->Get(AI_MATKEY_BASE_COLOR, base) == AI_SUCCESS)
-            kd = aiColor3D(base.r, base.g, base.b);
-        else
-            am->Get(AI_MATKEY_COLOR_DIFFUSE, kd);
-        am->Get(AI_MATKEY_COLOR_EMISSIVE, ke);
-        float strength = 1.0f;
-        am->Get(AI_MATKEY_EMISSIVE_INTENSITY, strength);
-        if (gltf && i < gltfMaterials) {
-            const json& gm = gj["materials"][i];
-            if (gm.is_object() && gm.contains("extensions") && gm["extensions"].is_object()) {
-                const json& ext2 = gm["extensions"];
-                auto es = ext2.find("KHR_materials_emissive_strength");
-                if (es != ext2.end() && es->is_object() && es->contains("emissiveStrength") &&
-                    (*es)["emissiveStrength"].is_number())
-                    strength = (*es)["emissiveStrength"].get<float>();
-            }
-        }
-        for (int k = 0; k < 3; ++k) {
-            float v = std::isfinite(kd[k]) ? kd[k] : 0.5f;
-            pm.albedo[k] = std::clamp(v, 0.0f, kMaxFileAlbedo);
-            float e = ke[k] * strength;
-            pm.emission[k] = std::isfinite(e) ? std::max(e, 0.0f) : 0.0f;
-        }
-        matIds[i] = mats.add(pm);
-    }
-    if (!missingTextures.empty())
-        c.warn(stem + ": " + std::to_string(missingTextures.size()) + " texture file" +
-               (missingTextures.size() == 1 ? " is" : "s are") +
-               " missing (first: " + *missingTextures.begin() +
-               "); textures are not used, the materials' colours (Kd / base colour) are");
-
-    // Step 4: walk the node tree, applying node transforms, then the JSON transform.
-    TriangleMesh out;
-    out.source = fileField + " (" + file.filename().string() + ")";
-    struct Walk {
-        const aiScene* ai;
-        TriangleMesh& out;
-        const std::vector<uint32_t>& matIds;
-        bool flipWinding;
-        void operator()(const aiNode* node, const glm::mat4& parent) {
-            glm::mat4 g = parent * toGlm(node->mTransformation);
-            glm::mat3 nm = glm::transpose(glm::inverse(glm::mat3(g)));
-            bool flip = (glm::determinant(glm::mat3(g)) < 0.0f) != flipWinding;
-            if (flipWinding) nm = -nm;
-            for (unsigned mi = 0; mi < node->mNumMeshes; ++mi) {
-                const aiMesh* mesh = ai->mMeshes[node->mMeshes[mi]];
-                if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
-                uint32_t base = uint32_t(out.positions.size());
-                for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
-                    const aiVector3D& p = mesh->mVertices[v];
-                    out.positions.push_back(glm::vec3(g * glm::vec4(p.x, p.y, p.z, 1.0f)));
-                    glm::vec3 n(0.0f);
-                    if (mesh->mNormals)
-                        n = nm * glm::vec3(mesh->mNormals[v].x, mesh->mNormals[v].y, mesh->mNormals[v].z);
-                    float len = glm::length(n);
-                    out.normals.push_back(std::isfinite(len) && len > 1e-20f ? n / len : glm::vec3(0.0f));
-                }
-                uint32_t mat =
-                    mesh->mMaterialIndex < matIds.size() ? matIds[mesh->mMaterialIndex] : matIds.back();
-                for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
-                    const aiFace& face = mesh->mFaces[f];
-                    if (face.mNumIndices != 3) continue;
-                    glm::uvec3 tri(base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]);
-                    glm::vec3 e1 = out.positions[tri.y] - out.positions[tri.x],
-                              e2 = out.positions[tri.z] - out.positions[tri.x];
-                    if (!(glm::length(glm::cross(e1, e2)) >
-                          1e-7f * glm::dot(e1, e1) + 1e-7f * glm::dot(e2, e2)))
-                        continue;
-                    if (flip) std::swap(tri.y, tri.z);
-                    out.triangles.push_back(tri);
-                    out.materialIds.push_back(mat);
-                }
-            }
-            for (unsigned ci = 0; ci < node->mNumChildren; ++ci)
-                (*this)(node->mChildren[ci], g);
-        }
-    };
-    if (matIds.empty()) matIds.push_back(fallback);
-    Walk{ai, out, matIds, flipWinding}(ai->mRootNode, m);
-
-    // Step 5: any vertex still without a normal gets the area-weighted normal of its faces.
-    std::vector<glm::vec3> acc(out.positions.size(), glm::vec3(0.0f));
-    bool needed = false;
-    for (auto& n : out.normals)
-        needed = needed || n == glm::vec3(0.0f);
-    if (needed) {
-        for (auto& tri : out.triangles) {
-            glm::vec3 fn = glm::cross(out.positions[tri.y] - out.positions[tri.x],
-                                      out.positions[tri.z] - out.positions[tri.x]);
-            for (int k = 0; k < 3; ++k)
-                acc[tri[k]] += fn;
-        }
-        for (size_t v = 0; v < out.normals.size(); ++v)
-            if (out.normals[v] == glm::vec3(0.0f) && glm::length(acc[v]) > 0.0f)
-                out.normals[v] = glm::normalize(acc[v]);
-    }
-    if (out.triangles.empty()) c.warn(fileField + ": " + file.filename().string() + " has no triangles");
-    scene.meshes.push_back(std::move(out));
-
-    // Step 6: lights of the file. glTF's KHR_lights_punctual are photometric (candela, lux).
-    for (unsigned li = 0; li < ai->mNumLights; ++li) {
-        const aiLight* al = ai->mLights[li];
-        if (!gltf) {
-            c.warn(fileField + ": the light \"" + std::string(al->mName.C_Str()) + "\" in " + stem +
-                   " is ignored (only glTF KHR_lights_punctual lights are read)");
-            continue;
-        }
-        const aiNode* node = ai->mRootNode->FindNode(al->mName);
-        glm::mat4 g = m;
-        if (node) {
-            std::vector<const aiNode*> chain;
-            for (const aiNode* n = node; n; n = n->mParent)
-                chain.push_back(n);
-            for (auto it = chain.rbegin(); it != chain.rend(); ++it)
-                g = g * toGlm((*it)->mTransformation);
-        }
-        glm::vec3 colour(al->mColorDiffuse.r, al->mColorDiffuse.g, al->mColorDiffuse.b);
-        Light l;
-        glm::vec3 pos = glm::vec3(g * glm::vec4(al->mPosition.x, al->mPosition.y, al->mPosition.z, 1.0f));
-        glm::vec3 dir = glm::mat3(g) * glm::vec3(al->mDirection.x, al->mDirection.y, al->mDirection.z);
-        dir = glm::length(dir) > 0.0f ? glm::normalize(dir) : glm::vec3(0.0f, -1.0f, 0.0f);
-        switch (al->mType) {
-        case aiLightSource_POINT:
-            l.type = LightType::Point;
-            l.position = pos;
-            l.intensity = colour / float(kLumensPerWatt);
-            break;
-        case aiLightSource_SPOT: {
-            l.type = LightType::Spot;
-            l.position = pos;
-            l.direction = dir;
-            l.intensity = colour / float(kLumensPerWatt);
-            float outer = std::clamp(al->mAngleOuterCone, 1e-4f, float(M_PI / 2));
-            float inner = std::clamp(al->mAngleInnerCone, 0.0f, outer);
-            l.angleDeg = glm::degrees(outer);
-            l.blend = 1.0f - inner / outer;
-            break;
-        }
-        case aiLightSource_DIRECTIONAL: {
-            l.type = LightType::Sun;
-            l.direction = dir;
-            l.angleDeg = 0.53f;
-            double halfAngle = glm::radians(0.5 * l.angleDeg);
-            double solidAngle = 2.0 * M_PI * (1.0 - std::cos(halfAngle));
-            l.radiance = colour / float(kLumensPerWatt * solidAngle);
-            break;
-        }
-        default:
-            c.warn(fileField + ": the light \"" + std::string(al->mName.C_Str()) + "\" in " + stem +
-                   " has an unsupported type and is ignored");
-            continue;
-        }
-        scene.lights.push_back(l);
-    }
+    importMesh(MeshImport{file, m, flipWinding, fallback, c.label, fileField}, scene,
+               [&c](const std::string& what) { c.warn(what); });
 }
 
 void readShape(const Ctx& c, const json& j, const std::string& path, Scene& scene, Materials& mats) {

@@ -1,6 +1,6 @@
 // Scene files (DESIGN.md §10, docs/scene-format.md) to pp::Scene: strict JSON
-// reading with messages that name the file and the field, the analytic shapes
-// turned into triangles, and mesh files (OBJ+MTL, glTF/GLB, FBX) through assimp.
+// reading with messages that name the file and the field; the analytic shapes
+// become triangles through scene/shapes.hpp, mesh files through scene/mesh_import.hpp.
 #pragma once
 #include <filesystem>
 #include <string>
@@ -29,16 +29,5 @@ Scene loadEmbeddedScene(const std::string& name, SceneWarnings* warnings = nullp
 
 /// Names of the embedded scenes, without ".json", sorted.
 std::vector<std::string> embeddedSceneNames();
-
-/// Appends the 12 triangles of an axis-aligned box: normals inward (a room, seen from inside) or
-/// outward (a solid obstacle). Faces are wound counter-clockwise seen from the side their normal
-/// points to, so (p1-p0)x(p2-p0) agrees with the vertex normals. Parts of the faces that lie
-/// inside one of the openings (boxes that the face's plane passes strictly through) are left out.
-void appendBox(TriangleMesh& mesh, const Box& box, bool inward, uint32_t material,
-               const std::vector<Box>& openings = {});
-
-/// Appends the rectangle corner + s u + t v (s,t in [0,1]) as two triangles, front side u x v.
-void appendQuad(TriangleMesh& mesh, const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v,
-                uint32_t material);
 
 } // namespace pp

@@ -3,7 +3,7 @@
 
 #include "core/errors.hpp"
 #include "grid/validity.hpp"
-#include "render/shapes.hpp"
+#include "scene/shapes.hpp"
 
 using namespace pp;
 

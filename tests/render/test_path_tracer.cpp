@@ -8,7 +8,7 @@
 #include "probe_math.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
-#include "render/shapes.hpp"
+#include "scene/shapes.hpp"
 
 using namespace pp;
 using namespace pp::test;

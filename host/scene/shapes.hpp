@@ -1,14 +1,29 @@
-// Triangulated boxes and rectangles for scenes built in code: the renderer's
-// tests and the benchmark's procedural level, on the loader's appendBox/appendQuad.
+// Triangulated boxes and rectangles: the scene loader's room, box and quad
+// shapes, and scenes built in code (the renderer's tests, the benchmark's
+// procedural level).
 #pragma once
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <glm/glm.hpp>
 
 #include "scene/scene.hpp"
 
-namespace pp::shapes {
+namespace pp {
+
+/// Appends the 12 triangles of an axis-aligned box: normals inward (a room, seen from inside) or
+/// outward (a solid obstacle). Faces are wound counter-clockwise seen from the side their normal
+/// points to, so (p1-p0)x(p2-p0) agrees with the vertex normals. Parts of the faces that lie
+/// inside one of the openings (boxes that the face's plane passes strictly through) are left out.
+void appendBox(TriangleMesh& mesh, const Box& box, bool inward, uint32_t material,
+               const std::vector<Box>& openings = {});
+
+/// Appends the rectangle corner + s u + t v (s,t in [0,1]) as two triangles, front side u x v.
+void appendQuad(TriangleMesh& mesh, const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v,
+                uint32_t material);
+
+namespace shapes {
 
 /// Adds a material and returns its index.
 uint32_t addMaterial(Scene& scene, const std::string& name, glm::vec3 albedo,
@@ -30,4 +45,5 @@ void addQuadLight(Scene& scene, glm::vec3 corner, glm::vec3 u, glm::vec3 v, glm:
 Scene proceduralLevel(int rooms, glm::vec3 size = glm::vec3(8.0f, 3.0f, 6.0f), float wall = 0.2f,
                       float doorWidth = 1.2f, float doorHeight = 2.2f);
 
-} // namespace pp::shapes
+} // namespace shapes
+} // namespace pp
