@@ -2,12 +2,11 @@
 #include "grid/validity.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <queue>
-#include <thread>
 
 #include "core/errors.hpp"
+#include "core/parallel.hpp"
 #include "core/progress.hpp"
 
 namespace pp {
@@ -191,27 +190,15 @@ Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions&
     const auto dirs = fibonacciDirections(InsideTestRays);
     const float clearance = scene.grid.minClearance;
 
-    // Step 1: the per-point rules, in parallel over chunks of points.
-    std::atomic<size_t> next{0};
+    // Step 1: the per-point rules, in parallel over dynamic chunks of points (a point deep in a
+    // wall costs one ray, one in a room dozens).
     constexpr size_t Chunk = 256;
     Progress progress("grid", N, options.progress);
-    auto worker = [&] {
-        for (size_t c0; (c0 = next.fetch_add(Chunk)) < N;) {
-            const size_t c1 = std::min(N, c0 + Chunk);
-            for (size_t i = c0; i < c1; ++i)
-                g.state[i] = pointRules(scene, embree, g.position(i), dirs, clearance);
-            progress.advance(c1 - c0);
-        }
-    };
-    const int hw = std::max(1u, std::thread::hardware_concurrency());
-    const int nt =
-        int(std::max<size_t>(1, std::min<size_t>(options.threads > 0 ? options.threads : hw, N / Chunk + 1)));
-    std::vector<std::thread> pool;
-    for (int t = 1; t < nt; ++t)
-        pool.emplace_back(worker);
-    worker();
-    for (auto& t : pool)
-        t.join();
+    parallelForDynamic(N, Chunk, options.threads, [&](size_t c0, size_t c1) {
+        for (size_t i = c0; i < c1; ++i)
+            g.state[i] = pointRules(scene, embree, g.position(i), dirs, clearance);
+        progress.advance(c1 - c0);
+    });
     progress.finish();
 
     // Step 2: reachability from the player starts: a 6-neighbourhood flood fill through valid
@@ -220,30 +207,21 @@ Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions&
     // first: bit a of open[i] says the step from i to its +a neighbour is clear.
     if (!scene.playerStarts.empty()) {
         std::vector<uint8_t> open(N, 0);
-        next = 0;
-        auto edges = [&] {
-            for (size_t c0; (c0 = next.fetch_add(Chunk)) < N;) {
-                for (size_t i = c0; i < std::min(N, c0 + Chunk); ++i) {
-                    if (!g.valid(i)) continue;
-                    const glm::ivec3 c = g.coords(i);
-                    const glm::vec3 p = g.position(i);
-                    for (int a = 0; a < 3; ++a) {
-                        glm::ivec3 q = c;
-                        ++q[a];
-                        if (q[a] >= g.dims[a] || !g.valid(g.index(q.x, q.y, q.z))) continue;
-                        glm::vec3 d(0.0f);
-                        d[a] = g.spacing;
-                        if (!embree.occluded(p, d, 0.0f, 1.0f, MaskSurfaces)) open[i] |= uint8_t(1u << a);
-                    }
+        parallelForDynamic(N, Chunk, options.threads, [&](size_t c0, size_t c1) {
+            for (size_t i = c0; i < c1; ++i) {
+                if (!g.valid(i)) continue;
+                const glm::ivec3 c = g.coords(i);
+                const glm::vec3 p = g.position(i);
+                for (int a = 0; a < 3; ++a) {
+                    glm::ivec3 q = c;
+                    ++q[a];
+                    if (q[a] >= g.dims[a] || !g.valid(g.index(q.x, q.y, q.z))) continue;
+                    glm::vec3 d(0.0f);
+                    d[a] = g.spacing;
+                    if (!embree.occluded(p, d, 0.0f, 1.0f, MaskSurfaces)) open[i] |= uint8_t(1u << a);
                 }
             }
-        };
-        pool.clear();
-        for (int t = 1; t < nt; ++t)
-            pool.emplace_back(edges);
-        edges();
-        for (auto& t : pool)
-            t.join();
+        });
 
         std::vector<uint8_t> reached(N, 0);
         std::queue<size_t> queue;
