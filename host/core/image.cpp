@@ -26,6 +26,8 @@ std::filesystem::path modulePath() {
     return (ec ? std::filesystem::path(".") : exe.parent_path()) / "libprobeplace_imageio.so";
 }
 
+} // namespace
+
 const imageio::Module& imageModule() {
     // Loaded once, never unloaded: OpenImageIO keeps global state until exit.
     static const imageio::Module* module = [] {
@@ -45,8 +47,6 @@ const imageio::Module& imageModule() {
     }();
     return *module;
 }
-
-} // namespace
 
 size_t countNonFinite(const float* values, size_t n) {
     // On the bits, so that the compiler vectorises it: the exponent all ones is NaN or Inf.

@@ -13,7 +13,7 @@
 namespace pp::imageio {
 
 /// Bumped whenever this struct changes, so that a stale module is refused, not misused.
-inline constexpr int kModuleVersion = 1;
+inline constexpr int kModuleVersion = 2;
 
 struct Pixels {
     int width = 0, height = 0, channels = 0;
@@ -21,15 +21,46 @@ struct Pixels {
     std::map<std::string, std::string> strings; ///< the file's string attributes
 };
 
+/// An image's header: what is known before any pixel is decoded.
+struct Header {
+    int width = 0, height = 0, channels = 0;
+    bool floatData = false; ///< half or float samples (EXR, HDR): linear, may hold NaN
+    std::string colorSpace; ///< OpenImageIO's "oiio:ColorSpace" guess ("sRGB", "Linear", ...)
+};
+
+/// Encoded bytes in memory, or null for a file on disk.
+using Bytes = const std::vector<unsigned char>*;
+
 struct Module {
     int version;
     /// Reads every channel of the first subimage as float; false with *error on failure.
     bool (*read)(const std::string& file, Pixels* out, std::string* error);
     /// Writes an interleaved RGB float EXR (zip, level 1) with the string attributes; false on failure.
     bool (*writeExr)(const std::string& file, const Pixels& in, std::string* error);
+    /// Reads the header of a file (bytes null) or of encoded bytes named `name` (whose extension
+    /// picks the format); false with *error when it cannot be opened.
+    bool (*readHeader)(const std::string& name, Bytes bytes, Header* out, std::string* error);
+    /// Reads every channel as float from a file or from bytes; false with *error on failure.
+    bool (*readAny)(const std::string& name, Bytes bytes, Pixels* out, std::string* error);
+    /// Writes interleaved 8-bit samples (px values 0..255 in floats), the format from the extension.
+    bool (*write8)(const std::string& file, const Pixels& in, std::string* error);
+
+    // A TextureSystem (mip-mapped, cached, thread-safe), opaque to the caller.
+    void* (*texturesCreate)();
+    void (*texturesDestroy)(void* system);
+    /// Registers a texture (bytes, when given, must outlive the system); null with *error on failure.
+    void* (*texturesAdd)(void* system, const std::string& name, Bytes bytes, std::string* error);
+    /// A bilinear lookup at (s, t), t down from the top row; wrap 0 repeat, 1 clamp, 2 mirror.
+    /// rgba: grey is replicated, a missing alpha is 1.
+    void (*texturesLookup)(void* system, void* texture, float s, float t, int wrapS, int wrapT, float* rgba);
 };
 
 } // namespace pp::imageio
+
+namespace pp {
+/// The module, loaded on the first call (image.cpp); throws std::runtime_error when it cannot be.
+const imageio::Module& imageModule();
+} // namespace pp
 
 /// The module's one exported symbol.
 extern "C" const pp::imageio::Module* probeplace_imageio_module();

@@ -76,7 +76,36 @@ void fillRayHit(RTCRayHit& rh, const glm::vec3& o, const glm::vec3& d, float tne
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
 }
 
+/// gamma(n) of pbrt: a bound on the relative error of n float operations.
+constexpr float gamma(int n) {
+    constexpr float eps = 0.5f * std::numeric_limits<float>::epsilon();
+    return (float(n) * eps) / (1.0f - float(n) * eps);
+}
+
 } // namespace
+
+glm::vec3 offsetRayOrigin(const SurfacePoint& sp, const glm::vec3& n, const glm::vec3& w) {
+    const float d = glm::dot(glm::abs(n), sp.error);
+    glm::vec3 offset = d * n;
+    if (glm::dot(w, n) < 0.0f) offset = -offset;
+    glm::vec3 po = sp.p + offset;
+    // Round away from the surface so that the offset point is never on its other side.
+    for (int i = 0; i < 3; ++i) {
+        if (offset[i] > 0.0f)
+            po[i] = std::nextafter(po[i], std::numeric_limits<float>::infinity());
+        else if (offset[i] < 0.0f)
+            po[i] = std::nextafter(po[i], -std::numeric_limits<float>::infinity());
+    }
+    return po;
+}
+
+SurfacePoint EmbreeScene::surfacePoint(const Hit& h) const {
+    const glm::uvec3 t = triangles_[h.prim];
+    const float b1 = h.u, b2 = h.v, b0 = 1.0f - b1 - b2;
+    const glm::vec3 p0 = b0 * positions_[t.x], p1 = b1 * positions_[t.y], p2 = b2 * positions_[t.z];
+    // pbrt-v4's bound for a point interpolated from barycentrics (Pharr et al., §6.8.5).
+    return {p0 + p1 + p2, gamma(7) * (glm::abs(p0) + glm::abs(p1) + glm::abs(p2))};
+}
 
 void EmbreeScene::errorCallback(void* user, RTCError code, const char* message) {
     // Embree calls this from inside its C API, where an exception must not pass; keep the first
@@ -93,15 +122,30 @@ void EmbreeScene::check(const char* what) const {
 }
 
 EmbreeScene::EmbreeScene(const Scene& scene) {
-    device_ = rtcNewDevice(nullptr);
+    device_.reset(rtcNewDevice(nullptr));
     if (!device_)
         throw std::runtime_error("cannot create an Embree device (error " +
                                  std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
-    rtcSetDeviceErrorFunction(device_, &EmbreeScene::errorCallback, this);
-    scene_ = rtcNewScene(device_);
-    rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
+    rtcSetDeviceErrorFunction(device_.get(), &EmbreeScene::errorCallback, this);
+    scene_.reset(rtcNewScene(device_.get()));
+    check("creating the Embree scene");
+    rtcSetSceneBuildQuality(scene_.get(), RTC_BUILD_QUALITY_HIGH);
+    loadTextures(scene);
+    flatten(scene);
+    attachSurfaces();
+    attachQuadLights(scene);
+    rtcCommitScene(scene_.get());
+    check("building the Embree scene");
 
-    // Step 1: flatten all meshes into one triangle list with per-triangle normal and material.
+    // Offsets scale with the coordinates' magnitude so that float rounding never self-intersects.
+    const float extent = glm::max(glm::max(glm::abs(boundsMin_.x), glm::abs(boundsMax_.x)),
+                                  glm::max(glm::max(glm::abs(boundsMin_.y), glm::abs(boundsMax_.y)),
+                                           glm::max(glm::abs(boundsMin_.z), glm::abs(boundsMax_.z))));
+    epsilon_ = 2e-5f * (1.0f + extent);
+}
+
+// All meshes as one triangle list with per-triangle normal and material, and the emitters.
+void EmbreeScene::flatten(const Scene& scene) {
     size_t nv = 0, nt = 0;
     for (const auto& m : scene.meshes) {
         nv += m.positions.size();
@@ -118,6 +162,17 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
             positions_.push_back(p);
             boundsMin_ = glm::min(boundsMin_, p);
             boundsMax_ = glm::max(boundsMax_, p);
+        }
+        if (textures_) {
+            // Texture coordinates, padded so that every set has one per flattened vertex.
+            if (texcoords_.size() < m.texcoords.size()) texcoords_.resize(m.texcoords.size());
+            for (size_t set = 0; set < texcoords_.size(); ++set) {
+                texcoords_[set].resize(base, glm::vec2(0.0f));
+                if (set < m.texcoords.size() && m.texcoords[set].size() == m.positions.size())
+                    texcoords_[set].insert(texcoords_[set].end(), m.texcoords[set].begin(),
+                                           m.texcoords[set].end());
+                texcoords_[set].resize(positions_.size(), glm::vec2(0.0f));
+            }
         }
         const bool hasNormals = m.normals.size() == m.positions.size();
         for (size_t k = 0; k < m.triangles.size(); ++k) {
@@ -143,79 +198,145 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
                 // Keep the winding that matches the front normal so e1 x e2 points along it.
                 const glm::vec3 p1 = flipped ? c : b, p2 = flipped ? b : c;
                 emissive_.push_back(
-                    {uint32_t(tris_.size() - 1), a, p1 - a, p2 - a, n, 0.5f * len, mm.emission});
+                    {uint32_t(tris_.size() - 1), a, p1 - a, p2 - a, n, 0.5f * len, mm.emission, flipped});
             }
         }
     }
-    if (positions_.empty()) {
-        boundsMin_ = boundsMax_ = glm::vec3(0.0f);
-    }
-
-    // Step 2: the surface geometry.
-    if (!triangles_.empty()) {
-        RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-        auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                              3 * sizeof(float), positions_.size()));
-        auto* ix = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-            g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), triangles_.size()));
-        check("allocating the triangle buffers");
-        for (size_t k = 0; k < positions_.size(); ++k) {
-            v[3 * k] = positions_[k].x;
-            v[3 * k + 1] = positions_[k].y;
-            v[3 * k + 2] = positions_[k].z;
-        }
-        for (size_t k = 0; k < triangles_.size(); ++k) {
-            ix[3 * k] = triangles_[k].x;
-            ix[3 * k + 1] = triangles_[k].y;
-            ix[3 * k + 2] = triangles_[k].z;
-        }
-        rtcSetGeometryMask(g, MaskSurfaces);
-        rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_HIGH);
-        rtcCommitGeometry(g);
-        surfaceGeom_ = rtcAttachGeometry(scene_, g);
-        rtcReleaseGeometry(g);
-    }
-
-    // Step 3: quad lights, one Embree quad each, in Scene::lights order.
-    for (size_t k = 0; k < scene.lights.size(); ++k)
-        if (scene.lights[k].type == LightType::Quad) quadLights_.push_back(uint32_t(k));
-    if (!quadLights_.empty()) {
-        RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_QUAD);
-        auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                              3 * sizeof(float), 4 * quadLights_.size()));
-        auto* ix = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-            g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, 4 * sizeof(unsigned), quadLights_.size()));
-        check("allocating the quad light buffers");
-        for (size_t q = 0; q < quadLights_.size(); ++q) {
-            const Light& l = scene.lights[quadLights_[q]];
-            const glm::vec3 corners[4] = {l.corner, l.corner + l.u, l.corner + l.u + l.v, l.corner + l.v};
-            for (int c = 0; c < 4; ++c) {
-                v[3 * (4 * q + c)] = corners[c].x;
-                v[3 * (4 * q + c) + 1] = corners[c].y;
-                v[3 * (4 * q + c) + 2] = corners[c].z;
-                ix[4 * q + c] = unsigned(4 * q + c);
-                boundsMin_ = glm::min(boundsMin_, corners[c]);
-                boundsMax_ = glm::max(boundsMax_, corners[c]);
-            }
-        }
-        rtcSetGeometryMask(g, MaskQuadLights);
-        rtcCommitGeometry(g);
-        quadGeom_ = rtcAttachGeometry(scene_, g);
-        rtcReleaseGeometry(g);
-    }
-    rtcCommitScene(scene_);
-    check("building the Embree scene");
-
-    // Offsets scale with the coordinates' magnitude so that float rounding never self-intersects.
-    const float extent = glm::max(glm::max(glm::abs(boundsMin_.x), glm::abs(boundsMax_.x)),
-                                  glm::max(glm::max(glm::abs(boundsMin_.y), glm::abs(boundsMax_.y)),
-                                           glm::max(glm::abs(boundsMin_.z), glm::abs(boundsMax_.z))));
-    epsilon_ = 2e-5f * (1.0f + extent);
+    if (positions_.empty()) boundsMin_ = boundsMax_ = glm::vec3(0.0f);
 }
 
-EmbreeScene::~EmbreeScene() {
-    if (scene_) rtcReleaseScene(scene_);
-    if (device_) rtcReleaseDevice(device_);
+void EmbreeScene::attachSurfaces() {
+    if (triangles_.empty()) return;
+    GeometryHandle g(rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_TRIANGLE));
+    check("creating the triangle geometry");
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), positions_.size()));
+    auto* ix = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        g.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), triangles_.size()));
+    check("allocating the triangle buffers");
+    for (size_t k = 0; k < positions_.size(); ++k) {
+        v[3 * k] = positions_[k].x;
+        v[3 * k + 1] = positions_[k].y;
+        v[3 * k + 2] = positions_[k].z;
+    }
+    for (size_t k = 0; k < triangles_.size(); ++k) {
+        ix[3 * k] = triangles_[k].x;
+        ix[3 * k + 1] = triangles_[k].y;
+        ix[3 * k + 2] = triangles_[k].z;
+    }
+    rtcSetGeometryMask(g.get(), MaskSurfaces);
+    if (anyCutout_) {
+        // Only scenes with cut-out materials pay for a filter call per candidate hit.
+        rtcSetGeometryUserData(g.get(), this);
+        rtcSetGeometryIntersectFilterFunction(g.get(), &EmbreeScene::alphaFilter);
+        rtcSetGeometryOccludedFilterFunction(g.get(), &EmbreeScene::alphaFilter);
+    }
+    rtcSetGeometryBuildQuality(g.get(), RTC_BUILD_QUALITY_HIGH);
+    rtcCommitGeometry(g.get());
+    surfaceGeom_ = rtcAttachGeometry(scene_.get(), g.get());
+    check("attaching the triangle geometry");
+}
+
+// One Embree quad per quad light, in Scene::lights order.
+void EmbreeScene::attachQuadLights(const Scene& scene) {
+    for (size_t k = 0; k < scene.lights.size(); ++k)
+        if (scene.lights[k].type == LightType::Quad) quadLights_.push_back(uint32_t(k));
+    if (quadLights_.empty()) return;
+    GeometryHandle g(rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_QUAD));
+    check("creating the quad light geometry");
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4 * quadLights_.size()));
+    auto* ix = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        g.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, 4 * sizeof(unsigned), quadLights_.size()));
+    check("allocating the quad light buffers");
+    for (size_t q = 0; q < quadLights_.size(); ++q) {
+        const Light& l = scene.lights[quadLights_[q]];
+        const glm::vec3 corners[4] = {l.corner, l.corner + l.u, l.corner + l.u + l.v, l.corner + l.v};
+        for (int c = 0; c < 4; ++c) {
+            v[3 * (4 * q + c)] = corners[c].x;
+            v[3 * (4 * q + c) + 1] = corners[c].y;
+            v[3 * (4 * q + c) + 2] = corners[c].z;
+            ix[4 * q + c] = unsigned(4 * q + c);
+            boundsMin_ = glm::min(boundsMin_, corners[c]);
+            boundsMax_ = glm::max(boundsMax_, corners[c]);
+        }
+    }
+    rtcSetGeometryMask(g.get(), MaskQuadLights);
+    rtcCommitGeometry(g.get());
+    quadGeom_ = rtcAttachGeometry(scene_.get(), g.get());
+    check("attaching the quad light geometry");
+}
+
+void EmbreeScene::loadTextures(const Scene& scene) {
+    cutouts_.resize(scene.materials.size());
+    for (size_t k = 0; k < scene.materials.size(); ++k) {
+        const Material& m = scene.materials[k];
+        Cutout& c = cutouts_[k];
+        if (m.alphaMode != AlphaMode::Mask) continue;
+        c.active = true;
+        c.slot = m.opacity.used() ? m.opacity : m.baseColor;
+        c.firstChannel = m.opacity.used();
+        c.alpha = m.alpha;
+        c.cutoff = m.alphaCutoff;
+        anyCutout_ = true;
+    }
+    bool any = anyCutout_;
+    for (const Material& m : scene.materials)
+        any = any || m.textured();
+    if (!any) return; // the image module is not even loaded
+    textures_ = std::make_unique<TextureLookup>();
+    for (const Texture& t : scene.textures) {
+        try {
+            lookupId_.push_back(textures_->add(t.name, t.bytes.empty() ? nullptr : &t.bytes));
+        } catch (const std::exception& e) {
+            throw std::runtime_error(t.name + ": cannot open the texture: " + e.what());
+        }
+        srgb_.push_back(t.srgb ? 1 : 0);
+    }
+}
+
+glm::vec2 EmbreeScene::texcoord(uint32_t prim, float u, float v, uint32_t set) const {
+    if (set >= texcoords_.size()) return glm::vec2(0.0f);
+    const glm::uvec3 t = triangles_[prim];
+    const std::vector<glm::vec2>& tc = texcoords_[set];
+    return (1.0f - u - v) * tc[t.x] + u * tc[t.y] + v * tc[t.z];
+}
+
+namespace {
+float srgbToLinear(float c) {
+    return c <= 0.04045f ? c * (1.0f / 12.92f) : std::pow((c + 0.055f) * (1.0f / 1.055f), 2.4f);
+}
+} // namespace
+
+glm::vec4 EmbreeScene::sample(const TextureSlot& slot, uint32_t prim, float u, float v) const {
+    if (!slot.used() || !textures_ || size_t(slot.texture) >= lookupId_.size()) return glm::vec4(1.0f);
+    const glm::vec2 uv = texcoord(prim, u, v, slot.texcoord);
+    glm::vec4 c = textures_->sample(lookupId_[size_t(slot.texture)], uv, int(slot.wrapS), int(slot.wrapT));
+    if (srgb_[size_t(slot.texture)])
+        for (int k = 0; k < 3; ++k)
+            c[k] = srgbToLinear(c[k]);
+    return c;
+}
+
+bool EmbreeScene::cutOut(uint32_t prim, float u, float v) const {
+    const Cutout& c = cutouts_[tris_[prim].material];
+    if (!c.active) return false;
+    float alpha = c.alpha;
+    if (c.slot.used()) {
+        const glm::vec4 t = sample(c.slot, prim, u, v);
+        alpha *= c.firstChannel ? t.x : t.w;
+    }
+    return alpha < c.cutoff;
+}
+
+void EmbreeScene::alphaFilter(const RTCFilterFunctionNArguments* args) {
+    const auto* self = static_cast<const EmbreeScene*>(args->geometryUserPtr);
+    for (unsigned i = 0; i < args->N; ++i) {
+        if (args->valid[i] != -1) continue;
+        const uint32_t prim = RTCHitN_primID(args->hit, args->N, i);
+        if (self->cutOut(prim, RTCHitN_u(args->hit, args->N, i), RTCHitN_v(args->hit, args->N, i)))
+            args->valid[i] = 0; // through the cut-out texel: Embree goes on to the next hit
+    }
 }
 
 Hit EmbreeScene::intersect(const glm::vec3& o, const glm::vec3& d, float tnear, float tfar,
@@ -224,10 +345,12 @@ Hit EmbreeScene::intersect(const glm::vec3& o, const glm::vec3& d, float tnear, 
     rtcInitIntersectContext(&ctx);
     RTCRayHit rh;
     fillRayHit(rh, o, d, tnear, tfar, mask);
-    rtcIntersect1(scene_, &ctx, &rh);
+    rtcIntersect1(scene_.get(), &ctx, &rh);
     Hit h;
     if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
         h.t = rh.ray.tfar;
+        h.u = rh.hit.u;
+        h.v = rh.hit.v;
         h.prim = rh.hit.primID;
         h.quadLight = rh.hit.geomID == quadGeom_;
     }
@@ -251,7 +374,7 @@ bool EmbreeScene::occluded(const glm::vec3& o, const glm::vec3& d, float tnear, 
     r.mask = mask;
     r.id = 0;
     r.flags = 0;
-    rtcOccluded1(scene_, &ctx, &r);
+    rtcOccluded1(scene_.get(), &ctx, &r);
     return r.tfar < 0.0f;
 }
 
@@ -277,11 +400,13 @@ void EmbreeScene::intersect16(const Ray16Input& in, Hit out[16], bool coherent, 
         rh.hit.primID[k] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
     }
-    rtcIntersect16(in.valid, scene_, &ctx, &rh);
+    rtcIntersect16(in.valid, scene_.get(), &ctx, &rh);
     for (int k = 0; k < 16; ++k) {
         out[k] = Hit{};
         if (in.valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
             out[k].t = rh.ray.tfar[k];
+            out[k].u = rh.hit.u[k];
+            out[k].v = rh.hit.v[k];
             out[k].prim = rh.hit.primID[k];
             out[k].quadLight = rh.hit.geomID[k] == quadGeom_;
         }
@@ -306,7 +431,7 @@ void EmbreeScene::occluded16(const Ray16Input& in, bool out[16], uint32_t mask) 
         r.id[k] = unsigned(k);
         r.flags[k] = 0;
     }
-    rtcOccluded16(in.valid, scene_, &ctx, &r);
+    rtcOccluded16(in.valid, scene_.get(), &ctx, &r);
     for (int k = 0; k < 16; ++k)
         out[k] = in.valid[k] && r.tfar[k] < 0.0f;
 }
@@ -323,7 +448,7 @@ float EmbreeScene::pointQuery(const glm::vec3& p, float radius, float best, bool
     RTCPointQueryContext ctx;
     rtcInitPointQueryContext(&ctx);
     PointQueryState st{this, positions_.data(), triangles_.data(), surfaceGeom_, best, anyHit};
-    rtcPointQuery(scene_, &q, &ctx, &pointQueryCallback, &st);
+    rtcPointQuery(scene_.get(), &q, &ctx, &pointQueryCallback, &st);
     return st.best;
 }
 

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -13,6 +14,7 @@
 #include <embree3/rtcore.h>
 #include <glm/glm.hpp>
 
+#include "core/texture_io.hpp"
 #include "scene/scene.hpp"
 
 namespace pp {
@@ -27,6 +29,7 @@ enum RayMask : uint32_t { MaskSurfaces = 1u, MaskQuadLights = 2u, MaskAll = 3u }
 struct Hit {
     static constexpr uint32_t None = 0xffffffffu;
     float t = std::numeric_limits<float>::infinity();
+    float u = 0.0f, v = 0.0f; ///< barycentrics: p = (1-u-v) p0 + u p1 + v p2 of triangle prim
     uint32_t prim = None;
     bool quadLight = false;
     bool valid() const { return prim != None; }
@@ -38,8 +41,21 @@ struct EmissiveTriangle {
     glm::vec3 p0, e1, e2; ///< p = p0 + s e1 + t e2, s,t >= 0, s+t <= 1
     glm::vec3 normal;     ///< unit front normal
     float area;           ///< m^2
-    glm::vec3 emission;   ///< radiance W/(sr m^2)
+    glm::vec3 emission;   ///< radiance W/(sr m^2), the factor of an emissive texture
+    bool flipped;         ///< e1, e2 run to the triangle's third and second vertex (not 2nd, 3rd)
 };
+
+/// A point on a surface with a bound on its float rounding error per axis.
+struct SurfacePoint {
+    glm::vec3 p{0.0f};
+    glm::vec3 error{0.0f};
+};
+
+/// A ray origin just off the surface at sp on the side of n that w points to: offset along n
+/// by the point's own error bound, then one float step further (pbrt-v4's OffsetRayOrigin). The
+/// offset depends on the hit point's magnitude only, not on the scene's extent, so a level far
+/// from the origin gets no more bias than one at it.
+glm::vec3 offsetRayOrigin(const SurfacePoint& sp, const glm::vec3& n, const glm::vec3& w);
 
 /// A ray of a 16-wide packet query; tfar = inf means unbounded.
 struct Ray16Input {
@@ -52,7 +68,6 @@ struct Ray16Input {
 class EmbreeScene {
   public:
     explicit EmbreeScene(const Scene& scene);
-    ~EmbreeScene();
     EmbreeScene(const EmbreeScene&) = delete;
     EmbreeScene& operator=(const EmbreeScene&) = delete;
 
@@ -69,8 +84,12 @@ class EmbreeScene {
     /// Bounds of the surface triangles (and quad lights).
     glm::vec3 boundsMin() const { return boundsMin_; }
     glm::vec3 boundsMax() const { return boundsMax_; }
-    /// A ray offset that is safe for this scene's extent (metres).
+    /// A ray offset that is safe for this scene's extent (metres), for line-of-sight tests between
+    /// points off the surfaces; rays that leave a surface use offsetRayOrigin(surfacePoint(...)).
     float epsilon() const { return epsilon_; }
+    /// The point of hit h on its surface triangle, computed from the vertices and barycentrics
+    /// (not from the ray, whose t is rounded relative to the ray's length), with its error bound.
+    SurfacePoint surfacePoint(const Hit& h) const;
 
     /// Closest hit along o + t d, t in (tnear, tfar).
     Hit intersect(const glm::vec3& o, const glm::vec3& d, float tnear = 0.0f,
@@ -88,15 +107,42 @@ class EmbreeScene {
     /// Distance from p to the closest surface triangle, searching up to maxRadius (inf beyond).
     float closestSurfaceDistance(const glm::vec3& p, float maxRadius) const;
 
-    RTCScene handle() const { return scene_; }
+    RTCScene handle() const { return scene_.get(); }
+
+    /// True when some material has a texture (base colour, emissive or cut-out).
+    bool textured() const { return textures_ != nullptr; }
+    /// A material channel's texture at barycentrics (u, v) of surface triangle prim: RGB decoded
+    /// to linear where the texture is sRGB, and alpha. (1,1,1,1) for an unused slot.
+    glm::vec4 sample(const TextureSlot& slot, uint32_t prim, float u, float v) const;
+    /// Texture coordinates of set `set` at barycentrics (u, v) of prim; zero when the mesh has none.
+    glm::vec2 texcoord(uint32_t prim, float u, float v, uint32_t set) const;
+    /// True when the material of prim is cut out at (u, v): its alpha is below the cutoff.
+    bool cutOut(uint32_t prim, float u, float v) const;
 
   private:
+    /// Releases whichever Embree handle it holds: the handles are owned from the call that makes
+    /// them, so a constructor that throws half-way (check()) leaks none.
+    struct Release {
+        void operator()(RTCDevice d) const { rtcReleaseDevice(d); }
+        void operator()(RTCScene s) const { rtcReleaseScene(s); }
+        void operator()(RTCGeometry g) const { rtcReleaseGeometry(g); }
+    };
+    using GeometryHandle = std::unique_ptr<RTCGeometryTy, Release>;
+
     void check(const char* what) const;
+    void flatten(const Scene& scene);
+    void attachSurfaces();
+    void attachQuadLights(const Scene& scene);
+    void loadTextures(const Scene& scene);
+    static void alphaFilter(const RTCFilterFunctionNArguments* args);
     float pointQuery(const glm::vec3& p, float radius, float best, bool anyHit) const;
     static void errorCallback(void* user, RTCError code, const char* message);
 
-    RTCDevice device_ = nullptr;
-    RTCScene scene_ = nullptr;
+    // Declared first, so destroyed last: Embree may report errors while the handles go.
+    mutable std::mutex errorMutex_;
+    mutable std::string error_;
+    std::unique_ptr<RTCDeviceTy, Release> device_; ///< released after the scene (declared before it)
+    std::unique_ptr<RTCSceneTy, Release> scene_;
     unsigned surfaceGeom_ = RTC_INVALID_GEOMETRY_ID, quadGeom_ = RTC_INVALID_GEOMETRY_ID;
     /// Normal and material side by side: a hit touches one cache line, not two.
     struct TriangleInfo {
@@ -110,8 +156,20 @@ class EmbreeScene {
     std::vector<EmissiveTriangle> emissive_;
     glm::vec3 boundsMin_{0.0f}, boundsMax_{0.0f};
     float epsilon_ = 1e-4f;
-    mutable std::mutex errorMutex_;
-    mutable std::string error_;
+
+    std::unique_ptr<TextureLookup> textures_;       ///< null when no material has a texture
+    std::vector<int> lookupId_;                     ///< Scene::textures index -> id in textures_
+    std::vector<uint8_t> srgb_;                     ///< per Scene::textures entry
+    std::vector<std::vector<glm::vec2>> texcoords_; ///< per set, per flattened vertex
+    /// What the alpha filter needs of each material.
+    struct Cutout {
+        bool active = false;
+        TextureSlot slot; ///< opacity (its first channel) or base colour (its alpha)
+        bool firstChannel = false;
+        float alpha = 1.0f, cutoff = 0.5f;
+    };
+    std::vector<Cutout> cutouts_; ///< per Scene::materials entry
+    bool anyCutout_ = false;
 };
 
 } // namespace pp

@@ -8,9 +8,9 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
-#include <thread>
 
 #include "core/errors.hpp"
+#include "core/parallel.hpp"
 #include "core/progress.hpp"
 
 namespace pp {
@@ -191,8 +191,8 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
         quadEntry_[q] = uint32_t(entryOfLight[embree.quadLight(q)]);
 
     for (const Material& m : scene.materials)
-        shading_.push_back(
-            {m.albedo, m.emission, maxComponent(m.emission) > 0.0f, maxComponent(m.albedo) > 0.0f});
+        shading_.push_back({m.albedo, m.emission, maxComponent(m.emission) > 0.0f,
+                            maxComponent(m.albedo) > 0.0f, m.baseColor, m.emissive});
 
     // Step 2: emissive triangles in spatial groups (at most MaxEmissiveGroups, split where they
     // spread over more than a metre), so that the panel in this room is picked more often than
@@ -385,7 +385,7 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
 
 // One light sample at x (normal n facing the incoming side): radiance times cosine over π, over
 // the sampling density, MIS-weighted for area lights; the caller multiplies by the albedo.
-glm::vec3 ProbeRenderer::directLight(const glm::vec3& x, const glm::vec3& n, uint64_t key, uint32_t dim,
+glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, uint64_t key, uint32_t dim,
                                      const Selection& sel, Counters& c) const {
     if (!(sel.total > 0.0f)) return glm::vec3(0.0f);
     // Step 1: pick a light by its weight.
@@ -397,7 +397,7 @@ glm::vec3 ProbeRenderer::directLight(const glm::vec3& x, const glm::vec3& n, uin
     const float pSel = sel.weights[k] / sel.total;
     if (!(pSel > 0.0f)) return glm::vec3(0.0f);
     const LightEntry& e = lights_[k];
-    const glm::vec3 o = x + n * embree_.epsilon();
+    const glm::vec3 o = offsetRayOrigin(x, n, n);
     const glm::vec2 ul = rnd2(key, dim + DimLight0);
     const float u1 = ul.x, u2 = ul.y;
 
@@ -456,6 +456,13 @@ glm::vec3 ProbeRenderer::directLight(const glm::vec3& x, const glm::vec3& n, uin
             ln = tri.normal;
             area = tri.area;
             radiance = tri.emission;
+            const TextureSlot& slot = shading_[embree_.material(tri.prim)].emissive;
+            if (slot.used()) {
+                // Barycentrics of y in the triangle's own vertex order, for its texture coordinates.
+                const float b1 = 1.0f - su, b2 = u2 * su;
+                radiance *= glm::vec3(tri.flipped ? embree_.sample(slot, tri.prim, b2, b1)
+                                                  : embree_.sample(slot, tri.prim, b1, b2));
+            }
             pInside = emissiveProb_[t];
         }
         const glm::vec3 d = y - o;
@@ -506,9 +513,14 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
             }
             break; // quad lights are black and opaque
         }
-        const glm::vec3 x = rayOrigin + hit.t * dir;
+        const SurfacePoint x = embree_.surfacePoint(hit);
         const glm::vec3 ng = embree_.normal(hit.prim);
         const Shading& m = shading_[embree_.material(hit.prim)];
+        // Textures multiply the factors; an untextured material takes none of these lookups.
+        glm::vec3 albedo = m.albedo, emission = m.emission;
+        if (m.baseColor.used()) albedo *= glm::vec3(embree_.sample(m.baseColor, hit.prim, hit.u, hit.v));
+        if (m.emissive.used() && m.emits)
+            emission *= glm::vec3(embree_.sample(m.emissive, hit.prim, hit.u, hit.v));
         const bool front = glm::dot(dir, ng) < 0.0f;
         const glm::vec3 n = front ? ng : -ng;
         if (front && m.emits && emissiveOfPrim_[hit.prim] >= 0) {
@@ -520,20 +532,20 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
                                        hit.t * hit.t / (cosL * embree_.emissiveTriangles()[t].area);
                 w = powerHeuristic(pdfBsdf, pdfLight);
             }
-            radiance += beta * m.emission * w;
+            radiance += beta * emission * w;
         }
         if (depth == lastVertex || !m.reflects) break;
 
         // Step 3: next-event estimation at x.
-        selectionWeights(x, n, areaLights, sel);
-        radiance += beta * m.albedo * directLight(x, n, key, dim, sel, c);
+        selectionWeights(x.p, n, areaLights, sel);
+        radiance += beta * albedo * directLight(x, n, key, dim, sel, c);
 
         // Step 4: continue with a cosine-weighted direction; f cos / pdf is the albedo.
         float cosT;
         const glm::vec2 ub = rnd2(key, dim + DimBsdf0);
         const glm::vec3 wi = cosineSample(n, ub.x, ub.y, cosT);
         pdfBsdf = cosT * InvPi;
-        beta *= m.albedo;
+        beta *= albedo;
         if (depth >= 2) { // Russian roulette after two bounces, unbiased
             const float q = std::min(1.0f, maxComponent(beta));
             if (rnd(key, dim + DimRoulette) >= q) break;
@@ -541,7 +553,7 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
         }
         // The last ray only looks for emitters and sky: skip it when there are none.
         if (depth + 1 == lastVertex && !hasAreaLights_ && maxComponent(scene_.sky) <= 0.0f) break;
-        rayOrigin = x + n * embree_.epsilon();
+        rayOrigin = offsetRayOrigin(x, n, wi);
         dir = wi;
         ++c.rays;
         hit = embree_.intersect(rayOrigin, dir);
@@ -619,11 +631,6 @@ void validate(const RenderOptions& o) {
     if (o.bounces < 0)
         throw InputError("render: bounces " + std::to_string(o.bounces) + ": expected 0 or more");
 }
-int threadCount(int requested, size_t work) {
-    const int hw = std::max(1u, std::thread::hardware_concurrency());
-    const int t = requested > 0 ? requested : hw;
-    return int(std::max<size_t>(1, std::min<size_t>(size_t(t), work)));
-}
 } // namespace
 
 void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
@@ -633,8 +640,8 @@ void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const
         throw std::invalid_argument("ProbeRenderer::render: " + std::to_string(positions.size()) +
                                     " positions but " + std::to_string(probeIds.size()) + " probe ids");
     const auto start = std::chrono::steady_clock::now();
-    // Work items are bands of rows of one probe, handed out by an atomic counter: a batch of one
-    // probe keeps every thread busy, and no pixel depends on which thread rendered it.
+    // Work items are bands of rows of one probe, handed out one at a time (dynamic chunks): a batch
+    // of one probe keeps every thread busy, and no pixel depends on which thread rendered it.
     const size_t probeSize = size_t(3) * o.width * o.height;
     const int rowsPerItem = std::max(1, std::min(o.height, 8));
     const size_t itemsPerProbe = size_t((o.height + rowsPerItem - 1) / rowsPerItem);
@@ -645,12 +652,11 @@ void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const
     std::unique_ptr<std::atomic<size_t>[]> bandsDone(new std::atomic<size_t>[positions.size()]);
     for (size_t k = 0; k < positions.size(); ++k)
         bandsDone[k] = 0;
-    std::atomic<size_t> next{0};
     std::atomic<uint64_t> rays{0}, samples{0}, nonFinite{0};
     Progress progress("render", positions.size(), o.progress);
-    auto worker = [&] {
+    parallelForDynamic(items, 1, o.threads, [&](size_t begin, size_t end) {
         Counters c;
-        for (size_t item; (item = next.fetch_add(1)) < items;) {
+        for (size_t item = begin; item < end; ++item) {
             const size_t k = item / itemsPerProbe;
             const int row0 = int(item % itemsPerProbe) * rowsPerItem;
             renderRows(positions[k], seeds[k], o, row0, std::min(o.height, row0 + rowsPerItem),
@@ -660,14 +666,7 @@ void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const
         rays += c.rays;
         samples += c.samples;
         nonFinite += c.nonFinite;
-    };
-    const int nt = threadCount(o.threads, items);
-    std::vector<std::thread> pool;
-    for (int t = 1; t < nt; ++t)
-        pool.emplace_back(worker);
-    worker();
-    for (auto& t : pool)
-        t.join();
+    });
     progress.finish();
     if (stats) {
         stats->rays += rays;

@@ -16,7 +16,7 @@ namespace pp {
 
 /// Bumped whenever a change makes the renderer give other pixels for the same scene, settings
 /// and seed: it is part of the feature cache's key and of baked probes' cache names.
-constexpr int RendererRevision = 1;
+constexpr int RendererRevision = 2;
 
 struct RenderOptions {
     int width = 128, height = 64;
@@ -73,8 +73,9 @@ class ProbeRenderer {
     };
     /// What a hit needs of its material, compact (Scene::Material also holds its name).
     struct Shading {
-        glm::vec3 albedo, emission;
+        glm::vec3 albedo, emission; ///< the factors
         bool emits, reflects;
+        TextureSlot baseColor, emissive;
     };
     struct Counters {
         uint64_t rays = 0, samples = 0, nonFinite = 0;
@@ -90,7 +91,7 @@ class ProbeRenderer {
     glm::vec3 tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key, const RenderOptions& o,
                         Selection& sel, Counters& c) const;
     void selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights, Selection& sel) const;
-    glm::vec3 directLight(const glm::vec3& x, const glm::vec3& n, uint64_t key, uint32_t dim,
+    glm::vec3 directLight(const SurfacePoint& x, const glm::vec3& n, uint64_t key, uint32_t dim,
                           const Selection& sel, Counters& c) const;
 
     const Scene& scene_;

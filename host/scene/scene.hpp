@@ -11,10 +11,39 @@
 
 namespace pp {
 
+/// An image that materials sample: a file, or the bytes of an encoded file held in memory (the
+/// images embedded in a .glb or in data: URIs).
+struct Texture {
+    std::string name;                 ///< the file path, or "<mesh file>#<image>" when embedded
+    std::vector<unsigned char> bytes; ///< the encoded image (PNG, JPEG, ...) when embedded
+    bool srgb = true;                 ///< colours stored sRGB-encoded: decoded to linear when sampled
+};
+
+enum class TextureWrap : uint8_t { Repeat, Clamp, Mirror };
+
+/// A texture as one material channel uses it.
+struct TextureSlot {
+    int32_t texture = -1;  ///< index into Scene::textures; -1: none
+    uint32_t texcoord = 0; ///< which of the mesh's texture coordinate sets
+    TextureWrap wrapS = TextureWrap::Repeat, wrapT = TextureWrap::Repeat;
+    bool used() const { return texture >= 0; }
+};
+
+/// Opaque: every face stops rays. Mask: a texel whose alpha is below the cutoff lets rays pass
+/// (grates, foliage); glTF's BLEND is read as Mask at 0.5.
+enum class AlphaMode : uint8_t { Opaque, Mask };
+
 struct Material {
     std::string name;
-    glm::vec3 albedo{0.5f};   ///< diffuse reflectance, each channel in [0,1)
+    glm::vec3 albedo{0.5f};   ///< diffuse reflectance, each channel in [0,1); the base colour factor
     glm::vec3 emission{0.0f}; ///< emitted radiance W/(sr m^2); non-zero makes every face of it a light
+    TextureSlot baseColor;    ///< albedo = albedo x its RGB (linear), clamped below 1
+    TextureSlot emissive;     ///< emission = emission x its RGB (linear)
+    TextureSlot opacity;      ///< alpha from its first channel (OBJ map_d); else baseColor's alpha
+    float alpha = 1.0f;       ///< alpha factor (glTF baseColorFactor's 4th, OBJ d)
+    AlphaMode alphaMode = AlphaMode::Opaque;
+    float alphaCutoff = 0.5f;
+    bool textured() const { return baseColor.used() || emissive.used() || opacity.used(); }
 };
 
 /// All geometry is triangles after loading: rooms, boxes, quads and meshes alike.
@@ -24,6 +53,9 @@ struct TriangleMesh {
     std::vector<glm::vec3> normals;    ///< per vertex, world space; computed when the file has none
     std::vector<glm::uvec3> triangles; ///< indices into positions/normals
     std::vector<uint32_t> materialIds; ///< per triangle, index into Scene::materials
+    /// Texture coordinate sets, each per vertex (empty when the file has none). (0,0) is the
+    /// image's top-left corner, as in glTF; v grows downwards.
+    std::vector<std::vector<glm::vec2>> texcoords;
 };
 
 enum class LightType { Point, Spot, Quad, Sun };
@@ -79,6 +111,10 @@ struct Scene {
     std::string name;
     std::filesystem::path file; ///< the scene file, empty for built-in scenes
     std::vector<Material> materials;
+    std::vector<Texture> textures; ///< only those that were found and read (checked by the loader)
+    /// Textures that could not be used, each "file: why"; their materials use the factor colours.
+    /// Warnings, or an error under --strict-textures.
+    std::vector<std::string> textureProblems;
     std::vector<TriangleMesh> meshes;
     std::vector<Light> lights;
     glm::vec3 sky{0.0f}; ///< constant radiance of rays that escape

@@ -305,3 +305,53 @@ TEST_CASE("EmbreeScene: counts, normals, materials and queries", "[render]") {
         }
     }
 }
+
+TEST_CASE("EmbreeScene: a scene it refuses half-way through the build throws and can be built again",
+          "[render]") {
+    // The device and scene handles exist when these checks throw; they are owned (RAII), so the
+    // throw releases them (a leak would show under the sanitizer build) and the next build works.
+    Scene bad;
+    shapes::addMaterial(bad, "wall", glm::vec3(0.5f));
+    shapes::addBox(bad, glm::vec3(0), glm::vec3(1), 0, true);
+    bad.meshes[0].triangles[3].y = 9999;
+    for (int k = 0; k < 20; ++k)
+        CHECK_THROWS_WITH(EmbreeScene(bad), Catch::Contains("indexes past its vertices"));
+    Scene noMaterial = bad;
+    noMaterial.meshes[0].triangles[3].y = 1;
+    noMaterial.meshes[0].materialIds[5] = 7;
+    CHECK_THROWS_WITH(EmbreeScene(noMaterial), Catch::Contains("names material 7"));
+    noMaterial.meshes[0].materialIds[5] = 0;
+    const EmbreeScene good(noMaterial);
+    CHECK(good.triangleCount() == 12);
+}
+
+TEST_CASE("a level translated by 500 m gets the same direct light within 0.05 %", "[render]") {
+    // Shadow rays start off the surface by the hit point's own rounding error (offsetRayOrigin),
+    // not by a fraction of the scene's extent: the offset moves the shading point towards the
+    // light and brightens it, so an offset that grew with the distance from the origin would show
+    // as a bias here (the earlier 2e-5 (1 + extent) made it +0.9 %).
+    auto render = [](glm::vec3 shift) {
+        Scene s;
+        const uint32_t m = shapes::addMaterial(s, "floor", glm::vec3(0.5f));
+        shapes::addRectangle(s, shift + glm::vec3(-20, 0, -20), {0, 0, 40}, {40, 0, 0}, m);
+        shapes::addBox(s, shift + glm::vec3(-30, -1, -30), shift + glm::vec3(30, 10, 30), m, true);
+        Light l;
+        l.type = LightType::Point;
+        l.position = shift + glm::vec3(0, 1.5f, 0);
+        l.intensity = glm::vec3(10.0f);
+        s.lights.push_back(l);
+        const EmbreeScene embree(s);
+        const ProbeRenderer r(s, embree);
+        const PlanarImage img = r.renderOne(shift + glm::vec3(0.3f, 0.5f, 0.2f), 5, options(64, 32, 8, 0));
+        double sum = 0;
+        for (int j = 16; j < 32; ++j) // the floor half
+            for (int i = 0; i < 64; ++i)
+                sum += img.plane(0)[j * 64 + i];
+        return sum;
+    };
+    const double atOrigin = render(glm::vec3(0.0f));
+    const double far = render(glm::vec3(500.0f, 500.0f, -500.0f));
+    INFO("at the origin " << atOrigin << ", 500 m away " << far);
+    REQUIRE(atOrigin > 0.0);
+    CHECK(std::abs(far / atOrigin - 1.0) < 5e-4);
+}
