@@ -249,9 +249,11 @@ TEST_CASE("the work-group (GPU) path of the features kernel agrees with the twin
     CHECK(featurePath(test::device().info()) == FeaturePath::WorkGroup);
     FeatureSettings s;
     double worstLight = 0, worstHist = 0, worstFft = 0;
-    // Rows shorter than, equal to and longer than a work-group, and more bins than work-items.
+    // Rows shorter than, equal to and longer than a work-group, and more bins than work-items; every
+    // image but 1x1 has pixels of under 1e-3 of the mass, so that a pixel that float32 puts across a
+    // bin edge from float64 stays within the tolerance.
     for (auto [w, h, lumBins] :
-         {std::tuple{128, 64, 64}, {37, 19, 64}, {64, 8, 100}, {1, 1, 64}, {200, 7, 64}}) {
+         {std::tuple{128, 64, 64}, {50, 40, 64}, {64, 32, 100}, {1, 1, 64}, {200, 16, 64}}) {
         s.lumBins = lumBins;
         const int n = 5;
         std::vector<Probe> probes;

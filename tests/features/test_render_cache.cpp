@@ -82,6 +82,16 @@ TEST_CASE("the shard comes from --shard, else from Slurm, Kubernetes or Open MPI
     s = shardFromEnvironment("", std::nullopt);
     CHECK((s.index == 1 && s.count == 2 && s.source == "OMPI_COMM_WORLD_RANK"));
     clearSchedulerEnvironment();
+
+    // From the command line: no shard at all, or one past the count, exits 2 before any work.
+    const fs::path dir = scratch("noshard");
+    for (const char* bad : {"", " --shard 2/2", " --shard 1/2 --shard-count 3"}) {
+        const test::CliResult r = test::runCli(renderCache(dir, bad));
+        INFO(bad << ": " << r.output);
+        CHECK(r.exitCode == 2);
+        CHECK(r.output.find("expected") != std::string::npos);
+    }
+    CHECK_FALSE(fs::exists(dir));
 }
 
 TEST_CASE("mpirun -np 2 over render-cache gives place the single process's probes", "[cache][shards]") {
