@@ -61,11 +61,10 @@ int main(int argc, char** argv) {
             after += r.seconds(stage);
         std::printf(
             "| %s | %.0f | %zu | %zu | %zu | %zu | %.2f | %.2f | %.2f | %.3f | %.3f | %.3f | %.2f | %.2f |\n",
-            c.label.c_str(), c.density, r.counts.at("grid_points"), r.counts.at("valid"),
-            r.counts.at("candidates"), r.counts.at("final_probes"), r.seconds("render"),
-            r.seconds("features"), r.seconds("evaluation maps"), r.seconds("tracing"),
-            r.seconds("clustering"), r.seconds("tracing") + r.seconds("clustering"), r.seconds("lloyd"),
-            after);
+            c.label.c_str(), c.density, r.counts.gridPoints, r.counts.valid, r.counts.candidates,
+            r.counts.finalProbes, r.seconds("render"), r.seconds("features"), r.seconds("evaluation maps"),
+            r.seconds("tracing"), r.seconds("clustering"), r.seconds("tracing") + r.seconds("clustering"),
+            r.seconds("lloyd"), after);
         std::fflush(stdout);
     }
     return 0;

@@ -24,6 +24,7 @@
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
 #include "core/errors.hpp"
+#include "place/result.hpp"
 
 extern char** environ;
 
@@ -34,7 +35,7 @@ namespace {
 struct BenchCommand {
     std::vector<std::string> scenes;
     bool json = false, noReference = false;
-    DeviceOption device;
+    DeviceGroup device;
     std::string resolution = "32x16";
     int spp = 1;
 };
@@ -89,11 +90,11 @@ Placement placeOnce(const fs::path& exe, const std::string& scene, float density
     const nlohmann::json j = nlohmann::json::parse(f);
     Placement p;
     p.device = j.at("device").get<std::string>();
-    const auto& n = j.at("counts");
-    p.gridPoints = n.at("grid_points").get<size_t>();
-    p.valid = n.at("valid").get<size_t>();
-    p.candidates = n.at("candidates").get<size_t>();
-    p.finalProbes = n.at("final_probes").get<size_t>();
+    const StageCounts n = stageCountsFrom(j.at("counts"), (dir / "probes.json").string());
+    p.gridPoints = n.gridPoints;
+    p.valid = n.valid;
+    p.candidates = n.candidates;
+    p.finalProbes = n.finalProbes;
     const auto& s = j.at("seconds");
     p.tracingClustering = s.at("tracing_and_clustering").get<double>();
     p.render = s.value("render", 0.0);
@@ -112,7 +113,7 @@ struct Row {
 
 void run(const BenchCommand& c) {
     parseResolution(c.resolution, "--resolution");
-    if (c.spp <= 0) throw InputError("--spp " + std::to_string(c.spp) + ": expected at least 1");
+    checkOption("--spp", c.spp, ranges::spp);
     const std::string device = c.device.selector();
 
     // Step 1: the scenes, the shipped multi-room ones by default.

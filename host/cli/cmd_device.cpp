@@ -1,5 +1,5 @@
 // `probeplace devices`, `features` and `distance`: the small commands for
-// people debugging a placement (issue "engine core"), and the --device option.
+// people debugging a placement.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -8,22 +8,13 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/options.hpp"
 #include "core/errors.hpp"
 #include "core/image.hpp"
 #include "features/features.hpp"
 #include "match/distances.hpp"
 
 namespace pp::cli {
-
-void DeviceOption::add(CLI::App& app) {
-    app.add_option("--device", device,
-                   "cpu, gpu, reference (float64 C++, no OpenCL), an index or part of a name; "
-                   "default PROBEPLACE_DEVICE, else the first GPU, else the first device");
-}
-
-std::string DeviceOption::selector() const {
-    return device;
-}
 
 void addDevicesCommand(CLI::App& app) {
     auto* cmd = app.add_subcommand("devices", "List OpenCL platforms and devices");
@@ -63,23 +54,6 @@ void addDevicesCommand(CLI::App& app) {
 
 namespace {
 
-struct FeatureOptions {
-    FeatureSettings features;
-    MatchSettings match;
-    void add(CLI::App& cmd) {
-        cmd.add_option("--lum-bins", features.lumBins, "luminance histogram bins")->capture_default_str();
-        cmd.add_option("--hue-bins", features.hueBins, "hue histogram bins")->capture_default_str();
-        cmd.add_option("--fft-order", features.fftOrder, "K: keep |kx|+|ky| <= K")->capture_default_str();
-        cmd.add_option("--fft-weight-base", match.fftWeightBase, "c of the c^M weights")
-            ->capture_default_str();
-        cmd.add_option("--tau-lum", match.tauLum, "luminance threshold, stops")->capture_default_str();
-        cmd.add_option("--tau-hue", match.tauHue, "hue threshold, degrees")->capture_default_str();
-        cmd.add_option("--tau-fft", match.tauFft, "FFT threshold")->capture_default_str();
-        cmd.add_option("--aggressiveness", match.aggressiveness, "multiplies all thresholds")
-            ->capture_default_str();
-    }
-};
-
 // Features of image files, probe k from files[k]; all must have one size.
 FeatureSet featuresOf(Device& device, const std::vector<std::string>& files, const FeatureSettings& s) {
     std::vector<PlanarImage> images;
@@ -104,12 +78,12 @@ FeatureSet featuresOf(Device& device, const std::vector<std::string>& files, con
 } // namespace
 
 void addFeaturesCommand(CLI::App& app) {
-    auto* cmd = app.add_subcommand("features", "Print one probe image's features (DESIGN.md §3)");
+    auto* cmd = app.add_subcommand("features", "Print one probe image's features (docs/design.md)");
     struct State {
         std::string image;
         bool json = false;
-        DeviceOption device;
-        FeatureOptions opts;
+        DeviceGroup device;
+        MatchGroup opts;
     };
     auto st = std::make_shared<State>();
     cmd->add_option("IMAGE", st->image, "an equirect HDR image (EXR or anything OpenImageIO reads)")
@@ -118,6 +92,7 @@ void addFeaturesCommand(CLI::App& app) {
     st->device.add(*cmd);
     st->opts.add(*cmd);
     cmd->callback([st] {
+        st->opts.validate();
         auto device = Device::open(st->device.selector());
         const FeatureSet f = featuresOf(*device, {st->image}, st->opts.features);
         const FeatureSettings& s = f.settings;
@@ -163,12 +138,13 @@ void addFeaturesCommand(CLI::App& app) {
 }
 
 void addDistanceCommand(CLI::App& app) {
-    auto* cmd = app.add_subcommand("distance", "Compare two probe images with the matching distances (§4)");
+    auto* cmd = app.add_subcommand("distance",
+                                   "Compare two probe images with the matching distances (docs/design.md)");
     struct State {
         std::string a, b;
         bool json = false;
-        DeviceOption device;
-        FeatureOptions opts;
+        DeviceGroup device;
+        MatchGroup opts;
     };
     auto st = std::make_shared<State>();
     cmd->add_option("A", st->a, "first probe image")->required();
@@ -177,9 +153,9 @@ void addDistanceCommand(CLI::App& app) {
     st->device.add(*cmd);
     st->opts.add(*cmd);
     cmd->callback([st] {
+        const MatchSettings m = st->opts.settings();
         auto device = Device::open(st->device.selector());
         const FeatureSet f = featuresOf(*device, {st->a, st->b}, st->opts.features);
-        const MatchSettings& m = st->opts.match;
         DistanceEngine engine(device, f, m);
         const PairDistances d = engine.compute({{0u, 1u}}, true);
         const float D = d.normalized(0, m);

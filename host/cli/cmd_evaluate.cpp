@@ -1,5 +1,5 @@
 // `probeplace evaluate SCENE.json --probes probes.json [--baseline NAME]`:
-// the error of DESIGN.md §8 of a placement, or of a baseline at the same
+// the error (docs/design.md) of a placement, or of a baseline at the same
 // probe count. Every valid grid point's probe is rendered (in batches, only
 // the evaluation maps are kept), then each point uses its nearest probe in
 // line of sight. docs/evaluation.md describes the baselines.
@@ -27,6 +27,7 @@
 #include "grid/validity.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
+#include "render/probe_batches.hpp"
 #include "scene/scene_loader.hpp"
 
 namespace pp::cli {
@@ -35,14 +36,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 struct EvaluateCommand {
-    std::string scene, probes, baseline, resolution;
+    std::string scene, probes, baseline;
     bool json = false;
-    DeviceOption device;
-    std::optional<float> spacing;
-    float densityScale = 1.0f;
-    std::optional<int> spp, bounces;
-    std::optional<uint64_t> seed;
-    size_t batch = 256;
+    RenderGroup render;
+    GridGroup grid;
 };
 
 struct ProbeFile {
@@ -77,33 +74,18 @@ ProbeFile readProbeFile(const std::string& file) {
     return out;
 }
 
-// A position on a grid point renders as that point's probe (its id is the grid index, as in the
-// pipeline), so a probe of a placement gets the very map the placement evaluated.
-std::optional<size_t> gridPointAt(const Grid& g, const glm::vec3& p) {
-    const glm::vec3 c = (p - g.min) / g.spacing;
-    const glm::ivec3 r(glm::round(c));
-    if (glm::all(glm::lessThan(glm::abs(c - glm::vec3(r)), glm::vec3(1e-3f))) &&
-        glm::all(glm::greaterThanEqual(r, glm::ivec3(0))) && glm::all(glm::lessThan(r, g.dims)))
-        return g.index(r.x, r.y, r.z);
-    return std::nullopt;
-}
-
 // Renders probes in batches and keeps only their evaluation maps.
 void renderMaps(const ProbeRenderer& renderer, const RenderOptions& ro,
                 const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& ids, size_t batch,
                 EvalMaps& maps, Progress* progress) {
-    const size_t stride = size_t(3) * ro.width * ro.height;
     maps.resize(positions.size());
-    std::vector<float> pixels(std::min(batch, positions.size()) * stride);
-    for (size_t start = 0; start < positions.size(); start += batch) {
-        const size_t m = std::min(batch, positions.size() - start);
-        renderer.render(std::span(positions).subspan(start, m), std::span(ids).subspan(start, m), ro,
-                        pixels.data());
+    renderInBatches(renderer, ro, positions, ids, batch, [&](size_t start, size_t m, const float* pixels) {
+        const size_t stride = size_t(3) * ro.width * ro.height;
         parallelFor(m, 0, [&](size_t b, size_t e) {
-            maps.add(pixels.data() + b * stride, e - b, ro.width, ro.height, start + b);
+            maps.add(pixels + b * stride, e - b, ro.width, ro.height, start + b);
         });
         if (progress) progress->advance(m);
-    }
+    });
 }
 
 nlohmann::json statsJson(const ErrorStats& s) {
@@ -118,20 +100,11 @@ void run(const EvaluateCommand& c) {
     for (const auto& n : baselineNames())
         known = known || n == c.baseline;
     if (!known) throw InputError("--baseline '" + c.baseline + "': expected uniform, kmeans or greedy");
-    if (c.densityScale <= 0) throw InputError("--density-scale: expected a positive number");
-    if (c.spp && *c.spp <= 0) throw InputError("--spp " + std::to_string(*c.spp) + ": expected at least 1");
-    if (c.bounces && *c.bounces < 0)
-        throw InputError("--bounces " + std::to_string(*c.bounces) + ": expected 0 or more");
-    if (c.batch == 0) throw InputError("--batch: expected at least 1");
+    c.render.validate();
+    c.grid.validate();
     const ProbeFile file = readProbeFile(c.probes);
     Scene scene = loadScene(c.scene);
-    if (!c.resolution.empty()) {
-        const glm::ivec2 r = parseResolution(c.resolution, "--resolution");
-        scene.render.width = r.x, scene.render.height = r.y;
-    }
-    if (c.spp) scene.render.spp = *c.spp;
-    if (c.bounces) scene.render.bounces = *c.bounces;
-    if (c.seed) scene.render.seed = *c.seed;
+    c.render.apply(scene.render);
     if (!file.sceneName.empty() && file.sceneName != scene.name)
         std::fprintf(stderr, "probeplace: warning: %s was placed in scene '%s'; evaluating it in '%s'\n",
                      c.probes.c_str(), file.sceneName.c_str(), scene.name.c_str());
@@ -140,11 +113,7 @@ void run(const EvaluateCommand& c) {
     // Step 2: the grid and its valid points.
     auto t = Clock::now();
     const EmbreeScene embree(scene);
-    GridOptions go;
-    go.spacing = c.spacing;
-    go.densityScale = c.densityScale;
-    go.progress = progress;
-    const Grid grid = buildGrid(scene, embree, go);
+    const Grid grid = buildGrid(scene, embree, c.grid.options(progress));
     std::vector<uint32_t> validGrid;
     for (size_t k = 0; k < grid.size(); ++k)
         if (grid.valid(k)) validGrid.push_back(uint32_t(k));
@@ -163,8 +132,8 @@ void run(const EvaluateCommand& c) {
     EvalMaps pointMaps;
     {
         Progress bar("probes", points.size(), progress);
-        renderMaps(renderer, ro, points, std::vector<uint64_t>(validGrid.begin(), validGrid.end()), c.batch,
-                   pointMaps, &bar);
+        renderMaps(renderer, ro, points, std::vector<uint64_t>(validGrid.begin(), validGrid.end()),
+                   c.render.batchProbes(), pointMaps, &bar);
     }
     const double renderSeconds = since(t);
 
@@ -176,8 +145,8 @@ void run(const EvaluateCommand& c) {
         probes = file.positions;
         std::vector<uint64_t> ids(probes.size());
         for (size_t k = 0; k < probes.size(); ++k)
-            ids[k] = gridPointAt(grid, probes[k]).value_or(uint64_t(grid.size()) + k);
-        renderMaps(renderer, ro, probes, ids, c.batch, probeMaps, nullptr);
+            ids[k] = grid.pointAt(probes[k]).value_or(uint64_t(grid.size()) + k);
+        renderMaps(renderer, ro, probes, ids, c.render.batchProbes(), probeMaps, nullptr);
     } else {
         const std::vector<uint32_t> pick =
             runBaseline(c.baseline, points, grid.spacing, pointMaps, validGrid, file.positions.size());
@@ -193,7 +162,7 @@ void run(const EvaluateCommand& c) {
     }
     const double probeSeconds = since(t);
 
-    // Step 5: the error of §8, with line of sight.
+    // Step 5: the error, with line of sight.
     t = Clock::now();
     const Evaluation ev = evaluatePlacement(points, pointMaps, probes, probeMaps, &embree);
     const double evalSeconds = since(t);
@@ -218,7 +187,7 @@ void run(const EvaluateCommand& c) {
     else
         std::printf("  baseline %s: %zu probes (the count of %s)\n", c.baseline.c_str(), probes.size(),
                     c.probes.c_str());
-    std::printf("  error (DESIGN.md §8)     mean     p95      max\n");
+    std::printf("  error                    mean     p95      max\n");
     std::printf("    prefiltered (cos^8)  %7.4f  %7.4f  %7.4f\n", ev.stats.mean, ev.stats.p95, ev.stats.max);
     std::printf("    raw maps             %7.4f  %7.4f  %7.4f\n", ev.statsRaw.mean, ev.statsRaw.p95,
                 ev.statsRaw.max);
@@ -232,21 +201,14 @@ void run(const EvaluateCommand& c) {
 
 void addEvaluateCommand(CLI::App& app) {
     auto* cmd = app.add_subcommand(
-        "evaluate", "The error of DESIGN.md §8 of a placement, or of a baseline at its probe count");
+        "evaluate", "The error of a placement (docs/design.md), or of a baseline at its probe count");
     auto c = std::make_shared<EvaluateCommand>();
-    cmd->add_option("SCENE", c->scene, "scene file (DESIGN.md §10)")->required();
+    cmd->add_option("SCENE", c->scene, "scene file (docs/scene-format.md)")->required();
     cmd->add_option("--probes", c->probes, "probes.json of probeplace place (probes[].position)")->required();
     cmd->add_option("--baseline", c->baseline,
                     "evaluate uniform, kmeans or greedy at the same probe count instead");
-    c->device.add(*cmd);
-    cmd->add_option("--spacing", c->spacing, "grid spacing in metres (overrides the scene)");
-    cmd->add_option("--density-scale", c->densityScale, "K times the grid points per axis")
-        ->capture_default_str();
-    cmd->add_option("--resolution", c->resolution, "probe resolution WxH (overrides the scene)");
-    cmd->add_option("--spp", c->spp, "samples per pixel (overrides the scene)");
-    cmd->add_option("--bounces", c->bounces, "diffuse bounces after the first hit (overrides the scene)");
-    cmd->add_option("--seed", c->seed, "render seed (overrides the scene)");
-    cmd->add_option("--batch", c->batch, "probes rendered at once (bounds memory)")->capture_default_str();
+    c->grid.add(*cmd);
+    c->render.add(*cmd);
     cmd->add_flag("--json", c->json, "print {probes, error, raw, seconds[, baseline]} as JSON");
     cmd->callback([c] { run(*c); });
 }

@@ -11,6 +11,7 @@
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
 #include "core/embedded.hpp"
+#include "features/cache_key.hpp"
 #include "output/outputs.hpp"
 #include "place/pipeline.hpp"
 #include "scene/scene_loader.hpp"
@@ -19,35 +20,35 @@ namespace pp::cli {
 namespace {
 
 struct PlaceCommand {
-    std::string scene, out, resolution, bake = "512x256", representative = "medoid", cache = "out/.cache",
-                                        edits, probesDir;
-    bool json = false, noLloyd = false, noRefine = false, noCache = false;
-    DeviceOption device;
-    PlaceOptions options;
-    std::optional<float> spacing, aggressiveness;
-    std::optional<int> spp, bounces, maxProbes;
-    std::optional<uint64_t> seed;
+    std::string scene, out, bake = "512x256", representative = "medoid", edits, probesDir;
+    bool json = false, noLloyd = false, noRefine = false;
+    DeviceGroup device;
+    RenderGroup render;
+    GridGroup grid;
+    MatchGroup match;
+    CacheGroup cache;
+    std::optional<int64_t> maxProbes;
+    PlaceOptions options; ///< the place-only settings the flags write directly
 };
 
-// What in a scene changes its probes: everything but its name, notes, placement settings,
-// cluster scales and existing probes, plus the bytes of its mesh files.
-std::string renderKey(const std::string& text, const std::filesystem::path& baseDir) {
-    nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-    if (j.is_discarded() || !j.is_object()) return textHash(text);
-    for (const char* k : {"name", "notes", "placement", "cluster_scale", "existing_probes"})
-        j.erase(k);
-    std::string all = j.dump();
-    if (j.contains("shapes") && j["shapes"].is_array())
-        for (const auto& s : j["shapes"])
-            if (s.is_object() && s.value("type", "") == "mesh" && s.contains("file") &&
-                s["file"].is_string()) {
-                std::ifstream f(baseDir / s["file"].get<std::string>(), std::ios::binary);
-                all.append(std::istreambuf_iterator<char>(f), {});
-            }
-    return textHash(all);
+// Everything the flags say, checked before any file is read.
+void validate(const PlaceCommand& c) {
+    c.render.validate();
+    c.grid.validate();
+    c.match.validate();
+    if (c.maxProbes) checkOption("--max-probes", *c.maxProbes, ranges::maxProbes);
+    const PlaceOptions& o = c.options;
+    checkOption("--step", o.advect.step, ranges::step);
+    checkOption("--min-particles", o.cluster.minParticles, ranges::minParticles);
+    checkOption("--merge-radius", o.cluster.mergeRadius, ranges::mergeRadius);
+    checkOption("--refine-threshold", o.refineSettings.threshold, ranges::refineThreshold);
+    parseResolution(c.bake, "--bake-resolution", true);
+    if (!representativeFrom(c.representative) || (c.representative != "medoid" && c.representative != "mean"))
+        throw InputError("--representative '" + c.representative + "': expected medoid or mean");
 }
 
 void run(PlaceCommand& c) {
+    validate(c);
     PlaceOptions o = c.options;
     if (!c.edits.empty()) o.edits = loadEdits(c.edits); // checked before any work
     std::string text, label;
@@ -71,28 +72,30 @@ void run(PlaceCommand& c) {
         label = c.scene;
     }
     o.device = c.device.selector();
-    o.spacing = c.spacing;
-    o.aggressiveness = c.aggressiveness;
-    o.spp = c.spp;
-    o.bounces = c.bounces;
-    o.maxProbes = c.maxProbes;
-    o.seed = c.seed;
-    if (!c.resolution.empty()) o.resolution = parseResolution(c.resolution, "--resolution");
+    RenderSettings rs = scene.render;
+    c.render.apply(rs);
+    o.resolution = glm::ivec2(rs.width, rs.height);
+    o.spp = rs.spp;
+    o.bounces = rs.bounces;
+    o.seed = rs.seed;
+    o.batchProbes = c.render.batchProbes();
+    const GridOptions go = c.grid.options(false);
+    o.spacing = go.spacing;
+    o.densityScale = go.densityScale;
+    o.features = c.match.features;
+    o.match = c.match.settings();
+    if (c.match.aggressiveness) o.aggressiveness = float(*c.match.aggressiveness);
+    if (c.maxProbes) o.maxProbes = int(*c.maxProbes);
     o.bakeResolution = parseResolution(c.bake, "--bake-resolution", true);
-    if (c.representative != "medoid" && c.representative != "mean")
-        throw InputError("--representative '" + c.representative + "': expected medoid or mean");
-    o.representative = c.representative == "mean" ? Representative::Mean : Representative::Medoid;
+    o.representative = *representativeFrom(c.representative);
     o.lloyd = !c.noLloyd;
-    o.probesDir = c.probesDir;
-    if (!c.noCache) {
-        o.cacheDir = c.cache;
-        o.sceneKey = renderKey(text, c.scene.empty() ? std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes"
-                                                     : std::filesystem::path(c.scene).parent_path());
-    }
     o.refine = !c.noRefine;
-    if (o.densityScale <= 0) throw InputError("--density-scale: expected a positive number");
-    if (o.match.aggressiveness <= 0 || (o.aggressiveness && *o.aggressiveness <= 0))
-        throw InputError("--aggressiveness: expected a positive number");
+    o.probesDir = c.probesDir;
+    o.cacheDir = c.cache.folder();
+    if (!o.cacheDir.empty())
+        o.sceneKey =
+            sceneRenderKey(text, c.scene.empty() ? std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes"
+                                                 : std::filesystem::path(c.scene).parent_path());
     o.progress = ::isatty(2);
 
     const PlacementResult r = place(scene, o);
@@ -108,25 +111,20 @@ void run(PlaceCommand& c) {
         std::cout << probesJson(r, hash).dump(2) << "\n";
         return;
     }
-    auto count = [&](const char* k) {
-        auto it = r.counts.find(k);
-        return it == r.counts.end() ? size_t(0) : it->second;
-    };
+    const StageCounts& n = r.counts;
     std::printf("probeplace place %s  (device: %s)\n", label.c_str(), r.device.c_str());
     std::printf("  grid %dx%dx%d at %.3g m: %zu points, %zu valid, %zu rendered\n", r.grid.dims.x,
-                r.grid.dims.y, r.grid.dims.z, r.grid.spacing, count("grid_points"), count("valid"),
-                count("rendered"));
+                r.grid.dims.y, r.grid.dims.z, r.grid.spacing, n.gridPoints, n.valid, n.rendered);
     std::printf("  particles: %zu stagnated, %zu trapped, %zu blocked, %zu unterminated\n",
-                count("particles_stagnated"), count("particles_trapped"), count("particles_blocked"),
-                count("particles_unterminated"));
+                n.particles[size_t(Termination::Stagnated)], n.particles[size_t(Termination::Trapped)],
+                n.particles[size_t(Termination::Blocked)], n.particles[size_t(Termination::Unterminated)]);
     std::printf(
         "  candidates %zu (%.1f %% of the grid), initial clusters %zu, after split %zu, after merge %zu\n",
-        count("candidates"), 100.0 * count("candidates") / std::max<size_t>(1, count("grid_points")),
-        count("initial_clusters"), count("split_clusters"), count("merged_clusters"));
-    std::printf("  final probes %zu (%zu existing, %zu from refinement), Lloyd rounds %zu\n",
-                count("final_probes"), count("existing_probes"), count("refine_probes"),
-                count("lloyd_rounds"));
-    std::printf("  error (DESIGN.md §8): mean %.4f, p95 %.4f, max %.4f", r.evaluation.stats.mean,
+        n.candidates, 100.0 * n.candidates / std::max<size_t>(1, n.gridPoints), n.initialClusters,
+        n.splitClusters, n.mergedClusters);
+    std::printf("  final probes %zu (%zu existing, %zu from refinement), Lloyd rounds %zu\n", n.finalProbes,
+                n.existingProbes, n.refineProbes, n.lloydRounds);
+    std::printf("  error (docs/design.md): mean %.4f, p95 %.4f, max %.4f", r.evaluation.stats.mean,
                 r.evaluation.stats.p95, r.evaluation.stats.max);
     if (r.errorBeforeLloyd >= 0) std::printf(" (mean %.4f before Lloyd)", r.errorBeforeLloyd);
     if (r.errorBeforeRefine >= 0) std::printf(" (mean %.4f before refinement)", r.errorBeforeRefine);
@@ -151,19 +149,13 @@ void addPlaceCommand(CLI::App& app) {
     auto* cmd = app.add_subcommand("place", "Place probes in a scene (default: the embedded station level)");
     auto c = std::make_shared<PlaceCommand>();
     PlaceOptions& o = c->options;
-    cmd->add_option("SCENE", c->scene,
-                    "scene file (DESIGN.md §10); default the embedded scenes/station.json");
+    cmd->add_option("SCENE", c->scene, "scene file (docs/scene-format.md); default the embedded station");
     cmd->add_option("-o,--output", c->out, "output folder, default out/<scene name>/");
     c->device.add(*cmd);
-    cmd->add_option("--spacing", c->spacing, "grid spacing in metres (overrides the scene)");
-    cmd->add_option("--density-scale", o.densityScale, "K times the grid points per axis")
-        ->capture_default_str();
-    cmd->add_option("--resolution", c->resolution, "probe resolution WxH (overrides the scene)");
-    cmd->add_option("--spp", c->spp, "samples per pixel (overrides the scene)");
-    cmd->add_option("--bounces", c->bounces, "diffuse bounces after the first hit (overrides the scene)");
-    cmd->add_option("--seed", c->seed, "render seed (overrides the scene)");
-    cmd->add_option("--aggressiveness", c->aggressiveness,
-                    "multiplies all matching thresholds (overrides the scene)");
+    c->grid.add(*cmd);
+    c->render.add(*cmd);
+    c->match.add(*cmd);
+    c->cache.add(*cmd);
     cmd->add_option("--max-probes", c->maxProbes, "probe budget (overrides the scene)");
     cmd->add_option("--representative", c->representative, "medoid (region medoid) or mean (the paper's)")
         ->capture_default_str();
@@ -178,24 +170,11 @@ void addPlaceCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--bake-resolution", c->bake, "WxH of the baked probes, 0x0 for none")
         ->capture_default_str();
-    cmd->add_option("--tau-lum", o.match.tauLum, "luminance threshold, stops")->capture_default_str();
-    cmd->add_option("--tau-hue", o.match.tauHue, "hue threshold, degrees")->capture_default_str();
-    cmd->add_option("--tau-fft", o.match.tauFft, "FFT threshold")->capture_default_str();
-    cmd->add_option("--fft-weight-base", o.match.fftWeightBase, "c of the c^M weights")
-        ->capture_default_str();
-    cmd->add_option("--fft-order", o.features.fftOrder, "K: keep |kx|+|ky| <= K")->capture_default_str();
     cmd->add_option("--step", o.advect.step, "RK2 step h in grid cells")->capture_default_str();
     cmd->add_option("--min-particles", o.cluster.minParticles, "particles that make an end cell a candidate")
         ->capture_default_str();
     cmd->add_option("--merge-radius", o.cluster.mergeRadius, "cells between medoids that may merge")
         ->capture_default_str();
-    cmd->add_option(
-           "--batch", o.batchProbes,
-           "probes rendered at once (bounds memory); 0: as many as 64 MiB of pixels hold, at most 1,024")
-        ->capture_default_str();
-    cmd->add_option("--cache", c->cache, "feature cache folder (features and maps of rendered probes)")
-        ->capture_default_str();
-    cmd->add_flag("--no-cache", c->noCache, "neither read nor write the feature cache");
     cmd->add_flag("--json", c->json, "print probes.json to stdout");
     cmd->callback([c] { run(*c); });
 }

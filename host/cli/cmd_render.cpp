@@ -1,5 +1,5 @@
 // `probeplace render SCENE.json --at X,Y,Z`: one probe as an EXR, in the
-// mapping of DESIGN.md §2 — for looking at what the placement looks at.
+// equirect mapping of docs/design.md — for looking at what the placement looks at.
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -23,9 +23,7 @@ struct RenderCommandOptions {
     std::string scene;
     std::string at;
     std::string output = "probe.exr";
-    std::string resolution;
-    std::optional<int> spp, bounces;
-    std::optional<uint64_t> seed;
+    RenderGroup render;
     int threads = 0;
 };
 
@@ -53,12 +51,7 @@ std::string formatVec(const glm::vec3& p) {
 // placement run can be looked at again; anywhere else the id is a hash of the position.
 uint64_t probeIdAt(const Scene& scene, const glm::vec3& p) {
     try {
-        const Grid g = gridLayout(scene);
-        const glm::vec3 c = (p - g.min) / g.spacing;
-        const glm::ivec3 r(glm::round(c));
-        if (glm::all(glm::lessThan(glm::abs(c - glm::vec3(r)), glm::vec3(1e-3f))) &&
-            glm::all(glm::greaterThanEqual(r, glm::ivec3(0))) && glm::all(glm::lessThan(r, g.dims)))
-            return g.index(r.x, r.y, r.z);
+        if (const auto k = gridLayout(scene).pointAt(p)) return *k;
     } catch (const InputError&) {
     }
     uint32_t bits[3];
@@ -68,23 +61,12 @@ uint64_t probeIdAt(const Scene& scene, const glm::vec3& p) {
 
 void run(const RenderCommandOptions& opt) {
     const glm::vec3 at = parsePosition(opt.at);
+    opt.render.validate();
+    checkOption("--threads", opt.threads, ranges::threads);
     const Scene scene = loadScene(opt.scene);
-    RenderOptions ro = renderOptionsFrom(scene.render);
-    if (!opt.resolution.empty()) {
-        const glm::ivec2 r = parseResolution(opt.resolution, "--resolution");
-        ro.width = r.x;
-        ro.height = r.y;
-    }
-    if (opt.spp) {
-        if (*opt.spp <= 0) throw InputError("--spp " + std::to_string(*opt.spp) + ": expected at least 1");
-        ro.spp = *opt.spp;
-    }
-    if (opt.bounces) {
-        if (*opt.bounces < 0)
-            throw InputError("--bounces " + std::to_string(*opt.bounces) + ": expected 0 or more");
-        ro.bounces = *opt.bounces;
-    }
-    if (opt.seed) ro.seed = *opt.seed;
+    RenderSettings rs = scene.render;
+    opt.render.apply(rs);
+    RenderOptions ro = renderOptionsFrom(rs);
     ro.threads = opt.threads;
     ro.progress = true;
 
@@ -119,15 +101,12 @@ void run(const RenderCommandOptions& opt) {
 
 void addRenderCommand(CLI::App& app) {
     auto opt = std::make_shared<RenderCommandOptions>();
-    auto* cmd =
-        app.add_subcommand("render", "Render one probe at a position to an EXR (DESIGN.md §2 mapping)");
+    auto* cmd = app.add_subcommand(
+        "render", "Render one probe at a position to an EXR (the equirect mapping of docs/design.md)");
     cmd->add_option("scene", opt->scene, "scene file (JSON)")->required();
     cmd->add_option("--at", opt->at, "probe position X,Y,Z in metres")->required();
     cmd->add_option("-o,--output", opt->output, "output EXR")->capture_default_str();
-    cmd->add_option("--resolution", opt->resolution, "WxH, default the scene's render.resolution");
-    cmd->add_option("--spp", opt->spp, "samples per pixel, default the scene's");
-    cmd->add_option("--bounces", opt->bounces, "diffuse bounces after the first hit (0 = direct only)");
-    cmd->add_option("--seed", opt->seed, "render seed, default the scene's");
+    opt->render.add(*cmd, false);
     cmd->add_option("--threads", opt->threads, "worker threads, 0 = all cores")->capture_default_str();
     cmd->callback([opt] { run(*opt); });
 }

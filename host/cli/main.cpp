@@ -1,5 +1,5 @@
 // probeplace: parse the command line, run one subcommand, map exceptions to
-// the exit codes of DESIGN.md §9 (0 done, 2 bad input, 3 device, 1 other).
+// the exit codes (0 done, 2 bad input, 3 device, 1 other; docs/design.md).
 #include <cstdio>
 #include <exception>
 

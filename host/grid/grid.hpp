@@ -1,7 +1,8 @@
-// The dense grid of candidate probe positions and its validity (DESIGN.md §7).
+// The dense grid of candidate probe positions and its validity (docs/design.md).
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,16 @@ struct Grid {
         for (auto s : state)
             n += s == PointState::Valid;
         return n;
+    }
+    /// The grid point at p (within a thousandth of a spacing on every axis), if p is on one: a
+    /// probe there renders as that point's probe (its id and seed are the grid index).
+    std::optional<size_t> pointAt(const glm::vec3& p) const {
+        const glm::vec3 c = (p - min) / spacing;
+        const glm::ivec3 r(glm::round(c));
+        if (glm::all(glm::lessThan(glm::abs(c - glm::vec3(r)), glm::vec3(1e-3f))) &&
+            glm::all(glm::greaterThanEqual(r, glm::ivec3(0))) && glm::all(glm::lessThan(r, dims)))
+            return index(r.x, r.y, r.z);
+        return std::nullopt;
     }
 };
 

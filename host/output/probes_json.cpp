@@ -1,4 +1,4 @@
-// probes.json (DESIGN.md §11) and the writing of every output file.
+// probes.json and the writing of every output file.
 #include <cstdio>
 
 #include "core/atomic_file.hpp"
@@ -24,7 +24,7 @@ nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash
                  {"spacing", r.grid.spacing},
                  {"dims", {r.grid.dims.x, r.grid.dims.y, r.grid.dims.z}}};
     j["parameters"] = r.parameters;
-    j["counts"] = r.counts;
+    j["counts"] = toJson(r.counts);
     json secs = json::object();
     double total = 0;
     for (const auto& t : r.times)
@@ -52,8 +52,8 @@ nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash
         const PlacedProbe& p = r.probes[k];
         probes.push_back({{"id", k},
                           {"position", vec(p.position)},
-                          {"source", p.source},
-                          {"representative", p.representative},
+                          {"source", toString(p.source)},
+                          {"representative", toString(p.representative)},
                           {"cluster", p.cluster},
                           {"grid_index", p.point >= 0 ? json(r.validGrid[p.point]) : json(nullptr)},
                           {"members", p.members},

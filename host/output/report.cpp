@@ -302,7 +302,8 @@ std::string probePicture(const PlacementResult& r, const View& v) {
     for (const PlacedProbe& p : r.probes)
         if (v.level < 0 ||
             (p.influenceMin.y <= y + 0.01f * g.spacing && p.influenceMax.y >= y - 0.01f * g.spacing))
-            pic.body += "<rect class=\"" + std::string(p.source == "existing" ? "infl existing" : "infl") +
+            pic.body += "<rect class=\"" +
+                        std::string(p.source == ProbeSource::Existing ? "infl existing" : "infl") +
                         "\" x=\"" + px(pic.x(p.influenceMin.x)) + "\" y=\"" + px(pic.z(p.influenceMin.z)) +
                         "\" width=\"" + px((p.influenceMax.x - p.influenceMin.x) / g.spacing * pic.cell()) +
                         "\" height=\"" + px((p.influenceMax.z - p.influenceMin.z) / g.spacing * pic.cell()) +
@@ -323,9 +324,9 @@ std::string probePicture(const PlacementResult& r, const View& v) {
         if (!pic.inView(p.position)) continue;
         const double cx = pic.x(p.position.x), cz = pic.z(p.position.z);
         pic.body += "<circle class=\"" +
-                    std::string(p.source == "existing" ? "probe existing"
-                                : p.source == "refine" ? "probe refine"
-                                                       : "probe") +
+                    std::string(p.source == ProbeSource::Existing ? "probe existing"
+                                : p.source == ProbeSource::Refine ? "probe refine"
+                                                                  : "probe") +
                     "\" cx=\"" + px(cx) + "\" cy=\"" + px(cz) + "\" r=\"6\"/>";
         pic.body += svgText(cx + 7, cz - 6, std::to_string(k), "class=\"id\"");
     }
@@ -360,21 +361,21 @@ std::string fieldPicture(const PlacementResult& r, const View& v, const std::vec
 
 // --- Page sections -----------------------------------------------------------
 
-size_t count(const PlacementResult& r, const std::string& key, size_t fallback) {
-    auto it = r.counts.find(key);
-    return it == r.counts.end() ? fallback : it->second;
+// A count of the stages, or (a result put together by hand, with no counts) the fallback.
+size_t count(size_t value, size_t fallback) {
+    return value ? value : fallback;
 }
 
 std::string summary(const PlacementResult& r) {
-    const size_t grid = count(r, "grid_points", r.grid.size()),
-                 cands = count(r, "candidates", r.candidates.point.size());
+    const size_t grid = count(r.counts.gridPoints, r.grid.size()),
+                 cands = count(r.counts.candidates, r.candidates.point.size());
     const double pct = grid ? 100.0 * double(cands) / double(grid) : 0;
     return table(
         {"Scene", "# grid", "# valid", "# candidates", "# final", "t tracing + clustering (s)",
          "t rendering (s)"},
-        {{esc(r.sceneName), std::to_string(grid), std::to_string(count(r, "valid", r.validGrid.size())),
+        {{esc(r.sceneName), std::to_string(grid), std::to_string(count(r.counts.valid, r.validGrid.size())),
           std::to_string(cands) + " (" + num(pct, 1) + "%)",
-          std::to_string(count(r, "final_probes", r.probes.size())),
+          std::to_string(count(r.counts.finalProbes, r.probes.size())),
           num(r.seconds("tracing") + r.seconds("clustering"), 2), num(r.seconds("render"), 2)}});
 }
 
@@ -408,7 +409,7 @@ std::string probeList(const PlacementResult& r) {
         const PlacedProbe& p = r.probes[k];
         const std::string baked =
             k < r.baked.size() ? "<a href=\"" + esc(bakedName(k)) + "\">" + esc(bakedName(k)) + "</a>" : "–";
-        rows.push_back({std::to_string(k), vec3(p.position), esc(p.source), esc(p.representative),
+        rows.push_back({std::to_string(k), vec3(p.position), toString(p.source), toString(p.representative),
                         std::to_string(p.cluster), std::to_string(p.basinSize),
                         vec3(p.influenceMin) + " – " + vec3(p.influenceMax), baked});
     }
@@ -452,8 +453,9 @@ std::string html(const PlacementResult& r) {
     o += "</p>\n";
     o += "<h2>Summary</h2>\n" + summary(r);
     std::vector<std::vector<std::string>> counts;
-    for (const auto& [k, v] : r.counts)
-        counts.push_back({esc(k), std::to_string(v)});
+    const nlohmann::json countsJson = toJson(r.counts);
+    for (const auto& [k, v] : countsJson.items())
+        counts.push_back({esc(k), std::to_string(v.get<size_t>())});
     o += "<h2>Counts</h2>\n" + table({"what", "count"}, counts);
     o += "<h2>Timings</h2>\n" + timings(r);
     o += "<h2>Error</h2>\n" + errors(r);

@@ -1,10 +1,10 @@
-// The whole method of DESIGN.md §1, stage by stage: grid and validity, probes
-// rendered in bounded batches, features, tracing, candidates and clusters,
-// representatives with Lloyd refinement, cluster control, evaluation. It
-// returns everything the outputs (probes.json, report.html, baked EXRs) need.
+// The whole method, stage by stage: grid and validity, probes rendered in bounded
+// batches, features, tracing, candidates and clusters, representatives, cluster
+// control, Lloyd, refinement, the artist's edits, evaluation and the bake. It
+// returns everything the outputs (probes.json, report.html, baked EXRs) need
+// (place/result.hpp).
 #pragma once
 #include <cstdint>
-#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,19 +12,15 @@
 #include <glm/glm.hpp>
 
 #include "cluster/clusters.hpp"
-#include "core/image.hpp"
-#include "evaluate/evaluate.hpp"
 #include "evaluate/refine.hpp"
 #include "features/features.hpp"
-#include "grid/grid.hpp"
 #include "match/distances.hpp"
 #include "place/edits.hpp"
+#include "place/result.hpp"
 #include "scene/scene.hpp"
 #include "trace/advect.hpp"
 
 namespace pp {
-
-enum class Representative { Medoid, Mean };
 
 struct PlaceOptions {
     std::string device;           ///< selector; "" = PROBEPLACE_DEVICE or the default
@@ -35,7 +31,7 @@ struct PlaceOptions {
     std::optional<uint64_t> seed;
     std::optional<float> aggressiveness;
     std::optional<int> maxProbes;
-    Representative representative = Representative::Medoid;
+    Representative representative = Representative::Medoid; ///< Medoid or Mean
     bool lloyd = true;
     int lloydRounds = 10;
     bool refine = true; ///< add probes where the error stays high (issue 6)
@@ -53,60 +49,6 @@ struct PlaceOptions {
     std::string sceneKey;  ///< hash of what in the scene affects rendering (the CLI's textHash)
     bool shuffle = false;  ///< test hook: feed candidates to clustering in a seeded random order
     uint64_t shuffleSeed = 0;
-};
-
-struct PlacedProbe {
-    glm::vec3 position{0.0f};
-    std::string source = "auto";           ///< auto | existing | refine
-    std::string representative = "medoid"; ///< medoid | mean | lloyd | existing | refine
-    int cluster = -1;                      ///< index into clusters, -1 for existing probes
-    int32_t point = -1;                    ///< valid index when the probe sits on a grid point
-    std::vector<uint32_t> members;         ///< grid indices of the cluster's candidates
-    size_t basinSize = 0;                  ///< valid points the probe serves (after Lloyd)
-    glm::vec3 influenceMin{0.0f}, influenceMax{0.0f};
-};
-
-struct StageTime {
-    std::string stage;
-    double seconds = 0;
-};
-
-struct Skipped {
-    std::string what, why;
-};
-
-struct PlacementResult {
-    std::string sceneName;
-    Grid grid;
-    std::vector<uint32_t> validGrid; ///< grid index of each valid point
-    std::map<std::string, size_t> counts;
-    std::vector<StageTime> times;
-    std::vector<Skipped> skipped;
-    std::string device;
-    std::map<std::string, std::string> parameters; ///< as used, for probes.json
-    std::vector<PlacedProbe> probes;
-    Candidates candidates;
-    std::vector<int> candidateCluster; ///< final cluster of each candidate (-1: dropped)
-    std::vector<float> field;          ///< per valid point: unit g (3 floats), 0 where isotropic
-    std::vector<float> flux;           ///< per valid point: Σ Y ΔΩ
-    AdvectResult advect;
-    Evaluation evaluation;         ///< of the final probes
-    double errorBeforeLloyd = -1;  ///< mean error before Lloyd (-1 when it did not run)
-    double errorBeforeRefine = -1; ///< mean error before refinement (-1 when it did not run)
-    int lloydRounds = 0;
-    int lumDistanceProbe = -1;      ///< the probe of the luminance-distance picture (largest basin)
-    std::vector<float> lumDistance; ///< per valid point: d_L to that probe, stops
-    /// A final probe baked at the bake resolution: rendered this run, or found in the feature
-    /// cache's bake folder (a probe at the same position, scene and settings is the same file).
-    struct Baked {
-        PlanarImage image;  ///< rendered this run; empty when `cached` holds it
-        std::string cached; ///< the cache's EXR for this probe ("" with no cache)
-    };
-    std::vector<Baked> baked; ///< per probe (empty: no bake)
-    size_t peakRssBytes = 0, peakPixelBytes = 0;
-    bool fromCache = false; ///< the probes' features and maps came from the feature cache
-    std::string cacheFolder;
-    double seconds(const std::string& stage) const;
 };
 
 /// Runs the method on a scene. Throws InputError/DeviceError as the CLI maps them.

@@ -45,10 +45,10 @@ TEST_CASE("a re-run from the feature cache renders nothing and places the same p
     o.batchProbes = 500; // several shards of 4,096 would need a bigger grid; the batch does not matter
     const PlacementResult first = place(s, o);
     REQUIRE_FALSE(first.fromCache);
-    CHECK(first.counts.at("rendered") == first.counts.at("valid"));
+    CHECK(first.counts.rendered == first.counts.valid);
     const PlacementResult again = place(s, o);
     CHECK(again.fromCache);
-    CHECK(again.counts.at("rendered") == 0);
+    CHECK(again.counts.rendered == 0);
     CHECK(again.seconds("render") == 0.0);
     REQUIRE(again.probes.size() == first.probes.size());
     for (size_t k = 0; k < first.probes.size(); ++k)
@@ -179,11 +179,11 @@ TEST_CASE("a re-run bakes only the probes at new positions, to the same bits", "
     o.lloyd = false;
     const PlacementResult first = place(s, o);
     REQUIRE(first.probes.size() >= 2);
-    CHECK(first.counts.at("baked_rendered") == first.probes.size());
+    CHECK(first.counts.bakedRendered.value() == first.probes.size());
     writeOutputs(dir / "a", first, "h");
     const PlacementResult again = place(s, o);
-    CHECK(again.counts.at("baked_rendered") == 0);
-    CHECK(again.counts.at("baked_from_cache") == first.probes.size());
+    CHECK(again.counts.bakedRendered.value() == 0);
+    CHECK(again.counts.bakedFromCache.value() == first.probes.size());
     writeOutputs(dir / "b", again, "h");
     for (size_t k = 0; k < first.probes.size(); ++k) {
         const std::string name = report::bakedName(k);
@@ -196,6 +196,6 @@ TEST_CASE("a re-run bakes only the probes at new positions, to the same bits", "
         Edits{"edits.json", s.name, {Edit{Edit::Op::Add, first.grid.position(first.validGrid[0])}}};
     const PlacementResult third = place(s, edited);
     CHECK(third.probes.size() == first.probes.size() + 1);
-    CHECK(third.counts.at("baked_rendered") == 1);
+    CHECK(third.counts.bakedRendered.value() == 1);
     fs::remove_all(dir);
 }

@@ -48,7 +48,8 @@ PlacementResult synthetic(glm::ivec3 dims, std::string name = "two probes") {
     a.point = int32_t(n - 1);
     a.cluster = 0;
     b.position = r.grid.position(0);
-    b.source = b.representative = "existing";
+    b.source = ProbeSource::Existing;
+    b.representative = Representative::Existing;
     b.point = 0;
     r.evaluation.stats = {0.1, 0.3, 0.5};
     r.evaluation.statsRaw = {0.2, 0.4, 0.6};
@@ -65,9 +66,12 @@ PlacementResult synthetic(glm::ivec3 dims, std::string name = "two probes") {
     }
     r.probes = {a, b};
     r.lumDistanceProbe = 0;
-    r.counts = {
-        {"grid_points", n},      {"valid", n},        {"rendered", n},           {"candidates", 3},
-        {"initial_clusters", 2}, {"final_probes", 2}, {"particles_trapped", 17}, {"existing_probes", 1}};
+    r.counts.gridPoints = r.counts.valid = r.counts.rendered = n;
+    r.counts.candidates = 3;
+    r.counts.initialClusters = 2;
+    r.counts.finalProbes = 2;
+    r.counts.particles[size_t(Termination::Trapped)] = 17;
+    r.counts.existingProbes = 1;
     r.times = {{"render", 12.5}, {"tracing", 0.25}, {"clustering", 0.5}};
     r.skipped = {{"hue", "the scene has no colour"}};
     r.parameters = {{"spacing", "0.5"}, {"aggressiveness", "1"}};
@@ -99,8 +103,10 @@ TEST_CASE("the report is one page with four pictures per view and every table", 
     CHECK(page.find("3 (3.3%)") != std::string::npos);
     CHECK(page.find("<td>0.75</td>") != std::string::npos);  // tracing + clustering
     CHECK(page.find("<td>12.50</td>") != std::string::npos); // rendering
-    for (const auto& [key, value] : r.counts) {
-        CHECK(page.find("<td>" + key + "</td><td>" + std::to_string(value) + "</td>") != std::string::npos);
+    const nlohmann::json counts = toJson(r.counts);
+    for (const auto& [key, value] : counts.items()) {
+        CHECK(page.find("<td>" + key + "</td><td>" + std::to_string(value.get<size_t>()) + "</td>") !=
+              std::string::npos);
     }
     CHECK(page.find("the scene has no colour") != std::string::npos);
     CHECK(page.find("<td>aggressiveness</td><td>1</td>") != std::string::npos);

@@ -63,14 +63,14 @@ TEST_CASE("edits delete, move, add and lock probes, and hold on a re-run", "[pip
     CHECK(has(after, to));
     CHECK(has(after, added));
     CHECK(has(after, kept));
-    CHECK(after.counts.at("edits") == 5);
-    CHECK(after.counts.at("edits_ignored") == 0);
+    CHECK(after.counts.edits.value() == 5);
+    CHECK(after.counts.editsIgnored.value() == 0);
     size_t artist = 0;
     for (const auto& p : after.probes)
-        artist += p.representative == "artist";
+        artist += p.representative == Representative::Artist;
     CHECK(artist == 4); // the moved, the added, the locked and the add_cluster probe
     // The basins follow the edits: every valid point is served by a probe of the new list.
-    CHECK(after.evaluation.assigned.size() == after.counts.at("valid"));
+    CHECK(after.evaluation.assigned.size() == after.counts.valid);
     for (uint32_t a : after.evaluation.assigned)
         CHECK(a < after.probes.size());
     // The same inputs, the same probes.

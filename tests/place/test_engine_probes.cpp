@@ -54,8 +54,8 @@ TEST_CASE("probes from an engine's folder place exactly what rendering them plac
     const PlacementResult rendered = place(s, o);
     o.probesDir = dir.string();
     const PlacementResult read = place(s, o);
-    CHECK(read.counts.at("rendered") == 0);
-    CHECK(read.counts.at("valid") == rendered.counts.at("valid"));
+    CHECK(read.counts.rendered == 0);
+    CHECK(read.counts.valid == rendered.counts.valid);
     REQUIRE(read.probes.size() == rendered.probes.size());
     for (size_t k = 0; k < read.probes.size(); ++k)
         CHECK(read.probes[k].position == rendered.probes[k].position);

@@ -45,11 +45,11 @@ std::string describe(const PlacementResult& r) {
     std::string s = std::to_string(r.probes.size()) + " probes:";
     for (const auto& p : r.probes)
         s += " (" + std::to_string(p.position.x) + "," + std::to_string(p.position.y) + "," +
-             std::to_string(p.position.z) + " " + p.source + ")";
+             std::to_string(p.position.z) + " " + toString(p.source) + ")";
     s += "; candidates " + std::to_string(r.candidates.point.size()) + ", blocked " +
-         std::to_string(r.counts.at("particles_blocked")) + ", trapped " +
-         std::to_string(r.counts.at("particles_trapped")) + ", stagnated " +
-         std::to_string(r.counts.at("particles_stagnated"));
+         std::to_string(r.counts.particles[size_t(Termination::Blocked)]) + ", trapped " +
+         std::to_string(r.counts.particles[size_t(Termination::Trapped)]) + ", stagnated " +
+         std::to_string(r.counts.particles[size_t(Termination::Stagnated)]);
     return s;
 }
 
@@ -67,11 +67,11 @@ TEST_CASE("room_single_light: one probe near the middle of the room", "[pipeline
     const PlacementResult r = run(shipped("room_single_light"), paper());
     INFO("paper: " << describe(r));
     REQUIRE(r.probes.size() == 1);
-    CHECK(r.probes[0].representative == "mean");
+    CHECK(r.probes[0].representative == Representative::Mean);
     // The room spans 10 x 6 m horizontally.
     CHECK(std::fabs(r.probes[0].position.x - 5.0f) <= 0.15f * 10.0f);
     CHECK(std::fabs(r.probes[0].position.z - 3.0f) <= 0.15f * 6.0f);
-    CHECK(r.counts.at("particles_unterminated") == 0);
+    CHECK(r.counts.particles[size_t(Termination::Unterminated)] == 0);
 }
 
 TEST_CASE("two_rooms: a probe in each room and none in the wall", "[pipeline]") {
@@ -165,8 +165,8 @@ TEST_CASE("an existing probe suppresses the automatic probe that matches it", "[
     const PlacementResult r = run(s);
     INFO(describe(r));
     REQUIRE(r.probes.size() == 1);
-    CHECK(r.probes[0].source == "existing");
-    CHECK(r.counts.at("dropped_for_existing") == 1);
+    CHECK(r.probes[0].source == ProbeSource::Existing);
+    CHECK(r.counts.droppedForExisting == 1);
 }
 
 TEST_CASE("Lloyd refinement never raises the error and stops within its rounds", "[pipeline]") {
@@ -238,9 +238,9 @@ TEST_CASE("refinement puts a probe in the pillar's shadow and lowers the error",
     };
     size_t inShadow = 0, refined = 0;
     for (const auto& p : r.probes) {
-        if (p.source != "refine") continue;
+        if (p.source != ProbeSource::Refine) continue;
         ++refined;
-        CHECK(p.representative == "refine");
+        CHECK(p.representative == Representative::Refine);
         inShadow += shadowed(p.position);
     }
     CHECK(plain.probes.size() == 1);

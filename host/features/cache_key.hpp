@@ -1,0 +1,25 @@
+// The key of the feature cache, in one place: a hash of everything that changes what was
+// rendered for the grid points (the scene's geometry, lights and mesh bytes, the grid, the
+// render and feature settings, the revisions of the maps and the renderer), and of nothing
+// that only changes the placement (aggressiveness, budget, edits), so those re-runs hit.
+#pragma once
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "features/features.hpp"
+#include "scene/scene.hpp"
+
+namespace pp {
+
+/// Hash (16 hex digits) of what in a scene file changes its probes: the text without its name,
+/// notes, placement settings, cluster scales and existing probes, plus the bytes of its mesh
+/// files (relative to baseDir).
+std::string sceneRenderKey(const std::string& sceneText, const std::filesystem::path& baseDir);
+
+/// The cache folder's name for a scene of that render key rendered with these settings.
+std::string featureCacheKey(const std::string& sceneKey, const RenderSettings& render,
+                            std::optional<float> spacing, float densityScale,
+                            const FeatureSettings& features);
+
+} // namespace pp

@@ -1,0 +1,22 @@
+// Lloyd refinement of the automatic probes: every valid point goes to its nearest probe, each
+// automatic probe moves to the medoid of the points it serves, for as long as something moves
+// and the mean error does not rise. Existing and artist probes stay where they are.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "evaluate/evaluate.hpp"
+#include "place/probe_list.hpp"
+#include "render/embree_scene.hpp"
+
+namespace pp {
+
+/// Moves probes [0, movable) of list; ev is the list's evaluation on entry and on return.
+/// points/maps/validGrid: the valid points, their maps and grid indices (the medoid's tie-break).
+/// Returns the rounds taken.
+int lloyd(const std::vector<glm::vec3>& points, const EvalMaps& maps, const std::vector<uint32_t>& validGrid,
+          const EmbreeScene& embree, size_t movable, int maxRounds, ProbeList& list, Evaluation& ev);
+
+} // namespace pp
