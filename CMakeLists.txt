@@ -55,7 +55,7 @@ add_custom_command(
   COMMENT "Embedding shipped scenes" VERBATIM)
 
 # Everything but main() goes into one library that the CLI, the tests and the
-# benchmarks link; host/<stage>/ folders are the stages of DESIGN.md §1.
+# benchmarks link; host/<stage>/ folders are the stages of the data flow (docs/design.md).
 file(GLOB_RECURSE PP_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
 list(FILTER PP_HOST_SOURCES EXCLUDE REGEX ".*/host/cli/main\\.cpp$")
 list(FILTER PP_HOST_SOURCES EXCLUDE REGEX ".*_module\\.cpp$")
@@ -64,10 +64,11 @@ target_include_directories(probeplace_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${C
 target_compile_definitions(probeplace_lib PUBLIC
   CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS
   GLM_FORCE_XYZW_ONLY PROBEPLACE_VERSION="${PROJECT_VERSION}")
-# Only the files that name the source tree get its path, so the other objects do not depend on
-# where the checkout lives (ccache shares them between checkouts).
-set_source_files_properties(host/scene/scene_loader.cpp host/cli/cmd_bench.cpp host/cli/cmd_place.cpp
-  PROPERTIES COMPILE_DEFINITIONS PROBEPLACE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# The programs never read the source tree: shipped data is found from the executable
+# (host/core/data_dir.hpp), in <exe>/share/probeplace here and <prefix>/share/probeplace when
+# installed. The build tree links its copy to the sources, so mesh paths relative to a scene work.
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/probeplace)
+file(CREATE_LINK ${CMAKE_SOURCE_DIR}/scenes ${CMAKE_BINARY_DIR}/share/probeplace/scenes SYMBOLIC)
 target_compile_options(probeplace_lib PUBLIC -Wall -Wextra -Wno-ignored-attributes -Wno-deprecated-declarations)
 target_link_libraries(probeplace_lib PUBLIC OpenCL::OpenCL embree glm::glm
   nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads ${CMAKE_DL_LIBS})
@@ -86,6 +87,13 @@ add_dependencies(probeplace_lib probeplace_imageio)
 add_executable(probeplace host/cli/main.cpp)
 target_link_libraries(probeplace PRIVATE probeplace_lib)
 
+# `cmake --install build --prefix P`: P/bin/probeplace, its image module in P/lib/probeplace/
+# (host/core/image.cpp looks there when it is not beside the executable) and the shipped scenes
+# in P/share/probeplace/scenes.
+install(TARGETS probeplace RUNTIME DESTINATION bin)
+install(TARGETS probeplace_imageio LIBRARY DESTINATION lib/probeplace)
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/scenes/ DESTINATION share/probeplace/scenes FILES_MATCHING PATTERN "*.json")
+
 # Benchmarks are programs, not tests (STYLE.md §12).
 file(GLOB PP_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
 foreach(src ${PP_BENCH_SOURCES})
@@ -103,6 +111,7 @@ add_executable(probeplace_tests ${PP_TEST_SOURCES})
 target_link_libraries(probeplace_tests PRIVATE probeplace_lib Catch2::Catch2)
 target_compile_definitions(probeplace_tests PRIVATE
   PROBEPLACE_BINARY="$<TARGET_FILE:probeplace>" PROBEPLACE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  PROBEPLACE_BUILD_DIR="${CMAKE_BINARY_DIR}"
   PROBEPLACE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
 include(Catch)
 catch_discover_tests(probeplace_tests TEST_SUFFIX " (cpu)"

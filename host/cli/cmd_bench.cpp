@@ -23,6 +23,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
+#include "core/data_dir.hpp"
 #include "core/errors.hpp"
 #include "place/result.hpp"
 
@@ -120,15 +121,16 @@ void run(const BenchCommand& c) {
     std::vector<std::string> scenes = c.scenes;
     std::vector<std::string> notes;
     if (scenes.empty()) {
-        const fs::path src = PROBEPLACE_SOURCE_DIR;
+        const fs::path dir = shippedScenesDir();
         for (const char* name : {"two_rooms", "wall_two_lights_door_open", "station"})
-            scenes.push_back((src / "scenes" / (std::string(name) + ".json")).string());
-        if (fs::is_directory(src / ".." / "shared" / "scenes")) {
+            scenes.push_back((dir / (std::string(name) + ".json")).string());
+        // The real levels' wrappers name their meshes relative to themselves, in ../../shared/scenes.
+        const fs::path shared = dir / ".." / ".." / "shared" / "scenes";
+        if (fs::is_directory(shared)) {
             for (const char* name : {"pandora", "dutility"})
-                scenes.push_back((src / "scenes" / (std::string(name) + ".json")).string());
+                scenes.push_back((dir / (std::string(name) + ".json")).string());
         } else {
-            notes.push_back("pandora and dutility skipped: " + (src / ".." / "shared" / "scenes").string() +
-                            " is not there");
+            notes.push_back("pandora and dutility skipped: " + shared.string() + " is not there");
         }
     }
     for (const auto& s : scenes)

@@ -10,6 +10,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
+#include "core/data_dir.hpp"
 #include "core/embedded.hpp"
 #include "features/cache_key.hpp"
 #include "output/outputs.hpp"
@@ -94,7 +95,7 @@ void run(PlaceCommand& c) {
     o.cacheDir = c.cache.folder();
     if (!o.cacheDir.empty())
         o.sceneKey =
-            sceneRenderKey(text, c.scene.empty() ? std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes"
+            sceneRenderKey(text, c.scene.empty() ? shippedScenesDir()
                                                  : std::filesystem::path(c.scene).parent_path());
     o.progress = ::isatty(2);
 

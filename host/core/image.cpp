@@ -13,17 +13,21 @@
 
 #include "core/atomic_file.hpp"
 #include "core/errors.hpp"
+#include "core/data_dir.hpp"
 #include "core/image_module.hpp"
 
 namespace pp {
 
 namespace {
 
+// Beside the executable (the build tree), else in the install's lib/probeplace/.
 std::filesystem::path modulePath() {
     if (const char* p = std::getenv("PROBEPLACE_IMAGEIO_MODULE"); p && *p) return p;
+    const std::filesystem::path exe = executableDir();
+    const std::filesystem::path beside = exe / "libprobeplace_imageio.so";
+    const std::filesystem::path installed = exe.parent_path() / "lib" / "probeplace" / "libprobeplace_imageio.so";
     std::error_code ec;
-    const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-    return (ec ? std::filesystem::path(".") : exe.parent_path()) / "libprobeplace_imageio.so";
+    return std::filesystem::exists(beside, ec) || !std::filesystem::exists(installed, ec) ? beside : installed;
 }
 
 const imageio::Module& imageModule() {

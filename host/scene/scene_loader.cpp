@@ -22,8 +22,10 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <nlohmann/json.hpp>
 
+#include "core/data_dir.hpp"
 #include "core/embedded.hpp"
 #include "core/errors.hpp"
+#include "core/ranges.hpp"
 
 namespace pp {
 namespace {
@@ -139,6 +141,21 @@ double numberIn(const Ctx& c, const json& j, const std::string& path, double lo,
                     (openHi ? ")" : "]");
         c.fail(path, "expected a number " + range + ", got " + j.dump());
     }
+    return v;
+}
+
+/// A field whose range the command line shares (core/ranges.hpp): the same words either way.
+int64_t integer(const Ctx& c, const json& j, const std::string& path, const IntRange& r) {
+    if (!j.is_number_integer()) c.fail(path, "expected an integer, got " + describe(j));
+    if ((j.is_number_unsigned() && j.get<uint64_t>() > uint64_t(std::numeric_limits<int64_t>::max())) ||
+        !r.contains(j.get<int64_t>()))
+        c.fail(path, "expected " + r.expected() + ", got " + j.dump());
+    return j.get<int64_t>();
+}
+
+double numberIn(const Ctx& c, const json& j, const std::string& path, const RealRange& r) {
+    const double v = number(c, j, path);
+    if (!r.contains(v)) c.fail(path, "expected " + r.expected() + ", got " + j.dump());
     return v;
 }
 
@@ -791,8 +808,7 @@ Scene readScene(const Ctx& base, const json& root) {
     const json empty = json::object();
     const json& gr = gj ? *gj : empty;
     if (auto* s = find(gr, "spacing"))
-        g.spacing = c.scale * float(numberIn(c, *s, "grid.spacing", 0.0,
-                                             std::numeric_limits<double>::infinity(), true));
+        g.spacing = c.scale * float(numberIn(c, *s, "grid.spacing", ranges::spacing));
     if (auto* d = find(gr, "dims")) {
         if (g.spacing) c.fail("grid", "give either spacing or dims, not both");
         if (!d->is_array() || d->size() != 3)
@@ -834,12 +850,12 @@ Scene readScene(const Ctx& base, const json& root) {
             if (!res->is_array() || res->size() != 2)
                 c.fail("render.resolution",
                        "expected an array of 2 integers [width, height], got " + describe(*res));
-            scene.render.width = int(integer(c, (*res)[0], "render.resolution[0]", 1, 16384));
-            scene.render.height = int(integer(c, (*res)[1], "render.resolution[1]", 1, 16384));
+            scene.render.width = int(integer(c, (*res)[0], "render.resolution[0]", ranges::resolution));
+            scene.render.height = int(integer(c, (*res)[1], "render.resolution[1]", ranges::resolution));
         }
-        if (auto* s = find(*r, "spp")) scene.render.spp = int(integer(c, *s, "render.spp", 1, 1 << 20));
+        if (auto* s = find(*r, "spp")) scene.render.spp = int(integer(c, *s, "render.spp", ranges::spp));
         if (auto* b = find(*r, "bounces"))
-            scene.render.bounces = int(integer(c, *b, "render.bounces", 0, 64));
+            scene.render.bounces = int(integer(c, *b, "render.bounces", ranges::bounces));
         if (auto* s = find(*r, "seed")) {
             if (!s->is_number_integer() ||
                 (s->is_number_integer() && !s->is_number_unsigned() && s->get<int64_t>() < 0))
@@ -850,11 +866,10 @@ Scene readScene(const Ctx& base, const json& root) {
     if (auto* p = find(root, "placement")) {
         checkObject(c, *p, "placement", {"aggressiveness", "max_probes"});
         if (auto* a = find(*p, "aggressiveness"))
-            scene.placement.aggressiveness = float(numberIn(c, *a, "placement.aggressiveness", 0.0,
-                                                            std::numeric_limits<double>::infinity(), true));
+            scene.placement.aggressiveness =
+                float(numberIn(c, *a, "placement.aggressiveness", ranges::aggressiveness));
         if (auto* m = find(*p, "max_probes"); m && !m->is_null())
-            scene.placement.maxProbes =
-                int(integer(c, *m, "placement.max_probes", 1, std::numeric_limits<int>::max()));
+            scene.placement.maxProbes = int(integer(c, *m, "placement.max_probes", ranges::maxProbes));
     }
 
     // Step 4: control volumes and points.
@@ -940,7 +955,7 @@ Scene loadEmbeddedScene(const std::string& name, SceneWarnings* warnings) {
             known += (known.empty() ? "" : ", ") + n;
         throw InputError("no built-in scene named \"" + name + "\" (built in: " + known + ")");
     }
-    return loadSceneText(it->second, fs::path(PROBEPLACE_SOURCE_DIR) / "scenes", file + " (embedded)",
+    return loadSceneText(it->second, shippedScenesDir(), file + " (embedded)",
                          warnings);
 }
 
