@@ -23,7 +23,9 @@
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
+#include "core/data_dir.hpp"
 #include "core/errors.hpp"
+#include "place/result.hpp"
 
 extern char** environ;
 
@@ -34,7 +36,7 @@ namespace {
 struct BenchCommand {
     std::vector<std::string> scenes;
     bool json = false, noReference = false;
-    DeviceOption device;
+    DeviceGroup device;
     std::string resolution = "32x16";
     int spp = 1;
 };
@@ -89,11 +91,11 @@ Placement placeOnce(const fs::path& exe, const std::string& scene, float density
     const nlohmann::json j = nlohmann::json::parse(f);
     Placement p;
     p.device = j.at("device").get<std::string>();
-    const auto& n = j.at("counts");
-    p.gridPoints = n.at("grid_points").get<size_t>();
-    p.valid = n.at("valid").get<size_t>();
-    p.candidates = n.at("candidates").get<size_t>();
-    p.finalProbes = n.at("final_probes").get<size_t>();
+    const StageCounts n = stageCountsFrom(j.at("counts"), (dir / "probes.json").string());
+    p.gridPoints = n.gridPoints;
+    p.valid = n.valid;
+    p.candidates = n.candidates;
+    p.finalProbes = n.finalProbes;
     const auto& s = j.at("seconds");
     p.tracingClustering = s.at("tracing_and_clustering").get<double>();
     p.render = s.value("render", 0.0);
@@ -112,22 +114,23 @@ struct Row {
 
 void run(const BenchCommand& c) {
     parseResolution(c.resolution, "--resolution");
-    if (c.spp <= 0) throw InputError("--spp " + std::to_string(c.spp) + ": expected at least 1");
+    checkOption("--spp", c.spp, ranges::spp);
     const std::string device = c.device.selector();
 
     // Step 1: the scenes, the shipped multi-room ones by default.
     std::vector<std::string> scenes = c.scenes;
     std::vector<std::string> notes;
     if (scenes.empty()) {
-        const fs::path src = PROBEPLACE_SOURCE_DIR;
+        const fs::path dir = shippedScenesDir();
         for (const char* name : {"two_rooms", "wall_two_lights_door_open", "station"})
-            scenes.push_back((src / "scenes" / (std::string(name) + ".json")).string());
-        if (fs::is_directory(src / ".." / "shared" / "scenes")) {
+            scenes.push_back((dir / (std::string(name) + ".json")).string());
+        // The real levels' wrappers name their meshes relative to themselves, in ../../shared/scenes.
+        const fs::path shared = dir / ".." / ".." / "shared" / "scenes";
+        if (fs::is_directory(shared)) {
             for (const char* name : {"pandora", "dutility"})
-                scenes.push_back((src / "scenes" / (std::string(name) + ".json")).string());
+                scenes.push_back((dir / (std::string(name) + ".json")).string());
         } else {
-            notes.push_back("pandora and dutility skipped: " + (src / ".." / "shared" / "scenes").string() +
-                            " is not there");
+            notes.push_back("pandora and dutility skipped: " + shared.string() + " is not there");
         }
     }
     for (const auto& s : scenes)
