@@ -94,7 +94,7 @@ install(TARGETS probeplace RUNTIME DESTINATION bin)
 install(TARGETS probeplace_imageio LIBRARY DESTINATION lib/probeplace)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/scenes/ DESTINATION share/probeplace/scenes FILES_MATCHING PATTERN "*.json")
 
-# Benchmarks are programs, not tests (STYLE.md §12).
+# Benchmarks are programs, not tests.
 file(GLOB PP_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
 foreach(src ${PP_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)

@@ -188,7 +188,7 @@ def goal(pp, work, station_default):
             row[f"{b}_search_s"] = ev["probes_s"]
             row[f"{b}_total_minus_render_s"] = ev["total_s"] - ev["render_s"]
             if ev["max"] > 1.0 + 1e-9:
-                print(f"WARNING: {name} --baseline {b}: max error {ev['max']} > 1, which e of DESIGN.md §8 "
+                print(f"WARNING: {name} --baseline {b}: max error {ev['max']} > 1, which e of docs/design.md#error "
                       "cannot be: this probeplace copies the baseline's maps without their norms "
                       "(host/cli/cmd_evaluate.cpp); fix it before trusting the goal table", flush=True)
                 row["invalid"] = "yes"

@@ -1,4 +1,4 @@
-// The one device fixture (STYLE.md §9): the device under test comes from
+// The one device fixture: the device under test comes from
 // PROBEPLACE_DEVICE (cpu, gpu, reference, an index or a name), default "cpu".
 #pragma once
 #include <cstdint>

@@ -44,34 +44,43 @@ void validate(const PlaceCommand& c) {
     checkOption("--merge-radius", o.cluster.mergeRadius, ranges::mergeRadius);
     checkOption("--refine-threshold", o.refineSettings.threshold, ranges::refineThreshold);
     parseResolution(c.bake, "--bake-resolution", true);
-    if (!representativeFrom(c.representative) || (c.representative != "medoid" && c.representative != "mean"))
+    if (c.representative != "medoid" && c.representative != "mean")
         throw InputError("--representative '" + c.representative + "': expected medoid or mean");
 }
 
-void run(PlaceCommand& c) {
-    validate(c);
-    PlaceOptions o = c.options;
-    if (!c.edits.empty()) o.edits = loadEdits(c.edits); // checked before any work
-    std::string text, label;
+// The scene: a file, the embedded station, or none with an engine's probes (no geometry, so no
+// line-of-sight tests and no bake). text is the file's bytes ("" without one).
+struct LoadedScene {
     Scene scene;
+    std::string text, label;
+};
+LoadedScene loadPlaceScene(PlaceCommand& c) {
+    LoadedScene l;
     if (c.scene.empty() && !c.probesDir.empty()) {
-        // Probes from an engine and no scene: no geometry (no line-of-sight tests), no bake.
-        label = c.probesDir + " (no scene)";
-        scene.name = std::filesystem::path(c.probesDir).lexically_normal().filename().string();
-        if (scene.name.empty()) scene.name = "probes";
+        l.label = c.probesDir + " (no scene)";
+        l.scene.name = std::filesystem::path(c.probesDir).lexically_normal().filename().string();
+        if (l.scene.name.empty()) l.scene.name = "probes";
         c.bake = "0x0";
     } else if (c.scene.empty()) {
-        label = "station.json (embedded)";
-        text = embeddedScenes().at("station.json");
-        scene = loadEmbeddedScene("station");
+        l.label = "station.json (embedded)";
+        l.text = embeddedScenes().at("station.json");
+        l.scene = loadEmbeddedScene("station");
     } else {
-        scene = loadScene(c.scene);
+        l.scene = loadScene(c.scene);
         std::ifstream f(c.scene, std::ios::binary);
         std::stringstream ss;
         ss << f.rdbuf();
-        text = ss.str();
-        label = c.scene;
+        l.text = ss.str();
+        l.label = c.scene;
     }
+    return l;
+}
+
+// The flags over the scene's settings, as the pipeline takes them.
+PlaceOptions placeOptions(const PlaceCommand& c, const LoadedScene& l) {
+    PlaceOptions o = c.options;
+    const Scene& scene = l.scene;
+    const std::string& text = l.text;
     o.device = c.device.selector();
     RenderSettings rs = scene.render;
     c.render.apply(rs);
@@ -94,24 +103,14 @@ void run(PlaceCommand& c) {
     o.probesDir = c.probesDir;
     o.cacheDir = c.cache.folder();
     if (!o.cacheDir.empty())
-        o.sceneKey =
-            sceneRenderKey(text, c.scene.empty() ? shippedScenesDir()
-                                                 : std::filesystem::path(c.scene).parent_path());
+        o.sceneKey = sceneRenderKey(text, c.scene.empty() ? shippedScenesDir()
+                                                          : std::filesystem::path(c.scene).parent_path());
     o.progress = ::isatty(2);
+    return o;
+}
 
-    const PlacementResult r = place(scene, o);
-    const std::string hash = textHash(text);
-    const std::filesystem::path dir =
-        c.out.empty() ? std::filesystem::path("out") / scene.name : std::filesystem::path(c.out);
-    const auto written0 = std::chrono::steady_clock::now();
-    writeOutputs(dir, r, hash);
-    const double writeSeconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - written0).count();
-
-    if (c.json) {
-        std::cout << probesJson(r, hash).dump(2) << "\n";
-        return;
-    }
+void printSummary(const std::string& label, const PlacementResult& r, const std::filesystem::path& dir,
+                  double writeSeconds) {
     const StageCounts& n = r.counts;
     std::printf("probeplace place %s  (device: %s)\n", label.c_str(), r.device.c_str());
     std::printf("  grid %dx%dx%d at %.3g m: %zu points, %zu valid, %zu rendered\n", r.grid.dims.x,
@@ -142,6 +141,28 @@ void run(PlaceCommand& c) {
         std::printf("  feature cache written: %s\n", r.cacheFolder.c_str());
     std::printf("report: %s\nprobes: %s\n", (dir / "report.html").string().c_str(),
                 (dir / "probes.json").string().c_str());
+}
+
+void run(PlaceCommand& c) {
+    validate(c);
+    std::optional<Edits> edits;
+    if (!c.edits.empty()) edits = loadEdits(c.edits); // checked before any work
+    const LoadedScene l = loadPlaceScene(c);
+    PlaceOptions o = placeOptions(c, l);
+    o.edits = std::move(edits);
+
+    const PlacementResult r = place(l.scene, o);
+    const std::string hash = textHash(l.text);
+    const std::filesystem::path dir =
+        c.out.empty() ? std::filesystem::path("out") / l.scene.name : std::filesystem::path(c.out);
+    const auto written0 = std::chrono::steady_clock::now();
+    writeOutputs(dir, r, hash);
+    const double writeSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - written0).count();
+    if (c.json)
+        std::cout << probesJson(r, hash).dump(2) << "\n";
+    else
+        printSummary(l.label, r, dir, writeSeconds);
 }
 
 } // namespace

@@ -1,4 +1,4 @@
-// Candidates, initial clusters, split and merge (DESIGN.md §5–§6).
+// Candidates, initial clusters, split and merge (docs/design.md#tracing, docs/design.md#clusters-representatives-control).
 #include "cluster/clusters.hpp"
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 // Write-to-temporary-then-rename, so that a failed run never leaves a
-// half-written output (DESIGN.md §9).
+// half-written output (docs/design.md#command-line-and-exit-codes).
 #pragma once
 #include <filesystem>
 #include <string>

@@ -1,4 +1,4 @@
-// Exception types that main() maps to the exit codes of DESIGN.md §9.
+// Exception types that main() maps to the exit codes of docs/design.md#command-line-and-exit-codes.
 #pragma once
 #include <stdexcept>
 #include <string>

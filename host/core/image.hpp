@@ -26,7 +26,7 @@ PlanarImage readImage(const std::filesystem::path& file, size_t* clamped = nullp
                       std::map<std::string, std::string>* attributes = nullptr);
 
 /// Writes an equirect probe as a float RGB EXR, atomically (temporary name, then rename), with
-/// the mapping of DESIGN.md §2 and any extra attributes in its metadata.
+/// the mapping of docs/design.md#conventions and any extra attributes in its metadata.
 void writeProbeExr(const std::filesystem::path& file, const PlanarImage& image,
                    const std::map<std::string, std::string>& attributes = {});
 

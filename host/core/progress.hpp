@@ -1,4 +1,4 @@
-// A progress bar with an ETA on stderr (DESIGN.md §9), for any stage that loops
+// A progress bar with an ETA on stderr (docs/design.md#command-line-and-exit-codes), for any stage that loops
 // over many items on several threads. Silent when stderr is not a terminal, so
 // logs and tests stay clean.
 #pragma once

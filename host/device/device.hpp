@@ -1,4 +1,4 @@
-// The one object that talks to OpenCL (STYLE.md §2): platform, device,
+// The one object that talks to OpenCL: platform, device,
 // context, queue and a cache of built programs keyed by source hash, build
 // options and device. Stages ask it for kernels and buffers. A Device opened
 // as "reference" has no OpenCL at all: stages then run their float64 twins.

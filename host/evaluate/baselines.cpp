@@ -1,4 +1,4 @@
-// The baselines of DESIGN.md §8. Everything here is deterministic: the
+// The baselines of docs/design.md#error. Everything here is deterministic: the
 // random draws come from splitmix64 streams mapped to doubles by their top
 // 53 bits, so the picks do not depend on the standard library.
 #include "evaluate/baselines.hpp"

@@ -1,4 +1,4 @@
-// The baselines of DESIGN.md §8, each at a given probe count N: a uniform
+// The baselines of docs/design.md#error, each at a given probe count N: a uniform
 // sub-grid of the valid points, k-means on their positions, and greedy
 // error-driven insertion. They choose among the valid points (whose maps are
 // already rendered), so they take positions and maps and render nothing.

@@ -1,4 +1,4 @@
-// Reduction, prefiltering and the map error of DESIGN.md §8.
+// Reduction, prefiltering and the map error of docs/design.md#error.
 #include "evaluate/error.hpp"
 
 #include <algorithm>

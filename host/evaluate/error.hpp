@@ -1,4 +1,4 @@
-// The error of DESIGN.md §8: how wrong a point's reflections are when it uses
+// The error of docs/design.md#error: how wrong a point's reflections are when it uses
 // a given probe. Maps are reduced to 32×16 (ΔΩ-weighted box filter) and
 // prefiltered with a normalised cos^8 lobe; e = ‖I_x − I_P‖ / (‖I_x‖ + ‖I_P‖)
 // with ΔΩ-weighted norms over RGB: 0 for identical maps, 1 at worst, and

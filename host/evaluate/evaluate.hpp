@@ -1,4 +1,4 @@
-// The evaluation of DESIGN.md §8 over a whole placement: every valid point
+// The evaluation of docs/design.md#error over a whole placement: every valid point
 // uses the nearest probe in line of sight (else the nearest), and its error
 // is e between its map and that probe's map.
 #pragma once

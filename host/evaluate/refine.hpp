@@ -1,4 +1,4 @@
-// The paper's known failure, closed (issue 6): where the error of DESIGN.md §8
+// The paper's known failure, closed (issue 6): where the error of docs/design.md#error
 // stays high after placement — a dark area behind a pillar whose particles
 // all ran to the light — add probes one at a time, each where it lowers the
 // error most, while enough points stay above a threshold and each addition

@@ -1,4 +1,4 @@
-// The feature cache (DESIGN.md §1): what rendering produced for every valid
+// The feature cache (docs/design.md#data-flow): what rendering produced for every valid
 // grid point — its features and its evaluation maps — kept on disk so that a
 // re-run with other placement parameters or with artist edits renders
 // nothing. Sharded: each shard holds a contiguous range of valid points and

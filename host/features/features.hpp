@@ -1,5 +1,5 @@
-// Stage 3 of DESIGN.md §1: each probe image becomes a few hundred bytes of
-// features (§3) — light vector, luminance and hue histograms, low-order DFT
+// Stage 3 of docs/design.md#data-flow: each probe image becomes a few hundred bytes of
+// features (docs/design.md#features) — light vector, luminance and hue histograms, low-order DFT
 // magnitudes. Runs kernels/features.cl, or featuresTwin() on the reference.
 #pragma once
 #include <cstddef>

@@ -1,4 +1,4 @@
-// Grid layout and validity (DESIGN.md §7); see validity.hpp.
+// Grid layout and validity (docs/design.md#validity); see validity.hpp.
 #include "grid/validity.hpp"
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 // The dense grid of candidate probe positions and which of its points are
-// rendered (DESIGN.md §7). docs/renderer.md lists the rules and their choices.
+// rendered (docs/design.md#validity). docs/renderer.md lists the rules and their choices.
 #pragma once
 #include <cstddef>
 #include <optional>

@@ -1,4 +1,4 @@
-// Probe matching distances of DESIGN.md §4, batched over lists of index pairs
+// Probe matching distances of docs/design.md#distances, batched over lists of index pairs
 // on the device: linear EMD of luminance histograms (stops), circular EMD of
 // hue histograms (degrees), FFT magnitude distance with c^M weights.
 #pragma once

@@ -1,4 +1,4 @@
-// Stage 10 of DESIGN.md §1: what a placement leaves behind (§11): probes.json,
+// Stage 10 of docs/design.md#data-flow: what a placement leaves behind (docs/report.md): probes.json,
 // report.html and probes/NNN.exr, each written to a temporary name and renamed.
 #pragma once
 #include <filesystem>

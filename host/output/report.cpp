@@ -1,6 +1,6 @@
-// report.html (DESIGN.md §11): tables first, then four SVG pictures per view
+// report.html (docs/report.md): tables first, then four SVG pictures per view
 // (the top view and up to kMaxLevels horizontal slices): gradient glyphs,
-// candidates and probes, the luminance distance of figure 11, the error of §8.
+// candidates and probes, the luminance distance of figure 11, the error (docs/design.md#error).
 // Every picture draws at most kMaxCells blocks of grid columns and groups its
 // cells by colour step into one <path> each, so the page stays a few MB even
 // for dense grids. No script, no external reference: it opens from the folder.
@@ -395,7 +395,7 @@ std::string errors(const PlacementResult& r) {
     const auto row = [](const char* name, const ErrorStats& s) {
         return std::vector<std::string>{name, num(s.mean, 4), num(s.p95, 4), num(s.max, 4)};
     };
-    std::string o = table({"e(x) of §8", "mean", "p95", "max"},
+    std::string o = table({"e(x)", "mean", "p95", "max"},
                           {row("prefiltered (cosine lobe, exponent 8)", r.evaluation.stats),
                            row("raw maps", r.evaluation.statsRaw)});
     if (r.errorBeforeLloyd < 0) return o + "<p>Lloyd refinement did not run.</p>\n";
@@ -499,7 +499,7 @@ std::string html(const PlacementResult& r) {
         std::string s = "<div class=\"pics\">\n" + glyphPicture(r, v, flux) + probePicture(r, v);
         s += fieldPicture(r, v, lum, dl, false, mark, dlCaption);
         s += fieldPicture(r, v, r.evaluation.error, err, true, -1,
-                          "(d) error e(x) of §8, block max; circles: probes");
+                          "(d) error e(x), block max; circles: probes");
         return s + "</div>\n";
     };
     const View top = makeView(r, -1);

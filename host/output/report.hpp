@@ -1,8 +1,8 @@
-// report.html (DESIGN.md §11): one self-contained page that a browser opens
+// report.html (docs/report.md): one self-contained page that a browser opens
 // from the folder with no server: the counts and timings in the style of the
 // paper's Table 1, and SVG pictures of the field, the candidates and probes,
 // the luminance distance around one probe (the paper's figure 11) and the
-// error field of §8.
+// error field (docs/design.md#error).
 #pragma once
 #include <string>
 

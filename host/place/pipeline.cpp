@@ -115,9 +115,10 @@ std::optional<FeatureCache> gridOrCache(const Scene& scene, const EmbreeScene& e
 
 // Stages 2–3 for the valid points: nothing to do on a cache hit, else the engine's probes
 // (--probes-dir, the first fixes the size) or rendered ones. Returns the pixel buffer's bytes.
-size_t gridProbes(const PlaceOptions& o, Device& device, const ProbeRenderer& renderer,
-                  const RenderOptions& ro, const std::vector<glm::vec3>& points, PlacementResult& r,
-                  ProbeData& data, StageTimer& timer) {
+size_t gridProbes(const std::string& probesDir, size_t batch, bool showProgress, Device& device,
+                  const ProbeRenderer& renderer, const RenderOptions& ro,
+                  const std::vector<glm::vec3>& points, PlacementResult& r, ProbeData& data,
+                  StageTimer& timer) {
     const size_t n = points.size();
     if (r.fromCache) {
         r.skipped.push_back(
@@ -125,22 +126,22 @@ size_t gridProbes(const PlaceOptions& o, Device& device, const ProbeRenderer& re
         return 0;
     }
     data.resize(n);
-    Progress progress("probes", n, o.progress);
-    if (!o.probesDir.empty()) {
+    Progress progress("probes", n, showProgress);
+    if (!probesDir.empty()) {
         int W = 0, H = 0;
-        probeSize(o.probesDir, r.validGrid[0], W, H);
+        probeSize(probesDir, r.validGrid[0], W, H);
         const size_t bytes = inBatches(
-            n, W, H, o.batchProbes,
+            n, W, H, batch,
             [&](size_t start, size_t m, float* out) {
-                readProbes(o.probesDir, r.validGrid.data() + start, m, W, H, out);
+                readProbes(probesDir, r.validGrid.data() + start, m, W, H, out);
             },
             featuresAndMaps(device, W, H, data, timer, "read probes", &progress));
-        r.skipped.push_back({"rendering", "probes read from " + o.probesDir});
+        r.skipped.push_back({"rendering", "probes read from " + probesDir});
         return bytes;
     }
     r.counts.rendered = n;
     const std::vector<uint64_t> ids(r.validGrid.begin(), r.validGrid.end());
-    return renderInBatches(renderer, ro, points, ids, o.batchProbes,
+    return renderInBatches(renderer, ro, points, ids, batch,
                            featuresAndMaps(device, ro.width, ro.height, data, timer, "render", &progress));
 }
 
@@ -483,7 +484,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     const ProbeRenderer renderer(scene, embree);
     const RenderOptions ro = renderOptionsFrom(scene.render);
     timer.lap("grid");
-    size_t pixelBytes = gridProbes(o, *device, renderer, ro, points, r, data, timer);
+    size_t pixelBytes =
+        gridProbes(o.probesDir, o.batchProbes, o.progress, *device, renderer, ro, points, r, data, timer);
     if (cache && !r.fromCache) writeCacheInBackground(cacheWriter, *cache, r.grid, r.validGrid, data);
     lightField(data.features, o.advect.fieldEpsilon, r);
 

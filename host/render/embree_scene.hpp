@@ -1,4 +1,4 @@
-// The one owner of Embree (STYLE.md §7): device and scene built from a pp::Scene,
+// The one owner of Embree: device and scene built from a pp::Scene,
 // the per-triangle data the renderer and the grid need (geometric normal,
 // material, emissive triangles), and the ray queries. Nothing else in the
 // project calls the Embree API.

@@ -1,6 +1,6 @@
 // The probe renderer: a unidirectional path tracer with next-event estimation
 // and multiple importance sampling that writes equirect HDR probes in the
-// mapping of DESIGN.md §2. docs/renderer.md explains the choices.
+// mapping of docs/design.md#conventions. docs/renderer.md explains the choices.
 #pragma once
 #include <cstdint>
 #include <span>

@@ -1,4 +1,4 @@
-// The in-memory scene of DESIGN.md §10: what the loader produces and what the
+// The in-memory scene of docs/scene-format.md: what the loader produces and what the
 // grid, the renderer and the placement read. Plain data; no Embree, no JSON.
 #pragma once
 #include <cstdint>

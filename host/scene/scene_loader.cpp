@@ -1,4 +1,4 @@
-// Scene JSON (DESIGN.md §10) to pp::Scene. Strict on purpose: every object
+// Scene JSON (docs/scene-format.md) to pp::Scene. Strict on purpose: every object
 // lists the keys it accepts, so a typo is an error that names the field
 // rather than a silently ignored setting. The defaults, units and choices are
 // written down in docs/scene-format.md; keep the two in step.

@@ -1,4 +1,4 @@
-// Scene files (DESIGN.md §10, docs/scene-format.md) to pp::Scene: strict JSON
+// Scene files (docs/scene-format.md, docs/scene-format.md) to pp::Scene: strict JSON
 // reading with messages that name the file and the field, the analytic shapes
 // turned into triangles, and mesh files (OBJ+MTL, glTF/GLB, FBX) through assimp.
 #pragma once

@@ -1,6 +1,6 @@
-// Stage 4 of DESIGN.md §1: the light vectors become a unit field, and one
+// Stage 4 of docs/design.md#data-flow: the light vectors become a unit field, and one
 // particle per valid grid point follows it with RK2 until it stagnates, is
-// trapped, is blocked or hits the step cap (§5). Runs kernels/advect.cl, or
+// trapped, is blocked or hits the step cap (docs/design.md#tracing). Runs kernels/advect.cl, or
 // the float64 twins on the reference device.
 #pragma once
 #include <array>

@@ -1,5 +1,5 @@
 // The commands for people debugging a placement: devices, features, distance,
-// and the exit codes of DESIGN.md §9.
+// and the exit codes of docs/design.md#command-line-and-exit-codes.
 #include <filesystem>
 #include <fstream>
 
@@ -37,7 +37,7 @@ fs::path writeProbe(const fs::path& dir, const std::string& name, float s) {
 
 } // namespace
 
-TEST_CASE("features --json prints the features of DESIGN.md §3", "[cli]") {
+TEST_CASE("features --json prints the features of docs/design.md#features", "[cli]") {
     const fs::path dir = tempDir();
     const fs::path a = writeProbe(dir, "a.exr", 1.0f);
     const test::CliResult r =

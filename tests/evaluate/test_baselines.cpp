@@ -1,4 +1,4 @@
-// The baselines of DESIGN.md §8 on synthetic evaluation maps: a row of 60
+// The baselines of docs/design.md#error on synthetic evaluation maps: a row of 60
 // points whose maps are constant on plateaus, so the right answers are known.
 #include <algorithm>
 #include <set>

@@ -1,4 +1,4 @@
-// The error of DESIGN.md §8: reduction, prefilter, and e's analytic values.
+// The error of docs/design.md#error: reduction, prefilter, and e's analytic values.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -111,7 +111,7 @@ TEST_CASE("the medoid of a set is its most typical member and ignores the number
 
 namespace {
 
-// e in float64, straight from DESIGN.md §8: ΔΩ-weighted norms over RGB of the 32×16 maps.
+// e in float64, straight from docs/design.md#error: ΔΩ-weighted norms over RGB of the 32×16 maps.
 double referenceError(const float* a, const float* b) {
     double dd = 0, na = 0, nb = 0;
     for (int c = 0; c < 3; ++c)
@@ -163,7 +163,7 @@ TEST_CASE("e and the tiled medoid agree with a float64 reference", "[evaluate]")
     }
 }
 
-TEST_CASE("reduction and prefilter agree with float64 references of DESIGN.md §8", "[evaluate]") {
+TEST_CASE("reduction and prefilter agree with float64 references of docs/design.md#error", "[evaluate]") {
     std::mt19937_64 rng(test::freshSeed());
     INFO("seed " << test::freshSeed());
     std::uniform_real_distribution<double> u(0, 3);

@@ -1,4 +1,4 @@
-// Features (DESIGN.md §3): kernel against float64 twin, analytic cases, extremes.
+// Features (docs/design.md#features): kernel against float64 twin, analytic cases, extremes.
 #include <cmath>
 #include <complex>
 #include <numbers>

@@ -1,4 +1,4 @@
-// Grid layout and the validity rules of DESIGN.md §7 on rooms with known answers.
+// Grid layout and the validity rules of docs/design.md#validity on rooms with known answers.
 #include <catch2/catch.hpp>
 
 #include "core/errors.hpp"

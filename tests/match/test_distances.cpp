@@ -1,4 +1,4 @@
-// Distances (DESIGN.md §4): analytic EMD cases and the kernels against their twins.
+// Distances (docs/design.md#distances): analytic EMD cases and the kernels against their twins.
 #include <cmath>
 #include <random>
 

@@ -1,4 +1,4 @@
-// report.html (DESIGN.md §11): names of the baked files, a page that stands
+// report.html (docs/report.md): names of the baked files, a page that stands
 // alone (no external reference), one SVG per picture, escaped scene names,
 // every count and probe on it, and a bounded size for a dense grid.
 #include <cmath>

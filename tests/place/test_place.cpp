@@ -21,14 +21,14 @@ PlaceOptions quick() {
     o.device = test::deviceSelector();
     o.bakeResolution = {0, 0};
     o.spp = 4;
-    o.refine = false; // the method of the paper and DESIGN.md §6; refinement has its own case
+    o.refine = false; // the method of the paper and docs/design.md#clusters-representatives-control; refinement has its own case
     return o;
 }
 
 // The paper's own representative: the mean position of a cluster's candidates, rendered and
 // checked, with no Lloyd refinement. The paper's observations (one probe in the middle of the
 // room, at both ends of a shaft) are about this choice; the default region medoid + Lloyd moves
-// probes to where the error of DESIGN.md §8 is least, which in a room lit from the middle of
+// probes to where the error of docs/design.md#error is least, which in a room lit from the middle of
 // the ceiling is off-centre (docs/decisions.md).
 PlaceOptions paper() {
     PlaceOptions o = quick();

@@ -1,5 +1,5 @@
 // Helpers of the renderer's tests: pixel directions and solid angles of the
-// equirect mapping (DESIGN.md §2), and small sums over a probe.
+// equirect mapping (docs/design.md#conventions), and small sums over a probe.
 #pragma once
 #include <cmath>
 #include <functional>

@@ -1,4 +1,4 @@
-// RK2 advection (DESIGN.md §5): analytic fields, obstacles, extremes, and the
+// RK2 advection (docs/design.md#tracing): analytic fields, obstacles, extremes, and the
 // kernel against its float64 twin.
 #include <cmath>
 #include <random>
