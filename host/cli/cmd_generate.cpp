@@ -21,6 +21,7 @@ struct GenerateOptions {
     float spacing = 0.5f;
     std::string output;
     bool json = false;
+    bool textured = false;
 };
 } // namespace
 
@@ -36,12 +37,15 @@ void addGenerateCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("-o,--output", opt->output, "the scene file to write")->required();
     cmd->add_flag("--json", opt->json, "machine-readable summary on stdout");
+    cmd->add_flag("--textured", opt->textured,
+                  "also write a glTF overlay with procedural textures (checkers, stripes, noise, coloured "
+                  "emissive panels) beside the level: <stem>.gltf and <stem>_textures/");
     cmd->callback([opt]() {
         GeneratorOptions g;
         g.rooms = opt->rooms;
         g.seed = opt->seed;
         g.spacing = opt->spacing;
-        GeneratedLevel level = generateLevel(g);
+        GeneratedLevel level = opt->textured ? generateTexturedLevel(g, opt->output) : generateLevel(g);
         try {
             writeFileAtomic(opt->output, level.json);
         } catch (const InputError&) {

@@ -21,7 +21,7 @@ namespace {
 struct PlaceCommand {
     std::string scene, out, resolution, bake = "512x256", representative = "medoid", cache = "out/.cache",
                                         edits, probesDir;
-    bool json = false, noLloyd = false, noRefine = false, noCache = false;
+    bool json = false, noLloyd = false, noRefine = false, noCache = false, strictTextures = false;
     DeviceOption device;
     PlaceOptions options;
     std::optional<float> spacing, aggressiveness;
@@ -64,6 +64,7 @@ void run(PlaceCommand& c) {
         scene = loadEmbeddedScene("station");
     } else {
         scene = loadScene(c.scene);
+        if (c.strictTextures) requireTextures(scene);
         std::ifstream f(c.scene, std::ios::binary);
         std::stringstream ss;
         ss << f.rdbuf();
@@ -196,6 +197,8 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--cache", c->cache, "feature cache folder (features and maps of rendered probes)")
         ->capture_default_str();
     cmd->add_flag("--no-cache", c->noCache, "neither read nor write the feature cache");
+    cmd->add_flag("--strict-textures", c->strictTextures,
+                  "a texture that is missing or unreadable is an error (exit 2), not a warning");
     cmd->add_flag("--json", c->json, "print probes.json to stdout");
     cmd->callback([c] { run(*c); });
 }

@@ -27,6 +27,7 @@ struct RenderCommandOptions {
     std::optional<int> spp, bounces;
     std::optional<uint64_t> seed;
     int threads = 0;
+    bool strictTextures = false;
 };
 
 glm::vec3 parsePosition(const std::string& s) {
@@ -69,6 +70,7 @@ uint64_t probeIdAt(const Scene& scene, const glm::vec3& p) {
 void run(const RenderCommandOptions& opt) {
     const glm::vec3 at = parsePosition(opt.at);
     const Scene scene = loadScene(opt.scene);
+    if (opt.strictTextures) requireTextures(scene);
     RenderOptions ro = renderOptionsFrom(scene.render);
     if (!opt.resolution.empty()) {
         const glm::ivec2 r = parseResolution(opt.resolution, "--resolution");
@@ -129,6 +131,8 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--bounces", opt->bounces, "diffuse bounces after the first hit (0 = direct only)");
     cmd->add_option("--seed", opt->seed, "render seed, default the scene's");
     cmd->add_option("--threads", opt->threads, "worker threads, 0 = all cores")->capture_default_str();
+    cmd->add_flag("--strict-textures", opt->strictTextures,
+                  "a texture that is missing or unreadable is an error (exit 2), not a warning");
     cmd->callback([opt] { run(*opt); });
 }
 

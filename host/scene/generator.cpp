@@ -17,7 +17,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/atomic_file.hpp"
 #include "core/errors.hpp"
+#include "core/texture_io.hpp"
+#include "scene/gltf_writer.hpp"
 
 namespace pp {
 namespace {
@@ -344,6 +347,10 @@ GeneratedLevel generateLevel(const GeneratorOptions& o) {
     const Space& first = rooms.front();
     double startX = 0.5 * (first.x0 + first.x1), startZ = 0.5 * (first.z0 + first.z1);
 
+    for (const Space& s : rooms)
+        level.spaces.push_back({s.x0, s.x1, s.z0, s.z1, s.h, false, s.doors});
+    for (const Space& s : corridors)
+        level.spaces.push_back({s.x0, s.x1, s.z0, s.z1, s.h, true, s.doors});
     level.rooms = int(rooms.size());
     level.corridors = int(corridors.size());
     level.doors = int(doorways.size());
@@ -367,6 +374,141 @@ GeneratedLevel generateLevel(const GeneratorOptions& o) {
     scene["render"] = Json{{"resolution", Json::array({128, 64})}, {"spp", 4}, {"bounces", 1}, {"seed", 1}};
     scene["player_starts"] = Json::array({vec(startX, 1.6, startZ)});
     level.json = dumpCompact(scene, 0, 0, 110) + "\n";
+    return level;
+}
+
+namespace {
+
+constexpr int kTextureSize = 256;
+
+/// The 8-bit sRGB code of a linear value.
+float srgbCode(double linear) {
+    const double c = linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(linear, 1.0 / 2.4) - 0.055;
+    return float(std::round(255.0 * std::clamp(c, 0.0, 1.0)));
+}
+
+/// A procedural RGB texture, kTextureSize square, as sRGB codes; f gives linear RGB at texel (i, j).
+template <typename F> std::vector<float> texture(F f) {
+    std::vector<float> px(size_t(kTextureSize) * kTextureSize * 3);
+    for (int j = 0; j < kTextureSize; ++j)
+        for (int i = 0; i < kTextureSize; ++i) {
+            const std::array<double, 3> c = f(i, j);
+            for (int k = 0; k < 3; ++k)
+                px[(size_t(j) * kTextureSize + i) * 3 + k] = srgbCode(c[k]);
+        }
+    return px;
+}
+
+/// Value noise: a seeded hash on a lattice, smoothly interpolated, four octaves, in [0, 1).
+double valueNoise(uint64_t seed, double x, double y) {
+    auto lattice = [&](int64_t i, int64_t j) {
+        uint64_t h = seed ^ (uint64_t(i) * 0x9e3779b97f4a7c15ull) ^ (uint64_t(j) * 0xc2b2ae3d27d4eb4full);
+        h = (h ^ (h >> 31)) * 0xbf58476d1ce4e5b9ull;
+        h ^= h >> 29;
+        return double(h >> 11) * (1.0 / 9007199254740992.0);
+    };
+    double sum = 0, amp = 0.5, norm = 0;
+    for (int o = 0; o < 4; ++o) {
+        const double fx = std::floor(x), fy = std::floor(y), tx = x - fx, ty = y - fy;
+        const double sx = tx * tx * (3 - 2 * tx), sy = ty * ty * (3 - 2 * ty);
+        const int64_t i = int64_t(fx), j = int64_t(fy);
+        const double a = lattice(i, j) + sx * (lattice(i + 1, j) - lattice(i, j));
+        const double b = lattice(i, j + 1) + sx * (lattice(i + 1, j + 1) - lattice(i, j + 1));
+        sum += amp * (a + sy * (b - a));
+        norm += amp;
+        amp *= 0.5;
+        x *= 2, y *= 2;
+    }
+    return sum / norm;
+}
+
+/// True when [c - w/2, c + w/2] along `wall` misses every door of the space.
+bool clearOfDoors(const GeneratedLevel::SpaceBox& s, int wall, double c, double w) {
+    for (const auto& d : s.doors)
+        if (int(d[0]) == wall && d[1] < c + 0.5 * w && d[2] > c - 0.5 * w) return false;
+    return true;
+}
+
+} // namespace
+
+GeneratedLevel generateTexturedLevel(const GeneratorOptions& o, const std::filesystem::path& file) {
+    GeneratedLevel level = generateLevel(o);
+    const std::string stem = file.stem().string();
+    const std::filesystem::path dir =
+        file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
+    const std::string texDir = stem + "_textures";
+
+    // Step 1: the textures, as PNG files. Periods of 8 and 16 texels keep them seamless when repeated.
+    struct Named {
+        const char* name;
+        std::vector<float> px;
+    };
+    std::vector<Named> images;
+    images.push_back(
+        {"checker.png", texture([](int i, int j) {
+             const bool light = ((i / 32) + (j / 32)) % 2 == 0;
+             return light ? std::array<double, 3>{0.8, 0.78, 0.74} : std::array<double, 3>{0.06, 0.06, 0.07};
+         })});
+    images.push_back({"stripes.png", texture([](int i, int) {
+                          return (i / 16) % 2 ? std::array<double, 3>{0.7, 0.32, 0.12}
+                                              : std::array<double, 3>{0.12, 0.25, 0.6};
+                      })});
+    images.push_back({"noise.png", texture([&](int i, int j) {
+                          const double v = 0.08 + 0.7 * valueNoise(o.seed, i / 16.0, j / 16.0);
+                          return std::array<double, 3>{v, 0.9 * v, 0.8 * v};
+                      })});
+    images.push_back({"panel.png", texture([](int, int j) {
+                          static const std::array<double, 3> bands[4] = {
+                              {1.0, 0.1, 0.05}, {0.05, 1.0, 0.2}, {0.1, 0.3, 1.0}, {1.0, 0.6, 0.05}};
+                          return (j / 16) % 2 ? std::array<double, 3>{0, 0, 0} : bands[(j / 32) % 4];
+                      })});
+    std::error_code ec;
+    std::filesystem::create_directories(dir / texDir, ec);
+    if (ec) throw InputError((dir / texDir).string() + ": cannot create the texture folder: " + ec.message());
+    gltf::Document doc;
+    for (const Named& n : images) {
+        writeImage8((dir / texDir / n.name).string(), kTextureSize, kTextureSize, 3, n.px);
+        doc.images.push_back({texDir + "/" + n.name, {}});
+    }
+    doc.materials = {{"checker_floor", glm::vec4(1.0f), {0, 0, 10497}, glm::vec3(0.0f), {}, "OPAQUE", 0.5f},
+                     {"noise_floor", glm::vec4(1.0f), {2, 0, 10497}, glm::vec3(0.0f), {}, "OPAQUE", 0.5f},
+                     {"striped_floor", glm::vec4(1.0f), {1, 0, 10497}, glm::vec3(0.0f), {}, "OPAQUE", 0.5f},
+                     {"emissive_panel",
+                      glm::vec4(0.05f, 0.05f, 0.05f, 1.0f),
+                      {},
+                      glm::vec3(6.0f),
+                      {3, 0, 33071},
+                      "OPAQUE",
+                      0.5f}};
+
+    // Step 2: the overlay: a floor just above each floor (2 m per texture repeat), a panel on a
+    // wall of each room where no door is.
+    int room = 0;
+    for (const auto& s : level.spaces) {
+        const float x0 = float(s.x0 + 0.01), x1 = float(s.x1 - 0.01), z0 = float(s.z0 + 0.01),
+                    z1 = float(s.z1 - 0.01);
+        const int mat = s.corridor ? 2 : room % 2;
+        doc.quads.push_back(
+            {{x0, 0.002f, z0}, {0, 0, z1 - z0}, {x1 - x0, 0, 0}, {(z1 - z0) / 2, (x1 - x0) / 2}, mat});
+        if (s.corridor) continue;
+        const double cz = 0.5 * (s.z0 + s.z1);
+        if (clearOfDoors(s, 2, cz, 1.2))
+            doc.quads.push_back(
+                {{float(s.x0 + 0.005), 1.4f, float(cz - 0.5)}, {0, 0.6f, 0}, {0, 0, 1.0f}, {1, 1}, 3});
+        else if (clearOfDoors(s, 3, cz, 1.2))
+            doc.quads.push_back(
+                {{float(s.x1 - 0.005), 1.4f, float(cz - 0.5)}, {0, 0, 1.0f}, {0, 0.6f, 0}, {1, 1}, 3});
+        ++room;
+    }
+    writeFileAtomic(dir / (stem + ".gltf"), gltf::toGltf(doc));
+
+    // Step 3: the scene names the overlay as one more mesh shape.
+    Json scene = Json::parse(level.json);
+    scene["name"] = scene["name"].get<std::string>() + "_textured";
+    scene["notes"] = scene["notes"].get<std::string>() + " Textured (`--textured`): " + stem +
+                     ".gltf lays checkered, noise and striped floors and coloured emissive panels over it.";
+    scene["shapes"].push_back(Json{{"type", "mesh"}, {"file", stem + ".gltf"}});
+    level.json = formatSceneJson(scene.dump());
     return level;
 }
 

@@ -453,9 +453,11 @@ void importMesh(const MeshImport& in, Scene& scene, const MeshWarn& warn) {
     Assimp::Importer importer;
     importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
     importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 45.0f);
+    // FlipUVs: (0,0) at the image's top-left corner for every format (glTF's convention and
+    // OpenImageIO's, t = 0 the top row); OBJ's and FBX's bottom-left origin is flipped to it.
     const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals |
                            aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
-                           aiProcess_ValidateDataStructure;
+                           aiProcess_ValidateDataStructure | aiProcess_FlipUVs;
     const aiScene* ai = importer.ReadFile(file.string(), flags);
     if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
         im.fail("cannot read mesh file " + file.string() + ": " + importer.GetErrorString());

@@ -609,6 +609,16 @@ Scene loadScene(const std::filesystem::path& file, SceneWarnings* warnings) {
     return scene;
 }
 
+void requireTextures(const Scene& scene) {
+    if (scene.textureProblems.empty()) return;
+    std::string list;
+    for (const std::string& p : scene.textureProblems)
+        list += (list.empty() ? "" : "; ") + p;
+    const std::string where = scene.file.empty() ? scene.name : scene.file.string();
+    throw InputError(where + ": --strict-textures: " + std::to_string(scene.textureProblems.size()) +
+                     " texture(s) cannot be used: " + list);
+}
+
 std::vector<std::string> embeddedSceneNames() {
     std::vector<std::string> names;
     for (auto& [file, text] : embeddedScenes())

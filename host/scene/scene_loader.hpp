@@ -23,6 +23,10 @@ Scene loadScene(const std::filesystem::path& file, SceneWarnings* warnings = nul
 Scene loadSceneText(const std::string& json, const std::filesystem::path& baseDir, const std::string& label,
                     SceneWarnings* warnings = nullptr);
 
+/// --strict-textures: throws InputError naming every texture the scene could not use (missing or
+/// unreadable files), which the loader otherwise reports as warnings.
+void requireTextures(const Scene& scene);
+
 /// One of the scenes compiled into the binary, by name with or without ".json" ("station").
 /// Mesh paths resolve against the source tree's scenes/ folder.
 Scene loadEmbeddedScene(const std::string& name, SceneWarnings* warnings = nullptr);
