@@ -1,4 +1,4 @@
-/* advect.cl — RK2 tracing of one particle per valid grid point (DESIGN.md §5).
+/* advect.cl — RK2 tracing of one particle per valid grid point (docs/design.md, "Tracing").
  * field_prepare
  *   In:  light (fx, fy, fz, Σ Y ΔΩ) per grid point, state (0 = valid) per grid point.
  *   Out: field (gx, gy, gz, 1) per valid point, g = f/|f| with |f| scaled before it is

@@ -1,4 +1,4 @@
-/* emd.cl — earth mover's distances between unit-mass histograms (DESIGN.md §4).
+/* emd.cl — earth mover's distances between unit-mass histograms (docs/design.md, "Distances").
  * In:  hist [count][BINS] (-D BINS), pairs (a, b) as uint2 indices into hist.
  * Out: one distance per pair, in units of binWidth (stops for luminance,
  *      degrees for hue).

@@ -1,4 +1,4 @@
-/* features.cl — the features of DESIGN.md §3 for a batch of probes.
+/* features.cl — the features of docs/design.md ("Features") for a batch of probes.
  * In:  images, planar RGB per probe (probe k at k*imageStride: R plane, G plane,
  *      B plane, rows from the top), read in place (no padding needed);
  *      colTable (per column: cos/sin(2π kx i/W) for kx = 0..K, cos φ, sin φ, mask;

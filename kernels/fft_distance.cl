@@ -1,4 +1,4 @@
-/* fft_distance.cl — the paper's FFT magnitude distance (DESIGN.md §4).
+/* fft_distance.cl — the paper's FFT magnitude distance (docs/design.md, "Distances").
  * In:  mag [count][COUNT] (-D COUNT), weight [COUNT] = c^M of each coefficient,
  *      pairs (a, b) as uint2 indices into mag.
  * Out: Σ_i (|a_i| − |b_i|)² c^M(i) per pair, over the half plane that is stored.
