@@ -3,7 +3,9 @@
 // many camera-like random rays from the same probe positions, same threading),
 // so the table shows what shading and sampling cost on top of the rays.
 // With no scene: scenes/station.json, else a procedural multi-room level.
-// "procedural" as a scene name picks that level. Options: --threads=N (default all cores),
+// "procedural" as a scene name picks that level. A scene with textured materials is measured
+// twice: as it is and with every texture taken off (same geometry and factors, "no tex"), so
+// the table shows what the textures cost. Options: --threads=N (default all cores),
 // --reps=N (default 5).
 #include <algorithm>
 #include <atomic>
@@ -162,6 +164,15 @@ void benchScene(const std::string& label, const Scene& scene, int threads, int r
                 100.0 * (cr / cb - 1.0), double(rays) / (pos.size() * 128 * 64));
 }
 
+/// The scene with every material's textures and cut-outs taken off: its factors only.
+Scene untextured(Scene s) {
+    for (Material& m : s.materials) {
+        m.baseColor = m.emissive = m.opacity = TextureSlot{};
+        m.alphaMode = AlphaMode::Opaque;
+    }
+    return s;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -201,9 +212,15 @@ int main(int argc, char** argv) {
         for (const auto& f : files) {
             if (f == "procedural")
                 benchScene("procedural 8 rooms", shapes::proceduralLevel(8), threads, reps, maxProbes);
-            else
-                benchScene(std::filesystem::path(f).filename().string(), loadScene(f), threads, reps,
-                           maxProbes);
+            else {
+                const Scene scene = loadScene(f);
+                const std::string name = std::filesystem::path(f).filename().string();
+                benchScene(name, scene, threads, reps, maxProbes);
+                bool textured = false;
+                for (const Material& m : scene.materials)
+                    textured = textured || m.textured() || m.alphaMode != AlphaMode::Opaque;
+                if (textured) benchScene(name + " (no tex)", untextured(scene), threads, reps, maxProbes);
+            }
         }
     } catch (const std::exception& e) {
         std::fprintf(stderr, "bench_render: %s\n", e.what());

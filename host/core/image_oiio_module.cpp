@@ -136,8 +136,7 @@ struct Textures {
 void* texturesCreate() {
     auto* t = new Textures;
     t->ts = OIIO::TextureSystem::create(false);
-    // Untiled PNGs and JPEGs are tiled and mip-mapped in memory, so that lookups stay cheap.
-    t->ts->attribute("automip", 1);
+    // Untiled PNGs and JPEGs are tiled in memory, so that lookups stay cheap.
     t->ts->attribute("autotile", 64);
     return t;
 }
@@ -178,16 +177,25 @@ void* texturesAdd(void* system, const std::string& name, pp::imageio::Bytes byte
 void texturesLookup(void* system, void* texture, float s, float t, int wrapS, int wrapT, float* rgba) {
     auto* ts = static_cast<Textures*>(system)->ts;
     const auto* e = static_cast<const Textures::Entry*>(texture);
+    // The per-thread record, looked up once per thread and system rather than on every call.
+    thread_local OIIO::TextureSystem* cachedSystem = nullptr;
+    thread_local OIIO::TextureSystem::Perthread* perthread = nullptr;
+    if (cachedSystem != ts) {
+        cachedSystem = ts;
+        perthread = ts->get_perthread_info();
+    }
     static const OIIO::TextureOpt::Wrap wraps[3] = {
         OIIO::TextureOpt::WrapPeriodic, OIIO::TextureOpt::WrapClamp, OIIO::TextureOpt::WrapMirror};
     OIIO::TextureOpt opt;
     opt.swrap = wraps[wrapS < 0 || wrapS > 2 ? 0 : wrapS];
     opt.twrap = wraps[wrapT < 0 || wrapT > 2 ? 0 : wrapT];
     opt.interpmode = OIIO::TextureOpt::InterpBilinear;
+    // Lookups carry no footprint (a probe's rays have none to speak of), so the finest level is
+    // the one used: skipping the level selection saves its cost.
+    opt.mipmode = OIIO::TextureOpt::MipModeNoMIP;
     const int nc = std::min(e->channels, 4);
     float v[4] = {0.0f, 0.0f, 0.0f, 1.0f};
-    if (!ts->texture(e->handle, ts->get_perthread_info(), opt, s, t, 0, 0, 0, 0, nc, v))
-        v[0] = v[1] = v[2] = 0.0f;
+    if (!ts->texture(e->handle, perthread, opt, s, t, 0, 0, 0, 0, nc, v)) v[0] = v[1] = v[2] = 0.0f;
     if (nc <= 2) { // grey, or grey and alpha
         rgba[3] = nc == 2 ? v[1] : 1.0f;
         rgba[0] = rgba[1] = rgba[2] = v[0];

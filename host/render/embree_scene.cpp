@@ -303,8 +303,24 @@ glm::vec2 EmbreeScene::texcoord(uint32_t prim, float u, float v, uint32_t set) c
 }
 
 namespace {
+/// The sRGB transfer function decoded through a table of 4097 entries over [0, 1], linearly
+/// interpolated (error below 1e-6, far under an 8-bit step): three pow() calls per lookup
+/// would cost as much as the lookup itself.
 float srgbToLinear(float c) {
-    return c <= 0.04045f ? c * (1.0f / 12.92f) : std::pow((c + 0.055f) * (1.0f / 1.055f), 2.4f);
+    static const std::vector<float> table = [] {
+        std::vector<float> t(4098);
+        for (size_t k = 0; k < t.size(); ++k) {
+            const double x = std::min(1.0, double(k) / 4096.0);
+            t[k] = float(x <= 0.04045 ? x / 12.92 : std::pow((x + 0.055) / 1.055, 2.4));
+        }
+        return t;
+    }();
+    if (!(c > 0.0f)) return 0.0f;
+    if (c >= 1.0f) return c == 1.0f ? 1.0f : std::pow((c + 0.055f) * (1.0f / 1.055f), 2.4f);
+    const float x = c * 4096.0f;
+    const size_t k = size_t(x);
+    const float f = x - float(k);
+    return table[k] + f * (table[k + 1] - table[k]);
 }
 } // namespace
 

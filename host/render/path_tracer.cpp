@@ -516,14 +516,13 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
         const SurfacePoint x = embree_.surfacePoint(hit);
         const glm::vec3 ng = embree_.normal(hit.prim);
         const Shading& m = shading_[embree_.material(hit.prim)];
-        // Textures multiply the factors; an untextured material takes none of these lookups.
-        glm::vec3 albedo = m.albedo, emission = m.emission;
-        if (m.baseColor.used()) albedo *= glm::vec3(embree_.sample(m.baseColor, hit.prim, hit.u, hit.v));
-        if (m.emissive.used() && m.emits)
-            emission *= glm::vec3(embree_.sample(m.emissive, hit.prim, hit.u, hit.v));
         const bool front = glm::dot(dir, ng) < 0.0f;
         const glm::vec3 n = front ? ng : -ng;
+        // Textures multiply the factors, each looked up only where it is used (a lookup costs
+        // about as much as a ray); an untextured material takes none.
         if (front && m.emits && emissiveOfPrim_[hit.prim] >= 0) {
+            glm::vec3 emission = m.emission;
+            if (m.emissive.used()) emission *= glm::vec3(embree_.sample(m.emissive, hit.prim, hit.u, hit.v));
             float w = 1.0f;
             const int32_t t = emissiveOfPrim_[hit.prim];
             if (depth > 0 && areaLights && sel.total > 0.0f && emissiveGroupOf_[t] >= 0) {
@@ -535,6 +534,8 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
             radiance += beta * emission * w;
         }
         if (depth == lastVertex || !m.reflects) break;
+        glm::vec3 albedo = m.albedo;
+        if (m.baseColor.used()) albedo *= glm::vec3(embree_.sample(m.baseColor, hit.prim, hit.u, hit.v));
 
         // Step 3: next-event estimation at x.
         selectionWeights(x.p, n, areaLights, sel);
