@@ -109,3 +109,36 @@ TEST_CASE("probeplace generate writes the same bytes for the same seed", "[scene
     std::error_code ec;
     fs::remove_all(dir, ec);
 }
+
+TEST_CASE("generate --textured writes a glTF overlay with its textures that loads, the same bytes each time",
+          "[scene][textures]") {
+    const fs::path dir = fs::temp_directory_path() / ("pp_gen_tex_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    pp::GeneratorOptions o;
+    o.rooms = 3;
+    o.seed = 5;
+    std::string first;
+    for (int run = 0; run < 2; ++run) {
+        const pp::GeneratedLevel level = pp::generateTexturedLevel(o, dir / "level.json");
+        std::ofstream(dir / "level.json", std::ios::binary) << level.json;
+        const std::string bytes = readFile(dir / "level.gltf") +
+                                  readFile(dir / "level_textures" / "checker.png") +
+                                  readFile(dir / "level_textures" / "noise.png") + level.json;
+        if (run == 0) first = bytes;
+        CHECK(bytes == first);
+    }
+    pp::SceneWarnings warnings;
+    const pp::Scene s = pp::loadScene(dir / "level.json", &warnings);
+    CHECK(warnings.empty());
+    CHECK(s.textures.size() == 4); // checker, noise, stripes, panel
+    CHECK_NOTHROW(pp::requireTextures(s));
+    int baseColour = 0, emissive = 0;
+    for (const pp::Material& m : s.materials) {
+        baseColour += m.baseColor.used();
+        emissive += m.emissive.used() && m.emission.x > 0.0f;
+    }
+    CHECK(baseColour >= 3);
+    CHECK(emissive == 1);
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+}
