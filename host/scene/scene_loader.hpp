@@ -1,4 +1,4 @@
-// Scene files (DESIGN.md §10, docs/scene-format.md) to pp::Scene: strict JSON
+// Scene files (docs/scene-format.md) to pp::Scene: strict JSON
 // reading with messages that name the file and the field; the analytic shapes
 // become triangles through scene/shapes.hpp, mesh files through scene/mesh_import.hpp.
 #pragma once
