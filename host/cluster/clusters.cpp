@@ -1,4 +1,5 @@
-// Candidates, initial clusters, split and merge (docs/design.md#tracing, docs/design.md#clusters-representatives-control).
+// Candidates, initial clusters, split and merge (docs/design.md#tracing,
+// docs/design.md#clusters-representatives-control).
 #include "cluster/clusters.hpp"
 
 #include <algorithm>

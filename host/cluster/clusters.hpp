@@ -1,9 +1,9 @@
 // Stages 5–6 of docs/design.md#data-flow: end cells become candidates and basins, the
 // candidates form initial clusters (26-connected components), each is split
 // by complete-linkage agglomeration under the normalised distance D, and
-// nearby clusters whose medoids match are merged, again complete-linkage (docs/design.md#clusters-representatives-control).
-// Every choice breaks ties by the lowest grid index, so nothing depends on the
-// order in which points or candidates arrive.
+// nearby clusters whose medoids match are merged, again complete-linkage
+// (docs/design.md#clusters-representatives-control). Every choice breaks ties by the lowest grid index, so
+// nothing depends on the order in which points or candidates arrive.
 #pragma once
 #include <array>
 #include <cstdint>

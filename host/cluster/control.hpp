@@ -1,8 +1,8 @@
-// Cluster control after split and merge (docs/design.md#clusters-representatives-control): the scene's existing
-// probes suppress the automatic clusters that match them, and the budget (max_probes) merges
-// the closest pair of clusters under D until the probes fit. Works on each cluster's
-// representative; the distances and the medoid come from the caller (the device's batched
-// distances and the evaluation maps), so this file holds only the rules.
+// Cluster control after split and merge (docs/design.md#clusters-representatives-control): the scene's
+// existing probes suppress the automatic clusters that match them, and the budget (max_probes) merges the
+// closest pair of clusters under D until the probes fit. Works on each cluster's representative; the
+// distances and the medoid come from the caller (the device's batched distances and the evaluation maps), so
+// this file holds only the rules.
 #pragma once
 #include <cstdint>
 #include <functional>

@@ -2,7 +2,8 @@
 // engine replaces the renderer.
 //   DIR/grid.json   {"min": [x,y,z], "spacing": s, "dims": [nx,ny,nz],
 //                    "valid": [0|1 per grid point, x fastest] }   ("valid" may be omitted: all)
-//   DIR/<grid index>.exr   one equirect probe (docs/design.md#conventions mapping) per valid point, all one size
+//   DIR/<grid index>.exr   one equirect probe (docs/design.md#conventions mapping) per valid point, all one
+//   size
 #pragma once
 #include <filesystem>
 #include <vector>

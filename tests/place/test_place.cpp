@@ -21,7 +21,8 @@ PlaceOptions quick() {
     o.device = test::deviceSelector();
     o.bakeResolution = {0, 0};
     o.spp = 4;
-    o.refine = false; // the method of the paper and docs/design.md#clusters-representatives-control; refinement has its own case
+    o.refine = false; // the method of the paper and docs/design.md#clusters-representatives-control;
+                      // refinement has its own case
     return o;
 }
 
