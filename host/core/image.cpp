@@ -12,8 +12,8 @@
 #include <system_error>
 
 #include "core/atomic_file.hpp"
-#include "core/errors.hpp"
 #include "core/data_dir.hpp"
+#include "core/errors.hpp"
 #include "core/image_module.hpp"
 
 namespace pp {
@@ -25,10 +25,14 @@ std::filesystem::path modulePath() {
     if (const char* p = std::getenv("PROBEPLACE_IMAGEIO_MODULE"); p && *p) return p;
     const std::filesystem::path exe = executableDir();
     const std::filesystem::path beside = exe / "libprobeplace_imageio.so";
-    const std::filesystem::path installed = exe.parent_path() / "lib" / "probeplace" / "libprobeplace_imageio.so";
+    const std::filesystem::path installed =
+        exe.parent_path() / "lib" / "probeplace" / "libprobeplace_imageio.so";
     std::error_code ec;
-    return std::filesystem::exists(beside, ec) || !std::filesystem::exists(installed, ec) ? beside : installed;
+    return std::filesystem::exists(beside, ec) || !std::filesystem::exists(installed, ec) ? beside
+                                                                                          : installed;
 }
+
+} // namespace
 
 const imageio::Module& imageModule() {
     // Loaded once, never unloaded: OpenImageIO keeps global state until exit.
@@ -49,8 +53,6 @@ const imageio::Module& imageModule() {
     }();
     return *module;
 }
-
-} // namespace
 
 size_t countNonFinite(const float* values, size_t n) {
     // On the bits, so that the compiler vectorises it: the exponent all ones is NaN or Inf.
