@@ -67,6 +67,7 @@ LoadedScene loadPlaceScene(PlaceCommand& c) {
         l.scene = loadEmbeddedScene("station");
     } else {
         l.scene = loadScene(c.scene);
+        if (c.render.strictTextures) requireTextures(l.scene);
         std::ifstream f(c.scene, std::ios::binary);
         std::stringstream ss;
         ss << f.rdbuf();

@@ -64,6 +64,7 @@ void run(const RenderCommandOptions& opt) {
     opt.render.validate();
     checkOption("--threads", opt.threads, ranges::threads);
     const Scene scene = loadScene(opt.scene);
+    if (opt.render.strictTextures) requireTextures(scene);
     RenderSettings rs = scene.render;
     opt.render.apply(rs);
     RenderOptions ro = renderOptionsFrom(rs);

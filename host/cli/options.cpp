@@ -50,6 +50,8 @@ void RenderGroup::add(CLI::App& app, bool withBatch) {
     app.add_option("--bounces", bounces,
                    "diffuse bounces after the first hit, 0 = direct only (overrides the scene)");
     app.add_option("--seed", seed, "render seed, a non-negative integer (overrides the scene)");
+    app.add_flag("--strict-textures", strictTextures,
+                 "a texture that is missing or unreadable is an error (exit 2), not a warning");
     if (withBatch)
         app.add_option(
                "--batch", batch,
