@@ -1,6 +1,6 @@
-// Scene files (docs/scene-format.md) to pp::Scene: strict JSON
-// reading with messages that name the file and the field; the analytic shapes
-// become triangles through scene/shapes.hpp, mesh files through scene/mesh_import.hpp.
+// Scene files (docs/scene-format.md) to pp::Scene: strict JSON reading with
+// messages that name the file and the field; the analytic shapes become
+// triangles through scene/shapes.hpp, mesh files through scene/mesh_import.hpp.
 #pragma once
 #include <filesystem>
 #include <string>
