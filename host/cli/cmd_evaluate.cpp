@@ -104,6 +104,7 @@ void run(const EvaluateCommand& c) {
     c.grid.validate();
     const ProbeFile file = readProbeFile(c.probes);
     Scene scene = loadScene(c.scene);
+    if (c.render.strictTextures) requireTextures(scene);
     c.render.apply(scene.render);
     if (!file.sceneName.empty() && file.sceneName != scene.name)
         std::fprintf(stderr, "probeplace: warning: %s was placed in scene '%s'; evaluating it in '%s'\n",

@@ -29,6 +29,21 @@ std::string sceneRenderKey(const std::string& text, const std::filesystem::path&
     return hex16(fnv1a(all));
 }
 
+std::string sceneTexturesKey(const Scene& scene) {
+    if (scene.textures.empty()) return "";
+    std::string all;
+    for (const Texture& t : scene.textures) {
+        all += t.name + (t.srgb ? "|srgb|" : "|linear|");
+        if (!t.bytes.empty()) {
+            all.append(t.bytes.begin(), t.bytes.end());
+        } else {
+            std::ifstream f(t.name, std::ios::binary);
+            all.append(std::istreambuf_iterator<char>(f), {});
+        }
+    }
+    return "|textures " + hex16(fnv1a(all));
+}
+
 std::string featureCacheKey(const std::string& sceneKey, const RenderSettings& rs,
                             std::optional<float> spacing, float densityScale, const FeatureSettings& fs) {
     const std::string what = sceneKey + "|" + std::to_string(rs.width) + "x" + std::to_string(rs.height) +

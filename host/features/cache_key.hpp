@@ -18,6 +18,10 @@ namespace pp {
 std::string sceneRenderKey(const std::string& sceneText, const std::filesystem::path& baseDir);
 
 /// The cache folder's name for a scene of that render key rendered with these settings.
+/// A hash of the scene's textures (names and contents: embedded bytes or the files), which the
+/// scene text and mesh bytes of sceneRenderKey do not cover; empty for a scene without any.
+std::string sceneTexturesKey(const Scene& scene);
+
 std::string featureCacheKey(const std::string& sceneKey, const RenderSettings& render,
                             std::optional<float> spacing, float densityScale,
                             const FeatureSettings& features);

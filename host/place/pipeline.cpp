@@ -90,8 +90,8 @@ std::optional<FeatureCache> gridOrCache(const Scene& scene, const EmbreeScene& e
                                         PlacementResult& r, ProbeData& data, StageTimer& timer) {
     std::optional<FeatureCache> cache;
     if (!o.cacheDir.empty() && !o.shuffle && o.probesDir.empty()) {
-        cache.emplace(o.cacheDir,
-                      featureCacheKey(o.sceneKey, scene.render, o.spacing, o.densityScale, o.features));
+        cache.emplace(o.cacheDir, featureCacheKey(o.sceneKey + sceneTexturesKey(scene), scene.render,
+                                                  o.spacing, o.densityScale, o.features));
         r.cacheFolder = cache->folder().string();
         CachedProbes cp;
         CacheScan scan;

@@ -652,8 +652,7 @@ Scene loadEmbeddedScene(const std::string& name, SceneWarnings* warnings) {
             known += (known.empty() ? "" : ", ") + n;
         throw InputError("no built-in scene named \"" + name + "\" (built in: " + known + ")");
     }
-    return loadSceneText(it->second, shippedScenesDir(), file + " (embedded)",
-                         warnings);
+    return loadSceneText(it->second, shippedScenesDir(), file + " (embedded)", warnings);
 }
 
 } // namespace pp

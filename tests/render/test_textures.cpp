@@ -149,7 +149,8 @@ TEST_CASE("a point light over a textured floor: each pixel is the analytic radia
                     return f * f;
                 });
                 const double sigma = std::sqrt(std::max(0.0, second - expected * expected) / spp);
-                INFO("channel " << c << " pixel " << i << "," << j << " sigma " << sigma << " expected " << expected);
+                INFO("channel " << c << " pixel " << i << "," << j << " sigma " << sigma << " expected "
+                                << expected);
                 REQUIRE(std::abs(img.plane(c)[j * W + i] - expected) <= 5 * sigma + 2e-3 * expected + 1e-6);
             }
     }
