@@ -250,6 +250,10 @@ double mapError(const float* a, const float* b) {
     return errorOf(weightedSquaredDistance(a, b), mapNorm(a), mapNorm(b));
 }
 
+double mapError(const float* a, double normA, const float* b) {
+    return errorOf(weightedSquaredDistance(a, b), normA, mapNorm(b));
+}
+
 double mapError(const EvalMaps& a, size_t i, const EvalMaps& b, size_t j, bool raw) {
     if (raw) return errorOf(weightedSquaredDistance(a.rawOf(i), b.rawOf(j)), a.rawNorm[i], b.rawNorm[j]);
     return errorOf(weightedSquaredDistance(a.filteredOf(i), b.filteredOf(j)), a.filteredNorm[i],

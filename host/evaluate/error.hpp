@@ -31,6 +31,9 @@ void prefilterMap(const float* in, float* out);
 /// e(a, b) of two reduced maps.
 double mapError(const float* a, const float* b);
 
+/// e(a, b) when ‖a‖ is known (a point's map against a map looked up for it).
+double mapError(const float* a, double normA, const float* b);
+
 /// ‖a‖ of a reduced map, ΔΩ-weighted over RGB.
 double mapNorm(const float* a);
 

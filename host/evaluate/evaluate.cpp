@@ -1,9 +1,11 @@
 #include "evaluate/evaluate.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include "core/parallel.hpp"
+#include "evaluate/box_fit.hpp"
 #include "render/embree_scene.hpp"
 
 namespace pp {
@@ -22,16 +24,22 @@ std::vector<uint32_t> nearestProbe(const std::vector<glm::vec3>& points,
     return out;
 }
 
-Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
-                             const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
-                             const EmbreeScene* embree, int threads, RawErrors raw) {
-    Evaluation ev;
-    const size_t n = points.size();
-    ev.assigned.assign(n, 0);
-    ev.error.assign(n, 0.0);
-    if (raw == RawErrors::Yes) ev.errorRaw.assign(n, 0.0);
-    if (probes.empty()) return ev;
-    parallelFor(n, threads, [&](size_t begin, size_t end) {
+namespace {
+
+bool sees(const EmbreeScene* embree, const glm::vec3& x, const glm::vec3& P) {
+    const float dist = glm::length(P - x);
+    if (!embree || dist < 1e-6f) return true;
+    return !embree->occluded(x, (P - x) / dist, embree->epsilon(), dist - embree->epsilon(), MaskSurfaces);
+}
+
+} // namespace
+
+std::vector<uint32_t> nearestInSight(const std::vector<glm::vec3>& points,
+                                     const std::vector<glm::vec3>& probes, const EmbreeScene* embree,
+                                     int threads) {
+    std::vector<uint32_t> out(points.size(), 0);
+    if (probes.empty()) return out;
+    parallelFor(points.size(), threads, [&](size_t begin, size_t end) {
         std::vector<float> dist(probes.size());
         const size_t near = std::min<size_t>(8, probes.size());
         uint32_t order[8];
@@ -53,27 +61,108 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
                 }
                 order[at] = k;
             }
+            // The nearest probe that the point sees; the nearest when none of the closest 8 is seen.
             uint32_t pick = order[0];
-            if (embree) {
-                // (order holds the nearest `near` probes in its first slots.)
-                // The nearest probe that the point sees; the nearest when none of the closest 8 is seen.
-                for (size_t r = 0; r < near; ++r) {
-                    const uint32_t k = order[r];
-                    if (dist[k] < 1e-6f) {
-                        pick = k;
+            if (embree)
+                for (size_t r = 0; r < near; ++r)
+                    if (sees(embree, points[p], probes[order[r]])) {
+                        pick = order[r];
                         break;
                     }
-                    const glm::vec3 d = (probes[k] - points[p]) / dist[k];
-                    if (!embree->occluded(points[p], d, embree->epsilon(), dist[k] - embree->epsilon(),
-                                          MaskSurfaces)) {
-                        pick = k;
-                        break;
-                    }
-                }
+            out[p] = pick;
+        }
+    });
+    return out;
+}
+
+int64_t boxOwner(const glm::vec3& x, const std::vector<glm::vec3>& probes,
+                 const std::vector<ProjectionBox>& boxes, uint32_t plainOwner, const EmbreeScene* embree,
+                 const std::vector<uint8_t>& active) {
+    float smallest = std::numeric_limits<float>::infinity();
+    for (size_t k = 0; k < boxes.size(); ++k)
+        if ((active.empty() || active[k]) && boxes[k].contains(x))
+            smallest = std::min(smallest, boxes[k].volume());
+    if (!std::isfinite(smallest)) return -1;
+    const float tie = smallest * 1.01f;
+    // The tied probes (the first 16 by index; more boxes of one size around one point do not
+    // occur in practice), then the nearest one x sees.
+    uint32_t ties[16];
+    size_t n = 0;
+    for (size_t k = 0; k < boxes.size() && n < 16; ++k) {
+        if ((!active.empty() && !active[k]) || !boxes[k].contains(x) || boxes[k].volume() > tie) continue;
+        if (k == plainOwner) return int64_t(k);
+        ties[n++] = uint32_t(k);
+    }
+    std::sort(ties, ties + n, [&](uint32_t a, uint32_t b) {
+        const float da = glm::distance(x, probes[a]), db = glm::distance(x, probes[b]);
+        return da != db ? da < db : a < b;
+    });
+    for (size_t r = 0; r < n; ++r)
+        if (sees(embree, x, probes[ties[r]])) return ties[r];
+    return ties[0];
+}
+
+double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const EvalMaps& probeMaps, size_t k,
+                const glm::vec3& P, const ProjectionBox& b, bool raw) {
+    float looked[EvalFloats];
+    boxLookup(raw ? probeMaps.rawOf(k) : probeMaps.filteredOf(k), P, b, x, looked);
+    return raw ? mapError(pointMaps.rawOf(p), pointMaps.rawNorm[p], looked)
+               : mapError(pointMaps.filteredOf(p), pointMaps.filteredNorm[p], looked);
+}
+
+namespace {
+
+// The error of point p under the evaluation's assignment (and box, when it is covered).
+double pointError(const Evaluation& ev, const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
+                  const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps, size_t p, bool raw) {
+    const uint32_t k = ev.assigned[p];
+    if (ev.lookup == LookupModel::Box && ev.covered[p])
+        return boxError(pointMaps, p, points[p], probeMaps, k, probes[k], ev.boxes[k], raw);
+    return mapError(pointMaps, p, probeMaps, k, raw);
+}
+
+} // namespace
+
+Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
+                             const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
+                             const EmbreeScene* embree, int threads, RawErrors raw, const BoxFitter* fitter) {
+    Evaluation ev;
+    const size_t n = points.size();
+    ev.lookup = fitter ? LookupModel::Box : LookupModel::Plain;
+    ev.assigned.assign(n, 0);
+    ev.error.assign(n, 0.0);
+    if (raw == RawErrors::Yes) ev.errorRaw.assign(n, 0.0);
+    if (probes.empty()) return ev;
+    // Step 1: the plain assignment; with the box lookup it decides which points fit each box.
+    ev.assigned = nearestInSight(points, probes, embree, threads);
+    if (fitter) {
+        // Step 2: boxes around the points each probe would serve, then the box rule per point.
+        std::vector<std::vector<uint32_t>> served(probes.size());
+        for (size_t p = 0; p < n; ++p)
+            served[ev.assigned[p]].push_back(uint32_t(p));
+        ev.boxes.resize(probes.size());
+        parallelFor(probes.size(), threads, [&](size_t b, size_t e) {
+            for (size_t k = b; k < e; ++k)
+                ev.boxes[k] = fitter->fit(served[k], probes[k]);
+        });
+        ev.covered.assign(n, 0);
+        parallelFor(n, threads, [&](size_t b, size_t e) {
+            for (size_t p = b; p < e; ++p) {
+                const int64_t k = boxOwner(points[p], probes, ev.boxes, ev.assigned[p], embree);
+                if (k >= 0) ev.assigned[p] = uint32_t(k), ev.covered[p] = 1;
             }
-            ev.assigned[p] = pick;
-            ev.error[p] = mapError(pointMaps, p, probeMaps, pick);
-            if (raw == RawErrors::Yes) ev.errorRaw[p] = mapError(pointMaps, p, probeMaps, pick, true);
+        });
+        size_t uncovered = 0;
+        for (uint8_t c : ev.covered)
+            uncovered += !c;
+        ev.uncoveredFraction = n ? double(uncovered) / n : 0.0;
+    }
+    // Step 3: the errors.
+    parallelFor(n, threads, [&](size_t begin, size_t end) {
+        for (size_t p = begin; p < end; ++p) {
+            ev.error[p] = pointError(ev, points, pointMaps, probes, probeMaps, p, false);
+            if (raw == RawErrors::Yes)
+                ev.errorRaw[p] = pointError(ev, points, pointMaps, probes, probeMaps, p, true);
         }
     });
     ev.stats = summarize(ev.error);
@@ -81,14 +170,40 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
     return ev;
 }
 
-void addRawErrors(Evaluation& ev, const EvalMaps& pointMaps, const EvalMaps& probeMaps, int threads) {
+void addRawErrors(Evaluation& ev, const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
+                  const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps, int threads) {
     ev.errorRaw.assign(ev.assigned.size(), 0.0);
     if (probeMaps.count == 0) return;
     parallelFor(ev.assigned.size(), threads, [&](size_t begin, size_t end) {
         for (size_t p = begin; p < end; ++p)
-            ev.errorRaw[p] = mapError(pointMaps, p, probeMaps, ev.assigned[p], true);
+            ev.errorRaw[p] = pointError(ev, points, pointMaps, probes, probeMaps, p, true);
     });
     ev.statsRaw = summarize(ev.errorRaw);
+}
+
+uint32_t boxMedoid(const EvalMaps& maps, const std::vector<uint32_t>& members,
+                   const std::vector<uint32_t>& key, const std::vector<glm::vec3>& positions,
+                   const ProjectionBox& box, size_t candidates, size_t reference) {
+    if (members.size() <= 1) return members.empty() ? 0 : members[0];
+    std::vector<uint32_t> sorted = members;
+    std::sort(sorted.begin(), sorted.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
+    auto stride = [&](size_t n) {
+        if (sorted.size() <= n) return sorted;
+        std::vector<uint32_t> picks;
+        for (size_t k = 0; k < n; ++k)
+            picks.push_back(sorted[k * sorted.size() / n]);
+        return picks;
+    };
+    const std::vector<uint32_t> tried = stride(candidates), against = stride(reference);
+    uint32_t best = tried[0];
+    double bestCost = std::numeric_limits<double>::infinity();
+    for (uint32_t c : tried) {
+        double cost = 0;
+        for (uint32_t m : against)
+            cost += boxError(maps, m, positions[m], maps, c, positions[c], box);
+        if (cost < bestCost) bestCost = cost, best = c;
+    }
+    return best;
 }
 
 } // namespace pp
