@@ -23,6 +23,7 @@
 #include "core/parallel.hpp"
 #include "core/progress.hpp"
 #include "evaluate/baselines.hpp"
+#include "evaluate/box_fit.hpp"
 #include "evaluate/evaluate.hpp"
 #include "grid/validity.hpp"
 #include "render/embree_scene.hpp"
@@ -35,7 +36,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 struct EvaluateCommand {
-    std::string scene, probes, baseline, resolution;
+    std::string scene, probes, baseline, resolution, lookup = "box";
     bool json = false;
     DeviceOption device;
     std::optional<float> spacing;
@@ -118,6 +119,8 @@ void run(const EvaluateCommand& c) {
     for (const auto& n : baselineNames())
         known = known || n == c.baseline;
     if (!known) throw InputError("--baseline '" + c.baseline + "': expected uniform, kmeans or greedy");
+    const auto lookup = parseLookup(c.lookup);
+    if (!lookup) throw InputError("--lookup '" + c.lookup + "': expected box or plain");
     if (c.densityScale <= 0) throw InputError("--density-scale: expected a positive number");
     if (c.spp && *c.spp <= 0) throw InputError("--spp " + std::to_string(*c.spp) + ": expected at least 1");
     if (c.bounces && *c.bounces < 0)
@@ -193,9 +196,12 @@ void run(const EvaluateCommand& c) {
     }
     const double probeSeconds = since(t);
 
-    // Step 5: the error of §8, with line of sight.
+    // Step 5: the error of §8, with line of sight, boxes fitted to the geometry for every probe set.
     t = Clock::now();
-    const Evaluation ev = evaluatePlacement(points, pointMaps, probes, probeMaps, &embree);
+    std::optional<BoxFitter> fitter;
+    if (*lookup == LookupModel::Box) fitter.emplace(points, &embree);
+    const Evaluation ev = evaluatePlacement(points, pointMaps, probes, probeMaps, &embree, 0, RawErrors::Yes,
+                                            fitter ? &*fitter : nullptr);
     const double evalSeconds = since(t);
     const double total = since(t0);
 
@@ -203,6 +209,8 @@ void run(const EvaluateCommand& c) {
         nlohmann::json j = {{"probes", probes.size()},
                             {"error", statsJson(ev.stats)},
                             {"raw", statsJson(ev.statsRaw)},
+                            {"lookup", lookupName(*lookup)},
+                            {"uncovered_fraction", ev.uncoveredFraction},
                             {"seconds", total}};
         if (!c.baseline.empty()) j["baseline"] = c.baseline;
         std::cout << j.dump(2) << "\n";
@@ -218,7 +226,8 @@ void run(const EvaluateCommand& c) {
     else
         std::printf("  baseline %s: %zu probes (the count of %s)\n", c.baseline.c_str(), probes.size(),
                     c.probes.c_str());
-    std::printf("  error (DESIGN.md §8)     mean     p95      max\n");
+    std::printf("  error (DESIGN.md §8, %s lookup, %.1f %% of points in no box)     mean     p95      max\n",
+                lookupName(*lookup), 100.0 * ev.uncoveredFraction);
     std::printf("    prefiltered (cos^8)  %7.4f  %7.4f  %7.4f\n", ev.stats.mean, ev.stats.p95, ev.stats.max);
     std::printf("    raw maps             %7.4f  %7.4f  %7.4f\n", ev.statsRaw.mean, ev.statsRaw.p95,
                 ev.statsRaw.max);
@@ -238,6 +247,8 @@ void addEvaluateCommand(CLI::App& app) {
     cmd->add_option("--probes", c->probes, "probes.json of probeplace place (probes[].position)")->required();
     cmd->add_option("--baseline", c->baseline,
                     "evaluate uniform, kmeans or greedy at the same probe count instead");
+    cmd->add_option("--lookup", c->lookup, "how the error reads a probe: box (parallax-corrected) or plain")
+        ->capture_default_str();
     c->device.add(*cmd);
     cmd->add_option("--spacing", c->spacing, "grid spacing in metres (overrides the scene)");
     cmd->add_option("--density-scale", c->densityScale, "K times the grid points per axis")
@@ -247,7 +258,8 @@ void addEvaluateCommand(CLI::App& app) {
     cmd->add_option("--bounces", c->bounces, "diffuse bounces after the first hit (overrides the scene)");
     cmd->add_option("--seed", c->seed, "render seed (overrides the scene)");
     cmd->add_option("--batch", c->batch, "probes rendered at once (bounds memory)")->capture_default_str();
-    cmd->add_flag("--json", c->json, "print {probes, error, raw, seconds[, baseline]} as JSON");
+    cmd->add_flag("--json", c->json,
+                  "print {probes, error, raw, lookup, uncovered_fraction, seconds[, baseline]} as JSON");
     cmd->callback([c] { run(*c); });
 }
 

@@ -1,6 +1,8 @@
 // `probeplace place [SCENE.json] [-o DIR] [options]`: the main job.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 
@@ -20,7 +22,7 @@ namespace {
 
 struct PlaceCommand {
     std::string scene, out, resolution, bake = "512x256", representative = "medoid", cache = "out/.cache",
-                                        edits, probesDir;
+                                        edits, probesDir, lookup = "box", mergeError;
     bool json = false, noLloyd = false, noRefine = false, noCache = false;
     DeviceOption device;
     PlaceOptions options;
@@ -83,6 +85,18 @@ void run(PlaceCommand& c) {
         throw InputError("--representative '" + c.representative + "': expected medoid or mean");
     o.representative = c.representative == "mean" ? Representative::Mean : Representative::Medoid;
     o.lloyd = !c.noLloyd;
+    const auto lookup = parseLookup(c.lookup);
+    if (!lookup) throw InputError("--lookup '" + c.lookup + "': expected box or plain");
+    o.lookup = *lookup;
+    if (c.mergeError == "off") {
+        o.decimate = false;
+    } else if (!c.mergeError.empty()) {
+        char* end = nullptr;
+        const double v = std::strtod(c.mergeError.c_str(), &end);
+        if (end == c.mergeError.c_str() || *end || !(v >= 0) || !std::isfinite(v))
+            throw InputError("--merge-error '" + c.mergeError + "': expected a number >= 0 or off");
+        o.decimateSettings.mergeError = v;
+    }
     o.probesDir = c.probesDir;
     if (!c.noCache) {
         o.cacheDir = c.cache;
@@ -168,6 +182,11 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--representative", c->representative, "medoid (region medoid) or mean (the paper's)")
         ->capture_default_str();
     cmd->add_flag("--no-lloyd", c->noLloyd, "skip the Lloyd refinement");
+    cmd->add_option("--lookup", c->lookup, "how the error reads a probe: box (parallax-corrected) or plain")
+        ->capture_default_str();
+    cmd->add_option("--merge-error", c->mergeError,
+                    "remove probes while the mean error rises less than this (default " +
+                        std::to_string(o.decimateSettings.mergeError) + "; off: keep every cluster)");
     cmd->add_option(
         "--probes-dir", c->probesDir,
         "probes rendered by an engine: DIR/grid.json and DIR/<grid index>.exr (skips the renderer)");

@@ -24,7 +24,7 @@ std::vector<uint32_t> strideSample(std::vector<uint32_t> items, const std::vecto
 RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
                     std::vector<glm::vec3>& probes, EvalMaps& probeMaps, Evaluation ev,
                     const EmbreeScene* embree, const std::vector<uint32_t>& key, const RefineSettings& s,
-                    size_t budget) {
+                    size_t budget, const BoxFitter* boxes) {
     RefineResult out;
     const size_t n = points.size();
     std::vector<uint32_t> all(n);
@@ -68,7 +68,8 @@ RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
             for (size_t k = 0; k < probeMaps.count; ++k)
                 nextMaps.copyFrom(k, probeMaps, k);
             nextMaps.copyFrom(probeMaps.count, maps, c);
-            Evaluation next = evaluatePlacement(points, maps, nextProbes, nextMaps, embree, 0, RawErrors::No);
+            Evaluation next =
+                evaluatePlacement(points, maps, nextProbes, nextMaps, embree, 0, RawErrors::No, boxes);
             if (ev.stats.mean - next.stats.mean < s.minGain) continue; // it does not pay for itself
             probes = std::move(nextProbes);
             probeMaps = std::move(nextMaps);

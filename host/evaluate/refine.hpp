@@ -30,10 +30,11 @@ struct RefineResult {
 
 /// probes/probeMaps are the current probes (positions and maps); ev is their evaluation. New
 /// probes sit on valid points and take those points' maps. budget: how many may be added at most
-/// (max_probes). key orders points for the samples (their grid index).
+/// (max_probes). boxes: the box lookup (null: plain), as evaluatePlacement. key orders points for the samples
+/// (their grid index).
 RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
                     std::vector<glm::vec3>& probes, EvalMaps& probeMaps, Evaluation ev,
                     const EmbreeScene* embree, const std::vector<uint32_t>& key,
-                    const RefineSettings& settings, size_t budget);
+                    const RefineSettings& settings, size_t budget, const BoxFitter* boxes = nullptr);
 
 } // namespace pp

@@ -45,6 +45,8 @@ nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash
                    {{"mean", r.evaluation.statsRaw.mean},
                     {"p95", r.evaluation.statsRaw.p95},
                     {"max", r.evaluation.statsRaw.max}}},
+                  {"lookup", lookupName(r.evaluation.lookup)},
+                  {"uncovered_fraction", r.evaluation.uncoveredFraction},
                   {"mean_before_lloyd", r.errorBeforeLloyd},
                   {"mean_before_refine", r.errorBeforeRefine}};
     json probes = json::array();
@@ -59,6 +61,7 @@ nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash
                           {"members", p.members},
                           {"basin_size", p.basinSize},
                           {"influence", {{"min", vec(p.influenceMin)}, {"max", vec(p.influenceMax)}}},
+                          {"projection", {{"min", vec(p.projection.min)}, {"max", vec(p.projection.max)}}},
                           {"baked", r.baked.empty() ? json(nullptr) : json(report::bakedName(k))}});
     }
     j["probes"] = probes;

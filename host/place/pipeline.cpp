@@ -18,6 +18,7 @@
 #include "core/parallel.hpp"
 #include "core/progress.hpp"
 #include "device/device.hpp"
+#include "evaluate/box_fit.hpp"
 #include "features/feature_cache.hpp"
 #include "grid/validity.hpp"
 #include "place/engine_probes.hpp"
@@ -483,45 +484,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     std::vector<Fixed> fixedProbes;
     for (size_t e = 0; e < scene.existingProbes.size(); ++e)
         fixedProbes.push_back({scene.existingProbes[e], firstExisting + e, "existing"});
-    // The budget: merge the closest pair by D (regions united, medoid anew) until it fits.
-    size_t budgetMerges = 0;
     const size_t existing = fixedProbes.size();
-    if (scene.placement.maxProbes) {
-        const size_t budget = size_t(std::max(0, *scene.placement.maxProbes));
-        while (reps.size() + existing > budget && reps.size() >= 2) {
-            std::vector<std::array<uint32_t, 2>> pairs;
-            std::vector<std::pair<size_t, size_t>> which;
-            for (size_t i = 0; i < reps.size(); ++i)
-                for (size_t j = i + 1; j < reps.size(); ++j) {
-                    const uint32_t a = featureIndexOf(reps[i]), b = featureIndexOf(reps[j]);
-                    pairs.push_back({std::min(a, b), std::max(a, b)});
-                    which.push_back({i, j});
-                }
-            const PairDistances d = allEngine.compute(pairs, match.useHue);
-            size_t best = 0;
-            for (size_t k = 1; k < pairs.size(); ++k)
-                if (d.normalized(k, match) < d.normalized(best, match)) best = k;
-            auto [i, j] = which[best];
-            Rep& a = reps[i];
-            const Rep& b = reps[j];
-            a.region.insert(a.region.end(), b.region.begin(), b.region.end());
-            std::sort(a.region.begin(), a.region.end());
-            a.probe.members.insert(a.probe.members.end(), b.probe.members.begin(), b.probe.members.end());
-            std::sort(a.probe.members.begin(), a.probe.members.end());
-            const uint32_t m = medoid(maps, a.region, r.validGrid);
-            a.probe.point = int32_t(m);
-            a.probe.position = points[m];
-            a.probe.representative = "medoid";
-            reps.erase(reps.begin() + j);
-            ++budgetMerges;
-        }
-        if (reps.size() + existing > budget)
-            r.skipped.push_back(
-                {"max_probes " + std::to_string(budget), "the existing probes alone exceed it"});
-    } else {
-        r.skipped.push_back({"max_probes", "no budget set"});
-    }
-    r.counts["merged_for_budget"] = budgetMerges;
 
     // The probe list: automatic probes, then the existing ones (kept, marked, never moved).
     std::vector<glm::vec3> probePos;
@@ -548,9 +511,44 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     r.counts["existing_probes"] = existing;
     timer.lap("cluster control");
 
-    // Stage 9: Lloyd refinement: every point to its nearest probe, each automatic probe to the
-    // medoid of the points it serves, while nothing moves and the error does not rise.
-    Evaluation ev = evaluatePlacement(points, maps, probePos, finalMaps, &embree, 0, RawErrors::No);
+    // Stage 9: the fewest probes (evaluate/decimate.hpp); the budget takes the same order.
+    std::optional<BoxFitter> fitter;
+    if (o.lookup == LookupModel::Box) fitter.emplace(points, &embree);
+    const BoxFitter* boxes = fitter ? &*fitter : nullptr;
+    timer.lap("box fit rays");
+    const size_t budget =
+        scene.placement.maxProbes ? size_t(std::max(0, *scene.placement.maxProbes)) : SIZE_MAX;
+    if (o.decimate || budget < probePos.size()) {
+        const DecimateSettings ds =
+            o.decimate ? o.decimateSettings : DecimateSettings{-1.0, o.decimateSettings.sample};
+        const DecimateResult dr = decimate(points, maps, probePos, finalMaps, reps.size(), &embree, boxes,
+                                           r.validGrid, ds, budget, weight);
+        std::vector<uint8_t> gone(probePos.size(), 0);
+        for (uint32_t k : dr.removed)
+            gone[k] = 1;
+        EvalMaps kept;
+        kept.resize(probePos.size() - dr.removed.size());
+        for (size_t k = probePos.size(), j = kept.count; k-- > 0;)
+            if (!gone[k]) kept.copyFrom(--j, finalMaps, k);
+        for (size_t k = probePos.size(); k-- > 0;)
+            if (gone[k]) {
+                reps.erase(reps.begin() + k);
+                r.probes.erase(r.probes.begin() + k);
+                probePos.erase(probePos.begin() + k);
+            }
+        finalMaps = std::move(kept);
+        r.counts["decimated"] = dr.removed.size();
+    } else {
+        r.skipped.push_back({"decimation", "--merge-error off"});
+    }
+    if (budget < probePos.size())
+        r.skipped.push_back({"max_probes " + std::to_string(budget), "the existing probes alone exceed it"});
+    timer.lap("decimation");
+
+    // Stage 10: Lloyd refinement: every point to its nearest probe, each automatic probe to the
+    // medoid of the points it serves (read through its box under the box lookup), while nothing
+    // moves and the error does not rise.
+    Evaluation ev = evaluatePlacement(points, maps, probePos, finalMaps, &embree, 0, RawErrors::No, boxes);
     if (o.lloyd && !reps.empty()) {
         r.errorBeforeLloyd = ev.stats.mean;
         for (int round = 0; round < o.lloydRounds; ++round) {
@@ -563,8 +561,10 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             bool moved = false;
             parallelFor(reps.size(), 0, [&](size_t begin, size_t end) {
                 for (size_t k = begin; k < end; ++k)
-                    nextPoint[k] =
-                        served[k].empty() ? r.probes[k].point : int32_t(medoid(maps, served[k], r.validGrid));
+                    nextPoint[k] = served[k].empty() ? r.probes[k].point
+                                   : boxes
+                                       ? int32_t(boxMedoid(maps, served[k], r.validGrid, points, ev.boxes[k]))
+                                       : int32_t(medoid(maps, served[k], r.validGrid));
             });
             for (size_t k = 0; k < reps.size(); ++k)
                 if (nextPoint[k] != r.probes[k].point) {
@@ -575,7 +575,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             EvalMaps nextMaps = finalMaps;
             for (size_t k = 0; k < reps.size(); ++k)
                 if (nextPoint[k] >= 0) nextMaps.copyFrom(k, maps, nextPoint[k]);
-            Evaluation next = evaluatePlacement(points, maps, nextPos, nextMaps, &embree, 0, RawErrors::No);
+            Evaluation next =
+                evaluatePlacement(points, maps, nextPos, nextMaps, &embree, 0, RawErrors::No, boxes);
             if (next.stats.mean > ev.stats.mean) break; // a round that raises the error is not taken
             ++r.lloydRounds;
             for (size_t k = 0; k < reps.size(); ++k)
@@ -594,16 +595,13 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     timer.lap("lloyd");
     r.counts["lloyd_rounds"] = size_t(r.lloydRounds);
 
-    // Stage 10: refinement where the error stays high (the paper's dark areas).
+    // Stage 11: refinement where the error stays high (the paper's dark areas).
     size_t refined = 0;
     if (o.refine) {
         r.errorBeforeRefine = ev.stats.mean;
-        const size_t budget = scene.placement.maxProbes
-                                  ? size_t(std::max<ptrdiff_t>(0, ptrdiff_t(*scene.placement.maxProbes) -
-                                                                      ptrdiff_t(r.probes.size())))
-                                  : SIZE_MAX;
+        const size_t room = budget == SIZE_MAX ? SIZE_MAX : budget - std::min(budget, r.probes.size());
         RefineResult rr = refine(points, maps, probePos, finalMaps, std::move(ev), &embree, r.validGrid,
-                                 o.refineSettings, budget);
+                                 o.refineSettings, room, boxes);
         for (uint32_t v : rr.added) {
             PlacedProbe p;
             p.position = points[v];
@@ -624,7 +622,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     r.counts["refine_probes"] = refined;
     timer.lap("refine");
 
-    // Stage 11: the artist's edits (docs/edits.md), applied in order to the final probes. They
+    // Stage 12: the artist's edits (docs/edits.md), applied in order to the final probes. They
     // come last, so that the probes they name are the ones the artist saw, and nothing moves
     // after them: a re-run with the same inputs gives the same probes, the edits included.
     if (o.edits) {
@@ -735,12 +733,12 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         r.counts["edits_ignored"] = ignored;
         r.counts["existing_probes"] = size_t(std::count_if(
             r.probes.begin(), r.probes.end(), [](const PlacedProbe& p) { return p.source == "existing"; }));
-        ev = evaluatePlacement(points, maps, probePos, finalMaps, &embree, 0, RawErrors::No);
+        ev = evaluatePlacement(points, maps, probePos, finalMaps, &embree, 0, RawErrors::No, boxes);
         timer.lap("edits");
     }
 
     // The raw-map error is reported, not optimised: computed once, for the final probes.
-    addRawErrors(ev, maps, finalMaps);
+    addRawErrors(ev, points, maps, probePos, finalMaps);
     timer.lap("evaluation");
 
     // Basins and influence boxes follow the evaluation's assignment (nearest probe in sight).
@@ -754,6 +752,18 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     }
     for (auto& p : r.probes)
         if (p.basinSize == 0) p.influenceMin = p.influenceMax = p.position;
+    // The projection boxes: the evaluation's, or with the plain lookup fitted the same way.
+    if (ev.boxes.size() == r.probes.size()) {
+        for (size_t k = 0; k < r.probes.size(); ++k)
+            r.probes[k].projection = ev.boxes[k];
+    } else {
+        const BoxFitter fit(points, &embree);
+        std::vector<std::vector<uint32_t>> served(r.probes.size());
+        for (size_t v = 0; v < nValid; ++v)
+            served[ev.assigned[v]].push_back(uint32_t(v));
+        for (size_t k = 0; k < r.probes.size(); ++k)
+            r.probes[k].projection = fit.fit(served[k], r.probes[k].position);
+    }
     r.evaluation = std::move(ev);
     r.counts["final_probes"] = r.probes.size();
     r.candidateCluster.assign(r.candidates.point.size(), -1);
@@ -844,6 +854,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         {"lloyd", o.lloyd ? "on" : "off"},
         {"refine", o.refine ? "on" : "off"},
         {"refine_threshold", std::to_string(o.refineSettings.threshold)},
+        {"lookup", lookupName(o.lookup)},
+        {"merge_error", o.decimate ? std::to_string(o.decimateSettings.mergeError) : "off"},
         {"max_probes", scene.placement.maxProbes ? std::to_string(*scene.placement.maxProbes) : "none"}};
     return r;
 }

@@ -13,6 +13,7 @@
 
 #include "cluster/clusters.hpp"
 #include "core/image.hpp"
+#include "evaluate/decimate.hpp"
 #include "evaluate/evaluate.hpp"
 #include "evaluate/refine.hpp"
 #include "features/features.hpp"
@@ -40,6 +41,9 @@ struct PlaceOptions {
     int lloydRounds = 10;
     bool refine = true; ///< add probes where the error stays high (issue 6)
     RefineSettings refineSettings;
+    LookupModel lookup = LookupModel::Box; ///< the error's lookup model (DESIGN.md §8)
+    bool decimate = true;                  ///< remove probes the error does not need (issue 10)
+    DecimateSettings decimateSettings;
     FeatureSettings features;
     MatchSettings match;
     AdvectSettings advect;
@@ -64,6 +68,7 @@ struct PlacedProbe {
     std::vector<uint32_t> members;         ///< grid indices of the cluster's candidates
     size_t basinSize = 0;                  ///< valid points the probe serves (after Lloyd)
     glm::vec3 influenceMin{0.0f}, influenceMax{0.0f};
+    ProjectionBox projection; ///< fitted to the walls around the points it serves (DESIGN.md §11)
 };
 
 struct StageTime {

@@ -40,6 +40,7 @@ TEST_CASE("edits delete, move, add and lock probes, and hold on a re-run", "[pip
     o.bakeResolution = {0, 0};
     o.spp = 2;
     o.aggressiveness = 0.3f; // several probes to edit
+    o.decimate = false;      // and none removed for the error (issue 10's decimation)
     const PlacementResult before = place(s, o);
     REQUIRE(before.probes.size() >= 3);
     const glm::vec3 gone = before.probes[0].position, from = before.probes[1].position,

@@ -29,11 +29,14 @@ PlaceOptions quick() {
 // checked, with no Lloyd refinement. The paper's observations (one probe in the middle of the
 // room, at both ends of a shaft) are about this choice; the default region medoid + Lloyd moves
 // probes to where the error of DESIGN.md §8 is least, which in a room lit from the middle of
-// the ceiling is off-centre (docs/decisions.md).
+// the ceiling is off-centre (docs/decisions.md). The paper's error is the plain lookup, and it
+// keeps every cluster: no decimation (issue 10).
 PlaceOptions paper() {
     PlaceOptions o = quick();
     o.representative = Representative::Mean;
     o.lloyd = false;
+    o.lookup = LookupModel::Plain;
+    o.decimate = false;
     return o;
 }
 
@@ -148,13 +151,60 @@ TEST_CASE("an importance volume raises the probes inside it; an exclude volume h
 TEST_CASE("max_probes is respected", "[pipeline]") {
     Scene s = shipped("two_rooms");
     PlaceOptions o = quick();
-    o.aggressiveness = 0.2f; // tight thresholds: many clusters to merge down
+    o.aggressiveness = 0.2f; // tight thresholds: many clusters to remove down to the budget
+    o.decimate = false;
     const PlacementResult many = run(s, o);
     INFO(describe(many));
     REQUIRE(many.probes.size() > 2);
     o.maxProbes = 2;
     const PlacementResult two = run(s, o);
-    CHECK(two.probes.size() == 2);
+    INFO(describe(two));
+    REQUIRE(two.probes.size() == 2);
+    // The budget takes the decimation's order, which keeps a probe in each room.
+    CHECK((two.probes[0].position.x < 5.0f) != (two.probes[1].position.x < 5.0f));
+}
+
+TEST_CASE("the fewest probes by default: one per room, one in a one-lamp room or a ring",
+          "[pipeline][decimate]") {
+    for (const auto& [name, rooms] : std::vector<std::pair<std::string, std::vector<float>>>{
+             {"room_single_light", {0.0f, 10.0f}},
+             {"ring_room", {-1e9f, 1e9f}},
+             {"two_rooms", {0.0f, 5.0f, 10.0f}},
+             {"three_rooms", {0.0f, 6.0f, 12.0f, 18.0f}}}) {
+        const PlacementResult r = run(shipped(name));
+        INFO(name << ": " << describe(r));
+        REQUIRE(r.probes.size() == rooms.size() - 1);
+        // One probe in each room (rooms split along x at the given walls), each box inside its room.
+        for (size_t k = 0; k + 1 < rooms.size(); ++k) {
+            size_t in = 0;
+            for (const auto& p : r.probes)
+                if (p.position.x > rooms[k] && p.position.x < rooms[k + 1]) {
+                    ++in;
+                    if (rooms.size() > 2) {
+                        CHECK(p.projection.min.x >= rooms[k] - 0.25f * r.grid.spacing);
+                        CHECK(p.projection.max.x <= rooms[k + 1] + 0.25f * r.grid.spacing);
+                    }
+                }
+            CHECK(in == 1);
+        }
+        CHECK(r.parameters.at("lookup") == "box");
+        CHECK(r.evaluation.uncoveredFraction < 0.05);
+    }
+}
+
+TEST_CASE("the plain lookup and --merge-error off keep today's behaviour", "[pipeline][decimate]") {
+    PlaceOptions o = quick();
+    o.decimate = false;
+    const PlacementResult all = run(shipped("two_rooms"), o);
+    CHECK(all.counts.count("decimated") == 0);
+    o.lookup = LookupModel::Plain;
+    const PlacementResult plain = run(shipped("two_rooms"), o);
+    CHECK(plain.evaluation.lookup == LookupModel::Plain);
+    CHECK(plain.evaluation.uncoveredFraction == 0.0);
+    CHECK(plain.parameters.at("lookup") == "plain");
+    // Projection boxes are fitted for probes.json all the same.
+    for (const auto& p : plain.probes)
+        CHECK(p.projection.volume() > 0.0f);
 }
 
 TEST_CASE("an existing probe suppresses the automatic probe that matches it", "[pipeline]") {
