@@ -40,12 +40,13 @@ int main(int argc, char** argv) {
         "device %s; probes rendered at 32x16, 1 spp, 1 bounce (rendering is not what this times); "
         "bake off; one run each; kernels from the kernel cache when it holds them (PROBEPLACE_KERNEL_CACHE)\n"
         "after render: features, evaluation maps, tracing, clustering, representatives, cluster control, "
-        "Lloyd, refinement, evaluation\n\n",
+        "box fit rays, decimation, Lloyd, refinement, evaluation (box lookup)\n\n",
         device.c_str());
-    std::printf("| scene | density | grid points | valid | candidates | probes | render s | features s | "
-                "maps s | tracing s | "
-                "clustering s | tracing+clustering s | Lloyd s | after render s |\n"
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf(
+        "| scene | density | grid points | valid | candidates | probes | render s | features s | "
+        "maps s | tracing s | "
+        "clustering s | tracing+clustering s | box rays s | decimation s | Lloyd s | after render s |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (auto& c : cases) {
         PlaceOptions o;
         o.device = device;
@@ -56,16 +57,17 @@ int main(int argc, char** argv) {
         o.bakeResolution = {0, 0};
         const PlacementResult r = place(c.scene, o);
         double after = 0;
-        for (const char* stage : {"features", "evaluation maps", "tracing", "clustering", "representatives",
-                                  "cluster control", "lloyd", "refine", "evaluation"})
+        for (const char* stage :
+             {"features", "evaluation maps", "tracing", "clustering", "representatives", "cluster control",
+              "box fit rays", "decimation", "lloyd", "refine", "evaluation"})
             after += r.seconds(stage);
-        std::printf(
-            "| %s | %.0f | %zu | %zu | %zu | %zu | %.2f | %.2f | %.2f | %.3f | %.3f | %.3f | %.2f | %.2f |\n",
-            c.label.c_str(), c.density, r.counts.at("grid_points"), r.counts.at("valid"),
-            r.counts.at("candidates"), r.counts.at("final_probes"), r.seconds("render"),
-            r.seconds("features"), r.seconds("evaluation maps"), r.seconds("tracing"),
-            r.seconds("clustering"), r.seconds("tracing") + r.seconds("clustering"), r.seconds("lloyd"),
-            after);
+        std::printf("| %s | %.0f | %zu | %zu | %zu | %zu | %.2f | %.2f | %.2f | %.3f | %.3f | %.3f | %.2f | "
+                    "%.2f | %.2f | %.2f |\n",
+                    c.label.c_str(), c.density, r.counts.at("grid_points"), r.counts.at("valid"),
+                    r.counts.at("candidates"), r.counts.at("final_probes"), r.seconds("render"),
+                    r.seconds("features"), r.seconds("evaluation maps"), r.seconds("tracing"),
+                    r.seconds("clustering"), r.seconds("tracing") + r.seconds("clustering"),
+                    r.seconds("box fit rays"), r.seconds("decimation"), r.seconds("lloyd"), after);
         std::fflush(stdout);
     }
     return 0;
