@@ -39,9 +39,10 @@ namespace {
 #define PP_CLONES
 #endif
 
-// The 512 directions of the 32×16 map, as structure of arrays.
+// The 512 directions of the 32×16 map, as structure of arrays, with their reciprocals (none of
+// the 512 has a zero component: θ and φ are at pixel centres).
 struct Directions {
-    alignas(64) std::array<float, EvalPixels> x, y, z;
+    alignas(64) std::array<float, EvalPixels> x, y, z, ix, iy, iz;
     Directions() {
         for (int j = 0; j < EvalHeight; ++j)
             for (int i = 0; i < EvalWidth; ++i) {
@@ -51,6 +52,7 @@ struct Directions {
                 x[k] = float(std::sin(th) * std::cos(ph));
                 y[k] = float(std::cos(th));
                 z[k] = float(std::sin(th) * std::sin(ph));
+                ix[k] = 1.0f / x[k], iy[k] = 1.0f / y[k], iz[k] = 1.0f / z[k];
             }
     }
 };
@@ -65,7 +67,7 @@ const Directions& directions() {
 inline float fastAtan2(float y, float x) {
     const float ax = std::fabs(x), ay = std::fabs(y);
     const float hi = std::max(ax, ay), lo = std::min(ax, ay);
-    const float z = hi > 0.0f ? lo / hi : 0.0f;
+    const float z = lo / std::max(hi, 1e-30f);
     const float s = z * z;
     float r =
         z *
@@ -76,10 +78,10 @@ inline float fastAtan2(float y, float x) {
     return y < 0.0f ? -r : r;
 }
 
-// Exit distance of x + tω from [lo, hi] along one axis; inf when ω is parallel to the slab.
-inline float slabExit(float x, float w, float lo, float hi) {
-    const float face = w > 0.0f ? hi : lo;
-    return std::fabs(w) > 1e-12f ? (face - x) / w : std::numeric_limits<float>::infinity();
+// Exit distance of x + tω from [lo, hi] along one axis (inverse: 1/ω, never 0 for the map's
+// directions).
+inline float slabExit(float x, float w, float inverse, float lo, float hi) {
+    return ((w > 0.0f ? hi : lo) - x) * inverse;
 }
 
 } // namespace
@@ -92,12 +94,12 @@ void boxLookup(const float* map, const glm::vec3& P, const ProjectionBox& box, c
     // Pass 1: the corrected direction ω' of every ω, as continuous pixel coordinates (u, v).
     for (int k = 0; k < EvalPixels; ++k) {
         const float wx = d.x[k], wy = d.y[k], wz = d.z[k];
-        float t = std::min(
-            slabExit(x.x, wx, box.min.x, box.max.x),
-            std::min(slabExit(x.y, wy, box.min.y, box.max.y), slabExit(x.z, wz, box.min.z, box.max.z)));
+        float t = std::min(slabExit(x.x, wx, d.ix[k], box.min.x, box.max.x),
+                           std::min(slabExit(x.y, wy, d.iy[k], box.min.y, box.max.y),
+                                    slabExit(x.z, wz, d.iz[k], box.min.z, box.max.z)));
         t = t > 0.0f ? t : 0.0f; // x on a face or outside the box: h = x
         float hx = x.x + t * wx - P.x, hy = x.y + t * wy - P.y, hz = x.z + t * wz - P.z;
-        const bool degenerate = !(hx * hx + hy * hy + hz * hz > 1e-12f) || !(t < 1e30f);
+        const bool degenerate = !(hx * hx + hy * hy + hz * hz > 1e-12f) | !(t < 1e30f);
         hx = degenerate ? wx : hx;
         hy = degenerate ? wy : hy;
         hz = degenerate ? wz : hz;
@@ -105,7 +107,8 @@ void boxLookup(const float* map, const glm::vec3& P, const ProjectionBox& box, c
         ph = ph < 0.0f ? ph + float(2 * std::numbers::pi) : ph;
         const float th = fastAtan2(std::sqrt(hx * hx + hz * hz), hy); // [0, π]
         us[k] = ph * float(EvalWidth / (2 * std::numbers::pi)) - 0.5f;
-        vs[k] = std::clamp(th * float(EvalHeight / std::numbers::pi) - 0.5f, 0.0f, float(EvalHeight - 1));
+        vs[k] =
+            std::min(std::max(th * float(EvalHeight / std::numbers::pi) - 0.5f, 0.0f), float(EvalHeight - 1));
     }
     // Pass 2: bilinear taps, wrapping in azimuth.
     for (int k = 0; k < EvalPixels; ++k) {
