@@ -164,14 +164,23 @@ TEST_CASE("max_probes is respected", "[pipeline]") {
     CHECK((two.probes[0].position.x < 5.0f) != (two.probes[1].position.x < 5.0f));
 }
 
+// Issue 10's one-lamp box room: empty, 8×3×12 m, a 1×1 m lamp at the ceiling's centre.
+const char* BoxRoomLamp = R"({"name": "box_room_lamp", "materials": {"wall": {"albedo": [0.6, 0.6, 0.6]}},
+  "shapes": [{"type": "room", "min": [0, 0, 0], "max": [8, 3, 12], "material": "wall"}],
+  "lights": [{"type": "quad", "corner": [3.5, 2.99, 5.5], "u": [1, 0, 0], "v": [0, 0, 1], "radiance": [15, 15, 15]}],
+  "sky": {"radiance": [0, 0, 0]}, "grid": {"min": [0.25, 0.25, 0.25], "max": [7.75, 2.75, 11.75], "spacing": 0.5},
+  "render": {"resolution": [32, 16], "spp": 8, "bounces": 1, "seed": 1}})";
+
 TEST_CASE("the fewest probes by default: one per room, one in a one-lamp room or a ring",
           "[pipeline][decimate]") {
     for (const auto& [name, rooms] : std::vector<std::pair<std::string, std::vector<float>>>{
              {"room_single_light", {0.0f, 10.0f}},
+             {"box_room_lamp", {0.0f, 8.0f}},
              {"ring_room", {-1e9f, 1e9f}},
              {"two_rooms", {0.0f, 5.0f, 10.0f}},
              {"three_rooms", {0.0f, 6.0f, 12.0f, 18.0f}}}) {
-        const PlacementResult r = run(shipped(name));
+        const PlacementResult r =
+            run(name == "box_room_lamp" ? loadSceneText(BoxRoomLamp, ".", name) : shipped(name));
         INFO(name << ": " << describe(r));
         REQUIRE(r.probes.size() == rooms.size() - 1);
         // One probe in each room (rooms split along x at the given walls), each box inside its room.
