@@ -62,6 +62,26 @@ TEST_CASE("probeplace evaluate reproduces the placement's error and runs a basel
     // Same render settings, probes on grid points: the very maps the placement evaluated.
     CHECK(j["error"]["mean"].get<double>() == Approx(probesJson["error"]["mean"].get<double>()).margin(1e-9));
     CHECK(j["error"]["max"].get<double>() == Approx(probesJson["error"]["max"].get<double>()).margin(1e-9));
+    // The box lookup by default, in both commands; probes.json carries the fitted box (issue 10).
+    CHECK(j.at("lookup") == "box");
+    CHECK(probesJson.at("parameters").at("lookup") == "box");
+    CHECK(probesJson.at("error").at("uncovered_fraction").get<double>() ==
+          Approx(j.at("uncovered_fraction").get<double>()).margin(1e-12));
+    for (const auto& p : probesJson.at("probes"))
+        for (int a = 0; a < 3; ++a) {
+            CHECK(p.at("projection").at("min")[a].get<double>() <= p.at("position")[a].get<double>());
+            CHECK(p.at("projection").at("max")[a].get<double>() >= p.at("position")[a].get<double>());
+        }
+    REQUIRE(cli.run("evaluate " + scene + probes + " --json --spp 2 --lookup plain") == 0);
+    const nlohmann::json plain = nlohmann::json::parse(cli.out);
+    CHECK(plain.at("lookup") == "plain");
+    CHECK(plain.at("uncovered_fraction").get<double>() == 0.0);
+    CHECK(plain["error"]["mean"].get<double>() > j["error"]["mean"].get<double>());
+    CHECK(cli.run("evaluate " + scene + probes + " --lookup cube") == 2);
+    CHECK(cli.err.find("--lookup") != std::string::npos);
+    CHECK(cli.run("place " + scene + " --merge-error lots -o \"" + (cli.dir / "never").string() + "\"") == 2);
+    CHECK(cli.err.find("--merge-error") != std::string::npos);
+    CHECK_FALSE(fs::exists(cli.dir / "never"));
 
     REQUIRE(cli.run("evaluate " + scene + probes + " --json --spp 2 --baseline greedy") == 0);
     const nlohmann::json g = nlohmann::json::parse(cli.out);
