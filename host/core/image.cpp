@@ -13,18 +13,24 @@
 
 #include "core/atomic_file.hpp"
 #include "core/errors.hpp"
+#include "core/data_dir.hpp"
 #include "core/image_module.hpp"
 
 namespace pp {
 
 namespace {
 
+// Beside the executable (the build tree), else in the install's lib/probeplace/.
 std::filesystem::path modulePath() {
     if (const char* p = std::getenv("PROBEPLACE_IMAGEIO_MODULE"); p && *p) return p;
+    const std::filesystem::path exe = executableDir();
+    const std::filesystem::path beside = exe / "libprobeplace_imageio.so";
+    const std::filesystem::path installed = exe.parent_path() / "lib" / "probeplace" / "libprobeplace_imageio.so";
     std::error_code ec;
-    const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-    return (ec ? std::filesystem::path(".") : exe.parent_path()) / "libprobeplace_imageio.so";
+    return std::filesystem::exists(beside, ec) || !std::filesystem::exists(installed, ec) ? beside : installed;
 }
+
+} // namespace
 
 const imageio::Module& imageModule() {
     // Loaded once, never unloaded: OpenImageIO keeps global state until exit.
@@ -45,8 +51,6 @@ const imageio::Module& imageModule() {
     }();
     return *module;
 }
-
-} // namespace
 
 size_t countNonFinite(const float* values, size_t n) {
     // On the bits, so that the compiler vectorises it: the exponent all ones is NaN or Inf.
