@@ -37,11 +37,12 @@ struct DeviceGroup {
     std::string selector() const { return device; } ///< "": PROBEPLACE_DEVICE, else the default
 };
 
-/// --resolution, --spp, --bounces, --seed (each overrides the scene) and --batch.
+/// --resolution, --spp, --bounces, --seed (each overrides the scene), --strict-textures and --batch.
 struct RenderGroup {
     std::string resolution, seed; ///< seed as text: a negative one is refused, not wrapped
     std::optional<int64_t> spp, bounces;
     int64_t batch = 0;
+    bool strictTextures = false; ///< a missing or unreadable texture is an error, not a warning
     void add(CLI::App& app, bool withBatch = true);
     void validate() const;
     void apply(RenderSettings& settings) const;

@@ -1,4 +1,4 @@
-// The evaluation of DESIGN.md §8 over a whole placement. With the plain lookup
+// The evaluation of docs/design.md#error over a whole placement. With the plain lookup
 // every valid point uses the nearest probe in line of sight (else the nearest)
 // and compares its map with that probe's map. With the box lookup (the
 // default) each probe's projection box is fitted around the points it would

@@ -1,4 +1,4 @@
-// Scene JSON (DESIGN.md §10) to pp::Scene. Strict on purpose: every object
+// Scene JSON (docs/scene-format.md) to pp::Scene. Strict on purpose: every object
 // lists the keys it accepts, so a typo is an error that names the field
 // rather than a silently ignored setting. The defaults, units and choices are
 // written down in docs/scene-format.md; keep the two in step.
@@ -622,6 +622,16 @@ Scene loadScene(const std::filesystem::path& file, SceneWarnings* warnings) {
     scene.file = fs::absolute(file, ec);
     if (ec) scene.file = file;
     return scene;
+}
+
+void requireTextures(const Scene& scene) {
+    if (scene.textureProblems.empty()) return;
+    std::string list;
+    for (const std::string& p : scene.textureProblems)
+        list += (list.empty() ? "" : "; ") + p;
+    const std::string where = scene.file.empty() ? scene.name : scene.file.string();
+    throw InputError(where + ": --strict-textures: " + std::to_string(scene.textureProblems.size()) +
+                     " texture(s) cannot be used: " + list);
 }
 
 std::vector<std::string> embeddedSceneNames() {
