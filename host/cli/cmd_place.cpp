@@ -1,6 +1,8 @@
 // `probeplace place [SCENE.json] [-o DIR] [options]`: the main job.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 
@@ -21,7 +23,8 @@ namespace pp::cli {
 namespace {
 
 struct PlaceCommand {
-    std::string scene, out, bake = "512x256", representative = "medoid", edits, probesDir;
+    std::string scene, out, bake = "512x256", representative = "medoid", edits, probesDir, lookup = "box",
+                            mergeError;
     bool json = false, noLloyd = false, noRefine = false;
     DeviceGroup device;
     RenderGroup render;
@@ -31,6 +34,16 @@ struct PlaceCommand {
     std::optional<int64_t> maxProbes;
     PlaceOptions options; ///< the place-only settings the flags write directly
 };
+
+// --merge-error: "" (the default), "off", or a number >= 0.
+std::optional<double> mergeErrorOf(const std::string& s) {
+    if (s.empty() || s == "off") return std::nullopt;
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (end == s.c_str() || *end || !(v >= 0) || !std::isfinite(v))
+        throw InputError("--merge-error '" + s + "': expected a number >= 0 or off");
+    return v;
+}
 
 // Everything the flags say, checked before any file is read.
 void validate(const PlaceCommand& c) {
@@ -46,6 +59,8 @@ void validate(const PlaceCommand& c) {
     parseResolution(c.bake, "--bake-resolution", true);
     if (c.representative != "medoid" && c.representative != "mean")
         throw InputError("--representative '" + c.representative + "': expected medoid or mean");
+    if (!parseLookup(c.lookup)) throw InputError("--lookup '" + c.lookup + "': expected box or plain");
+    mergeErrorOf(c.mergeError);
 }
 
 // The scene: a file, the embedded station, or none with an engine's probes (no geometry, so no
@@ -100,6 +115,9 @@ PlaceOptions placeOptions(const PlaceCommand& c, const LoadedScene& l) {
     o.bakeResolution = parseResolution(c.bake, "--bake-resolution", true);
     o.representative = *representativeFrom(c.representative);
     o.lloyd = !c.noLloyd;
+    o.lookup = *parseLookup(c.lookup);
+    o.decimate = c.mergeError != "off";
+    if (const auto m = mergeErrorOf(c.mergeError)) o.decimateSettings.mergeError = *m;
     o.refine = !c.noRefine;
     o.probesDir = c.probesDir;
     o.cacheDir = c.cache.folder();
@@ -183,6 +201,12 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--representative", c->representative, "medoid (region medoid) or mean (the paper's)")
         ->capture_default_str();
     cmd->add_flag("--no-lloyd", c->noLloyd, "skip the Lloyd refinement");
+    cmd->add_option("--lookup", c->lookup, "how the error reads a probe: box (parallax-corrected) or plain")
+        ->capture_default_str();
+    cmd->add_option("--merge-error", c->mergeError,
+                    "remove probes while the mean error rises less than this (default " +
+                        std::to_string(c->options.decimateSettings.mergeError) +
+                        "; off: keep every cluster)");
     cmd->add_option(
         "--probes-dir", c->probesDir,
         "probes rendered by an engine: DIR/grid.json and DIR/<grid index>.exr (skips the renderer)");

@@ -6,7 +6,8 @@
 namespace pp {
 
 int lloyd(const std::vector<glm::vec3>& points, const EvalMaps& maps, const std::vector<uint32_t>& validGrid,
-          const EmbreeScene& embree, size_t movable, int maxRounds, ProbeList& list, Evaluation& ev) {
+          const EmbreeScene& embree, size_t movable, int maxRounds, ProbeList& list, Evaluation& ev,
+          const BoxFitter* boxes) {
     int rounds = 0;
     for (int round = 0; round < maxRounds; ++round) {
         const std::vector<uint32_t> owner = nearestProbe(points, list.positions);
@@ -18,8 +19,9 @@ int lloyd(const std::vector<glm::vec3>& points, const EvalMaps& maps, const std:
         bool moved = false;
         parallelFor(movable, 0, [&](size_t begin, size_t end) {
             for (size_t k = begin; k < end; ++k)
-                nextPoint[k] =
-                    served[k].empty() ? list.probes[k].point : int32_t(medoid(maps, served[k], validGrid));
+                nextPoint[k] = served[k].empty() ? list.probes[k].point
+                               : boxes ? int32_t(boxMedoid(maps, served[k], validGrid, points, ev.boxes[k]))
+                                       : int32_t(medoid(maps, served[k], validGrid));
         });
         for (size_t k = 0; k < movable; ++k)
             if (nextPoint[k] != list.probes[k].point) {
@@ -30,7 +32,8 @@ int lloyd(const std::vector<glm::vec3>& points, const EvalMaps& maps, const std:
         EvalMaps nextMaps = list.maps;
         for (size_t k = 0; k < movable; ++k)
             if (nextPoint[k] >= 0) nextMaps.copyFrom(k, maps, nextPoint[k]);
-        Evaluation next = evaluatePlacement(points, maps, nextPos, nextMaps, &embree, 0, RawErrors::No);
+        Evaluation next =
+            evaluatePlacement(points, maps, nextPos, nextMaps, &embree, 0, RawErrors::No, boxes);
         if (next.stats.mean > ev.stats.mean) break;
         ++rounds;
         for (size_t k = 0; k < movable; ++k)

@@ -15,8 +15,10 @@ namespace pp {
 
 /// Moves probes [0, movable) of list; ev is the list's evaluation on entry and on return.
 /// points/maps/validGrid: the valid points, their maps and grid indices (the medoid's tie-break).
-/// Returns the rounds taken.
+/// boxes: the box lookup (null: plain); then a probe moves to the box medoid of its points (the
+/// member whose map, read through the probe's box, best matches theirs). Returns the rounds taken.
 int lloyd(const std::vector<glm::vec3>& points, const EvalMaps& maps, const std::vector<uint32_t>& validGrid,
-          const EmbreeScene& embree, size_t movable, int maxRounds, ProbeList& list, Evaluation& ev);
+          const EmbreeScene& embree, size_t movable, int maxRounds, ProbeList& list, Evaluation& ev,
+          const BoxFitter* boxes = nullptr);
 
 } // namespace pp

@@ -13,6 +13,7 @@
 #include "cluster/control.hpp"
 #include "core/errors.hpp"
 #include "device/device.hpp"
+#include "evaluate/box_fit.hpp"
 #include "features/cache_key.hpp"
 #include "grid/validity.hpp"
 #include "output/bake.hpp"
@@ -281,7 +282,7 @@ struct ProbeComparisons {
 };
 
 // Stage 8: an existing probe suppresses the cluster probe within the merge radius (radius, metres,
-// scaled per point) that it matches under D; then the budget merges the closest pairs.
+// scaled per point) that it matches under D. The budget is decimation's (stage 8b).
 void controlClusters(std::vector<ClusterProbe>& reps, const Scene& scene, size_t firstExisting, float radius,
                      const PointWeights& w, const ProbeComparisons& compare, const ValidPoints& at,
                      PlacementResult& r) {
@@ -297,19 +298,32 @@ void controlClusters(std::vector<ClusterProbe>& reps, const Scene& scene, size_t
             });
     else
         r.skipped.push_back({"existing probes", "the scene lists none"});
-    if (!scene.placement.maxProbes) {
-        r.skipped.push_back({"max_probes", "no budget set"});
+    (void)at;
+    if (!scene.placement.maxProbes) r.skipped.push_back({"max_probes", "no budget set"});
+}
+
+// Stage 8b: the fewest probes (evaluate/decimate.hpp): automatic probes are removed while the
+// box-projected mean error rises less than --merge-error; the budget takes the same order.
+void decimateProbes(const ValidPoints& at, const EmbreeScene& embree, const BoxFitter* boxes,
+                    const PlaceOptions& o, std::optional<int> maxProbes, const std::vector<float>& weight,
+                    std::vector<ClusterProbe>& reps, ProbeList& list, PlacementResult& r) {
+    const size_t budget = maxProbes ? size_t(std::max(0, *maxProbes)) : SIZE_MAX;
+    if (!o.decimate && budget >= list.probes.size()) {
+        r.skipped.push_back({"decimation", "--merge-error off"});
         return;
     }
-    const size_t budget = size_t(std::max(0, *scene.placement.maxProbes));
-    r.counts.mergedForBudget = mergeToBudget(
-        reps, existing.size(), budget,
-        [&](const std::vector<ClusterProbe>& ps, const std::vector<IndexPair>& which) {
-            return compare.pairs(ps, which);
-        },
-        [&](const std::vector<uint32_t>& region) { return medoid(at.maps, region, at.validGrid); },
-        at.points);
-    if (reps.size() + existing.size() > budget)
+    const DecimateSettings ds =
+        o.decimate ? o.decimateSettings : DecimateSettings{-1.0, o.decimateSettings.sample};
+    const DecimateResult dr = decimate(at.points, at.maps, list.positions, list.maps, reps.size(), &embree,
+                                       boxes, at.validGrid, ds, budget, weight);
+    std::vector<uint32_t> gone = dr.removed;
+    std::sort(gone.rbegin(), gone.rend());
+    for (uint32_t k : gone) {
+        reps.erase(reps.begin() + k);
+        list.erase(k);
+    }
+    r.counts.decimated = dr.removed.size();
+    if (list.probes.size() > budget)
         r.skipped.push_back({"max_probes " + std::to_string(budget), "the existing probes alone exceed it"});
 }
 
@@ -348,12 +362,12 @@ ProbeList probeList(const std::vector<ClusterProbe>& reps, const std::vector<glm
 // Stage 10: probes added where the error stays high (the paper's dark areas), within the budget.
 size_t addRefinementProbes(const ValidPoints& at, const EmbreeScene& embree, std::optional<int> maxProbes,
                            const RefineSettings& settings, ProbeList& list, Evaluation& ev,
-                           std::vector<Skipped>& skipped) {
+                           std::vector<Skipped>& skipped, const BoxFitter* boxes) {
     const size_t budget =
         maxProbes ? size_t(std::max<ptrdiff_t>(0, ptrdiff_t(*maxProbes) - ptrdiff_t(list.probes.size())))
                   : SIZE_MAX;
     RefineResult rr = refine(at.points, at.maps, list.positions, list.maps, std::move(ev), &embree,
-                             at.validGrid, settings, budget);
+                             at.validGrid, settings, budget, boxes);
     for (uint32_t v : rr.added) {
         PlacedProbe p;
         p.position = at.points[v];
@@ -382,6 +396,23 @@ void assignBasins(std::vector<PlacedProbe>& probes, const Evaluation& ev,
     }
     for (auto& p : probes)
         if (p.basinSize == 0) p.influenceMin = p.influenceMax = p.position;
+}
+
+// The projection boxes: the evaluation's, or with the plain lookup fitted the same way around
+// the points each probe serves.
+void fitProjections(std::vector<PlacedProbe>& probes, const Evaluation& ev,
+                    const std::vector<glm::vec3>& points, const EmbreeScene& embree) {
+    if (ev.boxes.size() == probes.size()) {
+        for (size_t k = 0; k < probes.size(); ++k)
+            probes[k].projection = ev.boxes[k];
+        return;
+    }
+    const BoxFitter fit(points, &embree);
+    std::vector<std::vector<uint32_t>> served(probes.size());
+    for (size_t v = 0; v < points.size(); ++v)
+        served[ev.assigned[v]].push_back(uint32_t(v));
+    for (size_t k = 0; k < probes.size(); ++k)
+        probes[k].projection = fit.fit(served[k], probes[k].position);
 }
 
 // The final cluster of each candidate: the cluster of the automatic probe that kept it, else -1.
@@ -455,6 +486,8 @@ std::map<std::string, std::string> parameterEcho(const Scene& scene, float spaci
             {"lloyd", o.lloyd ? "on" : "off"},
             {"refine", o.refine ? "on" : "off"},
             {"refine_threshold", std::to_string(o.refineSettings.threshold)},
+            {"lookup", lookupName(o.lookup)},
+            {"merge_error", o.decimate ? std::to_string(o.decimateSettings.mergeError) : "off"},
             {"max_probes", scene.placement.maxProbes ? std::to_string(*scene.placement.maxProbes) : "none"}};
 }
 
@@ -545,12 +578,21 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     r.counts.existingProbes = scene.existingProbes.size();
     timer.lap("cluster control");
 
+    // Stage 8b: the fewest probes under the error's lookup.
+    std::optional<BoxFitter> fitter;
+    if (o.lookup == LookupModel::Box) fitter.emplace(points, &embree);
+    const BoxFitter* boxes = fitter ? &*fitter : nullptr;
+    timer.lap("box fit rays");
+    decimateProbes(at, embree, boxes, o, scene.placement.maxProbes, w.weight, reps, list, r);
+    timer.lap("decimation");
+
     // Stage 9: Lloyd refinement of the automatic probes.
     Evaluation ev =
-        evaluatePlacement(points, data.maps, list.positions, list.maps, &embree, 0, RawErrors::No);
+        evaluatePlacement(points, data.maps, list.positions, list.maps, &embree, 0, RawErrors::No, boxes);
     if (o.lloyd && !reps.empty()) {
         r.errorBeforeLloyd = ev.stats.mean;
-        r.lloydRounds = lloyd(points, data.maps, r.validGrid, embree, reps.size(), o.lloydRounds, list, ev);
+        r.lloydRounds =
+            lloyd(points, data.maps, r.validGrid, embree, reps.size(), o.lloydRounds, list, ev, boxes);
     } else if (!o.lloyd) {
         r.skipped.push_back({"Lloyd refinement", "--no-lloyd"});
     }
@@ -560,8 +602,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     // Stage 10: refinement where the error stays high.
     if (o.refine) {
         r.errorBeforeRefine = ev.stats.mean;
-        r.counts.refineProbes =
-            addRefinementProbes(at, embree, scene.placement.maxProbes, o.refineSettings, list, ev, r.skipped);
+        r.counts.refineProbes = addRefinementProbes(at, embree, scene.placement.maxProbes, o.refineSettings,
+                                                    list, ev, r.skipped, boxes);
     } else {
         r.skipped.push_back({"refinement", "--no-refine"});
     }
@@ -576,15 +618,17 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         r.counts.existingProbes =
             size_t(std::count_if(list.probes.begin(), list.probes.end(),
                                  [](const PlacedProbe& p) { return p.source == ProbeSource::Existing; }));
-        ev = evaluatePlacement(points, data.maps, list.positions, list.maps, &embree, 0, RawErrors::No);
+        ev =
+            evaluatePlacement(points, data.maps, list.positions, list.maps, &embree, 0, RawErrors::No, boxes);
         timer.lap("edits");
     }
 
     // Evaluation: the raw-map error is reported, not optimised, so it is computed once here.
-    addRawErrors(ev, data.maps, list.maps);
+    addRawErrors(ev, points, data.maps, list.positions, list.maps);
     timer.lap("evaluation");
     r.probes = std::move(list.probes);
     assignBasins(r.probes, ev, points);
+    fitProjections(r.probes, ev, points, embree);
     r.evaluation = std::move(ev);
     r.counts.finalProbes = r.probes.size();
     r.candidateCluster = candidateClusters(r.probes, clusters, r.candidates.point.size());

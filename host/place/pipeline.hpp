@@ -12,6 +12,7 @@
 #include <glm/glm.hpp>
 
 #include "cluster/clusters.hpp"
+#include "evaluate/decimate.hpp"
 #include "evaluate/refine.hpp"
 #include "features/features.hpp"
 #include "match/distances.hpp"
@@ -36,6 +37,9 @@ struct PlaceOptions {
     int lloydRounds = 10;
     bool refine = true; ///< add probes where the error stays high (issue 6)
     RefineSettings refineSettings;
+    LookupModel lookup = LookupModel::Box; ///< the error's lookup model (DESIGN.md §8)
+    bool decimate = true;                  ///< remove probes the error does not need (issue 10)
+    DecimateSettings decimateSettings;
     FeatureSettings features;
     MatchSettings match;
     AdvectSettings advect;

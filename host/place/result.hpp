@@ -45,6 +45,7 @@ struct StageCounts {
     size_t candidates = 0, initialClusters = 0, splitClusters = 0, mergedClusters = 0;
     size_t droppedForExisting = 0, mergedForBudget = 0, existingProbes = 0;
     size_t lloydRounds = 0, refineProbes = 0, finalProbes = 0;
+    std::optional<size_t> decimated;                     ///< probes removed for the error (issue 10)
     std::optional<size_t> edits, editsIgnored;           ///< with an edits file
     std::optional<size_t> bakedFromCache, bakedRendered; ///< with a bake
 
@@ -65,6 +66,7 @@ struct StageCounts {
         f("dropped_for_existing", s.droppedForExisting);
         f("merged_for_budget", s.mergedForBudget);
         f("existing_probes", s.existingProbes);
+        f("decimated", s.decimated);
         f("lloyd_rounds", s.lloydRounds);
         f("refine_probes", s.refineProbes);
         f("final_probes", s.finalProbes);
@@ -90,6 +92,7 @@ struct PlacedProbe {
     std::vector<uint32_t> members; ///< grid indices of the cluster's candidates
     size_t basinSize = 0;          ///< valid points the probe serves (after Lloyd)
     glm::vec3 influenceMin{0.0f}, influenceMax{0.0f};
+    ProjectionBox projection; ///< fitted to the walls around the points it serves (DESIGN.md §11)
 };
 
 struct Skipped {
