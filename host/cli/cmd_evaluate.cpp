@@ -24,6 +24,8 @@
 #include "core/progress.hpp"
 #include "evaluate/baselines.hpp"
 #include "evaluate/evaluate.hpp"
+#include "features/features.hpp"
+#include "grid/adaptive.hpp"
 #include "grid/validity.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
@@ -36,7 +38,8 @@ using Clock = std::chrono::steady_clock;
 
 struct EvaluateCommand {
     std::string scene, probes, baseline, resolution;
-    bool json = false;
+    bool json = false, noAdaptive = false;
+    float coarseSpacing = AdaptiveSettings{}.coarseSpacing, turnDegrees = AdaptiveSettings{}.turnDegrees;
     DeviceOption device;
     std::optional<float> spacing;
     float densityScale = 1.0f;
@@ -106,6 +109,79 @@ void renderMaps(const ProbeRenderer& renderer, const RenderOptions& ro,
     }
 }
 
+// The light vector f = Σ d Y ΔΩ and the flux Σ Y ΔΩ of a planar equirect probe (DESIGN.md §2-3).
+std::array<float, 4> lightVector(const float* image, int W, int H) {
+    double f[4] = {0, 0, 0, 0};
+    const size_t plane = size_t(W) * H;
+    for (int j = 0; j < H; ++j) {
+        const double dOmega = pixelSolidAngle(j, W, H), theta = M_PI * (j + 0.5) / H;
+        for (int i = 0; i < W; ++i) {
+            const size_t k = size_t(j) * W + i;
+            const double Y = 0.2126 * image[k] + 0.7152 * image[plane + k] + 0.0722 * image[2 * plane + k];
+            const double phi = 2 * M_PI * (i + 0.5) / W;
+            f[0] += std::sin(theta) * std::cos(phi) * Y * dOmega;
+            f[1] += std::cos(theta) * Y * dOmega;
+            f[2] += std::sin(theta) * std::sin(phi) * Y * dOmega;
+            f[3] += Y * dOmega;
+        }
+    }
+    return {float(f[0]), float(f[1]), float(f[2]), float(f[3])};
+}
+
+// The points the error is computed on: adaptive (coarse to fine on geometry and turning light;
+// evaluate has no features, so no D and no particles), each weighted by the volume it stands
+// for, or every valid point. Fills points, their grid indices and maps.
+void renderPoints(const Grid& grid, const ProbeRenderer& renderer, const RenderOptions& ro,
+                  const EmbreeScene& embree, const EvaluateCommand& c, std::vector<glm::vec3>& points,
+                  std::vector<uint32_t>& validGrid, EvalMaps& maps, bool progress) {
+    Progress bar("probes", grid.validCount(), progress);
+    std::vector<float> light;
+    AdaptiveHooks h;
+    h.render = [&](const std::vector<uint32_t>& pts) {
+        const size_t first = maps.count, stride = size_t(3) * ro.width * ro.height;
+        maps.resize(first + pts.size());
+        light.resize(4 * (first + pts.size()));
+        std::vector<float> pixels(std::min(c.batch, pts.size()) * stride);
+        for (size_t start = 0; start < pts.size(); start += c.batch) {
+            const size_t m = std::min(c.batch, pts.size() - start);
+            std::vector<glm::vec3> pos(m);
+            std::vector<uint64_t> ids(m);
+            for (size_t k = 0; k < m; ++k)
+                pos[k] = grid.position(pts[start + k]), ids[k] = pts[start + k];
+            renderer.render(pos, ids, ro, pixels.data());
+            parallelFor(m, 0, [&](size_t b, size_t e) {
+                maps.add(pixels.data() + b * stride, e - b, ro.width, ro.height, first + start + b);
+                for (size_t k = b; k < e; ++k) {
+                    const auto f = lightVector(pixels.data() + k * stride, ro.width, ro.height);
+                    std::copy(f.begin(), f.end(), &light[4 * (first + start + k)]);
+                }
+            });
+            bar.advance(m);
+        }
+    };
+    h.light = [&](uint32_t s) { return &light[4 * size_t(s)]; };
+    AdaptiveGrid ag;
+    if (c.noAdaptive) {
+        ag = fullGrid(grid, h);
+    } else {
+        h.blocked = [&](glm::vec3 a, glm::vec3 b) {
+            const glm::vec3 d = b - a;
+            const float len = glm::length(d);
+            return len > 1e-6f &&
+                   embree.occluded(a, d / len, embree.epsilon(), len - embree.epsilon(), MaskSurfaces);
+        };
+        AdaptiveSettings s;
+        s.coarseSpacing = c.coarseSpacing;
+        s.turnDegrees = c.turnDegrees;
+        ag = refineAdaptive(grid, s, h);
+        maps.weight = ag.weight;
+    }
+    validGrid = ag.rendered;
+    points.resize(validGrid.size());
+    for (size_t v = 0; v < points.size(); ++v)
+        points[v] = grid.position(validGrid[v]);
+}
+
 nlohmann::json statsJson(const ErrorStats& s) {
     return {{"mean", s.mean}, {"p95", s.p95}, {"max", s.max}};
 }
@@ -145,15 +221,9 @@ void run(const EvaluateCommand& c) {
     go.densityScale = c.densityScale;
     go.progress = progress;
     const Grid grid = buildGrid(scene, embree, go);
-    std::vector<uint32_t> validGrid;
-    for (size_t k = 0; k < grid.size(); ++k)
-        if (grid.valid(k)) validGrid.push_back(uint32_t(k));
-    if (validGrid.empty())
+    if (grid.validCount() == 0)
         throw InputError(scene.name + ": grid: no valid grid point (" + std::to_string(grid.size()) +
                          " points); expected a grid box inside the level");
-    std::vector<glm::vec3> points(validGrid.size());
-    for (size_t v = 0; v < points.size(); ++v)
-        points[v] = grid.position(validGrid[v]);
     const double gridSeconds = since(t);
 
     // Step 3: every valid point's probe, batch by batch.
@@ -161,11 +231,9 @@ void run(const EvaluateCommand& c) {
     const ProbeRenderer renderer(scene, embree);
     const RenderOptions ro = renderOptionsFrom(scene.render);
     EvalMaps pointMaps;
-    {
-        Progress bar("probes", points.size(), progress);
-        renderMaps(renderer, ro, points, std::vector<uint64_t>(validGrid.begin(), validGrid.end()), c.batch,
-                   pointMaps, &bar);
-    }
+    std::vector<glm::vec3> points;
+    std::vector<uint32_t> validGrid;
+    renderPoints(grid, renderer, ro, embree, c, points, validGrid, pointMaps, progress);
     const double renderSeconds = since(t);
 
     // Step 4: the probes: the file's, each rendered at its position, or the baseline's at the same count.
@@ -200,10 +268,10 @@ void run(const EvaluateCommand& c) {
     const double total = since(t0);
 
     if (c.json) {
-        nlohmann::json j = {{"probes", probes.size()},
-                            {"error", statsJson(ev.stats)},
-                            {"raw", statsJson(ev.statsRaw)},
-                            {"seconds", total}};
+        nlohmann::json j = {
+            {"probes", probes.size()},   {"valid", grid.validCount()},   {"rendered", points.size()},
+            {"adaptive", !c.noAdaptive}, {"error", statsJson(ev.stats)}, {"raw", statsJson(ev.statsRaw)},
+            {"seconds", total}};
         if (!c.baseline.empty()) j["baseline"] = c.baseline;
         std::cout << j.dump(2) << "\n";
         return;
@@ -211,8 +279,13 @@ void run(const EvaluateCommand& c) {
     std::printf("probeplace evaluate %s  (probes: %s)\n", c.scene.c_str(), c.probes.c_str());
     std::printf(
         "  grid %dx%dx%d at %.3g m: %zu points, %zu valid; probes rendered at %dx%d, %d spp, %d bounces\n",
-        grid.dims.x, grid.dims.y, grid.dims.z, grid.spacing, grid.size(), points.size(), ro.width, ro.height,
-        ro.spp, ro.bounces);
+        grid.dims.x, grid.dims.y, grid.dims.z, grid.spacing, grid.size(), grid.validCount(), ro.width,
+        ro.height, ro.spp, ro.bounces);
+    if (!c.noAdaptive)
+        std::printf(
+            "  adaptive grid: %zu of the valid points rendered (%.1f %%), each weighted by the volume it "
+            "stands for; --no-adaptive renders every one\n",
+            points.size(), 100.0 * points.size() / std::max<size_t>(1, grid.validCount()));
     if (c.baseline.empty())
         std::printf("  %zu probes from %s\n", probes.size(), c.probes.c_str());
     else
@@ -246,6 +319,11 @@ void addEvaluateCommand(CLI::App& app) {
     cmd->add_option("--spp", c->spp, "samples per pixel (overrides the scene)");
     cmd->add_option("--bounces", c->bounces, "diffuse bounces after the first hit (overrides the scene)");
     cmd->add_option("--seed", c->seed, "render seed (overrides the scene)");
+    cmd->add_flag("--no-adaptive", c->noAdaptive, "render every valid point (default: the adaptive grid)");
+    cmd->add_option("--coarse-spacing", c->coarseSpacing, "metres between the adaptive grid's coarse points")
+        ->capture_default_str();
+    cmd->add_option("--refine-turn", c->turnDegrees, "degrees the light vector may turn across a coarse cell")
+        ->capture_default_str();
     cmd->add_option("--batch", c->batch, "probes rendered at once (bounds memory)")->capture_default_str();
     cmd->add_flag("--json", c->json, "print {probes, error, raw, seconds[, baseline]} as JSON");
     cmd->callback([c] { run(*c); });

@@ -21,7 +21,7 @@ namespace {
 struct PlaceCommand {
     std::string scene, out, resolution, bake = "512x256", representative = "medoid", cache = "out/.cache",
                                         edits, probesDir;
-    bool json = false, noLloyd = false, noRefine = false, noCache = false;
+    bool json = false, noLloyd = false, noRefine = false, noCache = false, noAdaptive = false;
     DeviceOption device;
     PlaceOptions options;
     std::optional<float> spacing, aggressiveness;
@@ -90,6 +90,13 @@ void run(PlaceCommand& c) {
                                                      : std::filesystem::path(c.scene).parent_path());
     }
     o.refine = !c.noRefine;
+    o.adaptive = !c.noAdaptive;
+    if (o.maxAboveFloor && !(*o.maxAboveFloor > 0))
+        throw InputError("--max-above-floor: expected a positive number of metres");
+    if (!(o.adaptiveSettings.coarseSpacing > 0))
+        throw InputError("--coarse-spacing: expected a positive number of metres");
+    if (!(o.adaptiveSettings.turnDegrees >= 0 && o.adaptiveSettings.turnDegrees <= 180))
+        throw InputError("--refine-turn: expected degrees in [0, 180]");
     if (o.densityScale <= 0) throw InputError("--density-scale: expected a positive number");
     if (o.match.aggressiveness <= 0 || (o.aggressiveness && *o.aggressiveness <= 0))
         throw InputError("--aggressiveness: expected a positive number");
@@ -113,9 +120,11 @@ void run(PlaceCommand& c) {
         return it == r.counts.end() ? size_t(0) : it->second;
     };
     std::printf("probeplace place %s  (device: %s)\n", label.c_str(), r.device.c_str());
-    std::printf("  grid %dx%dx%d at %.3g m: %zu points, %zu valid, %zu rendered\n", r.grid.dims.x,
-                r.grid.dims.y, r.grid.dims.z, r.grid.spacing, count("grid_points"), count("valid"),
-                count("rendered"));
+    std::printf(
+        "  grid %dx%dx%d at %.3g m: %zu points, %zu valid, %zu with a probe (%.1f %%), %zu rendered\n",
+        r.grid.dims.x, r.grid.dims.y, r.grid.dims.z, r.grid.spacing, count("grid_points"), count("valid"),
+        count("probe_points"), 100.0 * count("probe_points") / std::max<size_t>(1, count("valid")),
+        count("rendered"));
     std::printf("  particles: %zu stagnated, %zu trapped, %zu blocked, %zu unterminated\n",
                 count("particles_stagnated"), count("particles_trapped"), count("particles_blocked"),
                 count("particles_unterminated"));
@@ -175,6 +184,16 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_flag("--no-refine", c->noRefine, "do not add probes where the error stays high");
     cmd->add_option("--refine-threshold", o.refineSettings.threshold,
                     "error e(x) that counts as badly served")
+        ->capture_default_str();
+    cmd->add_option("--max-above-floor", o.maxAboveFloor,
+                    "metres: points higher over the surface below are not rendered (overrides the scene)");
+    cmd->add_flag("--no-adaptive", c->noAdaptive,
+                  "render every valid point (default: coarse to fine, docs/adaptive.md)");
+    cmd->add_option("--coarse-spacing", o.adaptiveSettings.coarseSpacing,
+                    "metres between the adaptive grid's coarse points")
+        ->capture_default_str();
+    cmd->add_option("--refine-turn", o.adaptiveSettings.turnDegrees,
+                    "degrees the light vector may turn across a coarse cell")
         ->capture_default_str();
     cmd->add_option("--bake-resolution", c->bake, "WxH of the baked probes, 0x0 for none")
         ->capture_default_str();

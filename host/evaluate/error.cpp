@@ -295,6 +295,32 @@ ErrorStats summarize(std::vector<double> e) {
     return s;
 }
 
+ErrorStats summarize(const std::vector<double>& e, const std::vector<float>& w) {
+    if (w.empty() || w.size() != e.size()) return summarize(e);
+    ErrorStats s;
+    std::vector<size_t> order(e.size());
+    double total = 0, sum = 0;
+    for (size_t k = 0; k < e.size(); ++k) {
+        order[k] = k;
+        total += w[k];
+        sum += w[k] * e[k];
+    }
+    if (total <= 0) return summarize(e);
+    s.mean = sum / total;
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return e[a] < e[b]; });
+    double below = 0;
+    s.p95 = e[order.back()];
+    for (size_t k : order) {
+        below += w[k];
+        if (below >= 0.95 * total) {
+            s.p95 = e[k];
+            break;
+        }
+    }
+    s.max = e[order.back()];
+    return s;
+}
+
 uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
                 size_t candidates, size_t reference) {
     if (members.size() <= 1) return members.empty() ? 0 : members[0];

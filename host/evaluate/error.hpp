@@ -41,6 +41,9 @@ struct EvalMaps {
     size_t count = 0;
     FloatStore raw, filtered;                  ///< EvalFloats per map
     std::vector<double> rawNorm, filteredNorm; ///< ‖·‖ per map
+    /// Per map of a grid point: the volume it stands for, in grid cells (the adaptive grid,
+    /// host/grid/adaptive.hpp). Empty: 1 each. Means over these points are weighted by it.
+    std::vector<float> weight;
 
     void resize(size_t n) {
         count = n;
@@ -67,6 +70,9 @@ struct ErrorStats {
     double mean = 0, p95 = 0, max = 0;
 };
 ErrorStats summarize(std::vector<double> errors);
+/// The same with a weight per error (the volume each point stands for; empty: unweighted): the
+/// weighted mean, and the p95 and max of the weighted distribution.
+ErrorStats summarize(const std::vector<double>& errors, const std::vector<float>& weights);
 
 /// The medoid of a set of maps under e: the member whose mean error to the members is least.
 /// Members are ordered by key (their grid index, so that the answer does not depend on how

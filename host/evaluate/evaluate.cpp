@@ -76,8 +76,8 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
             if (raw == RawErrors::Yes) ev.errorRaw[p] = mapError(pointMaps, p, probeMaps, pick, true);
         }
     });
-    ev.stats = summarize(ev.error);
-    if (raw == RawErrors::Yes) ev.statsRaw = summarize(ev.errorRaw);
+    ev.stats = summarize(ev.error, pointMaps.weight);
+    if (raw == RawErrors::Yes) ev.statsRaw = summarize(ev.errorRaw, pointMaps.weight);
     return ev;
 }
 
@@ -88,7 +88,7 @@ void addRawErrors(Evaluation& ev, const EvalMaps& pointMaps, const EvalMaps& pro
         for (size_t p = begin; p < end; ++p)
             ev.errorRaw[p] = mapError(pointMaps, p, probeMaps, ev.assigned[p], true);
     });
-    ev.statsRaw = summarize(ev.errorRaw);
+    ev.statsRaw = summarize(ev.errorRaw, pointMaps.weight);
 }
 
 } // namespace pp

@@ -94,9 +94,10 @@ struct ProbeFactory {
     size_t pixelBytes = 0;
 
     /// fill(start, m, pixels) writes probes [start, start+m) of n, each W×H; stage names its lap.
+    /// Features and maps go to slots [first, first+n).
     void process(size_t n, int W, int H, const std::string& stage,
                  const std::function<void(size_t, size_t, float*)>& fill, FeatureSet& features,
-                 EvalMaps& maps, Timer& timer, Progress* progress) {
+                 EvalMaps& maps, Timer& timer, Progress* progress, size_t first = 0) {
         const size_t stride = size_t(3) * W * H;
         // Every batch pays a features launch and its transfers (about 1 ms): 256 probes of 32×16
         // a batch spent more on that than on the kernel.
@@ -109,10 +110,10 @@ struct ProbeFactory {
             const size_t m = std::min(batch, n - start);
             fill(start, m, pixels.data());
             timer.lap(stage);
-            computeFeatures(device, pixels.data(), m, W, H, features, start);
+            computeFeatures(device, pixels.data(), m, W, H, features, first + start);
             timer.lap("features");
             parallelFor(m, 0, [&](size_t b, size_t e) {
-                maps.add(pixels.data() + b * stride, e - b, W, H, start + b);
+                maps.add(pixels.data() + b * stride, e - b, W, H, first + start + b);
             });
             timer.lap("evaluation maps");
             if (progress) progress->advance(m);
@@ -121,16 +122,151 @@ struct ProbeFactory {
 
     /// Renders probes at positions (their seeds from ids).
     void run(const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& ids, FeatureSet& features,
-             EvalMaps& maps, Timer& timer, Progress* progress) {
+             EvalMaps& maps, Timer& timer, Progress* progress, size_t first = 0) {
         process(
             positions.size(), options.width, options.height, "render",
             [&](size_t start, size_t m, float* out) {
                 renderer.render(std::span(positions).subspan(start, m), std::span(ids).subspan(start, m),
                                 options, out);
             },
-            features, maps, timer, progress);
+            features, maps, timer, progress, first);
     }
 };
+
+// What of the adaptive grid's settings decides which points are rendered: part of the cache key.
+std::string adaptiveKey(const PlaceOptions& o) {
+    if (!o.adaptive || !o.probesDir.empty()) return "|full";
+    const AdaptiveSettings& a = o.adaptiveSettings;
+    return "|adaptive " + std::to_string(a.coarseSpacing) + "," + std::to_string(a.turnDegrees) + "," +
+           std::to_string(a.particleRounds);
+}
+
+// Probe j of src into slot k of dst (the cache and the shuffle hook reorder probes).
+void copyFeatures(FeatureSet& dst, size_t k, const FeatureSet& src, size_t j) {
+    const FeatureSettings& f = src.settings;
+    std::copy_n(&src.light[4 * j], 4, &dst.light[4 * k]);
+    std::copy_n(src.lumOf(j), f.lumBins, &dst.lum[k * f.lumBins]);
+    std::copy_n(src.hueOf(j), f.hueBins, &dst.hue[k * f.hueBins]);
+    std::copy_n(src.fftOf(j), f.fftCount(), &dst.fft[k * f.fftCount()]);
+}
+
+// Stages 2-3 (issue 13): which valid points get a probe of their own, and the light of the
+// rest. Adaptive: coarse to fine (grid/adaptive.hpp); else every valid point. Probes come from
+// the feature cache where it holds them (cached), else from the renderer; renderedNow counts
+// the rendered ones.
+AdaptiveGrid renderProbes(const Grid& grid, bool adaptive, const PlaceOptions& o, ProbeFactory& factory,
+                          const DevicePtr& device, const MatchSettings& match, const EmbreeScene& embree,
+                          const CachedProbes* cached, FeatureSet& features, EvalMaps& maps, Timer& timer,
+                          size_t& renderedNow) {
+    std::vector<int32_t> cachedSlot;
+    if (cached) {
+        cachedSlot.assign(grid.size(), -1);
+        for (size_t v = 0; v < cached->validGrid.size(); ++v)
+            cachedSlot[cached->validGrid[v]] = int32_t(v);
+    }
+    std::vector<uint32_t> order; // grid index per slot, as handed out
+    Progress progress("probes", grid.validCount(), o.progress && !cached);
+    AdaptiveHooks h;
+    h.render = [&](const std::vector<uint32_t>& pts) {
+        timer.lap("adaptive");
+        const size_t first = features.count;
+        features.resize(first + pts.size());
+        maps.resize(first + pts.size());
+        std::vector<glm::vec3> pos;
+        std::vector<uint64_t> ids;
+        std::vector<size_t> to;
+        for (size_t k = 0; k < pts.size(); ++k) {
+            const int32_t c = cached ? cachedSlot[pts[k]] : -1;
+            if (c >= 0) {
+                copyFeatures(features, first + k, cached->features, size_t(c));
+                maps.copyFrom(first + k, cached->maps, size_t(c));
+            } else {
+                pos.push_back(grid.position(pts[k]));
+                ids.push_back(pts[k]);
+                to.push_back(first + k);
+            }
+        }
+        order.insert(order.end(), pts.begin(), pts.end());
+        if (cached) timer.lap("feature cache");
+        if (pos.empty()) return;
+        renderedNow += pos.size();
+        if (pos.size() == pts.size()) {
+            factory.run(pos, ids, features, maps, timer, &progress, first);
+            return;
+        }
+        FeatureSet f;
+        f.settings = features.settings;
+        f.resize(pos.size());
+        EvalMaps m;
+        m.resize(pos.size());
+        factory.run(pos, ids, f, m, timer, &progress);
+        for (size_t k = 0; k < pos.size(); ++k) {
+            copyFeatures(features, to[k], f, k);
+            maps.copyFrom(to[k], m, k);
+        }
+    };
+    h.light = [&](uint32_t s) { return &features.light[4 * size_t(s)]; };
+    if (!adaptive) return fullGrid(grid, h);
+
+    // The corners' distances on the device, over every probe rendered so far.
+    std::optional<DistanceEngine> engine;
+    size_t engineCount = 0;
+    h.distance = [&](const std::vector<std::array<uint32_t, 2>>& pairs) {
+        if (!engine || engineCount != features.count) {
+            engine.reset();
+            engine.emplace(device, features, match);
+            engineCount = features.count;
+        }
+        const PairDistances d = engine->compute(pairs, match.useHue);
+        std::vector<float> D(pairs.size());
+        for (size_t k = 0; k < pairs.size(); ++k)
+            D[k] = d.normalized(k, match);
+        return D;
+    };
+    h.blocked = [&](glm::vec3 a, glm::vec3 b) {
+        const glm::vec3 d = b - a;
+        const float len = glm::length(d);
+        return len > 1e-6f &&
+               embree.occluded(a, d / len, embree.epsilon(), len - embree.epsilon(), MaskSurfaces);
+    };
+    FieldGrid fg;
+    fg.nx = grid.dims.x, fg.ny = grid.dims.y, fg.nz = grid.dims.z;
+    fg.valid.resize(grid.size());
+    for (size_t k = 0; k < grid.size(); ++k)
+        fg.valid[k] = grid.valid(k);
+    h.trace = [&](const std::vector<float>& light) {
+        timer.lap("adaptive");
+        std::vector<uint32_t> ends = advect(*device, fg, light, order, o.advect).endCell;
+        timer.lap("adaptive (tracing)");
+        return ends;
+    };
+    AdaptiveGrid ag = refineAdaptive(grid, o.adaptiveSettings, h);
+    timer.lap("adaptive");
+    return ag;
+}
+
+// The test hook's seeded reordering of the points with a probe (and of their probes).
+void shuffleProbes(std::vector<uint32_t>& grid, FeatureSet& features, EvalMaps& maps, uint64_t seed) {
+    const size_t n = grid.size();
+    std::vector<uint32_t> perm(n);
+    std::iota(perm.begin(), perm.end(), 0u);
+    std::shuffle(perm.begin(), perm.end(), std::mt19937_64(seed));
+    FeatureSet f;
+    f.settings = features.settings;
+    f.resize(n);
+    EvalMaps m;
+    m.resize(n);
+    std::vector<uint32_t> g(n);
+    for (size_t k = 0; k < n; ++k) {
+        copyFeatures(f, k, features, perm[k]);
+        m.copyFrom(k, maps, perm[k]);
+        if (!maps.weight.empty()) m.weight.push_back(maps.weight[perm[k]]);
+        g[k] = grid[perm[k]];
+    }
+    grid = std::move(g);
+    features = std::move(f);
+    maps = std::move(m);
+}
 
 } // namespace
 
@@ -144,6 +280,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     if (o.seed) scene.render.seed = *o.seed;
     if (o.aggressiveness) scene.placement.aggressiveness = *o.aggressiveness;
     if (o.maxProbes) scene.placement.maxProbes = *o.maxProbes;
+    if (o.maxAboveFloor) scene.grid.maxAboveFloor = *o.maxAboveFloor;
     r.sceneName = scene.name;
     MatchSettings match = o.match;
     match.aggressiveness = scene.placement.aggressiveness;
@@ -167,6 +304,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     features.settings = o.features;
     EvalMaps maps;
     std::optional<FeatureCache> cache;
+    AdaptiveGrid ag;            // which points have a probe of their own (stage 2-3)
     BackgroundTask cacheWriter; // after what it reads: destroyed (joined) before it
     if (!o.cacheDir.empty() && !o.shuffle && o.probesDir.empty()) {
         const auto& rs = scene.render;
@@ -178,7 +316,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             std::to_string(fs.lumBins) + "," + std::to_string(fs.hueBins) + "," +
             std::to_string(fs.fftOrder) + "," + std::to_string(fs.lumMinLog2) + "," +
             std::to_string(fs.lumMaxLog2) + "|maps " + std::to_string(EvalMapsRevision) + "|renderer " +
-            std::to_string(RendererRevision) + "|" PROBEPLACE_VERSION;
+            std::to_string(RendererRevision) + "|" PROBEPLACE_VERSION + adaptiveKey(o) +
+            (scene.grid.maxAboveFloor ? "|floor " + std::to_string(*scene.grid.maxAboveFloor) : "");
         cache.emplace(o.cacheDir, hex16(fnv1a(what)));
         r.cacheFolder = cache->folder().string();
         CachedProbes cp;
@@ -210,18 +349,16 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         {"closer than min_clearance", gc.tooClose},
         {"in an exclude volume", gc.excluded},
         {"outside importance volumes (only_importance)", gc.outsideImportance},
-        {"not reachable from a player start", gc.unreachable}};
+        {"not reachable from a player start", gc.unreachable},
+        {"higher than max_above_floor over the surface below", gc.aboveFloor}};
     for (auto [why, n] : invalid)
         if (n) r.skipped.push_back({std::to_string(n) + " grid points not rendered", why});
     if (r.validGrid.empty())
         throw InputError(
             scene.name + ": grid: no valid grid point (" + std::to_string(gc.total) +
             " points, all inside geometry, excluded or unreachable); expected a grid box inside the level");
-    if (o.shuffle) std::shuffle(r.validGrid.begin(), r.validGrid.end(), std::mt19937_64(o.shuffleSeed));
-    const size_t nValid = r.validGrid.size();
-    std::vector<glm::vec3> points(nValid);
-    for (size_t v = 0; v < nValid; ++v)
-        points[v] = grid.position(r.validGrid[v]);
+    size_t nValid = r.validGrid.size(); // the points with a probe of their own, after rendering
+    std::vector<glm::vec3> points;
     // Edits that place a probe must place it where a probe can be: checked before any rendering.
     auto admissible = [&](glm::vec3 p) {
         const glm::vec3 g = (p - grid.min) / grid.spacing;
@@ -250,10 +387,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     ProbeRenderer renderer(scene, embree);
     ProbeFactory factory{renderer, *device, renderOptionsFrom(scene.render), o.batchProbes};
     timer.lap("grid");
-    if (r.fromCache) {
-        r.skipped.push_back(
-            {"rendering " + std::to_string(nValid) + " probes", "feature cache hit: " + r.cacheFolder});
-    } else if (!o.probesDir.empty()) {
+    if (!o.probesDir.empty()) {
         // The engine's probes, read in batches like rendered ones; the first fixes the size.
         int W = 0, H = 0;
         probeSize(o.probesDir, r.validGrid[0], W, H);
@@ -267,31 +401,71 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             },
             features, maps, timer, &progress);
         r.skipped.push_back({"rendering", "probes read from " + o.probesDir});
+        AdaptiveHooks read;
+        read.render = [](const std::vector<uint32_t>&) {}; // read above, in grid order
+        read.light = [&](uint32_t s) { return &features.light[4 * size_t(s)]; };
+        ag = fullGrid(grid, read);
+        r.counts["rendered"] = 0;
     } else {
-        features.resize(nValid);
-        maps.resize(nValid);
-        {
-            Progress progress("probes", nValid, o.progress);
-            std::vector<uint64_t> ids(r.validGrid.begin(), r.validGrid.end());
-            factory.run(points, ids, features, maps, timer, &progress);
+        std::optional<CachedProbes> cached;
+        if (r.fromCache) {
+            cached.emplace();
+            cached->validGrid = std::move(r.validGrid);
+            cached->features = std::move(features);
+            cached->maps = std::move(maps);
+            features = FeatureSet{};
+            features.settings = o.features;
+            maps = EvalMaps{};
         }
-        if (cache) {
-            // Shards of 4,096 points: the unit a distributed render would hand out. Written on a
-            // thread of their own while the stages go on (the grid, features and maps are only
-            // read from here on): the kernel's page cache takes 126 MB of the station in 0.5 s and
-            // 885 MB at 72,000 points in 3.7 s. A cache that cannot be written only warns.
-            cacheWriter.start([&cache, &grid, &r, &features, &maps, nValid, &cacheError = cacheWriter.error] {
+        size_t renderedNow = 0;
+        ag = renderProbes(grid, o.adaptive, o, factory, device, match, embree, cached ? &*cached : nullptr,
+                          features, maps, timer, renderedNow);
+        r.counts["rendered"] = renderedNow;
+        if (r.fromCache && renderedNow == 0)
+            r.skipped.push_back({"rendering " + std::to_string(ag.rendered.size()) + " probes",
+                                 "feature cache hit: " + r.cacheFolder});
+        r.fromCache = r.fromCache && renderedNow == 0;
+        if (cache && !r.fromCache)
+            cacheWriter.start([&cache, &grid, &ag, &features, &maps, &cacheError = cacheWriter.error] {
+                // Shards of 4,096 points: the unit a distributed render would hand out. Written on
+                // a thread of their own while the stages go on (the grid, features and maps are
+                // only read from here on): the kernel's page cache takes 126 MB of the station in
+                // 0.5 s and 885 MB at 72,000 points in 3.7 s. A cache that cannot be written only
+                // warns. Shards of an earlier, other set of points go first.
                 try {
-                    cache->writeGrid(grid, r.validGrid);
-                    for (size_t b = 0; b < nValid; b += 4096)
-                        cache->writeShard(b, std::min(nValid, b + 4096), features, maps);
+                    std::error_code ec;
+                    for (const auto& e : std::filesystem::directory_iterator(cache->folder(), ec))
+                        if (e.path().filename().string().rfind("shard-", 0) == 0)
+                            std::filesystem::remove(e.path(), ec);
+                    const size_t n = ag.rendered.size();
+                    cache->writeGrid(grid, ag.rendered);
+                    for (size_t b = 0; b < n; b += 4096)
+                        cache->writeShard(b, std::min(n, b + 4096), features, maps);
                 } catch (const std::exception& e) {
                     cacheError = e.what();
                 }
             });
-        }
     }
-    r.counts["rendered"] = r.fromCache || !o.probesDir.empty() ? 0 : nValid;
+    if (o.adaptive && o.probesDir.empty()) {
+        maps.weight = ag.weight;
+        r.counts["adaptive_levels"] = size_t(ag.levels);
+        r.counts["interpolated"] = ag.interpolated;
+        r.counts["adaptive_particle_rounds"] = size_t(ag.particleRounds);
+        for (int k = 0; k < RefineReasonCount; ++k)
+            r.counts[std::string("refined_") + refineReasonName(RefineReason(k))] = ag.refined[k];
+        if (ag.interpolated)
+            r.skipped.push_back({std::to_string(ag.interpolated) + " valid points not rendered",
+                                 "adaptive grid: their cells' corners match (light vector interpolated)"});
+    } else if (!o.adaptive) {
+        r.skipped.push_back({"adaptive grid", "--no-adaptive"});
+    }
+    r.validGrid = ag.rendered;
+    if (o.shuffle) shuffleProbes(r.validGrid, features, maps, o.shuffleSeed);
+    nValid = r.validGrid.size();
+    r.counts["probe_points"] = nValid;
+    points.resize(nValid);
+    for (size_t v = 0; v < nValid; ++v)
+        points[v] = grid.position(r.validGrid[v]);
     r.flux.resize(nValid);
     r.field.resize(3 * nValid);
     for (size_t v = 0; v < nValid; ++v) {
@@ -305,12 +479,13 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     FieldGrid fg;
     fg.nx = grid.dims.x, fg.ny = grid.dims.y, fg.nz = grid.dims.z;
     fg.valid.assign(grid.size(), 0);
-    std::vector<float> light(4 * grid.size(), 0.0f);
-    for (size_t v = 0; v < nValid; ++v) {
-        fg.valid[r.validGrid[v]] = 1;
-        std::copy_n(&features.light[4 * v], 4, &light[4 * size_t(r.validGrid[v])]);
-    }
-    r.advect = advect(*device, fg, light, r.validGrid, o.advect);
+    for (size_t k = 0; k < grid.size(); ++k)
+        fg.valid[k] = grid.valid(k);
+    // Every valid point carries light (its own or its cell's, adaptive); particles start at the
+    // points with a probe, and one that ends at a coarse point ends at the probe standing for it.
+    r.advect = advect(*device, fg, ag.light, r.validGrid, o.advect);
+    for (uint32_t& e : r.advect.endCell)
+        e = ag.representative(grid, e);
     timer.lap("tracing");
     for (int t = 0; t < 4; ++t)
         r.counts[std::string("particles_") + terminationName(Termination(t))] = r.advect.counts[t];
@@ -746,14 +921,18 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     // Basins and influence boxes follow the evaluation's assignment (nearest probe in sight).
     for (auto& p : r.probes)
         p.influenceMin = glm::vec3(std::numeric_limits<float>::infinity()), p.influenceMax = -p.influenceMin;
+    std::vector<double> basin(r.probes.size(), 0.0); // valid points served, coarse ones by weight
     for (size_t v = 0; v < nValid; ++v) {
         PlacedProbe& p = r.probes[ev.assigned[v]];
-        ++p.basinSize;
+        basin[ev.assigned[v]] += maps.weight.empty() ? 1.0 : maps.weight[v];
         p.influenceMin = glm::min(p.influenceMin, points[v]);
         p.influenceMax = glm::max(p.influenceMax, points[v]);
     }
-    for (auto& p : r.probes)
+    for (size_t k = 0; k < r.probes.size(); ++k) {
+        PlacedProbe& p = r.probes[k];
+        p.basinSize = size_t(std::llround(basin[k]));
         if (p.basinSize == 0) p.influenceMin = p.influenceMax = p.position;
+    }
     r.evaluation = std::move(ev);
     r.counts["final_probes"] = r.probes.size();
     r.candidateCluster.assign(r.candidates.point.size(), -1);
@@ -843,6 +1022,9 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         {"representative", o.representative == Representative::Mean ? "mean" : "medoid"},
         {"lloyd", o.lloyd ? "on" : "off"},
         {"refine", o.refine ? "on" : "off"},
+        {"adaptive", o.adaptive && o.probesDir.empty() ? "on" : "off"},
+        {"coarse_spacing", std::to_string(o.adaptiveSettings.coarseSpacing)},
+        {"refine_turn_deg", std::to_string(o.adaptiveSettings.turnDegrees)},
         {"refine_threshold", std::to_string(o.refineSettings.threshold)},
         {"max_probes", scene.placement.maxProbes ? std::to_string(*scene.placement.maxProbes) : "none"}};
     return r;

@@ -16,6 +16,7 @@
 #include "evaluate/evaluate.hpp"
 #include "evaluate/refine.hpp"
 #include "features/features.hpp"
+#include "grid/adaptive.hpp"
 #include "grid/grid.hpp"
 #include "match/distances.hpp"
 #include "place/edits.hpp"
@@ -35,10 +36,13 @@ struct PlaceOptions {
     std::optional<uint64_t> seed;
     std::optional<float> aggressiveness;
     std::optional<int> maxProbes;
+    std::optional<float> maxAboveFloor; ///< overrides the scene's grid.max_above_floor (metres)
     Representative representative = Representative::Medoid;
     bool lloyd = true;
     int lloydRounds = 10;
-    bool refine = true; ///< add probes where the error stays high (issue 6)
+    bool refine = true;   ///< add probes where the error stays high (issue 6)
+    bool adaptive = true; ///< coarse to fine (grid/adaptive.hpp); false: every valid point rendered
+    AdaptiveSettings adaptiveSettings;
     RefineSettings refineSettings;
     FeatureSettings features;
     MatchSettings match;
