@@ -16,7 +16,8 @@ enum class PointState : uint8_t {
     TooClose,
     Excluded,
     OutsideImportance,
-    Unreachable
+    Unreachable,
+    AboveFloor ///< higher than grid.max_above_floor over the first surface below it
 };
 
 /// A regular grid, x fastest, then y, then z. Point (x,y,z) sits at min + spacing * (x,y,z).

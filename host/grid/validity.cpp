@@ -38,6 +38,8 @@ const char* stateName(PointState s) {
         return "outside_importance";
     case PointState::Unreachable:
         return "unreachable";
+    case PointState::AboveFloor:
+        return "above_floor";
     }
     return "unknown";
 }
@@ -64,6 +66,9 @@ GridCounts countStates(const Grid& g) {
             break;
         case PointState::Unreachable:
             ++c.unreachable;
+            break;
+        case PointState::AboveFloor:
+            ++c.aboveFloor;
             break;
         }
     }
@@ -175,6 +180,21 @@ PointState pointRules(const Scene& scene, const EmbreeScene& embree, const glm::
         return PointState::OutsideImportance;
     if (insideGeometry(embree, p, dirs)) return PointState::InsideGeometry;
     if (clearance > 0.0f && embree.surfaceWithin(p, clearance)) return PointState::TooClose;
+    // Open sky (issue 13): nothing is shaded high above the floor, and a probe there serves no
+    // one. The floor is the first surface straight down; none at all counts as infinitely far.
+    if (const auto& limit = scene.grid.maxAboveFloor) {
+        Ray16Input down;
+        Hit hit[16];
+        for (int k = 0; k < 16; ++k) {
+            down.valid[k] = k == 0 ? -1 : 0;
+            down.ox[k] = p.x, down.oy[k] = p.y, down.oz[k] = p.z;
+            down.dx[k] = 0, down.dy[k] = -1, down.dz[k] = 0;
+            down.tnear[k] = 0.0f;
+            down.tfar[k] = *limit;
+        }
+        embree.intersect16(down, hit, false, MaskSurfaces);
+        if (!hit[0].valid()) return PointState::AboveFloor;
+    }
     return PointState::Valid;
 }
 

@@ -21,7 +21,7 @@ struct GridOptions {
 /// How many points of a grid are in each state.
 struct GridCounts {
     size_t total = 0, valid = 0, insideGeometry = 0, tooClose = 0, excluded = 0, outsideImportance = 0,
-           unreachable = 0;
+           unreachable = 0, aboveFloor = 0;
 };
 
 /// The grid of the scene (spacing from the options, else the scene's spacing or dims, divided by

@@ -60,7 +60,8 @@ struct GridSpec {
     glm::vec3 min{0.0f}, max{0.0f};
     std::optional<float> spacing; ///< metres; either spacing or dims
     std::optional<glm::ivec3> dims;
-    float minClearance = 0.0f; ///< metres
+    float minClearance = 0.0f;          ///< metres
+    std::optional<float> maxAboveFloor; ///< metres; points higher over the surface below are not rendered
 };
 
 struct RenderSettings {

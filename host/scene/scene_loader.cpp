@@ -787,7 +787,8 @@ Scene readScene(const Ctx& base, const json& root) {
     // Step 2: the grid; its box defaults to the geometry's bounds, half a spacing inside.
     GridSpec& g = scene.grid;
     const json* gj = find(root, "grid");
-    if (gj) checkObject(c, *gj, "grid", {"min", "max", "spacing", "dims", "min_clearance"});
+    if (gj)
+        checkObject(c, *gj, "grid", {"min", "max", "spacing", "dims", "min_clearance", "max_above_floor"});
     const json empty = json::object();
     const json& gr = gj ? *gj : empty;
     if (auto* s = find(gr, "spacing"))
@@ -806,6 +807,9 @@ Scene readScene(const Ctx& base, const json& root) {
     if (auto* cl = find(gr, "min_clearance"))
         g.minClearance = c.scale * float(numberIn(c, *cl, "grid.min_clearance", 0.0,
                                                   std::numeric_limits<double>::infinity()));
+    if (auto* mf = find(gr, "max_above_floor"))
+        g.maxAboveFloor = c.scale * float(numberIn(c, *mf, "grid.max_above_floor", 0.0,
+                                                   std::numeric_limits<double>::infinity(), true));
     const json* gmin = find(gr, "min");
     const json* gmax = find(gr, "max");
     if (gmin) g.min = position(c, *gmin, "grid.min");
