@@ -345,8 +345,10 @@ uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, cons
         double dd[4];
         for (uint32_t m : against) {
             squaredDistances(block, nb, maps.filteredOf(m), dd);
+            // Each member counts for the volume it stands for (the adaptive grid; 1 without).
+            const double w = maps.weight.empty() ? 1.0 : maps.weight[m];
             for (int k = 0; k < nb; ++k)
-                cost[t0 + k] += errorOf(dd[k], maps.filteredNorm[tried[t0 + k]], maps.filteredNorm[m]);
+                cost[t0 + k] += w * errorOf(dd[k], maps.filteredNorm[tried[t0 + k]], maps.filteredNorm[m]);
         }
     }
     uint32_t best = tried[0];

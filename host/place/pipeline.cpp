@@ -481,9 +481,14 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     fg.valid.assign(grid.size(), 0);
     for (size_t k = 0; k < grid.size(); ++k)
         fg.valid[k] = grid.valid(k);
-    // Every valid point carries light (its own or its cell's, adaptive); particles start at the
-    // points with a probe, and one that ends at a coarse point ends at the probe standing for it.
-    r.advect = advect(*device, fg, ag.light, r.validGrid, o.advect);
+    // Every valid point carries light (its own or its cell's, adaptive) and sends a particle, as
+    // on the full grid: the points with a probe first (their basins), then the coarse ones, which
+    // only count towards the candidates. One that ends at a coarse point ends at the probe
+    // standing for it, so candidates are points with a probe.
+    std::vector<uint32_t> starts = r.validGrid;
+    for (size_t k = 0; k < grid.size(); ++k)
+        if (grid.valid(k) && ag.slotOf[k] < 0) starts.push_back(uint32_t(k));
+    r.advect = advect(*device, fg, ag.light, starts, o.advect);
     for (uint32_t& e : r.advect.endCell)
         e = ag.representative(grid, e);
     timer.lap("tracing");
