@@ -30,12 +30,20 @@ RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
     std::vector<uint32_t> all(n);
     std::iota(all.begin(), all.end(), 0u);
     const std::vector<uint32_t> reference = strideSample(all, key, s.reference);
-    const size_t minPoints = std::max<size_t>(8, size_t(std::ceil(s.minShare * n)));
+    // Shares count points by the volume they stand for (EvalMaps::weight, the adaptive grid).
+    auto weightOf = [&](uint32_t p) { return maps.weight.empty() ? 1.0 : double(maps.weight[p]); };
+    double total = 0;
+    for (uint32_t p = 0; p < n; ++p)
+        total += weightOf(p);
+    const double minPoints = std::max(8.0, std::ceil(s.minShare * total));
     while (out.added.size() < size_t(std::max(0, s.maxAdded)) && out.added.size() < budget) {
         std::vector<uint32_t> bad;
         for (uint32_t p = 0; p < n; ++p)
             if (ev.error[p] > s.threshold) bad.push_back(p);
-        if (bad.size() < minPoints) break;
+        double badWeight = 0;
+        for (uint32_t p : bad)
+            badWeight += weightOf(p);
+        if (badWeight < minPoints) break;
         // The badly served point whose probe would lower the error most, estimated on the
         // reference sample with nearest-probe switching; the best few are checked with line of
         // sight, and the first that pays for itself is taken.
@@ -48,7 +56,7 @@ RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
                 for (uint32_t p : reference) {
                     const float dc = glm::distance(points[p], points[c]);
                     if (dc >= glm::distance(points[p], probes[ev.assigned[p]])) continue;
-                    g += std::max(0.0, ev.error[p] - mapError(maps, p, maps, c));
+                    g += weightOf(p) * std::max(0.0, ev.error[p] - mapError(maps, p, maps, c));
                 }
                 gain[t] = g;
             }

@@ -208,19 +208,23 @@ AdaptiveGrid renderProbes(const Grid& grid, bool adaptive, const PlaceOptions& o
     h.light = [&](uint32_t s) { return &features.light[4 * size_t(s)]; };
     if (!adaptive) return fullGrid(grid, h);
 
-    // The corners' distances on the device, over every probe rendered so far.
+    // The corners' distances on the device, over every probe rendered so far, with the default
+    // thresholds: which points are rendered depends on the render settings only, so that a re-run
+    // with other thresholds or aggressiveness still finds every probe in the feature cache.
+    MatchSettings refineMatch;
+    refineMatch.useHue = match.useHue;
     std::optional<DistanceEngine> engine;
     size_t engineCount = 0;
     h.distance = [&](const std::vector<std::array<uint32_t, 2>>& pairs) {
         if (!engine || engineCount != features.count) {
             engine.reset();
-            engine.emplace(device, features, match);
+            engine.emplace(device, features, refineMatch);
             engineCount = features.count;
         }
-        const PairDistances d = engine->compute(pairs, match.useHue);
+        const PairDistances d = engine->compute(pairs, refineMatch.useHue);
         std::vector<float> D(pairs.size());
         for (size_t k = 0; k < pairs.size(); ++k)
-            D[k] = d.normalized(k, match);
+            D[k] = d.normalized(k, refineMatch);
         return D;
     };
     h.blocked = [&](glm::vec3 a, glm::vec3 b) {

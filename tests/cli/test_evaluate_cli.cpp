@@ -44,14 +44,16 @@ TEST_CASE("probeplace evaluate reproduces the placement's error and runs a basel
     const std::string scene =
         "\"" + (fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "room_single_light.json").string() + "\"";
     const fs::path placed = cli.dir / "placed";
-    REQUIRE(cli.run("place " + scene + " -o \"" + placed.string() + "\" --bake-resolution 0x0 --spp 2") == 0);
+    REQUIRE(cli.run("place " + scene + " -o \"" + placed.string() +
+                    "\" --bake-resolution 0x0 --spp 2 --no-adaptive") == 0);
     const nlohmann::json probesJson = nlohmann::json::parse(pp::test::readText(placed / "probes.json"));
     const size_t count = probesJson.at("probes").size();
     REQUIRE(count >= 1);
     const std::string probes = " --probes \"" + (placed / "probes.json").string() + "\"";
 
     INFO(cli.err);
-    REQUIRE(cli.run("evaluate " + scene + probes + " --json --spp 2") == 0);
+    // Both on the full grid (--no-adaptive): the adaptive ones estimate the error on other points.
+    REQUIRE(cli.run("evaluate " + scene + probes + " --json --spp 2 --no-adaptive") == 0);
     const nlohmann::json j = nlohmann::json::parse(cli.out);
     CHECK(j.at("probes").get<size_t>() == count);
     for (const char* k : {"mean", "p95", "max"})

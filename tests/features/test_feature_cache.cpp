@@ -45,7 +45,7 @@ TEST_CASE("a re-run from the feature cache renders nothing and places the same p
     o.batchProbes = 500; // several shards of 4,096 would need a bigger grid; the batch does not matter
     const PlacementResult first = place(s, o);
     REQUIRE_FALSE(first.fromCache);
-    CHECK(first.counts.at("rendered") == first.counts.at("valid"));
+    CHECK(first.counts.at("rendered") == first.counts.at("probe_points"));
     const PlacementResult again = place(s, o);
     CHECK(again.fromCache);
     CHECK(again.counts.at("rendered") == 0);

@@ -69,8 +69,9 @@ TEST_CASE("edits delete, move, add and lock probes, and hold on a re-run", "[pip
     for (const auto& p : after.probes)
         artist += p.representative == "artist";
     CHECK(artist == 4); // the moved, the added, the locked and the add_cluster probe
-    // The basins follow the edits: every valid point is served by a probe of the new list.
-    CHECK(after.evaluation.assigned.size() == after.counts.at("valid"));
+    // The basins follow the edits: every point with a probe of its own (the adaptive grid's) is
+    // served by a probe of the new list.
+    CHECK(after.evaluation.assigned.size() == after.counts.at("probe_points"));
     for (uint32_t a : after.evaluation.assigned)
         CHECK(a < after.probes.size());
     // The same inputs, the same probes.
