@@ -55,10 +55,10 @@ TEST_CASE("two_rooms at density 2: adaptive finds both rooms, like the full grid
         CHECK(right >= 1);
     }
     // Fewer points rendered, standing for every valid point between them.
-    const size_t valid = a.counts.at("valid");
-    CHECK(a.counts.at("probe_points") < valid / 2);
-    CHECK(full.counts.at("probe_points") == valid);
-    CHECK(a.counts.at("probe_points") + a.counts.at("interpolated") == valid);
+    const size_t valid = a.counts.valid;
+    CHECK(a.counts.probePoints < valid / 2);
+    CHECK(full.counts.probePoints == valid);
+    CHECK(a.counts.probePoints + a.counts.interpolated.value_or(0) == valid);
     size_t basins = 0;
     for (const auto& p : a.probes)
         basins += p.basinSize;
