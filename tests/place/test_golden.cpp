@@ -67,7 +67,8 @@ TEST_CASE("place gives the golden probes.json on three small shipped scenes", "[
         return;
     }
     const std::string scenes = PROBEPLACE_SOURCE_DIR "/scenes/";
-    const std::string small = " --resolution 32x16 --spp 4";
+    // The full grid (--no-adaptive): these files pin the paper's pipeline, bit for bit.
+    const std::string small = " --resolution 32x16 --spp 4 --no-adaptive";
     SECTION("room_single_light: medoid, Lloyd, refinement") {
         compareWithGolden("room_single_light",
                           "place '" + scenes + "room_single_light.json'" + small + " --bake-resolution 0x0");
