@@ -31,6 +31,7 @@ struct PlaceCommand {
     GridGroup grid;
     MatchGroup match;
     CacheGroup cache;
+    AdaptiveGroup adaptive;
     std::optional<int64_t> maxProbes;
     PlaceOptions options; ///< the place-only settings the flags write directly
 };
@@ -50,6 +51,7 @@ void validate(const PlaceCommand& c) {
     c.render.validate();
     c.grid.validate();
     c.match.validate();
+    c.adaptive.validate();
     if (c.maxProbes) checkOption("--max-probes", *c.maxProbes, ranges::maxProbes);
     const PlaceOptions& o = c.options;
     checkOption("--step", o.advect.step, ranges::step);
@@ -119,6 +121,10 @@ PlaceOptions placeOptions(const PlaceCommand& c, const LoadedScene& l) {
     o.decimate = c.mergeError != "off";
     if (const auto m = mergeErrorOf(c.mergeError)) o.decimateSettings.mergeError = *m;
     o.refine = !c.noRefine;
+    o.adaptive = !c.adaptive.noAdaptive;
+    o.adaptiveSettings.coarseSpacing = float(c.adaptive.coarseSpacing);
+    o.adaptiveSettings.turnDegrees = float(c.adaptive.turnDegrees);
+    if (c.adaptive.maxAboveFloor) o.maxAboveFloor = float(*c.adaptive.maxAboveFloor);
     o.probesDir = c.probesDir;
     o.cacheDir = c.cache.folder();
     if (!o.cacheDir.empty())
@@ -132,8 +138,10 @@ void printSummary(const std::string& label, const PlacementResult& r, const std:
                   double writeSeconds) {
     const StageCounts& n = r.counts;
     std::printf("probeplace place %s  (device: %s)\n", label.c_str(), r.device.c_str());
-    std::printf("  grid %dx%dx%d at %.3g m: %zu points, %zu valid, %zu rendered\n", r.grid.dims.x,
-                r.grid.dims.y, r.grid.dims.z, r.grid.spacing, n.gridPoints, n.valid, n.rendered);
+    std::printf(
+        "  grid %dx%dx%d at %.3g m: %zu points, %zu valid, %zu with a probe (%.1f %%), %zu rendered\n",
+        r.grid.dims.x, r.grid.dims.y, r.grid.dims.z, r.grid.spacing, n.gridPoints, n.valid, n.probePoints,
+        100.0 * n.probePoints / std::max<size_t>(1, n.valid), n.rendered);
     std::printf("  particles: %zu stagnated, %zu trapped, %zu blocked, %zu unterminated\n",
                 n.particles[size_t(Termination::Stagnated)], n.particles[size_t(Termination::Trapped)],
                 n.particles[size_t(Termination::Blocked)], n.particles[size_t(Termination::Unterminated)]);
@@ -197,6 +205,7 @@ void addPlaceCommand(CLI::App& app) {
     c->render.add(*cmd);
     c->match.add(*cmd);
     c->cache.add(*cmd);
+    c->adaptive.add(*cmd);
     cmd->add_option("--max-probes", c->maxProbes, "probe budget (overrides the scene)");
     cmd->add_option("--representative", c->representative, "medoid (region medoid) or mean (the paper's)")
         ->capture_default_str();

@@ -104,6 +104,28 @@ GridOptions GridGroup::options(bool progress) const {
     return o;
 }
 
+void AdaptiveGroup::add(CLI::App& app) {
+    app.add_flag("--no-adaptive", noAdaptive,
+                 "render every valid point (default: coarse to fine, docs/adaptive.md)");
+    app.add_option("--coarse-spacing", coarseSpacing, "metres between the adaptive grid's coarse points")
+        ->capture_default_str();
+    app.add_option("--refine-turn", turnDegrees,
+                   "degrees the light vector may turn along a coarse cell's edge")
+        ->capture_default_str();
+    app.add_option("--max-above-floor", maxAboveFloor,
+                   "metres: points higher over the surface below are not rendered (overrides the scene)");
+}
+
+void AdaptiveGroup::validate() const {
+    if (!(coarseSpacing > 0 && coarseSpacing <= 1000))
+        throw InputError("--coarse-spacing " + std::to_string(coarseSpacing) +
+                         ": expected metres in (0, 1000]");
+    if (!(turnDegrees >= 0 && turnDegrees <= 180))
+        throw InputError("--refine-turn " + std::to_string(turnDegrees) + ": expected degrees in [0, 180]");
+    if (maxAboveFloor && !(*maxAboveFloor > 0))
+        throw InputError("--max-above-floor: expected a positive number of metres");
+}
+
 void MatchGroup::add(CLI::App& app) {
     app.add_option("--lum-bins", features.lumBins, "luminance histogram bins")->capture_default_str();
     app.add_option("--hue-bins", features.hueBins, "hue histogram bins")->capture_default_str();

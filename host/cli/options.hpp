@@ -58,6 +58,16 @@ struct GridGroup {
     GridOptions options(bool progress) const;
 };
 
+/// The adaptive grid (docs/adaptive.md), for place and evaluate: --no-adaptive,
+/// --coarse-spacing, --refine-turn, --max-above-floor (overrides the scene's grid.max_above_floor).
+struct AdaptiveGroup {
+    bool noAdaptive = false;
+    double coarseSpacing = 2.0, turnDegrees = 120.0;
+    std::optional<double> maxAboveFloor;
+    void add(CLI::App& app);
+    void validate() const;
+};
+
 /// The features and the matching distances: --lum-bins, --hue-bins, --fft-order, --tau-lum,
 /// --tau-hue, --tau-fft, --fft-weight-base, --aggressiveness (overrides the scene's).
 struct MatchGroup {

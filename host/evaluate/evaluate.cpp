@@ -165,8 +165,8 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
                 ev.errorRaw[p] = pointError(ev, points, pointMaps, probes, probeMaps, p, true);
         }
     });
-    ev.stats = summarize(ev.error);
-    if (raw == RawErrors::Yes) ev.statsRaw = summarize(ev.errorRaw);
+    ev.stats = summarize(ev.error, pointMaps.weight);
+    if (raw == RawErrors::Yes) ev.statsRaw = summarize(ev.errorRaw, pointMaps.weight);
     return ev;
 }
 
@@ -178,7 +178,7 @@ void addRawErrors(Evaluation& ev, const std::vector<glm::vec3>& points, const Ev
         for (size_t p = begin; p < end; ++p)
             ev.errorRaw[p] = pointError(ev, points, pointMaps, probes, probeMaps, p, true);
     });
-    ev.statsRaw = summarize(ev.errorRaw);
+    ev.statsRaw = summarize(ev.errorRaw, pointMaps.weight);
 }
 
 uint32_t boxMedoid(const EvalMaps& maps, const std::vector<uint32_t>& members,

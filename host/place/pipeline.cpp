@@ -41,6 +41,7 @@ Scene withOverrides(const Scene& in, const PlaceOptions& o) {
     if (o.seed) scene.render.seed = *o.seed;
     if (o.aggressiveness) scene.placement.aggressiveness = *o.aggressiveness;
     if (o.maxProbes) scene.placement.maxProbes = *o.maxProbes;
+    if (o.maxAboveFloor) scene.grid.maxAboveFloor = *o.maxAboveFloor;
     return scene;
 }
 
@@ -75,7 +76,8 @@ void countGrid(PlacementResult& r) {
         {"closer than min_clearance", gc.tooClose},
         {"in an exclude volume", gc.excluded},
         {"outside importance volumes (only_importance)", gc.outsideImportance},
-        {"not reachable from a player start", gc.unreachable}};
+        {"not reachable from a player start", gc.unreachable},
+        {"higher than max_above_floor over the surface below", gc.aboveFloor}};
     for (auto [why, n] : invalid)
         if (n) r.skipped.push_back({std::to_string(n) + " grid points not rendered", why});
     if (r.validGrid.empty())
@@ -83,6 +85,8 @@ void countGrid(PlacementResult& r) {
             r.sceneName + ": grid: no valid grid point (" + std::to_string(gc.total) +
             " points, all inside geometry, excluded or unreachable); expected a grid box inside the level");
 }
+
+std::string adaptiveKey(const PlaceOptions& o, const Scene& scene); // below, with the render stage
 
 // Stage 1's grid: the feature cache's on a hit (keyed by what was rendered, so that other
 // placement parameters or edits reuse the probes; not with the shuffle test hook, which changes
@@ -92,7 +96,8 @@ std::optional<FeatureCache> gridOrCache(const Scene& scene, const EmbreeScene& e
     std::optional<FeatureCache> cache;
     if (!o.cacheDir.empty() && !o.shuffle && o.probesDir.empty()) {
         cache.emplace(o.cacheDir, featureCacheKey(o.sceneKey + sceneTexturesKey(scene), scene.render,
-                                                  o.spacing, o.densityScale, o.features));
+                                                  o.spacing, o.densityScale, o.features) +
+                                      adaptiveKey(o, scene));
         r.cacheFolder = cache->folder().string();
         CachedProbes cp;
         CacheScan scan;
@@ -121,36 +126,187 @@ std::optional<FeatureCache> gridOrCache(const Scene& scene, const EmbreeScene& e
     return cache;
 }
 
-// Stages 2–3 for the valid points: nothing to do on a cache hit, else the engine's probes
-// (--probes-dir, the first fixes the size) or rendered ones. Returns the pixel buffer's bytes.
-size_t gridProbes(const std::string& probesDir, size_t batch, bool showProgress, Device& device,
-                  const ProbeRenderer& renderer, const RenderOptions& ro,
-                  const std::vector<glm::vec3>& points, PlacementResult& r, ProbeData& data,
-                  StageTimer& timer) {
-    const size_t n = points.size();
-    if (r.fromCache) {
-        r.skipped.push_back(
-            {"rendering " + std::to_string(n) + " probes", "feature cache hit: " + r.cacheFolder});
-        return 0;
+// What of the adaptive grid's settings decides which points are rendered: part of the cache key.
+std::string adaptiveKey(const PlaceOptions& o, const Scene& scene) {
+    std::string k = "|full";
+    if (o.adaptive && o.probesDir.empty()) {
+        const AdaptiveSettings& a = o.adaptiveSettings;
+        k = "|adaptive " + std::to_string(a.coarseSpacing) + "," + std::to_string(a.turnDegrees) + "," +
+            std::to_string(a.particleRounds);
     }
-    data.resize(n);
-    Progress progress("probes", n, showProgress);
-    if (!probesDir.empty()) {
+    if (scene.grid.maxAboveFloor) k += "|floor " + std::to_string(*scene.grid.maxAboveFloor);
+    return k;
+}
+
+// Probe j of src into slot k of dst (the cache and the shuffle hook reorder probes).
+void copyProbe(ProbeData& dst, size_t k, const ProbeData& src, size_t j) {
+    const FeatureSettings& f = src.features.settings;
+    std::copy_n(&src.features.light[4 * j], 4, &dst.features.light[4 * k]);
+    std::copy_n(src.features.lumOf(j), f.lumBins, &dst.features.lum[k * f.lumBins]);
+    std::copy_n(src.features.hueOf(j), f.hueBins, &dst.features.hue[k * f.hueBins]);
+    std::copy_n(src.features.fftOf(j), f.fftCount(), &dst.features.fft[k * f.fftCount()]);
+    dst.maps.copyFrom(k, src.maps, j);
+}
+
+// The test hook's seeded reordering of the points with a probe (and of their probes).
+void shuffleProbes(std::vector<uint32_t>& grid, ProbeData& data, uint64_t seed) {
+    const size_t n = grid.size();
+    std::vector<uint32_t> perm(n);
+    std::iota(perm.begin(), perm.end(), 0u);
+    std::shuffle(perm.begin(), perm.end(), std::mt19937_64(seed));
+    ProbeData out(data.features.settings, n);
+    std::vector<uint32_t> g(n);
+    for (size_t k = 0; k < n; ++k) {
+        copyProbe(out, k, data, perm[k]);
+        if (!data.maps.weight.empty()) out.maps.weight.push_back(data.maps.weight[perm[k]]);
+        g[k] = grid[perm[k]];
+    }
+    grid = std::move(g);
+    data = std::move(out);
+}
+
+// Stages 2–3 (issue 13): which valid points get a probe of their own, and the light of the rest.
+// Adaptive: coarse to fine (grid/adaptive.hpp); else every valid point. Probes come from the
+// feature cache where it holds them (cached), else from the renderer; renderedNow counts the
+// rendered ones. Corners are compared with the default thresholds: the rendered set depends on
+// the render settings only, so a re-run with other thresholds finds every probe in the cache.
+AdaptiveGrid renderProbes(const Grid& grid, const PlaceOptions& o, const DevicePtr& device,
+                          const ProbeRenderer& renderer, const RenderOptions& ro, bool useHue,
+                          const EmbreeScene& embree, const ProbeData* cached,
+                          const std::vector<uint32_t>& cachedGrid, ProbeData& data, StageTimer& timer,
+                          size_t& renderedNow, size_t& pixelBytes) {
+    std::vector<int32_t> cachedSlot;
+    if (cached) {
+        cachedSlot.assign(grid.size(), -1);
+        for (size_t v = 0; v < cachedGrid.size(); ++v)
+            cachedSlot[cachedGrid[v]] = int32_t(v);
+    }
+    std::vector<uint32_t> order; // grid index per slot, as handed out
+    Progress progress("probes", grid.validCount(), o.progress && !cached);
+    AdaptiveHooks h;
+    h.render = [&](const std::vector<uint32_t>& pts) {
+        timer.lap("adaptive");
+        const size_t first = data.features.count;
+        data.resize(first + pts.size());
+        std::vector<glm::vec3> pos;
+        std::vector<uint64_t> ids;
+        std::vector<size_t> to;
+        for (size_t k = 0; k < pts.size(); ++k) {
+            const int32_t c = cached ? cachedSlot[pts[k]] : -1;
+            if (c >= 0) {
+                copyProbe(data, first + k, *cached, size_t(c));
+            } else {
+                pos.push_back(grid.position(pts[k]));
+                ids.push_back(pts[k]);
+                to.push_back(first + k);
+            }
+        }
+        order.insert(order.end(), pts.begin(), pts.end());
+        if (cached) timer.lap("feature cache");
+        if (pos.empty()) return;
+        renderedNow += pos.size();
+        ProbeData fresh(data.features.settings, pos.size());
+        pixelBytes = std::max(pixelBytes, renderInBatches(renderer, ro, pos, ids, o.batchProbes,
+                                                          featuresAndMaps(*device, ro.width, ro.height, fresh,
+                                                                          timer, "render", &progress)));
+        for (size_t k = 0; k < pos.size(); ++k)
+            copyProbe(data, to[k], fresh, k);
+    };
+    h.light = [&](uint32_t s) { return &data.features.light[4 * size_t(s)]; };
+    if (!o.adaptive) return fullGrid(grid, h);
+    MatchSettings refineMatch;
+    refineMatch.useHue = useHue;
+    std::optional<DistanceEngine> engine;
+    size_t engineCount = 0;
+    h.distance = [&](const std::vector<IndexPair>& pairs) {
+        if (!engine || engineCount != data.features.count) {
+            engine.reset();
+            engine.emplace(device, data.features, refineMatch);
+            engineCount = data.features.count;
+        }
+        const PairDistances d = engine->compute(pairs, refineMatch.useHue);
+        std::vector<float> D(pairs.size());
+        for (size_t k = 0; k < pairs.size(); ++k)
+            D[k] = d.normalized(k, refineMatch);
+        return D;
+    };
+    h.blocked = [&](glm::vec3 a, glm::vec3 b) {
+        const glm::vec3 d = b - a;
+        const float len = glm::length(d);
+        return len > 1e-6f &&
+               embree.occluded(a, d / len, embree.epsilon(), len - embree.epsilon(), MaskSurfaces);
+    };
+    FieldGrid fg;
+    fg.nx = grid.dims.x, fg.ny = grid.dims.y, fg.nz = grid.dims.z;
+    fg.valid.resize(grid.size());
+    for (size_t k = 0; k < grid.size(); ++k)
+        fg.valid[k] = grid.valid(k);
+    h.trace = [&](const std::vector<float>& light) {
+        timer.lap("adaptive");
+        std::vector<uint32_t> ends = advect(*device, fg, light, order, o.advect).endCell;
+        timer.lap("adaptive (tracing)");
+        return ends;
+    };
+    AdaptiveGrid ag = refineAdaptive(grid, o.adaptiveSettings, h);
+    timer.lap("adaptive");
+    return ag;
+}
+
+// Stages 2–3 as the pipeline sees them: the engine's probes (--probes-dir: every valid point),
+// else renderProbes from the renderer and the cache. Leaves r.validGrid the points with a probe,
+// data their probes, and counts and skipped what was done; returns the adaptive grid.
+AdaptiveGrid gridProbes(const PlaceOptions& o, const DevicePtr& device, const ProbeRenderer& renderer,
+                        const RenderOptions& ro, bool useHue, const EmbreeScene& embree, PlacementResult& r,
+                        ProbeData& data, StageTimer& timer, size_t& pixelBytes) {
+    AdaptiveGrid ag;
+    AdaptiveHooks read;
+    read.render = [](const std::vector<uint32_t>&) {}; // read below, in grid order
+    read.light = [&](uint32_t s) { return &data.features.light[4 * size_t(s)]; };
+    if (!o.probesDir.empty()) {
+        const size_t n = r.validGrid.size();
+        data.resize(n);
+        Progress progress("probes", n, o.progress);
         int W = 0, H = 0;
-        probeSize(probesDir, r.validGrid[0], W, H);
-        const size_t bytes = inBatches(
-            n, W, H, batch,
+        probeSize(o.probesDir, r.validGrid[0], W, H);
+        pixelBytes = inBatches(
+            n, W, H, o.batchProbes,
             [&](size_t start, size_t m, float* out) {
-                readProbes(probesDir, r.validGrid.data() + start, m, W, H, out);
+                readProbes(o.probesDir, r.validGrid.data() + start, m, W, H, out);
             },
-            featuresAndMaps(device, W, H, data, timer, "read probes", &progress));
-        r.skipped.push_back({"rendering", "probes read from " + probesDir});
-        return bytes;
+            featuresAndMaps(*device, W, H, data, timer, "read probes", &progress));
+        r.skipped.push_back({"rendering", "probes read from " + o.probesDir});
+        ag = fullGrid(r.grid, read);
+    } else {
+        std::optional<ProbeData> cached;
+        if (r.fromCache) cached.emplace(std::move(data));
+        data = ProbeData(o.features);
+        size_t renderedNow = 0;
+        ag = renderProbes(r.grid, o, device, renderer, ro, useHue, embree, cached ? &*cached : nullptr,
+                          r.validGrid, data, timer, renderedNow, pixelBytes);
+        r.counts.rendered = renderedNow;
+        if (r.fromCache && renderedNow == 0)
+            r.skipped.push_back({"rendering " + std::to_string(ag.rendered.size()) + " probes",
+                                 "feature cache hit: " + r.cacheFolder});
+        r.fromCache = r.fromCache && renderedNow == 0;
     }
-    r.counts.rendered = n;
-    const std::vector<uint64_t> ids(r.validGrid.begin(), r.validGrid.end());
-    return renderInBatches(renderer, ro, points, ids, batch,
-                           featuresAndMaps(device, ro.width, ro.height, data, timer, "render", &progress));
+    if (o.adaptive && o.probesDir.empty()) {
+        data.maps.weight = ag.weight;
+        r.counts.adaptiveLevels = size_t(ag.levels);
+        r.counts.interpolated = ag.interpolated;
+        r.counts.adaptiveParticleRounds = size_t(ag.particleRounds);
+        r.counts.refinedParticle = ag.refined[int(RefineReason::Particle)];
+        r.counts.refinedGeometry = ag.refined[int(RefineReason::Geometry)];
+        r.counts.refinedTurn = ag.refined[int(RefineReason::Turn)];
+        r.counts.refinedMismatch = ag.refined[int(RefineReason::Mismatch)];
+        if (ag.interpolated)
+            r.skipped.push_back({std::to_string(ag.interpolated) + " valid points not rendered",
+                                 "adaptive grid: their cells' corners match (light vector interpolated)"});
+    } else if (!o.adaptive) {
+        r.skipped.push_back({"adaptive grid", "--no-adaptive"});
+    }
+    r.validGrid = ag.rendered;
+    r.counts.probePoints = ag.rendered.size();
+    return ag;
 }
 
 // The light field the report draws: per valid point the flux and the unit direction g.
@@ -166,18 +322,24 @@ void lightField(const FeatureSet& f, float fieldEpsilon, PlacementResult& r) {
     }
 }
 
-// Stage 4: one particle per valid point, on the whole grid's field.
+// Stage 4: every valid point carries light (its own or its cell's, adaptive) and sends a
+// particle, as on the full grid: the points with a probe first (their basins), then the coarse
+// ones, which only count towards the candidates. One that ends at a coarse point ends at the
+// probe standing for it, so candidates are points with a probe.
 AdvectResult traceParticles(Device& device, const Grid& grid, const std::vector<uint32_t>& validGrid,
-                            const FeatureSet& f, const AdvectSettings& settings) {
+                            const AdaptiveGrid& ag, const AdvectSettings& settings) {
     FieldGrid fg;
     fg.nx = grid.dims.x, fg.ny = grid.dims.y, fg.nz = grid.dims.z;
     fg.valid.assign(grid.size(), 0);
-    std::vector<float> light(4 * grid.size(), 0.0f);
-    for (size_t v = 0; v < validGrid.size(); ++v) {
-        fg.valid[validGrid[v]] = 1;
-        std::copy_n(&f.light[4 * v], 4, &light[4 * size_t(validGrid[v])]);
-    }
-    return advect(device, fg, light, validGrid, settings);
+    for (size_t k = 0; k < grid.size(); ++k)
+        fg.valid[k] = grid.valid(k);
+    std::vector<uint32_t> starts = validGrid;
+    for (size_t k = 0; k < grid.size(); ++k)
+        if (grid.valid(k) && ag.slotOf[k] < 0) starts.push_back(uint32_t(k));
+    AdvectResult a = advect(device, fg, ag.light, starts, settings);
+    for (uint32_t& e : a.endCell)
+        e = ag.representative(grid, e);
+    return a;
 }
 
 ClusterGrid clusterGrid(const Grid& grid, const std::vector<uint32_t>& validGrid) {
@@ -384,18 +546,22 @@ size_t addRefinementProbes(const ValidPoints& at, const EmbreeScene& embree, std
 }
 
 // Basins and influence boxes follow the evaluation's assignment (nearest probe in sight).
+// basinSize counts valid points: each point with a probe by the volume it stands for.
 void assignBasins(std::vector<PlacedProbe>& probes, const Evaluation& ev,
-                  const std::vector<glm::vec3>& points) {
+                  const std::vector<glm::vec3>& points, const std::vector<float>& weight) {
     for (auto& p : probes)
         p.influenceMin = glm::vec3(std::numeric_limits<float>::infinity()), p.influenceMax = -p.influenceMin;
+    std::vector<double> basin(probes.size(), 0.0);
     for (size_t v = 0; v < points.size(); ++v) {
         PlacedProbe& p = probes[ev.assigned[v]];
-        ++p.basinSize;
+        basin[ev.assigned[v]] += weight.empty() ? 1.0 : weight[v];
         p.influenceMin = glm::min(p.influenceMin, points[v]);
         p.influenceMax = glm::max(p.influenceMax, points[v]);
     }
-    for (auto& p : probes)
-        if (p.basinSize == 0) p.influenceMin = p.influenceMax = p.position;
+    for (size_t k = 0; k < probes.size(); ++k) {
+        probes[k].basinSize = size_t(std::llround(basin[k]));
+        if (probes[k].basinSize == 0) probes[k].influenceMin = probes[k].influenceMax = probes[k].position;
+    }
 }
 
 // The projection boxes: the evaluation's, or with the plain lookup fitted the same way around
@@ -485,6 +651,9 @@ std::map<std::string, std::string> parameterEcho(const Scene& scene, float spaci
             {"representative", toString(o.representative)},
             {"lloyd", o.lloyd ? "on" : "off"},
             {"refine", o.refine ? "on" : "off"},
+            {"adaptive", o.adaptive && o.probesDir.empty() ? "on" : "off"},
+            {"coarse_spacing", std::to_string(o.adaptiveSettings.coarseSpacing)},
+            {"refine_turn_deg", std::to_string(o.adaptiveSettings.turnDegrees)},
             {"refine_threshold", std::to_string(o.refineSettings.threshold)},
             {"lookup", lookupName(o.lookup)},
             {"merge_error", o.decimate ? std::to_string(o.decimateSettings.mergeError) : "off"},
@@ -513,24 +682,26 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     BackgroundTask cacheWriter; // after what it reads: destroyed (joined) before it
     timer.lap("grid");
     countGrid(r);
-    if (o.shuffle) std::shuffle(r.validGrid.begin(), r.validGrid.end(), std::mt19937_64(o.shuffleSeed));
-    const size_t nValid = r.validGrid.size();
-    std::vector<glm::vec3> points(nValid);
-    for (size_t v = 0; v < nValid; ++v)
-        points[v] = r.grid.position(r.validGrid[v]);
     if (o.edits) checkEdits(*o.edits, r.grid, scene.name); // before any rendering
 
-    // Stages 2–3: probes, features and evaluation maps, batch by batch.
+    // Stages 2–3: which points get a probe (the adaptive grid), their probes, features and
+    // evaluation maps, batch by batch.
     const ProbeRenderer renderer(scene, embree);
     const RenderOptions ro = renderOptionsFrom(scene.render);
     timer.lap("grid");
-    size_t pixelBytes =
-        gridProbes(o.probesDir, o.batchProbes, o.progress, *device, renderer, ro, points, r, data, timer);
+    size_t pixelBytes = 0;
+    const AdaptiveGrid ag =
+        gridProbes(o, device, renderer, ro, match.useHue, embree, r, data, timer, pixelBytes);
     if (cache && !r.fromCache) writeCacheInBackground(cacheWriter, *cache, r.grid, r.validGrid, data);
+    if (o.shuffle) shuffleProbes(r.validGrid, data, o.shuffleSeed); // never with a cache
+    const size_t nValid = r.validGrid.size();                       // the points with a probe of their own
+    std::vector<glm::vec3> points(nValid);
+    for (size_t v = 0; v < nValid; ++v)
+        points[v] = r.grid.position(r.validGrid[v]);
     lightField(data.features, o.advect.fieldEpsilon, r);
 
     // Stage 4: tracing.
-    r.advect = traceParticles(*device, r.grid, r.validGrid, data.features, o.advect);
+    r.advect = traceParticles(*device, r.grid, r.validGrid, ag, o.advect);
     timer.lap("tracing");
     r.counts.particles = r.advect.counts;
 
@@ -627,7 +798,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     addRawErrors(ev, points, data.maps, list.positions, list.maps);
     timer.lap("evaluation");
     r.probes = std::move(list.probes);
-    assignBasins(r.probes, ev, points);
+    assignBasins(r.probes, ev, points, data.maps.weight);
     fitProjections(r.probes, ev, points, embree);
     r.evaluation = std::move(ev);
     r.counts.finalProbes = r.probes.size();

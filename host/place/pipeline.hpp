@@ -15,6 +15,7 @@
 #include "evaluate/decimate.hpp"
 #include "evaluate/refine.hpp"
 #include "features/features.hpp"
+#include "grid/adaptive.hpp"
 #include "match/distances.hpp"
 #include "place/edits.hpp"
 #include "place/result.hpp"
@@ -32,10 +33,13 @@ struct PlaceOptions {
     std::optional<uint64_t> seed;
     std::optional<float> aggressiveness;
     std::optional<int> maxProbes;
+    std::optional<float> maxAboveFloor; ///< overrides the scene's grid.max_above_floor (metres)
     Representative representative = Representative::Medoid; ///< Medoid or Mean
     bool lloyd = true;
     int lloydRounds = 10;
-    bool refine = true; ///< add probes where the error stays high (issue 6)
+    bool refine = true;   ///< add probes where the error stays high (issue 6)
+    bool adaptive = true; ///< coarse to fine (grid/adaptive.hpp); false: every valid point rendered
+    AdaptiveSettings adaptiveSettings;
     RefineSettings refineSettings;
     LookupModel lookup = LookupModel::Box; ///< the error's lookup model (DESIGN.md §8)
     bool decimate = true;                  ///< remove probes the error does not need (issue 10)

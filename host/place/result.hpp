@@ -48,6 +48,12 @@ struct StageCounts {
     std::optional<size_t> decimated;                     ///< probes removed for the error (issue 10)
     std::optional<size_t> edits, editsIgnored;           ///< with an edits file
     std::optional<size_t> bakedFromCache, bakedRendered; ///< with a bake
+    size_t probePoints =
+        0; ///< valid points with a probe of their own (all of them without the adaptive grid)
+    /// The adaptive grid (docs/adaptive.md): its coarse level, the valid points interpolated, the
+    /// particle rounds, and the cells refined per reason.
+    std::optional<size_t> adaptiveLevels, interpolated, adaptiveParticleRounds;
+    std::optional<size_t> refinedParticle, refinedGeometry, refinedTurn, refinedMismatch;
 
     /// f(name, field) for every count, field a size_t& or std::optional<size_t>& (const with a
     /// const self).
@@ -74,6 +80,14 @@ struct StageCounts {
         f("edits_ignored", s.editsIgnored);
         f("baked_from_cache", s.bakedFromCache);
         f("baked_rendered", s.bakedRendered);
+        f("probe_points", s.probePoints);
+        f("adaptive_levels", s.adaptiveLevels);
+        f("interpolated", s.interpolated);
+        f("adaptive_particle_rounds", s.adaptiveParticleRounds);
+        f("refined_particle", s.refinedParticle);
+        f("refined_geometry", s.refinedGeometry);
+        f("refined_turn", s.refinedTurn);
+        f("refined_mismatch", s.refinedMismatch);
     }
 };
 

@@ -71,7 +71,7 @@ TEST_CASE("edits delete, move, add and lock probes, and hold on a re-run", "[pip
         artist += p.representative == Representative::Artist;
     CHECK(artist == 4); // the moved, the added, the locked and the add_cluster probe
     // The basins follow the edits: every valid point is served by a probe of the new list.
-    CHECK(after.evaluation.assigned.size() == after.counts.valid);
+    CHECK(after.evaluation.assigned.size() == after.counts.probePoints); // the adaptive grid's points
     for (uint32_t a : after.evaluation.assigned)
         CHECK(a < after.probes.size());
     // The same inputs, the same probes.
