@@ -8,6 +8,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
+#include "core/bounds.hpp"
 #include "core/errors.hpp"
 #include "core/image.hpp"
 #include "grid/validity.hpp"
@@ -32,9 +33,9 @@ struct RenderCommandOptions {
 glm::vec3 parsePosition(const std::string& s) {
     glm::vec3 p;
     char tail = 0;
-    if (std::sscanf(s.c_str(), "%f,%f,%f%c", &p.x, &p.y, &p.z, &tail) != 3 || !std::isfinite(p.x) ||
-        !std::isfinite(p.y) || !std::isfinite(p.z))
-        throw InputError("--at '" + s + "': expected three comma-separated numbers X,Y,Z (metres)");
+    if (std::sscanf(s.c_str(), "%f,%f,%f%c", &p.x, &p.y, &p.z, &tail) != 3 || !coordinateOk(p))
+        throw InputError("--at '" + s + "': expected three comma-separated numbers X,Y,Z (metres), " +
+                         coordinateExpectation());
     return p;
 }
 

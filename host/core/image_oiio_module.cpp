@@ -2,6 +2,7 @@
 // libprobeplace_imageio.so and loaded on first use (see image_module.hpp for why).
 #include <OpenImageIO/imageio.h>
 
+#include "core/bounds.hpp"
 #include "core/image_module.hpp"
 
 namespace {
@@ -19,6 +20,18 @@ bool readPixels(const std::string& file, Pixels* out, std::string* error) {
     out->height = spec.height;
     out->channels = spec.nchannels;
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1) return true; // caller reports
+    // The header is checked before any pixel is allocated: a damaged or hostile file may claim
+    // 100000x100000, which would end in bad_alloc or the OOM killer rather than a message.
+    if (spec.width > pp::kMaxImageSide || spec.height > pp::kMaxImageSide ||
+        size_t(spec.width) * size_t(spec.height) > pp::kMaxImagePixels ||
+        spec.nchannels > pp::kMaxImageChannels || spec.depth > 1) {
+        *error = "its header declares " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                 "x" + std::to_string(spec.depth) + " pixels of " + std::to_string(spec.nchannels) +
+                 " channels; expected at most " + std::to_string(pp::kMaxImageSide) + " per side, " +
+                 std::to_string(pp::kMaxImagePixels) + " pixels and " +
+                 std::to_string(pp::kMaxImageChannels) + " channels, one layer deep";
+        return false;
+    }
     out->interleaved.assign(size_t(spec.width) * spec.height * spec.nchannels, 0.0f);
     if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, out->interleaved.data())) {
         *error = in->geterror();

@@ -20,7 +20,8 @@ inline nlohmann::json readJsonFile(const std::filesystem::path& file, const std:
                          expected);
     try {
         return nlohmann::json::parse(f);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {
+        // parse_error, and out_of_range for a number beyond double (1e309).
         throw InputError(file.string() + ": not valid JSON (" + e.what() + "); expected " + expected);
     }
 }

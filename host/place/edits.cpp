@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/bounds.hpp"
 #include "core/errors.hpp"
 #include "core/json_file.hpp"
 
@@ -13,7 +14,8 @@ Edits loadEdits(const std::filesystem::path& file) {
     const nlohmann::json j = readJsonFile(file, "an edits file (docs/edits.md)");
     const std::string at = file.string() + ": ";
     if (!j.is_object()) throw InputError(at + "expected an object with version, scene and edits");
-    if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != 1)
+    // Compared as a JSON value, not through get<int>(): 4294967297 must not read as 1.
+    if (!j.contains("version") || !j["version"].is_number_integer() || j["version"] != 1)
         throw InputError(at + "version: expected 1");
     if (!j.contains("scene") || !j["scene"].is_string()) throw InputError(at + "scene: expected a string");
     if (!j.contains("edits") || !j["edits"].is_array()) throw InputError(at + "edits: expected an array");
@@ -30,8 +32,9 @@ Edits loadEdits(const std::filesystem::path& file) {
                 throw InputError(here + "." + field + ": expected an array of 3 numbers (metres)");
             glm::vec3 v;
             for (int c = 0; c < 3; ++c) {
-                if (!e[field][c].is_number() || !std::isfinite(e[field][c].get<double>()))
-                    throw InputError(here + "." + field + ": expected an array of 3 finite numbers (metres)");
+                if (!e[field][c].is_number() || !coordinateOk(e[field][c].get<double>()))
+                    throw InputError(here + "." + field + ": expected an array of 3 numbers (metres), " +
+                                     coordinateExpectation() + ", got " + e[field].dump());
                 v[c] = e[field][c].get<float>();
             }
             return v;

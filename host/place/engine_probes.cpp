@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/bounds.hpp"
 #include "core/errors.hpp"
 #include "core/image.hpp"
 #include "core/json_file.hpp"
@@ -28,15 +29,23 @@ Grid loadProbeGrid(const std::filesystem::path& dir) {
     Grid g;
     const auto mn = numbers("min", 3), dims = numbers("dims", 3);
     for (int c = 0; c < 3; ++c) {
+        if (!coordinateOk(mn[c].get<double>()))
+            throw InputError(at + "min: " + coordinateExpectation() + ", got " + mn.dump());
         g.min[c] = mn[c].get<float>();
-        if (!dims[c].is_number_integer() || dims[c].get<long>() < 1 || dims[c].get<long>() > 100000)
-            throw InputError(at + "dims: expected three positive integers");
+        // Compared as JSON values: get<long>() of 2^64 - 1 or 4294967297 would wrap.
+        if (!dims[c].is_number_integer() || dims[c] < 1 || dims[c] > 100000)
+            throw InputError(at + "dims: expected three integers in [1, 100000], got " + dims.dump());
         g.dims[c] = dims[c].get<int>();
     }
-    if (!j.contains("spacing") || !j["spacing"].is_number() || !(j["spacing"].get<double>() > 0))
-        throw InputError(at + "spacing: expected a positive number (metres)");
+    if (!j.contains("spacing") || !j["spacing"].is_number() || !(j["spacing"].get<double>() >= kMinSpacing) ||
+        !(j["spacing"].get<double>() <= 2 * kMaxCoordinate))
+        throw InputError(at + "spacing: expected a number of metres in [1e-04, 2e+06]");
     g.spacing = j["spacing"].get<float>();
     if (g.size() > 50'000'000) throw InputError(at + "dims: expected at most 50 million grid points");
+    const glm::vec3 far = g.min + g.spacing * glm::vec3(g.dims - 1);
+    if (!coordinateOk(far))
+        throw InputError(at +
+                         "dims: the grid's last point lies beyond the bound: " + coordinateExpectation());
     g.state.assign(g.size(), PointState::Valid);
     if (j.contains("valid")) {
         const auto& v = j["valid"];
@@ -44,9 +53,10 @@ Grid loadProbeGrid(const std::filesystem::path& dir) {
             throw InputError(at + "valid: expected an array of " + std::to_string(g.size()) +
                              " flags (0 or 1, x fastest)");
         for (size_t k = 0; k < g.size(); ++k) {
-            if (!v[k].is_number_integer() || (v[k].get<int>() != 0 && v[k].get<int>() != 1))
-                throw InputError(at + "valid[" + std::to_string(k) + "]: expected 0 or 1");
-            if (v[k].get<int>() == 0) g.state[k] = PointState::InsideGeometry;
+            if (!v[k].is_number_integer() || (v[k] != 0 && v[k] != 1))
+                throw InputError(at + "valid[" + std::to_string(k) + "]: expected 0 or 1, got " +
+                                 v[k].dump());
+            if (v[k] == 0) g.state[k] = PointState::InsideGeometry;
         }
     }
     for (const auto& [k, _] : j.items())

@@ -22,6 +22,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <nlohmann/json.hpp>
 
+#include "core/bounds.hpp"
 #include "core/embedded.hpp"
 #include "core/errors.hpp"
 
@@ -200,8 +201,19 @@ glm::vec3 direction(const Ctx& c, const json& j, const std::string& path) {
     return v / len;
 }
 
+/// A point in metres (after the scene's scale), within the coordinate bound of core/bounds.hpp.
 glm::vec3 position(const Ctx& c, const json& j, const std::string& path) {
-    return c.scale * vec3(c, j, path);
+    const glm::vec3 p = c.scale * vec3(c, j, path);
+    if (!coordinateOk(p))
+        c.fail(path, coordinateExpectation() + (c.scale != 1.0f ? " after the scene's scale" : "") +
+                         ", got " + j.dump());
+    return p;
+}
+
+/// The four corners of a parallelogram must stay within the bound too (a quad's u and v).
+void checkCorners(const Ctx& c, const std::string& path, glm::vec3 corner, glm::vec3 u, glm::vec3 v) {
+    for (const glm::vec3& p : {corner + u, corner + v, corner + u + v})
+        if (!coordinateOk(p)) c.fail(path, "corner + u + v: " + coordinateExpectation());
 }
 
 /// {"min": [..], "max": [..]} with min < max on every axis; extra keys are the caller's.
@@ -647,6 +659,7 @@ void readShape(const Ctx& c, const json& j, const std::string& path, Scene& scen
         if (!(glm::length(glm::cross(u, v)) > 1e-9f * glm::length(u) * glm::length(v)) ||
             glm::length(u) == 0.0f)
             c.fail(path, "expected u and v to be non-zero and not parallel");
+        checkCorners(c, path, corner, u, v);
         uint32_t mat = mats.lookup(c, find(j, "material"), child(path, "material"));
         appendQuad(mesh, corner, u, v, mat);
     } else if (type == "mesh") {
@@ -692,6 +705,7 @@ void readLight(const Ctx& c, const json& j, const std::string& path, Scene& scen
         if (!(glm::length(glm::cross(l.u, l.v)) > 1e-9f * glm::length(l.u) * glm::length(l.v)) ||
             glm::length(l.u) == 0.0f)
             c.fail(path, "expected u and v to be non-zero and not parallel");
+        checkCorners(c, path, l.corner, l.u, l.v);
         l.radiance = glm::vec3(1.0f);
         if (auto* r = find(j, "radiance")) l.radiance = colour(c, *r, child(path, "radiance"));
     } else if (type == "sun") {
@@ -748,7 +762,28 @@ json parseStrict(const Ctx& c, const std::string& text) {
         auto pos = what.find("syntax error");
         c.fail("", "invalid JSON at line " + std::to_string(line) + ", column " + std::to_string(col) + ": " +
                        (pos == std::string::npos ? what : what.substr(pos)));
+    } catch (const json::exception& e) {
+        // A number beyond double (1e309) is out_of_range, not parse_error.
+        c.fail("", std::string("invalid JSON (") + e.what() + "); expected numbers within double range");
     }
+}
+
+/// Mesh files are read by a library that takes any float (1e30, inf); their vertices and lights
+/// are held to the same bound as the scene file's own numbers, after every transform.
+void checkImportedBounds(const Ctx& c, const Scene& scene) {
+    for (const TriangleMesh& m : scene.meshes)
+        for (size_t v = 0; v < m.positions.size(); ++v)
+            if (!coordinateOk(m.positions[v])) {
+                const glm::vec3 p = m.positions[v];
+                c.fail(m.source, "vertex " + std::to_string(v) + " at (" + fmtNumber(p.x) + ", " +
+                                     fmtNumber(p.y) + ", " + fmtNumber(p.z) +
+                                     ") after the transforms: " + coordinateExpectation());
+            }
+    for (size_t k = 0; k < scene.lights.size(); ++k)
+        if (!coordinateOk(scene.lights[k].position) || !coordinateOk(scene.lights[k].corner) ||
+            !std::isfinite(glm::dot(scene.lights[k].intensity + scene.lights[k].radiance, glm::vec3(1.0f))))
+            c.fail("lights", "light " + std::to_string(k) + " (with the mesh files' lights): " +
+                                 coordinateExpectation() + " and finite intensities");
 }
 
 Scene readScene(const Ctx& base, const json& root) {
@@ -779,6 +814,7 @@ Scene readScene(const Ctx& base, const json& root) {
     if (auto* l = find(root, "lights"))
         for (size_t k = 0; k < array(c, *l, "lights").size(); ++k)
             readLight(c, (*l)[k], item("lights", k), scene);
+    checkImportedBounds(c, scene);
     if (auto* s = find(root, "sky")) {
         checkObject(c, *s, "sky", {"radiance"});
         if (auto* r = find(*s, "radiance")) scene.sky = colour(c, *r, "sky.radiance");
@@ -790,9 +826,14 @@ Scene readScene(const Ctx& base, const json& root) {
     if (gj) checkObject(c, *gj, "grid", {"min", "max", "spacing", "dims", "min_clearance"});
     const json empty = json::object();
     const json& gr = gj ? *gj : empty;
-    if (auto* s = find(gr, "spacing"))
+    if (auto* s = find(gr, "spacing")) {
         g.spacing = c.scale * float(numberIn(c, *s, "grid.spacing", 0.0,
                                              std::numeric_limits<double>::infinity(), true));
+        if (!(*g.spacing >= kMinSpacing && *g.spacing <= 2 * kMaxCoordinate))
+            c.fail("grid.spacing", "expected a spacing in [" + fmtNumber(kMinSpacing) + ", " +
+                                       fmtNumber(2 * kMaxCoordinate) + "] m after the scene's scale, got " +
+                                       s->dump());
+    }
     if (auto* d = find(gr, "dims")) {
         if (g.spacing) c.fail("grid", "give either spacing or dims, not both");
         if (!d->is_array() || d->size() != 3)
@@ -804,8 +845,7 @@ Scene readScene(const Ctx& base, const json& root) {
     }
     if (!g.spacing && !g.dims) g.spacing = 0.5f;
     if (auto* cl = find(gr, "min_clearance"))
-        g.minClearance = c.scale * float(numberIn(c, *cl, "grid.min_clearance", 0.0,
-                                                  std::numeric_limits<double>::infinity()));
+        g.minClearance = c.scale * float(numberIn(c, *cl, "grid.min_clearance", 0.0, kMaxCoordinate));
     const json* gmin = find(gr, "min");
     const json* gmax = find(gr, "max");
     if (gmin) g.min = position(c, *gmin, "grid.min");

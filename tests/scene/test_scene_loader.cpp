@@ -586,3 +586,28 @@ TEST_CASE("loadScene reports a missing scene file and an unknown built-in scene"
         CHECK(std::string(e.what()).find("station") != std::string::npos); // lists what there is
     }
 }
+
+TEST_CASE("coordinates beyond the bound and numbers beyond double are input errors naming the field",
+          "[scene]") {
+    const std::string room = R"({"type": "room", "min": [0, 0, 0], "max": [4, 3, 4]})";
+    const std::pair<std::string, std::string> cases[] = {
+        {R"({"shapes": [{"type": "box", "min": [0, 0, 0], "max": [1e25, 1, 1]}]})", "shapes[0].max"},
+        {R"({"shapes": [)" + room + R"(], "lights": [{"type": "point", "position": [1000001, 1, 1]}]})",
+         "lights[0].position"},
+        {R"({"shapes": [)" + room + R"(], "lights": [{"type": "quad", "corner": [1, 1, 1], "u": [2e6, 0, 0],
+           "v": [0, 0, 1]}]})",
+         "lights[0]: corner + u + v"},
+        {R"({"scale": 1e20, "shapes": [)" + room + "]}", "shapes[0].max"},
+        {R"({"shapes": [)" + room + R"(], "grid": {"spacing": 1e-300}})", "grid.spacing"},
+        {R"({"shapes": [)" + room + R"(], "grid": {"spacing": 1e309}})", "number overflow"},
+        {R"({"shapes": [)" + room + R"(], "grid": {"min": [0, 0, 0], "max": [1e7, 1, 1]}})", "grid.max"},
+    };
+    for (const auto& [text, field] : cases) {
+        INFO(text);
+        CHECK_THROWS_WITH(pp::loadSceneText(text, ".", "bounds.json"), Catch::Contains(field));
+        CHECK_THROWS_AS(pp::loadSceneText(text, ".", "bounds.json"), pp::InputError);
+    }
+    // At the bound itself a scene is still taken.
+    CHECK_NOTHROW(pp::loadSceneText(
+        R"({"shapes": [{"type": "box", "min": [-1e6, 0, 0], "max": [1e6, 1, 1]}]})", ".", "bounds.json"));
+}
