@@ -16,7 +16,8 @@ enum class PointState : uint8_t {
     TooClose,
     Excluded,
     OutsideImportance,
-    Unreachable
+    Unreachable,
+    OutsideLevel ///< no ray of the inside test hits anything: open sky, or a grid beside the level
 };
 
 /// A regular grid, x fastest, then y, then z. Point (x,y,z) sits at min + spacing * (x,y,z).

@@ -38,6 +38,8 @@ const char* stateName(PointState s) {
         return "outside_importance";
     case PointState::Unreachable:
         return "unreachable";
+    case PointState::OutsideLevel:
+        return "outside_level";
     }
     return "unknown";
 }
@@ -64,6 +66,9 @@ GridCounts countStates(const Grid& g) {
             break;
         case PointState::Unreachable:
             ++c.unreachable;
+            break;
+        case PointState::OutsideLevel:
+            ++c.outsideLevel;
             break;
         }
     }
@@ -136,8 +141,9 @@ bool insideAny(const std::vector<Box>& boxes, const glm::vec3& p) {
 }
 
 // Most of the rays that hit something hit a back face: the point is inside a solid (or outside
-// a room). Rays that escape vote for nothing, so an open sky does not make a point invalid.
-bool insideGeometry(const EmbreeScene& embree, const glm::vec3& p, const std::vector<glm::vec3>& dirs) {
+// a room). Rays that escape vote for nothing, so an open sky does not make a point invalid; but
+// when every ray escapes, the point sees no level at all (a grid far above or beside it).
+PointState insideTest(const EmbreeScene& embree, const glm::vec3& p, const std::vector<glm::vec3>& dirs) {
     int front = 0, back = 0;
     Ray16Input rays;
     Hit hits[16];
@@ -164,7 +170,8 @@ bool insideGeometry(const EmbreeScene& embree, const glm::vec3& p, const std::ve
                 ++front;
         }
     }
-    return back > front;
+    if (front + back == 0 && embree.triangleCount() > 0) return PointState::OutsideLevel;
+    return back > front ? PointState::InsideGeometry : PointState::Valid;
 }
 
 PointState pointRules(const Scene& scene, const EmbreeScene& embree, const glm::vec3& p,
@@ -173,7 +180,7 @@ PointState pointRules(const Scene& scene, const EmbreeScene& embree, const glm::
     if (scene.onlyImportance && std::none_of(scene.importance.begin(), scene.importance.end(),
                                              [&](const ImportanceVolume& v) { return v.box.contains(p); }))
         return PointState::OutsideImportance;
-    if (insideGeometry(embree, p, dirs)) return PointState::InsideGeometry;
+    if (const PointState inside = insideTest(embree, p, dirs); inside != PointState::Valid) return inside;
     if (clearance > 0.0f && embree.surfaceWithin(p, clearance)) return PointState::TooClose;
     return PointState::Valid;
 }
@@ -215,22 +222,27 @@ Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions&
     progress.finish();
 
     // Step 2: reachability from the player starts: a 6-neighbourhood flood fill through valid
-    // points, where a step also needs a clear line between the two points, so that a wall thinner
-    // than the spacing does not join the rooms on its two sides. The lines are tested in parallel
-    // first: bit a of open[i] says the step from i to its +a neighbour is clear.
+    // points and points that are only too close to a surface (a doorway's middle point is within
+    // min_clearance of both jambs, yet a player walks through it), where a step also needs a clear
+    // line between the two points, so that a wall thinner than the spacing does not join the
+    // rooms on its two sides. The lines are tested in parallel first: bit a of open[i] says the
+    // step from i to its +a neighbour is clear.
     if (!scene.playerStarts.empty()) {
+        const auto passable = [&](size_t i) {
+            return g.state[i] == PointState::Valid || g.state[i] == PointState::TooClose;
+        };
         std::vector<uint8_t> open(N, 0);
         next = 0;
         auto edges = [&] {
             for (size_t c0; (c0 = next.fetch_add(Chunk)) < N;) {
                 for (size_t i = c0; i < std::min(N, c0 + Chunk); ++i) {
-                    if (!g.valid(i)) continue;
+                    if (!passable(i)) continue;
                     const glm::ivec3 c = g.coords(i);
                     const glm::vec3 p = g.position(i);
                     for (int a = 0; a < 3; ++a) {
                         glm::ivec3 q = c;
                         ++q[a];
-                        if (q[a] >= g.dims[a] || !g.valid(g.index(q.x, q.y, q.z))) continue;
+                        if (q[a] >= g.dims[a] || !passable(g.index(q.x, q.y, q.z))) continue;
                         glm::vec3 d(0.0f);
                         d[a] = g.spacing;
                         if (!embree.occluded(p, d, 0.0f, 1.0f, MaskSurfaces)) open[i] |= uint8_t(1u << a);

@@ -21,7 +21,7 @@ struct GridOptions {
 /// How many points of a grid are in each state.
 struct GridCounts {
     size_t total = 0, valid = 0, insideGeometry = 0, tooClose = 0, excluded = 0, outsideImportance = 0,
-           unreachable = 0;
+           unreachable = 0, outsideLevel = 0;
 };
 
 /// The grid of the scene (spacing from the options, else the scene's spacing or dims, divided by
@@ -47,5 +47,9 @@ std::vector<glm::vec3> fibonacciDirections(int n);
 
 /// Number of rays of the inside test.
 constexpr int InsideTestRays = 48;
+
+/// Bumped whenever a rule changes which points are valid, so that a feature cache of a grid
+/// built by the old rules is not reused (place/pipeline.cpp keys the cache with it).
+constexpr int ValidityRevision = 2;
 
 } // namespace pp

@@ -201,3 +201,84 @@ TEST_CASE("validity: a wall thinner than the spacing separates rooms; a door joi
     CHECK(countStates(go).unreachable == 0);
     CHECK(countStates(go).valid == gc.size());
 }
+
+namespace {
+
+// A hall (z < 4) with two closets behind a 0.3 m wall (z 4..4.3), each through a 1 m doorway
+// 2.2 m high; the second doorway can be walled up. At 0.5 m spacing with min_clearance 0.3 m
+// the grid points in a doorway are within the clearance of its jambs, as are the hall's points
+// next to the wall: the only way into a closet is through points that are too close.
+Scene hallAndClosets(bool secondDoor) {
+    Scene s;
+    const uint32_t m = shapes::addMaterial(s, "wall", glm::vec3(0.5f));
+    shapes::addBox(s, {0, 0, 0}, {8, 3, 6.3f}, m, true);
+    shapes::addBox(s, {0, 0, 4}, {1.5f, 3, 4.3f}, m, false);
+    shapes::addBox(s, {1.5f, 2.2f, 4}, {2.5f, 3, 4.3f}, m, false); // lintel
+    shapes::addBox(s, {2.5f, 0, 4}, {5.5f, 3, 4.3f}, m, false);
+    if (secondDoor)
+        shapes::addBox(s, {5.5f, 2.2f, 4}, {6.5f, 3, 4.3f}, m, false);
+    else
+        shapes::addBox(s, {5.5f, 0, 4}, {6.5f, 3, 4.3f}, m, false);
+    shapes::addBox(s, {6.5f, 0, 4}, {8, 3, 4.3f}, m, false);
+    shapes::addBox(s, {3.85f, 0, 4.3f}, {4.15f, 3, 6.3f}, m, false); // between the closets
+    s.grid.min = {0.25f, 0.25f, 0.25f};
+    s.grid.max = {7.75f, 2.75f, 6.25f};
+    s.grid.spacing = 0.5f;
+    s.grid.minClearance = 0.3f;
+    s.playerStarts.push_back({4, 1.2f, 2});
+    return s;
+}
+
+} // namespace
+
+TEST_CASE("validity: the flood fill passes doorways through points that are only too close", "[grid]") {
+    const Scene both = hallAndClosets(true), one = hallAndClosets(false);
+    const EmbreeScene eb(both), eo(one);
+    const Grid gb = buildGrid(both, eb), go = buildGrid(one, eo);
+    REQUIRE(gb.dims == go.dims);
+    size_t closetValid[2] = {0, 0};
+    for (size_t i = 0; i < gb.size(); ++i) {
+        const glm::vec3 p = gb.position(i);
+        INFO("point " << i << " at " << p.x << "," << p.y << "," << p.z);
+        // The doorway's own points are too close (to both jambs): the fill must cross them.
+        if (p.z == 4.25f && p.y < 2.2f && ((p.x > 1.5f && p.x < 2.5f) || (p.x > 5.5f && p.x < 6.5f)))
+            REQUIRE(gb.state[i] == PointState::TooClose);
+        if (p.z < 4.3f) continue;
+        const int closet = p.x < 4 ? 0 : 1;
+        // Both doors open: nothing in either closet is unreachable, and the closets have points.
+        REQUIRE(gb.state[i] != PointState::Unreachable);
+        closetValid[closet] += gb.state[i] == PointState::Valid;
+        // The second door walled up: its closet is cut off, the first still joined.
+        if (closet == 1)
+            REQUIRE(go.state[i] != PointState::Valid);
+        else
+            REQUIRE(go.state[i] == gb.state[i]);
+    }
+    CHECK(closetValid[0] > 20);
+    CHECK(closetValid[1] > 20);
+    CHECK(countStates(go).unreachable == closetValid[1]);
+}
+
+TEST_CASE("validity: points that see no geometry at all are outside the level", "[grid]") {
+    // A 10 m floor and a grid 1 km above it: every ray of the inside test escapes.
+    Scene s;
+    const uint32_t m = shapes::addMaterial(s, "floor", glm::vec3(0.5f));
+    shapes::addRectangle(s, {0, 0, 0}, {0, 0, 10}, {10, 0, 0}, m);
+    s.grid.min = {0, 1000, 0};
+    s.grid.max = {10, 1002, 10};
+    s.grid.spacing = 1.0f;
+    const EmbreeScene e(s);
+    const Grid g = buildGrid(s, e);
+    CHECK(countStates(g).outsideLevel == g.size());
+    CHECK(std::string(stateName(PointState::OutsideLevel)) == "outside_level");
+    // Just above the floor the same points are valid: the floor answers the downward rays.
+    s.grid.min = {2, 0.5f, 2};
+    s.grid.max = {8, 1.5f, 8};
+    const Grid near = buildGrid(s, e);
+    CHECK(countStates(near).valid == near.size());
+    // With no geometry at all (a furnace) there is no level to be outside of.
+    Scene sky;
+    sky.grid = s.grid;
+    const EmbreeScene es(sky);
+    CHECK(countStates(buildGrid(sky, es)).valid == gridLayout(sky).size());
+}
