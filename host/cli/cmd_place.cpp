@@ -11,8 +11,10 @@
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
 #include "core/embedded.hpp"
+#include "output/output_set.hpp"
 #include "output/outputs.hpp"
 #include "place/pipeline.hpp"
+#include "place/resources.hpp"
 #include "scene/scene_loader.hpp"
 
 namespace pp::cli {
@@ -20,7 +22,7 @@ namespace {
 
 struct PlaceCommand {
     std::string scene, out, resolution, bake = "512x256", representative = "medoid", cache = "out/.cache",
-                                        edits, probesDir;
+                                        edits, probesDir, maxMemory;
     bool json = false, noLloyd = false, noRefine = false, noCache = false;
     DeviceOption device;
     PlaceOptions options;
@@ -90,17 +92,22 @@ void run(PlaceCommand& c) {
                                                      : std::filesystem::path(c.scene).parent_path());
     }
     o.refine = !c.noRefine;
+    if (!c.maxMemory.empty()) o.maxMemory = parseMemorySize(c.maxMemory, "--max-memory");
     if (o.densityScale <= 0) throw InputError("--density-scale: expected a positive number");
     if (o.match.aggressiveness <= 0 || (o.aggressiveness && *o.aggressiveness <= 0))
         throw InputError("--aggressiveness: expected a positive number");
     o.progress = ::isatty(2);
 
+    // The output folder is checked (and its staging sibling made) before any work; the scene's
+    // name cannot choose a folder outside out/.
+    OutputSet out(c.out.empty() ? std::filesystem::path("out") / safeFolderName(scene.name)
+                                : std::filesystem::path(c.out));
+    const std::filesystem::path& dir = out.target();
     const PlacementResult r = place(scene, o);
     const std::string hash = textHash(text);
-    const std::filesystem::path dir =
-        c.out.empty() ? std::filesystem::path("out") / scene.name : std::filesystem::path(c.out);
     const auto written0 = std::chrono::steady_clock::now();
-    writeOutputs(dir, r, hash);
+    writeOutputs(out.staging(), r, hash);
+    out.commit();
     const double writeSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - written0).count();
 
@@ -193,6 +200,9 @@ void addPlaceCommand(CLI::App& app) {
            "--batch", o.batchProbes,
            "probes rendered at once (bounds memory); 0: as many as 64 MiB of pixels hold, at most 1,024")
         ->capture_default_str();
+    cmd->add_option(
+        "--max-memory", c->maxMemory,
+        "refuse a run estimated to need more memory, e.g. 8G (default: what the machine has available)");
     cmd->add_option("--cache", c->cache, "feature cache folder (features and maps of rendered probes)")
         ->capture_default_str();
     cmd->add_flag("--no-cache", c->noCache, "neither read nor write the feature cache");
