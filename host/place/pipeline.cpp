@@ -21,6 +21,7 @@
 #include "features/feature_cache.hpp"
 #include "grid/validity.hpp"
 #include "place/engine_probes.hpp"
+#include "place/resources.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
 
@@ -132,6 +133,20 @@ struct ProbeFactory {
     }
 };
 
+ResourceInputs resourceInputs(const Scene& scene, const PlaceOptions& o, const EmbreeScene& embree,
+                              size_t gridPoints, size_t validPoints, bool cache = false) {
+    ResourceInputs in;
+    in.gridPoints = gridPoints;
+    in.validPoints = validPoints;
+    in.triangles = embree.triangleCount();
+    in.width = scene.render.width;
+    in.height = scene.render.height;
+    in.batch = o.batchProbes;
+    in.features = o.features;
+    in.cache = cache;
+    return in;
+}
+
 } // namespace
 
 PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
@@ -178,7 +193,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
             std::to_string(fs.lumBins) + "," + std::to_string(fs.hueBins) + "," +
             std::to_string(fs.fftOrder) + "," + std::to_string(fs.lumMinLog2) + "," +
             std::to_string(fs.lumMaxLog2) + "|maps " + std::to_string(EvalMapsRevision) + "|renderer " +
-            std::to_string(RendererRevision) + "|" PROBEPLACE_VERSION;
+            std::to_string(RendererRevision) + "|validity " + std::to_string(ValidityRevision) +
+            "|" PROBEPLACE_VERSION;
         cache.emplace(o.cacheDir, hex16(fnv1a(what)));
         r.cacheFolder = cache->folder().string();
         CachedProbes cp;
@@ -196,6 +212,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         for (size_t k = 0; k < r.grid.size(); ++k)
             if (r.grid.valid(k)) r.validGrid.push_back(uint32_t(k));
     } else if (!r.fromCache) {
+        checkMemory(estimateResources(resourceInputs(scene, o, embree, gridLayout(scene, go).size(), 0)),
+                    o.maxMemory, scene.name + ": grid");
         r.grid = buildGrid(scene, embree, go);
         for (size_t k = 0; k < r.grid.size(); ++k)
             if (r.grid.valid(k)) r.validGrid.push_back(uint32_t(k));
@@ -210,13 +228,15 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         {"closer than min_clearance", gc.tooClose},
         {"in an exclude volume", gc.excluded},
         {"outside importance volumes (only_importance)", gc.outsideImportance},
-        {"not reachable from a player start", gc.unreachable}};
+        {"not reachable from a player start", gc.unreachable},
+        {"outside the level (every ray of the inside test escapes)", gc.outsideLevel}};
     for (auto [why, n] : invalid)
         if (n) r.skipped.push_back({std::to_string(n) + " grid points not rendered", why});
     if (r.validGrid.empty())
         throw InputError(
             scene.name + ": grid: no valid grid point (" + std::to_string(gc.total) +
-            " points, all inside geometry, excluded or unreachable); expected a grid box inside the level");
+            " points, all inside geometry, outside the level, excluded or unreachable); expected a grid box "
+            "inside the level");
     if (o.shuffle) std::shuffle(r.validGrid.begin(), r.validGrid.end(), std::mt19937_64(o.shuffleSeed));
     const size_t nValid = r.validGrid.size();
     std::vector<glm::vec3> points(nValid);
@@ -234,7 +254,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     if (o.edits) {
         for (size_t k = 0; k < o.edits->edits.size(); ++k) {
             const Edit& e = o.edits->edits[k];
-            const bool places = e.op == Edit::Op::Add || e.op == Edit::Op::Move;
+            const bool places = e.op == Edit::Op::Add || e.op == Edit::Op::Move || e.op == Edit::Op::Lock;
             const glm::vec3 p = e.op == Edit::Op::Move ? e.b : e.a;
             if (places && !admissible(p))
                 throw InputError(o.edits->file + ": edits[" + std::to_string(k) + "]." +
@@ -244,6 +264,17 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         if (o.edits->scene != scene.name)
             std::fprintf(stderr, "probeplace: warning: %s was made against scene '%s', not '%s'\n",
                          o.edits->file.c_str(), o.edits->scene.c_str(), scene.name.c_str());
+    }
+
+    // Bounded resources: a run that would not fit is refused before any rendering; a cache that
+    // would not fit the disk is not written.
+    const ResourceEstimate estimate =
+        estimateResources(resourceInputs(scene, o, embree, grid.size(), nValid, cache && !r.fromCache));
+    checkMemory(estimate, o.maxMemory, scene.name + ": grid");
+    if (std::string why; cache && !r.fromCache && !cacheFits(estimate, o.cacheDir, &why)) {
+        cache.reset();
+        r.cacheFolder.clear();
+        r.skipped.push_back({"feature cache", "not written: " + why});
     }
 
     // Stage 2–3: probes, features and evaluation maps, batch by batch.

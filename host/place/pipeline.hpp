@@ -45,6 +45,7 @@ struct PlaceOptions {
     AdvectSettings advect;
     ClusterSettings cluster;
     size_t batchProbes = 0; ///< probes rendered at once (bounds the pixel memory); 0: 64 MiB, at most 1,024
+    size_t maxMemory = 0;   ///< bytes a run may hold (place/resources.hpp); 0: what the machine has
     bool progress = false;
     glm::ivec2 bakeResolution{512, 256}; ///< final probes for the engine; {0,0}: no bake
     std::optional<Edits> edits;          ///< an artist's edits (docs/edits.md)
