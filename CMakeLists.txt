@@ -14,6 +14,15 @@ if(PP_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${PP_CCACHE})
 endif()
 
+# ASan + UBSan for every target (scripts/test --sanitize builds build-sanitize/ with it).
+option(PROBEPLACE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(PROBEPLACE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# libFuzzer targets (tools/fuzz/): clang only; scripts/fuzz builds build-fuzz/ with it.
+option(PROBEPLACE_FUZZ "Build the libFuzzer targets of tools/fuzz (needs clang)" OFF)
+
 find_package(OpenCL REQUIRED)
 find_package(embree 3 REQUIRED)
 # OpenImageIO's CMake package on Debian 12 names /usr/include/opencv4 even when
@@ -110,3 +119,28 @@ catch_discover_tests(probeplace_tests TEST_SUFFIX " (cpu)"
 # Only the cases tagged [device] depend on the device, so only they run twice.
 catch_discover_tests(probeplace_tests TEST_SPEC "[device]" TEST_SUFFIX " (reference)"
   PROPERTIES ENVIRONMENT "PROBEPLACE_DEVICE=reference")
+
+# The hostile corpus (tests/hostile/cases.txt): each line one ctest case that runs probeplace on
+# a hand-made bad input and checks its exit code and what the message names.
+file(STRINGS ${CMAKE_SOURCE_DIR}/tests/hostile/cases.txt PP_HOSTILE_LINES)
+foreach(line ${PP_HOSTILE_LINES})
+  if(line MATCHES "^#" OR line STREQUAL "")
+    continue()
+  endif()
+  string(REPLACE "|" ";" fields "${line}")
+  list(GET fields 0 name)
+  list(GET fields 1 code)
+  list(GET fields 2 text)
+  list(GET fields 3 argline)
+  string(STRIP "${name}" name)
+  string(STRIP "${code}" code)
+  string(STRIP "${text}" text)
+  string(STRIP "${argline}" argline)
+  separate_arguments(args UNIX_COMMAND "${argline}")
+  add_test(NAME "hostile: ${name}"
+           COMMAND ${CMAKE_SOURCE_DIR}/tests/hostile/expect.sh $<TARGET_FILE:probeplace>
+                   ${CMAKE_SOURCE_DIR}/tests/hostile ${code} "${text}" ${args})
+  set_tests_properties("hostile: ${name}" PROPERTIES ENVIRONMENT "PROBEPLACE_DEVICE=reference" TIMEOUT 120)
+endforeach()
+
+include(${CMAKE_SOURCE_DIR}/tools/fuzz/fuzz.cmake)
