@@ -142,8 +142,8 @@ void run(PlaceCommand& c) {
         std::printf(" %s %.2f,", t.stage.c_str(), t.seconds);
     std::printf(" writing outputs %.2f, tracing+clustering %.3f\n", writeSeconds,
                 r.seconds("tracing") + r.seconds("clustering"));
-    std::printf("  peak memory %.0f MiB (probe pixels %.0f MiB)\n", r.peakRssBytes / 1048576.0,
-                r.peakPixelBytes / 1048576.0);
+    std::printf("  peak memory %.0f MiB (probe pixels %.0f MiB; estimated before rendering %.0f MiB)\n",
+                r.peakRssBytes / 1048576.0, r.peakPixelBytes / 1048576.0, r.estimatedMemoryBytes / 1048576.0);
     for (const auto& s : r.skipped)
         std::printf("  skipped: %s: %s\n", s.what.c_str(), s.why.c_str());
     if (!r.cacheFolder.empty() && !r.fromCache)

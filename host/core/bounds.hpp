@@ -23,9 +23,10 @@ inline constexpr double kMaxCoordinate = 1e6;
 inline constexpr double kMinSpacing = 1e-4;
 
 /// Largest image side read from a file, and the largest pixel count, checked against the
-/// file's header before any pixel is allocated: a header may claim 100000x100000.
+/// file's header before any pixel is allocated: a header may claim 100000x100000. The count is
+/// that of the largest probe `--resolution` makes, 16384x8192 (1.5 GiB of float RGB).
 inline constexpr int kMaxImageSide = 65536;
-inline constexpr size_t kMaxImagePixels = size_t(1) << 28; // 256 Mpixel, 3 GiB of float RGB
+inline constexpr size_t kMaxImagePixels = size_t(16384) * 8192;
 inline constexpr int kMaxImageChannels = 64;
 
 /// True when v is finite and within ±kMaxCoordinate.

@@ -1,5 +1,7 @@
 // The image I/O module: OpenImageIO behind the interface of image_module.hpp. Built as
 // libprobeplace_imageio.so and loaded on first use (see image_module.hpp for why).
+#include <algorithm>
+
 #include <OpenImageIO/imageio.h>
 
 #include "core/bounds.hpp"
@@ -18,7 +20,9 @@ bool readPixels(const std::string& file, Pixels* out, std::string* error) {
     const OIIO::ImageSpec& spec = in->spec();
     out->width = spec.width;
     out->height = spec.height;
-    out->channels = spec.nchannels;
+    // Only RGB is ever used (alpha and extra layers are dropped), so only up to three channels
+    // are read: a header's 64 channels would multiply the allocation for nothing.
+    out->channels = std::min(spec.nchannels, 3);
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1) return true; // caller reports
     // The header is checked before any pixel is allocated: a damaged or hostile file may claim
     // 100000x100000, which would end in bad_alloc or the OOM killer rather than a message.
@@ -32,8 +36,8 @@ bool readPixels(const std::string& file, Pixels* out, std::string* error) {
                  std::to_string(pp::kMaxImageChannels) + " channels, one layer deep";
         return false;
     }
-    out->interleaved.assign(size_t(spec.width) * spec.height * spec.nchannels, 0.0f);
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, out->interleaved.data())) {
+    out->interleaved.assign(size_t(spec.width) * spec.height * out->channels, 0.0f);
+    if (!in->read_image(0, 0, 0, out->channels, OIIO::TypeDesc::FLOAT, out->interleaved.data())) {
         *error = in->geterror();
         return false;
     }

@@ -271,6 +271,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     const ResourceEstimate estimate =
         estimateResources(resourceInputs(scene, o, embree, grid.size(), nValid, cache && !r.fromCache));
     checkMemory(estimate, o.maxMemory, scene.name + ": grid");
+    r.estimatedMemoryBytes = estimate.memoryBytes;
     if (std::string why; cache && !r.fromCache && !cacheFits(estimate, o.cacheDir, &why)) {
         cache.reset();
         r.cacheFolder.clear();

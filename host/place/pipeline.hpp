@@ -105,7 +105,8 @@ struct PlacementResult {
     };
     std::vector<Baked> baked; ///< per probe (empty: no bake)
     size_t peakRssBytes = 0, peakPixelBytes = 0;
-    bool fromCache = false; ///< the probes' features and maps came from the feature cache
+    size_t estimatedMemoryBytes = 0; ///< the estimate checked before rendering (place/resources.hpp)
+    bool fromCache = false;          ///< the probes' features and maps came from the feature cache
     std::string cacheFolder;
     double seconds(const std::string& stage) const;
 };

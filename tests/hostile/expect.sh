@@ -6,6 +6,8 @@ set -u
 bin=$1 corpus=$2 want=$3 text=$4
 shift 4
 tmp=$(mktemp -d)
+# A file of someone else's, so that "-o %" names a folder that is not an output of ours.
+echo "not ours" >"$tmp/notes.txt"
 trap 'rm -rf "$tmp"' EXIT
 args=()
 for a in "$@"; do

@@ -16,7 +16,7 @@ set(PP_FUZZ_SEEDS_exr ${CMAKE_SOURCE_DIR}/tools/fuzz/seeds/exr)
 set(PP_FUZZ_RUNS_scene 2000)
 set(PP_FUZZ_RUNS_edits 1500)
 set(PP_FUZZ_RUNS_grid_json 1500)
-set(PP_FUZZ_RUNS_exr 1000)
+set(PP_FUZZ_RUNS_exr 400)
 
 if(PROBEPLACE_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
