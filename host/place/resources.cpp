@@ -24,9 +24,9 @@ constexpr size_t kPerGridPoint = 24;
 // Embree's BVH and the mesh arrays per triangle (Embree 3 documents 100-200 bytes per triangle
 // for its default build); an estimate, rounded up.
 constexpr size_t kPerTriangle = 256;
-// The program, OpenCL and Embree runtime before any data (measured peak RSS of a 1-point
-// placement is about 200 MiB on PoCL; an estimate).
-constexpr size_t kBase = size_t(256) << 20;
+// The program, OpenCL and Embree runtime before any data: a 48-point placement peaks at 100 MiB
+// on PoCL (14 MiB on the reference device), measured with /usr/bin/time; rounded up.
+constexpr size_t kBase = size_t(128) << 20;
 
 } // namespace
 

@@ -47,8 +47,8 @@ TEST_CASE("a placement estimated beyond --max-memory is refused with the estimat
     const Scene s = loadScene(PROBEPLACE_SOURCE_DIR "/scenes/two_rooms.json");
     PlaceOptions o;
     o.device = "reference";
-    // The runtime's 256 MiB and the bare grid fit; the maps of its valid points do not.
-    o.maxMemory = size_t(257) << 20;
+    // The runtime's 128 MiB and the bare grid fit; the maps of its valid points do not.
+    o.maxMemory = size_t(129) << 20;
     try {
         place(s, o);
         FAIL("expected an InputError");
@@ -56,6 +56,6 @@ TEST_CASE("a placement estimated beyond --max-memory is refused with the estimat
         const std::string m = e.what();
         CHECK_THAT(m, Catch::Contains("two_rooms: grid: the run needs an estimated"));
         CHECK_THAT(m, Catch::Contains("valid points x"));
-        CHECK_THAT(m, Catch::Contains("--max-memory is 257.0 MiB"));
+        CHECK_THAT(m, Catch::Contains("--max-memory is 129.0 MiB"));
     }
 }
