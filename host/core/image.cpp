@@ -8,10 +8,12 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <stdexcept>
 #include <system_error>
 
 #include "core/atomic_file.hpp"
+#include "core/bounds.hpp"
 #include "core/errors.hpp"
 #include "core/image_module.hpp"
 
@@ -25,6 +27,47 @@ std::filesystem::path modulePath() {
     const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
     return (ec ? std::filesystem::path(".") : exe.parent_path()) / "libprobeplace_imageio.so";
 }
+
+/// OpenEXR sizes its chunk tables from the header's dataWindow while it opens a file, before
+/// the module can look at the size: 562 bytes declaring a large window took 1.8 GB and 3.5 s
+/// to be refused (found by fuzz_exr). So the window is read here first, from the header's
+/// attributes (name, type, size, value; an empty name ends the header), and held to the image
+/// bounds of core/bounds.hpp. A header this cannot follow is left to OpenEXR to refuse.
+void checkExrWindow(const std::filesystem::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    char head[8];
+    if (!in.read(head, 8) || std::memcmp(head, "\x76\x2f\x31\x01", 4) != 0) return;
+    auto readName = [&](std::string& out) {
+        out.clear();
+        for (char ch; in.get(ch);) {
+            if (ch == 0) return true;
+            if (out.size() >= 255) return false;
+            out += ch;
+        }
+        return false;
+    };
+    for (int attrs = 0; attrs < 1024; ++attrs) {
+        std::string name, type;
+        if (!readName(name) || name.empty() || !readName(type)) return;
+        int32_t size = 0;
+        if (!in.read(reinterpret_cast<char*>(&size), 4) || size < 0) return;
+        if (name != "dataWindow" || type != "box2i" || size != 16) {
+            in.seekg(size, std::ios::cur);
+            continue;
+        }
+        int32_t box[4];
+        if (!in.read(reinterpret_cast<char*>(box), 16)) return;
+        const int64_t w = int64_t(box[2]) - box[0] + 1, h = int64_t(box[3]) - box[1] + 1;
+        if (w > 0 && h > 0 && w <= kMaxImageSide && h <= kMaxImageSide && uint64_t(w * h) <= kMaxImagePixels)
+            return;
+        throw InputError(file.string() + ": cannot read image: its EXR header declares a data window of " +
+                         std::to_string(w) + "x" + std::to_string(h) + " pixels; expected at most " +
+                         std::to_string(kMaxImageSide) + " per side and " + std::to_string(kMaxImagePixels) +
+                         " pixels");
+    }
+}
+
+} // namespace
 
 const imageio::Module& imageModule() {
     // Loaded once, never unloaded: OpenImageIO keeps global state until exit.
@@ -46,8 +89,6 @@ const imageio::Module& imageModule() {
     return *module;
 }
 
-} // namespace
-
 size_t countNonFinite(const float* values, size_t n) {
     // On the bits, so that the compiler vectorises it: the exponent all ones is NaN or Inf.
     // This runs over every rendered pixel, so it must cost far less than the features.
@@ -64,6 +105,7 @@ PlanarImage readImage(const std::filesystem::path& file, size_t* clamped,
                       std::map<std::string, std::string>* attributes) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(file, ec)) throw InputError(file.string() + ": no such image file");
+    checkExrWindow(file);
     imageio::Pixels px;
     std::string error;
     if (!imageModule().read(file.string(), &px, &error))
