@@ -1,4 +1,4 @@
-// Scene JSON (DESIGN.md §10) to pp::Scene. Strict on purpose: every object
+// Scene JSON (docs/scene-format.md) to pp::Scene. Strict on purpose: every object
 // lists the keys it accepts, so a typo is an error that names the field
 // rather than a silently ignored setting. The defaults, units and choices are
 // written down in docs/scene-format.md; keep the two in step.
@@ -17,8 +17,10 @@
 #include <nlohmann/json.hpp>
 
 #include "core/bounds.hpp"
+#include "core/data_dir.hpp"
 #include "core/embedded.hpp"
 #include "core/errors.hpp"
+#include "core/ranges.hpp"
 #include "scene/mesh_import.hpp"
 #include "scene/shapes.hpp"
 
@@ -130,6 +132,21 @@ double numberIn(const Ctx& c, const json& j, const std::string& path, double lo,
                     (openHi ? ")" : "]");
         c.fail(path, "expected a number " + range + ", got " + j.dump());
     }
+    return v;
+}
+
+/// A field whose range the command line shares (core/ranges.hpp): the same words either way.
+int64_t integer(const Ctx& c, const json& j, const std::string& path, const IntRange& r) {
+    if (!j.is_number_integer()) c.fail(path, "expected an integer, got " + describe(j));
+    if ((j.is_number_unsigned() && j.get<uint64_t>() > uint64_t(std::numeric_limits<int64_t>::max())) ||
+        !r.contains(j.get<int64_t>()))
+        c.fail(path, "expected " + r.expected() + ", got " + j.dump());
+    return j.get<int64_t>();
+}
+
+double numberIn(const Ctx& c, const json& j, const std::string& path, const RealRange& r) {
+    const double v = number(c, j, path);
+    if (!r.contains(v)) c.fail(path, "expected " + r.expected() + ", got " + j.dump());
     return v;
 }
 
@@ -514,8 +531,8 @@ Scene readScene(const Ctx& base, const json& root) {
     const json empty = json::object();
     const json& gr = gj ? *gj : empty;
     if (auto* s = find(gr, "spacing")) {
-        g.spacing = c.scale * float(numberIn(c, *s, "grid.spacing", 0.0,
-                                             std::numeric_limits<double>::infinity(), true));
+        // The range is that of --spacing (core/ranges.hpp); the coordinate bound after the scale.
+        g.spacing = c.scale * float(numberIn(c, *s, "grid.spacing", ranges::spacing));
         if (!(*g.spacing >= kMinSpacing && *g.spacing <= 2 * kMaxCoordinate))
             c.fail("grid.spacing", "expected a spacing in [" + fmtNumber(kMinSpacing) + ", " +
                                        fmtNumber(2 * kMaxCoordinate) + "] m after the scene's scale, got " +
@@ -561,12 +578,12 @@ Scene readScene(const Ctx& base, const json& root) {
             if (!res->is_array() || res->size() != 2)
                 c.fail("render.resolution",
                        "expected an array of 2 integers [width, height], got " + describe(*res));
-            scene.render.width = int(integer(c, (*res)[0], "render.resolution[0]", 1, 16384));
-            scene.render.height = int(integer(c, (*res)[1], "render.resolution[1]", 1, 16384));
+            scene.render.width = int(integer(c, (*res)[0], "render.resolution[0]", ranges::resolution));
+            scene.render.height = int(integer(c, (*res)[1], "render.resolution[1]", ranges::resolution));
         }
-        if (auto* s = find(*r, "spp")) scene.render.spp = int(integer(c, *s, "render.spp", 1, 1 << 20));
+        if (auto* s = find(*r, "spp")) scene.render.spp = int(integer(c, *s, "render.spp", ranges::spp));
         if (auto* b = find(*r, "bounces"))
-            scene.render.bounces = int(integer(c, *b, "render.bounces", 0, 64));
+            scene.render.bounces = int(integer(c, *b, "render.bounces", ranges::bounces));
         if (auto* s = find(*r, "seed")) {
             if (!s->is_number_integer() ||
                 (s->is_number_integer() && !s->is_number_unsigned() && s->get<int64_t>() < 0))
@@ -577,11 +594,10 @@ Scene readScene(const Ctx& base, const json& root) {
     if (auto* p = find(root, "placement")) {
         checkObject(c, *p, "placement", {"aggressiveness", "max_probes"});
         if (auto* a = find(*p, "aggressiveness"))
-            scene.placement.aggressiveness = float(numberIn(c, *a, "placement.aggressiveness", 0.0,
-                                                            std::numeric_limits<double>::infinity(), true));
+            scene.placement.aggressiveness =
+                float(numberIn(c, *a, "placement.aggressiveness", ranges::aggressiveness));
         if (auto* m = find(*p, "max_probes"); m && !m->is_null())
-            scene.placement.maxProbes =
-                int(integer(c, *m, "placement.max_probes", 1, std::numeric_limits<int>::max()));
+            scene.placement.maxProbes = int(integer(c, *m, "placement.max_probes", ranges::maxProbes));
     }
 
     // Step 4: control volumes and points.
@@ -649,6 +665,16 @@ Scene loadScene(const std::filesystem::path& file, SceneWarnings* warnings) {
     return scene;
 }
 
+void requireTextures(const Scene& scene) {
+    if (scene.textureProblems.empty()) return;
+    std::string list;
+    for (const std::string& p : scene.textureProblems)
+        list += (list.empty() ? "" : "; ") + p;
+    const std::string where = scene.file.empty() ? scene.name : scene.file.string();
+    throw InputError(where + ": --strict-textures: " + std::to_string(scene.textureProblems.size()) +
+                     " texture(s) cannot be used: " + list);
+}
+
 std::vector<std::string> embeddedSceneNames() {
     std::vector<std::string> names;
     for (auto& [file, text] : embeddedScenes())
@@ -667,8 +693,7 @@ Scene loadEmbeddedScene(const std::string& name, SceneWarnings* warnings) {
             known += (known.empty() ? "" : ", ") + n;
         throw InputError("no built-in scene named \"" + name + "\" (built in: " + known + ")");
     }
-    return loadSceneText(it->second, fs::path(PROBEPLACE_SOURCE_DIR) / "scenes", file + " (embedded)",
-                         warnings);
+    return loadSceneText(it->second, shippedScenesDir(), file + " (embedded)", warnings);
 }
 
 } // namespace pp

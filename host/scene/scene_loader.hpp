@@ -1,4 +1,4 @@
-// Scene files (DESIGN.md §10, docs/scene-format.md) to pp::Scene: strict JSON
+// Scene files (docs/scene-format.md) to pp::Scene: strict JSON
 // reading with messages that name the file and the field; the analytic shapes
 // become triangles through scene/shapes.hpp, mesh files through scene/mesh_import.hpp.
 #pragma once
@@ -22,6 +22,10 @@ Scene loadScene(const std::filesystem::path& file, SceneWarnings* warnings = nul
 /// messages ("station.json (embedded)").
 Scene loadSceneText(const std::string& json, const std::filesystem::path& baseDir, const std::string& label,
                     SceneWarnings* warnings = nullptr);
+
+/// --strict-textures: throws InputError naming every texture the scene could not use (missing or
+/// unreadable files), which the loader otherwise reports as warnings.
+void requireTextures(const Scene& scene);
 
 /// One of the scenes compiled into the binary, by name with or without ".json" ("station").
 /// Mesh paths resolve against the source tree's scenes/ folder.
