@@ -15,8 +15,10 @@
 #include "core/data_dir.hpp"
 #include "core/embedded.hpp"
 #include "features/cache_key.hpp"
+#include "output/output_set.hpp"
 #include "output/outputs.hpp"
 #include "place/pipeline.hpp"
+#include "place/resources.hpp"
 #include "scene/scene_loader.hpp"
 
 namespace pp::cli {
@@ -24,7 +26,7 @@ namespace {
 
 struct PlaceCommand {
     std::string scene, out, bake = "512x256", representative = "medoid", edits, probesDir, lookup = "box",
-                            mergeError;
+                            mergeError, maxMemory;
     bool json = false, noLloyd = false, noRefine = false;
     DeviceGroup device;
     RenderGroup render;
@@ -130,6 +132,7 @@ PlaceOptions placeOptions(const PlaceCommand& c, const LoadedScene& l) {
     if (!o.cacheDir.empty())
         o.sceneKey = sceneRenderKey(text, c.scene.empty() ? shippedScenesDir()
                                                           : std::filesystem::path(c.scene).parent_path());
+    if (!c.maxMemory.empty()) o.maxMemory = parseMemorySize(c.maxMemory, "--max-memory");
     o.progress = ::isatty(2);
     return o;
 }
@@ -160,8 +163,8 @@ void printSummary(const std::string& label, const PlacementResult& r, const std:
         std::printf(" %s %.2f,", t.stage.c_str(), t.seconds);
     std::printf(" writing outputs %.2f, tracing+clustering %.3f\n", writeSeconds,
                 r.seconds("tracing") + r.seconds("clustering"));
-    std::printf("  peak memory %.0f MiB (probe pixels %.0f MiB)\n", r.peakRssBytes / 1048576.0,
-                r.peakPixelBytes / 1048576.0);
+    std::printf("  peak memory %.0f MiB (probe pixels %.0f MiB; estimated before rendering %.0f MiB)\n",
+                r.peakRssBytes / 1048576.0, r.peakPixelBytes / 1048576.0, r.estimatedMemoryBytes / 1048576.0);
     for (const auto& s : r.skipped)
         std::printf("  skipped: %s: %s\n", s.what.c_str(), s.why.c_str());
     if (!r.cacheFolder.empty() && !r.fromCache)
@@ -178,12 +181,16 @@ void run(PlaceCommand& c) {
     PlaceOptions o = placeOptions(c, l);
     o.edits = std::move(edits);
 
+    // The output folder is checked (and its staging sibling made) before any work; the scene's
+    // name cannot choose a folder outside out/.
+    OutputSet out(c.out.empty() ? std::filesystem::path("out") / safeFolderName(l.scene.name)
+                                : std::filesystem::path(c.out));
+    const std::filesystem::path& dir = out.target();
     const PlacementResult r = place(l.scene, o);
     const std::string hash = textHash(l.text);
-    const std::filesystem::path dir =
-        c.out.empty() ? std::filesystem::path("out") / l.scene.name : std::filesystem::path(c.out);
     const auto written0 = std::chrono::steady_clock::now();
-    writeOutputs(dir, r, hash);
+    writeOutputs(out.staging(), r, hash);
+    out.commit();
     const double writeSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - written0).count();
     if (c.json)
@@ -231,6 +238,9 @@ void addPlaceCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--merge-radius", o.cluster.mergeRadius, "cells between medoids that may merge")
         ->capture_default_str();
+    cmd->add_option("--max-memory", c->maxMemory,
+                    "refuse a run estimated to need more memory, e.g. 8G (default: what the machine has "
+                    "available)");
     cmd->add_flag("--json", c->json, "print probes.json to stdout");
     cmd->callback([c] { run(*c); });
 }

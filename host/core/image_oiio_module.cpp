@@ -9,11 +9,27 @@
 #include <memory>
 #include <mutex>
 
+#include "core/bounds.hpp"
 #include "core/image_module.hpp"
 
 namespace {
 
 using pp::imageio::Pixels;
+
+/// The header is checked before any pixel is allocated: a damaged or hostile file may claim
+/// 100000x100000, which would end in bad_alloc or the OOM killer rather than a message.
+bool tooLarge(const OIIO::ImageSpec& spec, std::string* error) {
+    if (spec.width <= pp::kMaxImageSide && spec.height <= pp::kMaxImageSide &&
+        size_t(spec.width) * size_t(spec.height) <= pp::kMaxImagePixels &&
+        spec.nchannels <= pp::kMaxImageChannels && spec.depth <= 1)
+        return false;
+    *error = "its header declares " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
+             std::to_string(spec.depth) + " pixels of " + std::to_string(spec.nchannels) +
+             " channels; expected at most " + std::to_string(pp::kMaxImageSide) + " per side, " +
+             std::to_string(pp::kMaxImagePixels) + " pixels and " + std::to_string(pp::kMaxImageChannels) +
+             " channels, one layer deep";
+    return true;
+}
 
 bool readPixels(const std::string& file, Pixels* out, std::string* error) {
     auto in = OIIO::ImageInput::open(file);
@@ -24,10 +40,13 @@ bool readPixels(const std::string& file, Pixels* out, std::string* error) {
     const OIIO::ImageSpec& spec = in->spec();
     out->width = spec.width;
     out->height = spec.height;
-    out->channels = spec.nchannels;
+    // Only RGB is ever used (alpha and extra layers are dropped), so only up to three channels
+    // are read: a header's 64 channels would multiply the allocation for nothing.
+    out->channels = std::min(spec.nchannels, 3);
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1) return true; // caller reports
-    out->interleaved.assign(size_t(spec.width) * spec.height * spec.nchannels, 0.0f);
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, out->interleaved.data())) {
+    if (tooLarge(spec, error)) return false;
+    out->interleaved.assign(size_t(spec.width) * spec.height * out->channels, 0.0f);
+    if (!in->read_image(0, 0, 0, out->channels, OIIO::TypeDesc::FLOAT, out->interleaved.data())) {
         *error = in->geterror();
         return false;
     }
@@ -95,6 +114,7 @@ bool readAny(const std::string& name, pp::imageio::Bytes bytes, Pixels* out, std
     out->height = spec.height;
     out->channels = spec.nchannels;
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1) return true; // caller reports
+    if (tooLarge(spec, error)) return false;
     out->interleaved.assign(size_t(spec.width) * spec.height * spec.nchannels, 0.0f);
     if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, out->interleaved.data())) {
         *error = in->geterror();

@@ -9,6 +9,7 @@
 
 #include "core/hash.hpp"
 #include "evaluate/error.hpp"
+#include "grid/validity.hpp"
 #include "render/path_tracer.hpp"
 
 namespace pp {
@@ -46,14 +47,14 @@ std::string sceneTexturesKey(const Scene& scene) {
 
 std::string featureCacheKey(const std::string& sceneKey, const RenderSettings& rs,
                             std::optional<float> spacing, float densityScale, const FeatureSettings& fs) {
-    const std::string what = sceneKey + "|" + std::to_string(rs.width) + "x" + std::to_string(rs.height) +
-                             "|" + std::to_string(rs.spp) + "|" + std::to_string(rs.bounces) + "|" +
-                             std::to_string(rs.seed) + "|" + (spacing ? std::to_string(*spacing) : "scene") +
-                             "|" + std::to_string(densityScale) + "|" + std::to_string(fs.lumBins) + "," +
-                             std::to_string(fs.hueBins) + "," + std::to_string(fs.fftOrder) + "," +
-                             std::to_string(fs.lumMinLog2) + "," + std::to_string(fs.lumMaxLog2) + "|maps " +
-                             std::to_string(EvalMapsRevision) + "|renderer " +
-                             std::to_string(RendererRevision) + "|" PROBEPLACE_VERSION;
+    const std::string what =
+        sceneKey + "|" + std::to_string(rs.width) + "x" + std::to_string(rs.height) + "|" +
+        std::to_string(rs.spp) + "|" + std::to_string(rs.bounces) + "|" + std::to_string(rs.seed) + "|" +
+        (spacing ? std::to_string(*spacing) : "scene") + "|" + std::to_string(densityScale) + "|" +
+        std::to_string(fs.lumBins) + "," + std::to_string(fs.hueBins) + "," + std::to_string(fs.fftOrder) +
+        "," + std::to_string(fs.lumMinLog2) + "," + std::to_string(fs.lumMaxLog2) + "|maps " +
+        std::to_string(EvalMapsRevision) + "|renderer " + std::to_string(RendererRevision) + "|validity " +
+        std::to_string(ValidityRevision) + "|" PROBEPLACE_VERSION;
     return hex16(fnv1a(what));
 }
 

@@ -411,7 +411,7 @@ bool FeatureCache::loadGrid(Grid& grid, std::vector<uint32_t>& validGrid, std::s
     g.getArray(grid.state.data(), grid.state.size());
     size_t valid = 0;
     for (PointState s : grid.state) {
-        if (uint8_t(s) > uint8_t(PointState::Unreachable)) return fail("a point state is out of range");
+        if (uint8_t(s) > uint8_t(PointState::OutsideLevel)) return fail("a point state is out of range");
         valid += s == PointState::Valid;
     }
     const uint64_t count = g.get<uint64_t>();

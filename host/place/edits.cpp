@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/bounds.hpp"
 #include "core/errors.hpp"
 #include "core/json_file.hpp"
 #include "scene/scene.hpp"
@@ -15,7 +16,8 @@ Edits loadEdits(const std::filesystem::path& file) {
     const nlohmann::json j = readJsonFile(file, "an edits file (docs/edits.md)");
     const std::string at = file.string() + ": ";
     if (!j.is_object()) throw InputError(at + "expected an object with version, scene and edits");
-    if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != 1)
+    // Compared as a JSON value, not through get<int>(): 4294967297 must not read as 1.
+    if (!j.contains("version") || !j["version"].is_number_integer() || j["version"] != 1)
         throw InputError(at + "version: expected 1");
     if (!j.contains("scene") || !j["scene"].is_string()) throw InputError(at + "scene: expected a string");
     if (!j.contains("edits") || !j["edits"].is_array()) throw InputError(at + "edits: expected an array");
@@ -32,8 +34,9 @@ Edits loadEdits(const std::filesystem::path& file) {
                 throw InputError(here + "." + field + ": expected an array of 3 numbers (metres)");
             glm::vec3 v;
             for (int c = 0; c < 3; ++c) {
-                if (!e[field][c].is_number() || !std::isfinite(e[field][c].get<double>()))
-                    throw InputError(here + "." + field + ": expected an array of 3 finite numbers (metres)");
+                if (!e[field][c].is_number() || !coordinateOk(e[field][c].get<double>()))
+                    throw InputError(here + "." + field + ": expected an array of 3 numbers (metres), " +
+                                     coordinateExpectation() + ", got " + e[field].dump());
                 v[c] = e[field][c].get<float>();
             }
             return v;
@@ -101,7 +104,7 @@ size_t named(const std::vector<PlacedProbe>& probes, glm::vec3 p, float spacing)
 void checkEdits(const Edits& edits, const Grid& grid, const std::string& sceneName) {
     for (size_t k = 0; k < edits.edits.size(); ++k) {
         const Edit& e = edits.edits[k];
-        const bool places = e.op == Edit::Op::Add || e.op == Edit::Op::Move;
+        const bool places = e.op == Edit::Op::Add || e.op == Edit::Op::Move || e.op == Edit::Op::Lock;
         const glm::vec3 p = e.op == Edit::Op::Move ? e.b : e.a;
         if (places && !admissible(grid, p))
             throw InputError(edits.file + ": edits[" + std::to_string(k) + "]." +

@@ -21,6 +21,7 @@
 #include "place/lloyd.hpp"
 #include "place/probe_data.hpp"
 #include "place/representatives.hpp"
+#include "place/resources.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
 
@@ -66,6 +67,21 @@ std::vector<uint32_t> validIndices(const Grid& grid) {
     return v;
 }
 
+// The sizes the resource estimate of place/resources.hpp is made from.
+ResourceInputs resourceInputs(const Scene& scene, const PlaceOptions& o, const EmbreeScene& embree,
+                              size_t gridPoints, size_t validPoints, bool cache = false) {
+    ResourceInputs in;
+    in.gridPoints = gridPoints;
+    in.validPoints = validPoints;
+    in.triangles = embree.triangleCount();
+    in.width = scene.render.width;
+    in.height = scene.render.height;
+    in.batch = o.batchProbes;
+    in.features = o.features;
+    in.cache = cache;
+    return in;
+}
+
 // The grid's counts and why points were left out; no valid point is the scene's fault.
 void countGrid(PlacementResult& r) {
     const GridCounts gc = countStates(r.grid);
@@ -77,13 +93,15 @@ void countGrid(PlacementResult& r) {
         {"in an exclude volume", gc.excluded},
         {"outside importance volumes (only_importance)", gc.outsideImportance},
         {"not reachable from a player start", gc.unreachable},
-        {"higher than max_above_floor over the surface below", gc.aboveFloor}};
+        {"higher than max_above_floor over the surface below", gc.aboveFloor},
+        {"outside the level (every ray of the inside test escapes)", gc.outsideLevel}};
     for (auto [why, n] : invalid)
         if (n) r.skipped.push_back({std::to_string(n) + " grid points not rendered", why});
     if (r.validGrid.empty())
         throw InputError(
             r.sceneName + ": grid: no valid grid point (" + std::to_string(gc.total) +
-            " points, all inside geometry, excluded or unreachable); expected a grid box inside the level");
+            " points, all inside geometry, outside the level, excluded or unreachable); expected a grid box "
+            "inside the level");
 }
 
 std::string adaptiveKey(const PlaceOptions& o, const Scene& scene); // below, with the render stage
@@ -120,6 +138,9 @@ std::optional<FeatureCache> gridOrCache(const Scene& scene, const EmbreeScene& e
         go.spacing = o.spacing;
         go.densityScale = o.densityScale;
         go.progress = o.progress;
+        if (o.probesDir.empty()) // the bare layout must fit before the validity rays run
+            checkMemory(estimateResources(resourceInputs(scene, o, embree, gridLayout(scene, go).size(), 0)),
+                        o.maxMemory, scene.name + ": grid");
         r.grid = o.probesDir.empty() ? buildGrid(scene, embree, go) : loadProbeGrid(o.probesDir);
         r.validGrid = validIndices(r.grid);
     }
@@ -678,11 +699,22 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     EmbreeScene embree(scene);
     timer.lap("scene BVH");
     ProbeData data(o.features);
-    const std::optional<FeatureCache> cache = gridOrCache(scene, embree, o, r, data, timer);
+    std::optional<FeatureCache> cache = gridOrCache(scene, embree, o, r, data, timer);
     BackgroundTask cacheWriter; // after what it reads: destroyed (joined) before it
     timer.lap("grid");
     countGrid(r);
     if (o.edits) checkEdits(*o.edits, r.grid, scene.name); // before any rendering
+    // Bounded resources: a run that would not fit is refused before any rendering; a cache that
+    // would not fit the disk is not written.
+    const ResourceEstimate estimate =
+        estimateResources(resourceInputs(scene, o, embree, r.grid.size(), nValid, cache && !r.fromCache));
+    checkMemory(estimate, o.maxMemory, scene.name + ": grid");
+    r.estimatedMemoryBytes = estimate.memoryBytes;
+    if (std::string why; cache && !r.fromCache && !cacheFits(estimate, o.cacheDir, &why)) {
+        cache.reset();
+        r.cacheFolder.clear();
+        r.skipped.push_back({"feature cache", "not written: " + why});
+    }
 
     // Stages 2–3: which points get a probe (the adaptive grid), their probes, features and
     // evaluation maps, batch by batch.
