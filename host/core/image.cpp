@@ -117,4 +117,16 @@ void writeProbeExr(const std::filesystem::path& file, const PlanarImage& image,
     out.commit();
 }
 
+void writeRgb8(const std::filesystem::path& file, int width, int height,
+               const std::vector<unsigned char>& rgb) {
+    if (width <= 0 || height <= 0 || rgb.size() != size_t(width) * height * 3)
+        throw std::runtime_error(file.string() + ": cannot write image: expected " + std::to_string(width) +
+                                 "x" + std::to_string(height) + " RGB bytes");
+    AtomicFile out(file);
+    std::string error;
+    if (!imageModule().writeRgb8(out.temporary().string(), width, height, rgb, &error))
+        throw std::runtime_error(file.string() + ": cannot write image: " + error);
+    out.commit();
+}
+
 } // namespace pp
