@@ -53,13 +53,23 @@ add_custom_command(
           -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
   DEPENDS ${PP_SCENES} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
   COMMENT "Embedding shipped scenes" VERBATIM)
+# The Blender add-on travels too, so `probeplace export --format blender` writes it anywhere.
+file(GLOB PP_TOOLS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/blender/*.py)
+string(REPLACE ";" "," PP_TOOLS_ARG "${PP_TOOLS}")
+set(PP_EMBEDDED_TOOLS ${CMAKE_BINARY_DIR}/generated/embedded_tools.cpp)
+add_custom_command(
+  OUTPUT ${PP_EMBEDDED_TOOLS}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${PP_EMBEDDED_TOOLS} -DFUNC=embeddedTools "-DFILES=${PP_TOOLS_ARG}"
+          -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  DEPENDS ${PP_TOOLS} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  COMMENT "Embedding the Blender add-on" VERBATIM)
 
 # Everything but main() goes into one library that the CLI, the tests and the
 # benchmarks link; host/<stage>/ folders are the stages of DESIGN.md §1.
 file(GLOB_RECURSE PP_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
 list(FILTER PP_HOST_SOURCES EXCLUDE REGEX ".*/host/cli/main\\.cpp$")
 list(FILTER PP_HOST_SOURCES EXCLUDE REGEX ".*_module\\.cpp$")
-add_library(probeplace_lib STATIC ${PP_HOST_SOURCES} ${PP_EMBEDDED} ${PP_EMBEDDED_SCENES})
+add_library(probeplace_lib STATIC ${PP_HOST_SOURCES} ${PP_EMBEDDED} ${PP_EMBEDDED_SCENES} ${PP_EMBEDDED_TOOLS})
 target_include_directories(probeplace_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
 target_compile_definitions(probeplace_lib PUBLIC
   CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS

@@ -11,6 +11,7 @@
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
 #include "core/embedded.hpp"
+#include "output/export.hpp"
 #include "output/outputs.hpp"
 #include "place/pipeline.hpp"
 #include "scene/scene_loader.hpp"
@@ -20,7 +21,7 @@ namespace {
 
 struct PlaceCommand {
     std::string scene, out, resolution, bake = "512x256", representative = "medoid", cache = "out/.cache",
-                                        edits, probesDir;
+                                        edits, probesDir, exports;
     bool json = false, noLloyd = false, noRefine = false, noCache = false;
     DeviceOption device;
     PlaceOptions options;
@@ -94,13 +95,22 @@ void run(PlaceCommand& c) {
     if (o.match.aggressiveness <= 0 || (o.aggressiveness && *o.aggressiveness <= 0))
         throw InputError("--aggressiveness: expected a positive number");
     o.progress = ::isatty(2);
+    const std::vector<ExportFormat> exports =
+        c.exports.empty() ? std::vector<ExportFormat>{} : parseExportFormats(c.exports, "--export");
 
     const PlacementResult r = place(scene, o);
     const std::string hash = textHash(text);
     const std::filesystem::path dir =
         c.out.empty() ? std::filesystem::path("out") / scene.name : std::filesystem::path(c.out);
     const auto written0 = std::chrono::steady_clock::now();
-    writeOutputs(dir, r, hash);
+    writeOutputs(dir, r, hash, &scene);
+    // Exports read probes.json back, so they are exactly what `probeplace export` writes from it.
+    std::vector<std::filesystem::path> exported;
+    if (!exports.empty()) {
+        const ProbesFile written = readProbesFile(dir / "probes.json");
+        for (ExportFormat f : exports)
+            exported.push_back(exportProbes(f, written, &scene, dir / exportFileName(f)).front());
+    }
     const double writeSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - written0).count();
 
@@ -143,6 +153,9 @@ void run(PlaceCommand& c) {
         std::printf("  feature cache written: %s\n", r.cacheFolder.c_str());
     std::printf("report: %s\nprobes: %s\n", (dir / "report.html").string().c_str(),
                 (dir / "probes.json").string().c_str());
+    for (const auto& p : exported)
+        std::printf("export: %s%s\n", p.string().c_str(),
+                    p.extension() == ".prefab" ? " (and a .meta beside each baked EXR)" : "");
 }
 
 } // namespace
@@ -196,6 +209,9 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--cache", c->cache, "feature cache folder (features and maps of rendered probes)")
         ->capture_default_str();
     cmd->add_flag("--no-cache", c->noCache, "neither read nor write the feature cache");
+    cmd->add_option(
+        "--export", c->exports,
+        "also write godot, unity, gltf and/or blender files into the output folder (docs/export.md)");
     cmd->add_flag("--json", c->json, "print probes.json to stdout");
     cmd->callback([c] { run(*c); });
 }

@@ -22,5 +22,6 @@ void addGenerateCommand(CLI::App& app);
 void addPlaceCommand(CLI::App& app);
 void addEvaluateCommand(CLI::App&);
 void addBenchCommand(CLI::App&);
+void addExportCommand(CLI::App&);
 
 } // namespace pp::cli

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
     pp::cli::addFeaturesCommand(app);
     pp::cli::addDistanceCommand(app);
     pp::cli::addGenerateCommand(app);
+    pp::cli::addExportCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

@@ -8,4 +8,6 @@ namespace pp {
 const std::map<std::string, std::string>& embeddedKernels();
 /// scenes/*.json by file name ("station.json").
 const std::map<std::string, std::string>& embeddedScenes();
+/// tools/blender/*.py by file name ("probeplace_blender.py"): what `export --format blender` writes.
+const std::map<std::string, std::string>& embeddedTools();
 } // namespace pp
