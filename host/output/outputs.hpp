@@ -14,7 +14,10 @@ namespace pp {
 /// probes and candidates. Timings live under "seconds" so a re-run can be compared without them.
 nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash);
 
-/// Writes probes.json, report.html and probes/NNN.exr into dir.
-void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, const std::string& sceneHash);
+/// Writes probes.json, report.html (with report/NNN.png) and probes/NNN.exr into dir. With a scene
+/// loaded from a file, probes.json records it as scene.file, relative to dir, for `probeplace export`;
+/// the report draws its walls.
+void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, const std::string& sceneHash,
+                  const Scene* scene = nullptr);
 
 } // namespace pp

@@ -74,7 +74,8 @@ nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash
     return j;
 }
 
-void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, const std::string& sceneHash) {
+void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, const std::string& sceneHash,
+                  const Scene* scene) {
     std::filesystem::create_directories(dir);
     // A probe the cache holds is copied; a rendered one is written and then kept in the cache.
     // Its file names the scene and the position, not the index, so the cached copy fits any run.
@@ -100,8 +101,13 @@ void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, co
             }
         }
     });
-    writeFileAtomic(dir / "report.html", report::html(r));
-    writeFileAtomic(dir / "probes.json", probesJson(r, sceneHash).dump(2) + "\n");
+    report::write(dir, r, scene);
+    nlohmann::json j = probesJson(r, sceneHash);
+    if (scene && !scene->file.empty())
+        j["scene"]["file"] = std::filesystem::absolute(scene->file)
+                                 .lexically_relative(std::filesystem::absolute(dir))
+                                 .generic_string();
+    writeFileAtomic(dir / "probes.json", j.dump(2) + "\n");
 }
 
 } // namespace pp

@@ -1,10 +1,17 @@
-// report.html (DESIGN.md §11): tables first, then four SVG pictures per view
-// (the top view and up to kMaxLevels horizontal slices): gradient glyphs,
-// candidates and probes, the luminance distance of figure 11, the error of §8.
-// Every picture draws at most kMaxCells blocks of grid columns and groups its
-// cells by colour step into one <path> each, so the page stays a few MB even
-// for dense grids. No script, no external reference: it opens from the folder.
+// report.html (DESIGN.md §11, docs/report.md): the level seen from above first
+// (report_plan.cpp: walls cut from the scene, probes, boxes, volumes), one tab
+// per view (all levels and up to kMaxLevels slices) with four SVG pictures each:
+// gradient glyphs, candidates and probes, the luminance distance of figure 11,
+// the error of §8; the tables last. Every picture draws at most kMaxCells blocks
+// of grid columns and groups its cells by colour step into one <path> each, so
+// the page stays a few MB even for dense grids. One inline script switches the
+// tabs; no external reference: it opens from the folder.
 #include "output/report.hpp"
+
+#include "core/atomic_file.hpp"
+#include "core/image.hpp"
+#include "output/outputs.hpp"
+#include "output/report_plan.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -428,7 +435,26 @@ figcaption{max-width:440px;font-size:12px}svg text{font:11px sans-serif;fill:#22
 .mark{fill:none;stroke:#fff;stroke-width:3}.small{fill:none;stroke:#fff;stroke-width:1}
 svg text.id{font-weight:bold}.halo{paint-order:stroke;stroke:#fff;stroke-width:3}
 details{margin:.5em 0}summary{font-weight:bold;cursor:pointer}
+.tabs{display:flex;flex-wrap:wrap;gap:4px;margin:.5em 0}.tabs button{font:inherit;padding:3px 10px;border:1px solid #bbb;background:#f4f4f4;cursor:pointer;border-radius:3px}
+.tabs button.on{background:#2f4b7c;color:#fff;border-color:#2f4b7c}.view>h2{margin:.3em 0}
+svg.plan .floor{fill:#f7f7f2}svg.plan .geometry{fill-rule:nonzero}svg.plan .importance{fill:#59a14f;fill-opacity:.25;stroke:#59a14f}
+svg.plan .exclude{fill:#c82828;fill-opacity:.25;stroke:#c82828}svg.plan .pbox{fill:none;stroke:#f28e2b;stroke-opacity:.55;stroke-width:1.2;stroke-dasharray:5 3}
+svg.plan .pbox-hi{fill:none;stroke:none;pointer-events:none}svg.plan g.probe:hover .pbox-hi{stroke:#d62728;stroke-width:3}
+svg.plan .probe-mark{fill:#f28e2b;stroke:#000;stroke-width:1.5;cursor:help}svg.plan .existing .probe-mark{fill:#fff;stroke:#7b3294}
+svg.plan .refine .probe-mark{fill:#59a14f}svg.plan .elsewhere .probe-mark{fill:#fff;stroke-dasharray:2 2}
+svg.plan .probe-key{fill:#f28e2b;stroke:#000}svg.plan .bar{stroke:#222;stroke-width:2}svg.plan text.id{font-size:13px}
 </style>)";
+
+// Switches the views (all levels, each slice); records script errors into the page so a headless
+// browser test can see them.
+const char* kScript = R"(<script>
+window.ppErrors=[];window.addEventListener('error',function(e){window.ppErrors.push(String(e.message));
+document.documentElement.setAttribute('data-errors',window.ppErrors.join(' | '));});
+function ppShow(i){document.querySelectorAll('.view').forEach(function(v,k){v.hidden=k!==i;});
+document.querySelectorAll('.tabs button').forEach(function(b,k){b.classList.toggle('on',k===i);});}
+document.addEventListener('DOMContentLoaded',function(){document.querySelectorAll('.tabs button').forEach(function(b,k){
+b.addEventListener('click',function(){ppShow(k);});});ppShow(0);document.documentElement.setAttribute('data-ready','1');});
+</script>)";
 
 } // namespace
 
@@ -438,14 +464,24 @@ std::string bakedName(size_t k) {
     return b;
 }
 
-std::string html(const PlacementResult& r) {
-    const std::string name = esc(r.sceneName);
-    std::string o =
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>probeplace: " + name +
-        "</title>\n" + kStyle + "</head><body>\n";
+namespace {
 
-    // Step 1: the tables.
-    o += "<h1>Probe placement: " + name + "</h1>\n<p>Device: " + esc(r.device) + ".";
+/// The slices shown: every level, or kMaxLevels of them evenly spaced.
+std::vector<int> shownLevels(const PlacementResult& r) {
+    const int ny = r.grid.dims.y, shown = std::min(ny, kMaxLevels);
+    std::vector<int> levels;
+    for (int i = 0; i < shown; ++i)
+        levels.push_back(shown == 1 ? 0 : int(std::lround(double(i) * (ny - 1) / (shown - 1))));
+    return levels;
+}
+
+/// probes.json read back: the report shows the boxes an export writes (projection, else influence).
+ProbesFile probeRecords(const PlacementResult& r) {
+    return parseProbesFile(probesJson(r, ""), "probes.json");
+}
+
+std::string tables(const PlacementResult& r) {
+    std::string o = "<h2>Probes</h2>\n" + probeList(r) + "<p>Device: " + esc(r.device) + ".";
     if (r.peakRssBytes > 0)
         o += " Peak memory " + num(double(r.peakRssBytes) / (1 << 20), 1) + " MiB, probe pixels at most " +
              num(double(r.peakPixelBytes) / (1 << 20), 1) + " MiB at once.";
@@ -465,7 +501,25 @@ std::string html(const PlacementResult& r) {
     std::vector<std::vector<std::string>> params;
     for (const auto& [k, v] : r.parameters)
         params.push_back({esc(k), esc(v)});
-    o += "<h2>Parameters</h2>\n" + table({"parameter", "value"}, params);
+    return o + "<h2>Parameters</h2>\n" + table({"parameter", "value"}, params);
+}
+
+std::string page(const PlacementResult& r, const std::vector<PlanView>& plans) {
+    const std::string name = esc(r.sceneName);
+    std::string o =
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>probeplace: " + name +
+        "</title>\n" + kStyle + kScript + "</head><body>\n";
+
+    // Step 1: one line of what came out, then the picture.
+    o += "<h1>Probe placement: " + name + "</h1>\n<p>" + std::to_string(r.probes.size()) +
+         " probes; error e of §8 (0: the probe shows what the point sees, 1: nothing alike): mean " +
+         num(r.evaluation.stats.mean, 3) + ", p95 " + num(r.evaluation.stats.p95, 3) +
+         ". Seen from above: x to the right, z down. Hover a probe for its numbers; the buttons switch "
+         "levels.";
+    o += " See docs/report.md.</p>\n<nav class=\"tabs\">";
+    for (const PlanView& v : plans)
+        o += "<button type=\"button\">" + esc(v.title) + "</button>";
+    o += "</nav>\n";
 
     // Step 2: the scales, shared by every view so that slices compare.
     std::vector<double> logFlux, lum(r.lumDistance.begin(), r.lumDistance.end());
@@ -475,45 +529,62 @@ std::string html(const PlacementResult& r) {
     Scale dl = scaleOf(lum, kViridis, "d<tspan font-style=\"italic\">L</tspan> (stops)");
     Scale err = scaleOf(r.evaluation.error, kInferno, "e(x)");
     dl.lo = err.lo = 0;
-
-    // Step 3: the views: top, then the levels (evenly subsampled beyond kMaxLevels).
-    const int ny = r.grid.dims.y, shown = std::min(ny, kMaxLevels);
-    std::vector<int> levels;
-    for (int i = 0; i < shown; ++i)
-        levels.push_back(shown == 1 ? 0 : int(std::lround(double(i) * (ny - 1) / (shown - 1))));
-    o += "<h2>Pictures</h2>\n<p>Seen from above: x to the right, z down, in metres. Top view: per column the "
-         "brightest point for (a), all points of the column for (b), the mean d<i>L</i> for (c), the largest "
-         "e for "
-         "(d).";
-    if (shown < ny)
-        o += " The grid has " + std::to_string(ny) + " levels; " + std::to_string(shown) +
-             ", evenly spaced, are shown.";
-    o += " See docs/report.md.</p>\n";
     const int mark = r.lumDistanceProbe;
     const std::string dlCaption = "(c) luminance distance to probe " +
                                   (mark >= 0 ? std::to_string(mark) : "–") +
                                   " (figure 11 of the paper), block mean";
-    const auto pictures = [&](const View& v) {
-        std::string s = "<div class=\"pics\">\n" + glyphPicture(r, v, flux) + probePicture(r, v);
-        s += fieldPicture(r, v, lum, dl, false, mark, dlCaption);
-        s += fieldPicture(r, v, r.evaluation.error, err, true, -1,
-                          "(d) error e(x) of §8, block max; circles: probes");
-        return s + "</div>\n";
-    };
-    const View top = makeView(r, -1);
-    if (top.stride > 1)
-        o += "<p>Each picture draws blocks of " + std::to_string(top.stride) + "×" +
-             std::to_string(top.stride) + " grid columns.</p>\n";
-    o += "<h3>" + top.title + "</h3>\n" + pictures(top);
-    for (size_t i = 0; i < levels.size(); ++i) {
-        const View v = makeView(r, levels[i]);
-        o += std::string("<details") + (i == 0 ? " open" : "") + "><summary>" + v.title + "</summary>\n" +
-             pictures(v) + "</details>\n";
-    }
 
-    // Step 4: the probes.
-    o += "<h2>Probes</h2>\n" + probeList(r);
-    return o + "</body></html>\n";
+    // Step 3: per view, the plan and the four pictures of the grid.
+    const int ny = r.grid.dims.y;
+    for (size_t i = 0; i < plans.size(); ++i) {
+        const View v = makeView(r, plans[i].level);
+        o += "<section class=\"view\" id=\"view-" + std::to_string(i) + "\"><h2>" + esc(plans[i].title) +
+             "</h2>\n" + planSvg(plans[i], i == 0 ? "plan-all" : "plan-" + std::to_string(i)) +
+             "<p>Walls: the scene cut at " +
+             (plans[i].level < 0 ? std::string("every level shown") : "this height") +
+             ". Dashed: projection boxes (an engine's box projection). Also as report/" +
+             std::string(3 - std::min<size_t>(3, std::to_string(i).size()), '0') + std::to_string(i) +
+             ".png.";
+        if (i == 0 && int(plans.size()) - 1 < ny)
+            o += " The grid has " + std::to_string(ny) + " levels; " + std::to_string(plans.size() - 1) +
+                 ", evenly spaced, are shown.";
+        if (v.stride > 1)
+            o += " The pictures below draw blocks of " + std::to_string(v.stride) + "×" +
+                 std::to_string(v.stride) + " grid columns.";
+        o += "</p>\n<div class=\"pics\">\n" + glyphPicture(r, v, flux) + probePicture(r, v);
+        o += fieldPicture(r, v, lum, dl, false, mark, dlCaption);
+        o += fieldPicture(r, v, r.evaluation.error, err, true, -1,
+                          "(d) error e(x) of §8, block max; circles: probes");
+        o += "</div>\n</section>\n";
+    }
+    o += "<p>All levels: per column the brightest point for (a), all points of the column for (b), the mean "
+         "d<i>L</i> for (c), the largest e for (d).</p>\n";
+
+    // Step 4: the tables.
+    return o + tables(r) + "</body></html>\n";
+}
+
+} // namespace
+
+std::string html(const PlacementResult& r, const Scene* scene) {
+    return page(r, planViews(r, probeRecords(r), scene, shownLevels(r)));
+}
+
+std::string pngName(size_t view) {
+    char b[32];
+    std::snprintf(b, sizeof b, "report/%03zu.png", view);
+    return b;
+}
+
+void write(const std::filesystem::path& dir, const PlacementResult& r, const Scene* scene) {
+    const std::vector<PlanView> plans = planViews(r, probeRecords(r), scene, shownLevels(r));
+    std::filesystem::create_directories(dir / "report");
+    for (size_t i = 0; i < plans.size(); ++i) {
+        int w = 0, h = 0;
+        const std::vector<unsigned char> rgb = planRaster(plans[i], &w, &h);
+        writeRgb8(dir / pngName(i), w, h, rgb);
+    }
+    writeFileAtomic(dir / "report.html", page(r, plans));
 }
 
 } // namespace pp::report
