@@ -6,7 +6,13 @@
 
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+#include <unistd.h>
+
+#include "core/image.hpp"
 #include "output/report.hpp"
+#include "output/report_plan.hpp"
+#include "render/shapes.hpp"
 
 using namespace pp;
 
@@ -90,10 +96,13 @@ TEST_CASE("the report is one page with four pictures per view and every table", 
     const std::string page = report::html(r);
     REQUIRE(page.rfind("<!DOCTYPE html>", 0) == 0);
     CHECK(page.find("</html>") != std::string::npos);
-    // 3 levels + the top view, each with glyphs, probes, luminance distance and error.
-    CHECK(occurrences(page, "<svg") == 4 * 4);
+    // 3 levels + all levels, each with the plan, glyphs, probes, luminance distance and error.
+    CHECK(occurrences(page, "<svg") == 4 * 5);
     CHECK(occurrences(page, "<svg") == occurrences(page, "</svg>"));
-    CHECK(occurrences(page, "<details") == 3);
+    CHECK(occurrences(page, "<section class=\"view\"") == 4);
+    CHECK(occurrences(page, "<button type=\"button\">") == 4);
+    // The picture leads, the tables follow.
+    CHECK(page.find("id=\"plan-all\"") < page.find("<table"));
     // The paper's Table 1 and the counts: 3 candidates of 90 points are 3.3 %.
     CHECK(page.find("<td>90</td>") != std::string::npos);
     CHECK(page.find("3 (3.3%)") != std::string::npos);
@@ -123,7 +132,8 @@ TEST_CASE("the report escapes the scene name and refers to nothing outside", "[o
     const std::string page = report::html(r);
     CHECK(page.find("<b&") == std::string::npos);
     CHECK(page.find("a&lt;b&amp;&quot;c&quot;") != std::string::npos);
-    CHECK(page.find("<script") == std::string::npos);
+    CHECK(occurrences(page, "<script") == 1); // the page's own tab switcher, nothing injected
+    CHECK(page.find("<script>alert") == std::string::npos);
     std::string rest = page;
     for (size_t at; (at = rest.find("http://www.w3.org/2000/svg")) != std::string::npos;)
         rest.erase(at, 26);
@@ -134,7 +144,7 @@ TEST_CASE("the report escapes the scene name and refers to nothing outside", "[o
 
 TEST_CASE("levels beyond twelve are subsampled and said so", "[output]") {
     const std::string page = report::html(synthetic({4, 30, 3}));
-    CHECK(occurrences(page, "<svg") == 4 * (12 + 1));
+    CHECK(occurrences(page, "<svg") == 5 * (12 + 1));
     CHECK(page.find("30 levels; 12, evenly spaced") != std::string::npos);
     CHECK(page.find("Level 0,") != std::string::npos);
     CHECK(page.find("Level 29,") != std::string::npos);
@@ -142,8 +152,108 @@ TEST_CASE("levels beyond twelve are subsampled and said so", "[output]") {
 
 TEST_CASE("the report of an 80,000-point grid stays below 8 MB", "[output]") {
     const std::string page = report::html(synthetic({200, 10, 40}));
-    CHECK(occurrences(page, "<svg") == 4 * (10 + 1));
+    CHECK(occurrences(page, "<svg") == 5 * (10 + 1));
     CHECK(page.size() < 8u * 1024 * 1024);
     INFO("page size " << page.size());
     CHECK(page.size() > 100u * 1024); // the pictures are there
+}
+
+namespace {
+
+double area(const report::Polygon& p) {
+    double a = 0;
+    for (size_t i = 0; i < p.size(); ++i)
+        a += double(p[i].x) * p[(i + 1) % p.size()].y - double(p[(i + 1) % p.size()].x) * p[i].y;
+    return std::abs(a) / 2;
+}
+
+/// The synthetic result's footprint (x, z 0.25 … 2.75 and 0.25 … 2.25) as a room, with a pillar.
+Scene roomWithPillar() {
+    Scene s;
+    const uint32_t m = shapes::addMaterial(s, "wall", glm::vec3(0.5f));
+    shapes::addBox(s, {0, 0, 0}, {3, 1.5f, 2.5f}, m, true);
+    shapes::addBox(s, {1, 0, 1}, {1.5f, 1.5f, 2}, m, false);
+    return s;
+}
+
+} // namespace
+
+TEST_CASE("a horizontal cut fills a solid's section and puts a room's walls behind its surfaces",
+          "[output]") {
+    Scene room;
+    const uint32_t m = shapes::addMaterial(room, "wall", glm::vec3(0.5f));
+    shapes::addBox(room, {0, 0, 0}, {4, 3, 2}, m, true);
+    const auto walls = report::GeometryCut(room).at(1.0f, 0.1f);
+    // Four walls, two triangles each: eight bands of 0.1 m, all outside the room, total
+    // 0.1 × perimeter 12 m; no filled section (a room is not a solid).
+    REQUIRE(walls.size() == 8);
+    double total = 0;
+    for (const auto& p : walls) {
+        total += area(p);
+        for (const glm::vec2& v : p) {
+            const bool inside = v.x > 1e-4f && v.x < 4 - 1e-4f && v.y > 1e-4f && v.y < 2 - 1e-4f;
+            CHECK_FALSE(inside);
+        }
+    }
+    CHECK(total == Approx(0.1 * 12).epsilon(1e-4));
+
+    Scene pillar;
+    shapes::addBox(pillar, {1, 0, 1}, {1.5f, 2, 3}, shapes::addMaterial(pillar, "w", glm::vec3(0.5f)), false);
+    const auto cut = report::GeometryCut(pillar).at(1.0f, 0.05f);
+    // Eight bands inside the pillar plus its whole section, 0.5 × 2 m², as one outline.
+    REQUIRE(cut.size() == 9);
+    CHECK(area(cut.back()) == Approx(1.0).epsilon(1e-5));
+    CHECK(report::GeometryCut(pillar).at(2.5f, 0.05f).empty()); // above it: nothing
+}
+
+TEST_CASE("the plan views draw the walls, every probe once and its box, as SVG and as pixels", "[output]") {
+    const PlacementResult r = synthetic({6, 3, 5});
+    const Scene scene = roomWithPillar();
+    ProbesFile f;
+    f.spacing = r.grid.spacing;
+    for (size_t k = 0; k < r.probes.size(); ++k) {
+        ProbeRecord p;
+        p.id = int(k);
+        p.position = r.probes[k].position;
+        p.influence = p.projection = {r.probes[k].influenceMin, r.probes[k].influenceMax};
+        f.probes.push_back(p);
+    }
+    const auto views = report::planViews(r, f, &scene, {0, 1, 2});
+    REQUIRE(views.size() == 4);
+    const std::string all = report::planSvg(views[0], "plan-all");
+    CHECK(occurrences(all, "class=\"probe-mark\"") == r.probes.size());
+    CHECK(occurrences(all, "class=\"geometry\"") == 1);
+    CHECK(occurrences(all, "<title>Probe ") == r.probes.size());      // hovering shows the numbers
+    CHECK(occurrences(all, "class=\"pbox\"") == r.probes.size() + 1); // + the legend's
+
+    int w = 0, h = 0;
+    const std::vector<unsigned char> rgb = report::planRaster(views[1], &w, &h);
+    REQUIRE(rgb.size() == size_t(w) * h * 3);
+    // Inside the pillar (1 … 1.5, 1 … 2) is wall colour; the room's centre-left floor is not.
+    const auto pixel = [&](float wx, float wz) {
+        const float scale =
+            std::min(820.0f / (views[1].hi.x - views[1].lo.x), 620.0f / (views[1].hi.y - views[1].lo.y));
+        const int x = int(46 + (wx - views[1].lo.x) * scale), y = int(16 + (wz - views[1].lo.y) * scale);
+        return glm::ivec3(rgb[(size_t(y) * w + x) * 3], rgb[(size_t(y) * w + x) * 3 + 1],
+                          rgb[(size_t(y) * w + x) * 3 + 2]);
+    };
+    CHECK(pixel(1.1f, 1.6f) == glm::ivec3(61, 63, 69));
+    CHECK(pixel(0.6f, 0.6f) != glm::ivec3(61, 63, 69));
+}
+
+TEST_CASE("report::write leaves report.html and one PNG per view that an image reader opens", "[output]") {
+    const PlacementResult r = synthetic({6, 3, 5});
+    const Scene scene = roomWithPillar();
+    const std::filesystem::path dir =
+        std::filesystem::temp_directory_path() / ("pp_report_png_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir);
+    report::write(dir, r, &scene);
+    CHECK(std::filesystem::exists(dir / "report.html"));
+    for (size_t v = 0; v < 4; ++v) {
+        const PlanarImage img = readImage(dir / report::pngName(v));
+        CHECK(img.width > 300);
+        CHECK(img.height > 100);
+    }
+    CHECK_FALSE(std::filesystem::exists(dir / report::pngName(4)));
+    std::filesystem::remove_all(dir);
 }
