@@ -13,7 +13,7 @@
 namespace pp::imageio {
 
 /// Bumped whenever this struct changes, so that a stale module is refused, not misused.
-inline constexpr int kModuleVersion = 2;
+inline constexpr int kModuleVersion = 1;
 
 struct Pixels {
     int width = 0, height = 0, channels = 0;
@@ -27,9 +27,6 @@ struct Module {
     bool (*read)(const std::string& file, Pixels* out, std::string* error);
     /// Writes an interleaved RGB float EXR (zip, level 1) with the string attributes; false on failure.
     bool (*writeExr)(const std::string& file, const Pixels& in, std::string* error);
-    /// Writes 8-bit RGB (rows from the top) in the format the file's extension names (PNG for the report).
-    bool (*writeRgb8)(const std::string& file, int width, int height, const std::vector<unsigned char>& rgb,
-                      std::string* error);
 };
 
 } // namespace pp::imageio

@@ -48,22 +48,7 @@ bool writeExr(const std::string& file, const Pixels& px, std::string* error) {
     return o->close();
 }
 
-bool writeRgb8(const std::string& file, int width, int height, const std::vector<unsigned char>& rgb,
-               std::string* error) {
-    OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
-    auto o = OIIO::ImageOutput::create(file);
-    if (!o || !o->open(file, spec)) {
-        *error = OIIO::geterror();
-        return false;
-    }
-    if (!o->write_image(OIIO::TypeDesc::UINT8, rgb.data())) {
-        *error = o->geterror();
-        return false;
-    }
-    return o->close();
-}
-
-const pp::imageio::Module kModule{pp::imageio::kModuleVersion, readPixels, writeExr, writeRgb8};
+const pp::imageio::Module kModule{pp::imageio::kModuleVersion, readPixels, writeExr};
 
 } // namespace
 

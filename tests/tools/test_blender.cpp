@@ -36,7 +36,8 @@ const char* kProbes = R"({
   "grid": {"min": [0, 0, 0], "spacing": 0.5, "dims": [8, 4, 8]},
   "probes": [
     {"id": 0, "position": [1.0, 0.5, 2.0], "source": "auto", "representative": "medoid", "cluster": 0,
-     "members": [10, 11], "basin_size": 20, "influence": {"min": [0, 0, 0], "max": [2, 1, 4]}},
+     "members": [10, 11], "basin_size": 20, "influence": {"min": [0, 0, 0], "max": [2, 1, 4]},
+     "projection": {"min": [-1, 0, 0], "max": [2, 3, 4]}},
     {"id": 1, "position": [3.0, 1.5, -1.0], "source": "auto", "representative": "lloyd", "cluster": 1,
      "members": [20], "basin_size": 12, "influence": {"min": [2, 0, -2], "max": [4, 2, 0]}},
     {"id": 2, "position": [5.0, 1.0, 1.0], "source": "existing", "representative": "existing", "cluster": -1,
@@ -63,6 +64,18 @@ assert near(probes['probe_002'].location, (5.0, -1.0, 1.0)), tuple(probes['probe
 assert probes['probe_001']['probeplace_id'] == 1 and probes['probe_001']['probeplace_cluster'] == 1
 assert probes['probe_002']['probeplace_source'] == 'existing'
 assert probes['probe_000'].data.influence_distance >= 0.5 - 1e-6
+# The projection box (probe 1 has none: its influence box) as the custom parallax box: a unit box
+# scaled to reach the farther face on each axis, probeplace (x, y, z) extents -> Blender (x, z, y).
+for name, scale, lo, hi in (('probe_000', (2, 2, 2.5), (-1, 0, 0), (2, 3, 4)),
+                            ('probe_001', (1, 1, 1.5), (2, 0, -2), (4, 2, 0))):
+    o = probes[name]
+    assert o.data.use_custom_parallax and o.data.parallax_type == 'BOX', name
+    assert abs(o.data.parallax_distance - 1) < 1e-6, o.data.parallax_distance
+    assert near(o.scale, scale), (name, tuple(o.scale))
+    assert near(o['probeplace_projection_min'], lo) and near(o['probeplace_projection_max'], hi), name
+# --glyphs draws the exact box: centre (0.5, 1.5, 2) -> Blender (0.5, -2, 1.5), half sizes (1.5, 2, 1.5).
+g = bpy.data.objects['projection_000']
+assert near(g.location, (0.5, -2, 1.5)) and near(g.scale, (1.5, 2, 1.5)), (tuple(g.location), tuple(g.scale))
 names = {c.name: c for c in bpy.data.collections}
 for n in ('cluster_0', 'cluster_1', 'existing', 'candidates'):
     assert n in names, (n, sorted(names))
@@ -99,9 +112,9 @@ TEST_CASE("Blender add-on imports probes.json and exports the artist edits", "[t
     std::ofstream(dir / "edit.py") << kEditScript;
     const std::string blender = "cd " + quoted(dir) + " && timeout 120 blender -b --factory-startup ";
 
-    const pp::test::CliResult imp =
-        pp::test::runCommand(blender + "--python " + quoted(script) + " -- --import " +
-                             quoted(dir / "probes.json") + " --save " + quoted(dir / "level.blend"));
+    const pp::test::CliResult imp = pp::test::runCommand(
+        blender + "--python " + quoted(script) + " -- --import " + quoted(dir / "probes.json") + " --save " +
+        quoted(dir / "level.blend") + " --glyphs");
     INFO(imp.output);
     REQUIRE(imp.exitCode == 0);
     REQUIRE(fs::exists(dir / "level.blend"));

@@ -37,7 +37,7 @@ MOVE_TOLERANCE = 1e-3  # metres: a probe that moved less than this has not moved
 ROUND_DIGITS = 6       # positions written to the edits file are rounded to a micrometre
 
 # Custom property names (on objects and on the scene).
-P_KIND = "probeplace_kind"          # "probe" | "candidate" | "influence"
+P_KIND = "probeplace_kind"          # "probe" | "candidate" | "influence" | "projection"
 P_ID = "probeplace_id"
 P_SOURCE = "probeplace_source"
 P_REPR = "probeplace_representative"
@@ -45,6 +45,8 @@ P_CLUSTER = "probeplace_cluster"
 P_POS = "probeplace_position"       # original position, probeplace frame
 P_INFL_MIN = "probeplace_influence_min"
 P_INFL_MAX = "probeplace_influence_max"
+P_PROJ_MIN = "probeplace_projection_min"  # the box an engine projects onto, probeplace frame
+P_PROJ_MAX = "probeplace_projection_max"
 P_LOCK = "probeplace_lock"
 P_GRID_INDEX = "probeplace_grid_index"
 S_SCENE = "probeplace_scene"        # scene name from probes.json
@@ -168,6 +170,16 @@ def load_probes(path):
                 raise ProbeplaceError("%s.influence: expected {min, max}" % where)
             imin = _vec3(infl.get("min"), where + ".influence.min")
             imax = _vec3(infl.get("max"), where + ".influence.max")
+        # The projection box (fitted to the walls) when probes.json has one, else the influence box.
+        proj = p.get("projection")
+        pmin, pmax = imin, imax
+        if proj is not None:
+            if not isinstance(proj, dict):
+                raise ProbeplaceError("%s.projection: expected {min, max}" % where)
+            pmin = _vec3(proj.get("min"), where + ".projection.min")
+            pmax = _vec3(proj.get("max"), where + ".projection.max")
+            if any(a > b for a, b in zip(pmin, pmax)):
+                raise ProbeplaceError("%s.projection: expected min <= max on every axis" % where)
         out.append({
             "id": pid,
             "position": _vec3(p.get("position"), where + ".position"),
@@ -176,6 +188,8 @@ def load_probes(path):
             "cluster": cluster,
             "influence_min": imin,
             "influence_max": imax,
+            "projection_min": pmin,
+            "projection_max": pmax,
         })
     cands = doc.get("candidates", [])
     if not isinstance(cands, list):
@@ -195,18 +209,34 @@ def load_probes(path):
     return {"scene": name, "spacing": float(spacing), "probes": out, "candidates": cand_out}
 
 
-def influence_radius(probe, spacing):
-    """Half the diagonal of the probe's influence box, at least one grid spacing.
+def parallax_half_extents(probe, spacing):
+    """Half extents, probeplace axes, of the smallest probe-centred box holding the projection box.
 
-    EEVEE's probe influence is centred on the probe, probeplace's box is not
-    (it bounds the points the probe serves), so an exact box cannot be set;
-    a sphere of half the box diagonal covers a box of the same size.
+    EEVEE's custom parallax volume is a box centred on the probe object and scaled with it, so a
+    box that is not centred on the probe cannot be set exactly: the object's scale makes each half
+    extent reach the farther face of the projection box on its axis (at least a tenth of a grid
+    spacing). The exact box stays in the custom properties and is drawn with --glyphs.
     """
-    lo, hi = probe["influence_min"], probe["influence_max"]
-    r = 0.0
+    lo, hi, p = probe["projection_min"], probe["projection_max"], probe["position"]
+    if lo is None or hi is None:
+        return [spacing] * 3
+    return [max(c - a, b - c, 0.1 * spacing) for a, b, c in zip(lo, hi, p)]
+
+
+def influence_radius(probe, spacing, half=(1.0, 1.0, 1.0)):
+    """The radius, in the object's scaled space, of an ellipsoid that holds the influence box.
+
+    EEVEE's probe influence is centred on the probe, probeplace's box is not (it bounds the
+    points the probe serves), so an exact box cannot be set; the ellipsoid reaches every corner
+    of the box, and at least one grid spacing. `half` is the object's scale (probeplace axes).
+    """
+    lo, hi, p = probe["influence_min"], probe["influence_max"], probe["position"]
+    r = spacing / max(half)
     if lo is not None and hi is not None:
-        r = 0.5 * math.sqrt(sum((b - a) ** 2 for a, b in zip(lo, hi)))
-    return max(r, spacing)
+        for k in range(8):
+            corner = [(lo, hi)[(k >> i) & 1][i] for i in range(3)]
+            r = max(r, math.sqrt(sum(((c - q) / h) ** 2 for c, q, h in zip(corner, p, half))))
+    return r
 
 
 # --- import ----------------------------------------------------------------
@@ -244,7 +274,7 @@ def _remove_previous_import():
 
 
 def import_probes(path, glyphs=False, context=None):
-    """Create the probes, candidates (and with glyphs the influence boxes) in the current scene."""
+    """Create the probes, candidates (and with glyphs the influence and projection boxes) in the current scene."""
     data = load_probes(path)
     context = context or bpy.context
     scene = context.scene
@@ -265,14 +295,21 @@ def import_probes(path, glyphs=False, context=None):
     for p in sorted(data["probes"], key=lambda q: q["id"]):
         name = "probe_%03d" % p["id"]
         lp = bpy.data.lightprobes.new(name, ptype)
-        radius = influence_radius(p, spacing)
+        half = parallax_half_extents(p, spacing)
+        radius = influence_radius(p, spacing, half)
         _set_enum(lp, "influence_type", "ELIPSOID")
         _set(lp, "influence_distance", radius)
+        # The projection box as EEVEE's custom parallax: a unit box scaled by the object.
+        _set(lp, "use_custom_parallax", True)
+        _set_enum(lp, "parallax_type", "BOX")
+        _set(lp, "parallax_distance", 1.0)
         _set(lp, "clip_start", min(0.05, 0.1 * spacing))
-        _set(lp, "clip_end", max(40.0, 4.0 * radius))
+        _set(lp, "clip_end", max(40.0, 4.0 * radius * max(half)))
         _set(lp, "show_influence", True)
+        _set(lp, "show_parallax", True)
         obj = bpy.data.objects.new(name, lp)
         obj.location = to_blender(p["position"])
+        obj.scale = (half[0], half[2], half[1])  # probeplace (x, y, z) extents -> Blender (x, z, y)
         obj[P_KIND] = "probe"
         obj[P_ID] = p["id"]
         obj[P_SOURCE] = p["source"]
@@ -282,6 +319,9 @@ def import_probes(path, glyphs=False, context=None):
         if p["influence_min"] is not None:
             obj[P_INFL_MIN] = list(p["influence_min"])
             obj[P_INFL_MAX] = list(p["influence_max"])
+        if p["projection_min"] is not None:
+            obj[P_PROJ_MIN] = list(p["projection_min"])
+            obj[P_PROJ_MAX] = list(p["projection_max"])
         obj[P_LOCK] = False
         cluster_collection(p["cluster"], p["source"]).objects.link(obj)
         originals.append({"id": p["id"], "position": p["position"], "name": obj.name})
@@ -299,25 +339,27 @@ def import_probes(path, glyphs=False, context=None):
             cand_coll.objects.link(obj)
 
     if glyphs:
-        # The one glyph probes.json has the data for: each probe's influence box, as a wire cube.
-        infl_coll = _new_collection("influence", root)
-        for p in data["probes"]:
-            lo, hi = p["influence_min"], p["influence_max"]
-            if lo is None:
-                continue
-            bmin = to_blender(lo)
-            bmax = to_blender(hi)
-            a = [min(u, v) for u, v in zip(bmin, bmax)]
-            b = [max(u, v) for u, v in zip(bmin, bmax)]
-            obj = bpy.data.objects.new("influence_%03d" % p["id"], None)
-            obj.empty_display_type = "CUBE"
-            obj.empty_display_size = 1.0
-            obj.location = [(u + v) * 0.5 for u, v in zip(a, b)]
-            obj.scale = [max((v - u) * 0.5, 1e-4) for u, v in zip(a, b)]
-            obj[P_KIND] = "influence"
-            obj[P_ID] = p["id"]
-            obj.hide_select = True
-            infl_coll.objects.link(obj)
+        # The glyphs probes.json has the data for: each probe's influence and projection boxes, as
+        # wire cubes (the projection box exactly, where the parallax volume can only be centred).
+        for kind, key in (("influence", "influence"), ("projection", "projection")):
+            coll = _new_collection(kind, root)
+            for p in data["probes"]:
+                lo, hi = p[key + "_min"], p[key + "_max"]
+                if lo is None:
+                    continue
+                bmin = to_blender(lo)
+                bmax = to_blender(hi)
+                a = [min(u, v) for u, v in zip(bmin, bmax)]
+                b = [max(u, v) for u, v in zip(bmin, bmax)]
+                obj = bpy.data.objects.new("%s_%03d" % (kind, p["id"]), None)
+                obj.empty_display_type = "CUBE"
+                obj.empty_display_size = 1.0
+                obj.location = [(u + v) * 0.5 for u, v in zip(a, b)]
+                obj.scale = [max((v - u) * 0.5, 1e-4) for u, v in zip(a, b)]
+                obj[P_KIND] = kind
+                obj[P_ID] = p["id"]
+                obj.hide_select = True
+                coll.objects.link(obj)
 
     scene[S_SCENE] = data["scene"]
     scene[S_SPACING] = spacing
@@ -434,8 +476,8 @@ class PROBEPLACE_OT_import_probes(bpy.types.Operator, ImportHelper):
 
     filename_ext = ".json"
     filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
-    glyphs: BoolProperty(name="Influence boxes", default=False,
-                         description="Also draw each probe's influence box as a wire cube")
+    glyphs: BoolProperty(name="Influence and projection boxes", default=False,
+                         description="Also draw each probe's influence and projection boxes as wire cubes")
 
     def execute(self, context):
         try:
