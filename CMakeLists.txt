@@ -25,6 +25,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED) # the report's PNGs (host/core/image.cpp)
 find_package(Catch2 2 REQUIRED)
 
 # Kernels: kernels/*.cl are embedded into the binary at build time, with their
@@ -80,7 +81,7 @@ set_source_files_properties(host/scene/scene_loader.cpp host/cli/cmd_bench.cpp h
   PROPERTIES COMPILE_DEFINITIONS PROBEPLACE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(probeplace_lib PUBLIC -Wall -Wextra -Wno-ignored-attributes -Wno-deprecated-declarations)
 target_link_libraries(probeplace_lib PUBLIC OpenCL::OpenCL embree glm::glm
-  nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads ${CMAKE_DL_LIBS})
+  nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads ZLIB::ZLIB ${CMAKE_DL_LIBS})
 
 # OpenImageIO pulls in some 260 shared libraries whose symbol lookup costs ~0.2 s at every
 # process start, so it lives in a module that host/core/image.cpp loads with dlopen() on the

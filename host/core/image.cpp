@@ -2,6 +2,8 @@
 // image.hpp and image_module.hpp.
 #include "core/image.hpp"
 
+#include <zlib.h>
+
 #include <dlfcn.h>
 
 #include <cmath>
@@ -122,11 +124,39 @@ void writeRgb8(const std::filesystem::path& file, int width, int height,
     if (width <= 0 || height <= 0 || rgb.size() != size_t(width) * height * 3)
         throw std::runtime_error(file.string() + ": cannot write image: expected " + std::to_string(width) +
                                  "x" + std::to_string(height) + " RGB bytes");
-    AtomicFile out(file);
-    std::string error;
-    if (!imageModule().writeRgb8(out.temporary().string(), width, height, rgb, &error))
-        throw std::runtime_error(file.string() + ": cannot write image: " + error);
-    out.commit();
+    // PNG written here on zlib rather than through the OpenImageIO module: loading that module
+    // costs most of a second, which a cached run that writes no EXR would pay for its pictures.
+    std::string raw;
+    raw.reserve(size_t(height) * (1 + size_t(width) * 3));
+    for (int y = 0; y < height; ++y) {
+        raw += '\0'; // filter type 0: the report's flat colours compress well without filtering
+        raw.append(reinterpret_cast<const char*>(rgb.data()) + size_t(y) * width * 3, size_t(width) * 3);
+    }
+    uLongf packed = compressBound(uLong(raw.size()));
+    std::string idat(packed, '\0');
+    if (compress2(reinterpret_cast<Bytef*>(idat.data()), &packed, reinterpret_cast<const Bytef*>(raw.data()),
+                  uLong(raw.size()), 6) != Z_OK)
+        throw std::runtime_error(file.string() + ": cannot write image: zlib failed");
+    idat.resize(packed);
+    std::string png("\x89PNG\r\n\x1a\n", 8);
+    const auto be32 = [](std::string& o, uint32_t v) {
+        for (int s = 24; s >= 0; s -= 8)
+            o += char((v >> s) & 0xff);
+    };
+    const auto chunk = [&](const char* type, const std::string& data) {
+        be32(png, uint32_t(data.size()));
+        const std::string body = std::string(type, 4) + data;
+        png += body;
+        be32(png, uint32_t(crc32(0, reinterpret_cast<const Bytef*>(body.data()), uInt(body.size()))));
+    };
+    std::string ihdr;
+    be32(ihdr, uint32_t(width));
+    be32(ihdr, uint32_t(height));
+    ihdr += std::string("\x08\x02\x00\x00\x00", 5); // 8 bits, RGB, deflate, no filter set, no interlace
+    chunk("IHDR", ihdr);
+    chunk("IDAT", idat);
+    chunk("IEND", "");
+    writeFileAtomic(file, png);
 }
 
 } // namespace pp

@@ -30,8 +30,8 @@ PlanarImage readImage(const std::filesystem::path& file, size_t* clamped = nullp
 void writeProbeExr(const std::filesystem::path& file, const PlanarImage& image,
                    const std::map<std::string, std::string>& attributes = {});
 
-/// Writes an 8-bit RGB picture (rows from the top, width * height * 3 bytes) atomically, in the
-/// format the extension names (".png"): the report's pictures for bug reports and chat.
+/// Writes an 8-bit RGB picture (rows from the top, width * height * 3 bytes) as a PNG, atomically:
+/// the report's pictures for bug reports and chat.
 void writeRgb8(const std::filesystem::path& file, int width, int height,
                const std::vector<unsigned char>& rgb);
 

@@ -218,15 +218,7 @@ std::vector<PlanView> planViews(const PlacementResult& r, const ProbesFile& prob
         v.lo = lo, v.hi = hi;
         const float y = levelY(level);
         v.title = level < 0 ? "All levels" : "Level " + std::to_string(level) + ", y = " + num(y, 2) + " m";
-        if (cut) {
-            if (level >= 0) {
-                v.geometry = cut->at(y, wall);
-            } else {
-                for (int l : levels)
-                    for (Polygon& p : cut->at(levelY(l), wall))
-                        v.geometry.push_back(std::move(p));
-            }
-        }
+        if (cut && level >= 0) v.geometry = cut->at(y, wall);
         const auto spans = [&](const Box& b) {
             return level < 0 || (b.min.y <= y + 0.5f * g.spacing && b.max.y >= y - 0.5f * g.spacing);
         };
@@ -243,6 +235,9 @@ std::vector<PlanView> planViews(const PlacementResult& r, const ProbesFile& prob
         }
         views.push_back(std::move(v));
     }
+    // All levels: every slice's walls overlaid, each slice cut once.
+    for (size_t i = 1; i < views.size(); ++i)
+        views[0].geometry.insert(views[0].geometry.end(), views[i].geometry.begin(), views[i].geometry.end());
     return views;
 }
 
@@ -325,7 +320,7 @@ struct Canvas {
         if (x < 0 || y < 0 || x >= w || y >= h) return;
         unsigned char* p = &rgb[(size_t(y) * w + x) * 3];
         for (int i = 0; i < 3; ++i)
-            p[i] = (unsigned char)std::lround(p[i] * (1 - a) + c[i] * a);
+            p[i] = (unsigned char)(a >= 1 ? c[i] : p[i] * (1 - a) + c[i] * a + 0.5f);
     }
     /// Even-odd scanline fill of a polygon in pixel coordinates, sampled at pixel centres.
     void fill(const std::vector<glm::dvec2>& poly, glm::vec3 c, float a = 1) {
