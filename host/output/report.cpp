@@ -445,11 +445,14 @@ svg.plan .refine .probe-mark{fill:#59a14f}svg.plan .elsewhere .probe-mark{fill:#
 svg.plan .probe-key{fill:#f28e2b;stroke:#000}svg.plan .bar{stroke:#222;stroke-width:2}svg.plan text.id{font-size:13px}
 </style>)";
 
-// Switches the views (all levels, each slice); records script errors into the page so a headless
-// browser test can see them.
+// Switches the views (all levels, each slice); records script errors and console.error calls into
+// the page (data-errors on <html>) so that a headless browser test can see them.
 const char* kScript = R"(<script>
-window.ppErrors=[];window.addEventListener('error',function(e){window.ppErrors.push(String(e.message));
-document.documentElement.setAttribute('data-errors',window.ppErrors.join(' | '));});
+window.ppErrors=[];function ppError(m){window.ppErrors.push(String(m));
+document.documentElement.setAttribute('data-errors',window.ppErrors.join(' | '));}
+window.addEventListener('error',function(e){ppError(e.message);});
+var ppConsoleError=console.error;console.error=function(){ppError(Array.prototype.join.call(arguments,' '));
+ppConsoleError.apply(console,arguments);};
 function ppShow(i){document.querySelectorAll('.view').forEach(function(v,k){v.hidden=k!==i;});
 document.querySelectorAll('.tabs button').forEach(function(b,k){b.classList.toggle('on',k===i);});}
 document.addEventListener('DOMContentLoaded',function(){document.querySelectorAll('.tabs button').forEach(function(b,k){

@@ -51,7 +51,7 @@ TEST_CASE("report.html in headless Chromium: no errors, every probe and the wall
     REQUIRE(dom.exitCode == 0);
     // Console messages come as "...:CONSOLE(line)] "message"": there must be none.
     CHECK(dom.output.find(":CONSOLE(") == std::string::npos);
-    CHECK(dom.output.find("data-errors") == std::string::npos);
+    CHECK(dom.output.find("data-errors=\"") == std::string::npos);   // the attribute the page's script sets
     CHECK(dom.output.find("data-ready=\"1\"") != std::string::npos); // the page's script ran
     // The lead picture, as the browser parsed it: from its <svg> to the end of that element.
     const size_t from = dom.output.find("id=\"plan-all\"");
