@@ -409,18 +409,25 @@ std::string errors(const PlacementResult& r) {
            num(r.evaluation.stats.mean, 4) + " after, " + std::to_string(r.lloydRounds) + " rounds.</p>\n";
 }
 
-std::string probeList(const PlacementResult& r) {
+/// `records`: probes.json read back, for the projection box an export writes.
+std::string probeList(const PlacementResult& r, const ProbesFile& records) {
     std::vector<std::vector<std::string>> rows;
     for (size_t k = 0; k < r.probes.size(); ++k) {
         const PlacedProbe& p = r.probes[k];
         const std::string baked =
             k < r.baked.size() ? "<a href=\"" + esc(bakedName(k)) + "\">" + esc(bakedName(k)) + "</a>" : "–";
+        std::string projection = "–";
+        if (k < records.probes.size()) {
+            const ProbeRecord& q = records.probes[k];
+            projection = vec3(q.projection.min) + " – " + vec3(q.projection.max) +
+                         (q.fittedProjection ? "" : " (the influence box)");
+        }
         rows.push_back({std::to_string(k), vec3(p.position), esc(p.source), esc(p.representative),
                         std::to_string(p.cluster), std::to_string(p.basinSize),
-                        vec3(p.influenceMin) + " – " + vec3(p.influenceMax), baked});
+                        vec3(p.influenceMin) + " – " + vec3(p.influenceMax), projection, baked});
     }
     return table({"id", "position (m)", "source", "representative", "cluster", "basin size",
-                  "influence box (m)", "baked"},
+                  "influence box (m)", "projection box (m)", "baked"},
                  rows);
 }
 
@@ -483,8 +490,8 @@ ProbesFile probeRecords(const PlacementResult& r) {
     return parseProbesFile(probesJson(r, ""), "probes.json");
 }
 
-std::string tables(const PlacementResult& r) {
-    std::string o = "<h2>Probes</h2>\n" + probeList(r) + "<p>Device: " + esc(r.device) + ".";
+std::string tables(const PlacementResult& r, const ProbesFile& records) {
+    std::string o = "<h2>Probes</h2>\n" + probeList(r, records) + "<p>Device: " + esc(r.device) + ".";
     if (r.peakRssBytes > 0)
         o += " Peak memory " + num(double(r.peakRssBytes) / (1 << 20), 1) + " MiB, probe pixels at most " +
              num(double(r.peakPixelBytes) / (1 << 20), 1) + " MiB at once.";
@@ -507,7 +514,7 @@ std::string tables(const PlacementResult& r) {
     return o + "<h2>Parameters</h2>\n" + table({"parameter", "value"}, params);
 }
 
-std::string page(const PlacementResult& r, const std::vector<PlanView>& plans) {
+std::string page(const PlacementResult& r, const ProbesFile& records, const std::vector<PlanView>& plans) {
     const std::string name = esc(r.sceneName);
     std::string o =
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>probeplace: " + name +
@@ -564,13 +571,14 @@ std::string page(const PlacementResult& r, const std::vector<PlanView>& plans) {
          "d<i>L</i> for (c), the largest e for (d).</p>\n";
 
     // Step 4: the tables.
-    return o + tables(r) + "</body></html>\n";
+    return o + tables(r, records) + "</body></html>\n";
 }
 
 } // namespace
 
 std::string html(const PlacementResult& r, const Scene* scene) {
-    return page(r, planViews(r, probeRecords(r), scene, shownLevels(r)));
+    const ProbesFile records = probeRecords(r);
+    return page(r, records, planViews(r, records, scene, shownLevels(r)));
 }
 
 std::string pngName(size_t view) {
@@ -580,14 +588,15 @@ std::string pngName(size_t view) {
 }
 
 void write(const std::filesystem::path& dir, const PlacementResult& r, const Scene* scene) {
-    const std::vector<PlanView> plans = planViews(r, probeRecords(r), scene, shownLevels(r));
+    const ProbesFile records = probeRecords(r);
+    const std::vector<PlanView> plans = planViews(r, records, scene, shownLevels(r));
     std::filesystem::create_directories(dir / "report");
     for (size_t i = 0; i < plans.size(); ++i) {
         int w = 0, h = 0;
         const std::vector<unsigned char> rgb = planRaster(plans[i], &w, &h);
         writeRgb8(dir / pngName(i), w, h, rgb);
     }
-    writeFileAtomic(dir / "report.html", page(r, plans));
+    writeFileAtomic(dir / "report.html", page(r, records, plans));
 }
 
 } // namespace pp::report
