@@ -106,6 +106,43 @@ void checkGltfRoundTrip(const fs::path& gltf, const Scene& original, const Probe
     }
 }
 
+/// Runs inside Blender after the import: every probe's boxes are those of probes.json (projection,
+/// else influence), and its parallax box, centred on the probe, holds the projection box.
+const char* kBlenderCheck = R"PY(
+import bpy, json, sys
+doc = json.load(open(sys.argv[sys.argv.index('--') + 1]))
+objs = {o['probeplace_id']: o for o in bpy.data.objects if o.get('probeplace_kind') == 'probe'}
+assert sorted(objs) == sorted(p['id'] for p in doc['probes']), sorted(objs)
+for p in doc['probes']:
+    o, box = objs[p['id']], p.get('projection') or p['influence']
+    for key, want in (('probeplace_projection_min', box['min']), ('probeplace_projection_max', box['max'])):
+        assert all(abs(a - b) < 1e-5 for a, b in zip(o[key], want)), (p['id'], key, list(o[key]), want)
+    assert o.data.use_custom_parallax and o.data.parallax_type == 'BOX'
+    half = (o.scale[0], o.scale[2], o.scale[1])  # Blender (x, y, z) scale -> probeplace (x, z, y) extents
+    for i in range(3):
+        assert p['position'][i] - half[i] <= box['min'][i] + 1e-5 and p['position'][i] + half[i] >= box['max'][i] - 1e-5
+print('blender: %d probes ok' % len(objs))
+)PY";
+
+void checkBlenderBoxes(const fs::path& dir) {
+    if (test::runCommand("command -v blender").exitCode != 0) {
+        WARN("skipped the Blender import: blender is not installed");
+        return;
+    }
+    std::ofstream(dir / "blender_check.py") << kBlenderCheck;
+    const std::string blender = "cd " + q(dir) + " && timeout 120 blender -b --factory-startup ";
+    test::CliResult r =
+        test::runCommand(blender + "--python " + q(dir / "probeplace_blender.py") + " -- --import " +
+                         q(dir / "probes.json") + " --save " + q(dir / "level.blend"));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    r = test::runCommand(blender + q(dir / "level.blend") + " --python-exit-code 3 --python " +
+                         q(dir / "blender_check.py") + " -- " + q(dir / "probes.json"));
+    INFO(r.output);
+    CHECK(r.exitCode == 0);
+    CHECK(r.output.find("blender: ") != std::string::npos);
+}
+
 /// Probes at chosen points of a level with projection boxes (issue 10's field), written as probes.json.
 fs::path handMadeProbes(const fs::path& dir, const std::string& scene, const std::vector<Box>& boxes) {
     json probes = json::array();
@@ -239,9 +276,11 @@ TEST_CASE("place --export: two_rooms in Godot, Unity, glTF and Blender, read by 
     }
     checkWithParsers(dir / "probes.json", dir / "probes.tscn", dir / "probes.prefab", dir / "level.gltf");
     checkGltfRoundTrip(dir / "level.gltf", loadScene(scene), f);
-    // The Blender add-on, as shipped.
+    // The Blender add-on, as shipped; where Blender is installed, the exported add-on imports the same
+    // probes.json with the same boxes (checkBlenderBoxes).
     CHECK(test::readText(dir / "probeplace_blender.py") ==
           test::readText(fs::path(PROBEPLACE_SOURCE_DIR) / "tools" / "blender" / "probeplace_blender.py"));
+    checkBlenderBoxes(dir);
     // The same probes.json through `probeplace export` gives the same files, GLB too.
     const fs::path again = dir / "again";
     const test::CliResult e =
