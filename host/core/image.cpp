@@ -126,6 +126,7 @@ void writeRgb8(const std::filesystem::path& file, int width, int height,
                                  "x" + std::to_string(height) + " RGB bytes");
     // PNG written here on zlib rather than through the OpenImageIO module: loading that module
     // costs most of a second, which a cached run that writes no EXR would pay for its pictures.
+    // Level 1: the report's flat colours compress almost as well as at 6, several times faster.
     std::string raw;
     raw.reserve(size_t(height) * (1 + size_t(width) * 3));
     for (int y = 0; y < height; ++y) {
@@ -135,7 +136,7 @@ void writeRgb8(const std::filesystem::path& file, int width, int height,
     uLongf packed = compressBound(uLong(raw.size()));
     std::string idat(packed, '\0');
     if (compress2(reinterpret_cast<Bytef*>(idat.data()), &packed, reinterpret_cast<const Bytef*>(raw.data()),
-                  uLong(raw.size()), 6) != Z_OK)
+                  uLong(raw.size()), 1) != Z_OK)
         throw std::runtime_error(file.string() + ": cannot write image: zlib failed");
     idat.resize(packed);
     std::string png("\x89PNG\r\n\x1a\n", 8);

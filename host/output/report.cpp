@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.hpp"
 #include "core/image.hpp"
+#include "core/parallel.hpp"
 #include "output/outputs.hpp"
 #include "output/report_plan.hpp"
 
@@ -591,11 +592,13 @@ void write(const std::filesystem::path& dir, const PlacementResult& r, const Sce
     const ProbesFile records = probeRecords(r);
     const std::vector<PlanView> plans = planViews(r, records, scene, shownLevels(r));
     std::filesystem::create_directories(dir / "report");
-    for (size_t i = 0; i < plans.size(); ++i) {
-        int w = 0, h = 0;
-        const std::vector<unsigned char> rgb = planRaster(plans[i], &w, &h);
-        writeRgb8(dir / pngName(i), w, h, rgb);
-    }
+    parallelFor(plans.size(), 0, [&](size_t begin, size_t end) {
+        for (size_t i = begin; i < end; ++i) {
+            int w = 0, h = 0;
+            const std::vector<unsigned char> rgb = planRaster(plans[i], &w, &h);
+            writeRgb8(dir / pngName(i), w, h, rgb);
+        }
+    });
     writeFileAtomic(dir / "report.html", page(r, records, plans));
 }
 

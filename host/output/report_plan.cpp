@@ -387,7 +387,12 @@ std::vector<unsigned char> planRaster(const PlanView& v, int* width, int* height
     const Frame f = frameOf(v);
     Canvas c{int(std::ceil(f.width())), int(std::ceil(f.height())), {}};
     c.rgb.assign(size_t(c.w) * c.h * 3, 255);
-    c.rect(kLeft, kTop, kLeft + f.w, kTop + f.h, {247, 247, 242});
+    // The floor, row by row: most of the picture, so it gets the plain loop.
+    for (int y = int(kTop); y < std::min(c.h, int(kTop + f.h)); ++y)
+        for (int x = int(kLeft); x < std::min(c.w, int(kLeft + f.w)); ++x) {
+            unsigned char* p = &c.rgb[(size_t(y) * c.w + x) * 3];
+            p[0] = 247, p[1] = 247, p[2] = 242;
+        }
     const auto box = [&](const Box& b, glm::vec3 col, float a) {
         c.rect(f.x(b.min.x), f.z(b.min.z), f.x(b.max.x), f.z(b.max.z), col, a);
     };
