@@ -126,18 +126,28 @@ void writeRgb8(const std::filesystem::path& file, int width, int height,
                                  "x" + std::to_string(height) + " RGB bytes");
     // PNG written here on zlib rather than through the OpenImageIO module: loading that module
     // costs most of a second, which a cached run that writes no EXR would pay for its pictures.
-    // Level 1: the report's flat colours compress almost as well as at 6, several times faster.
-    std::string raw;
-    raw.reserve(size_t(height) * (1 + size_t(width) * 3));
+    // Filter "Sub" (each byte minus the one a pixel to its left) turns the report's flat colours into
+    // runs of zeros, which zlib's run-length strategy packs at several times the speed of deflate.
+    std::string raw(size_t(height) * (1 + size_t(width) * 3), '\0');
     for (int y = 0; y < height; ++y) {
-        raw += '\0'; // filter type 0: the report's flat colours compress well without filtering
-        raw.append(reinterpret_cast<const char*>(rgb.data()) + size_t(y) * width * 3, size_t(width) * 3);
+        const unsigned char* row = rgb.data() + size_t(y) * width * 3;
+        char* out = raw.data() + size_t(y) * (1 + size_t(width) * 3);
+        out[0] = 1;
+        for (size_t i = 0; i < size_t(width) * 3; ++i)
+            out[1 + i] = char(i < 3 ? row[i] : uint8_t(row[i] - row[i - 3]));
     }
-    uLongf packed = compressBound(uLong(raw.size()));
-    std::string idat(packed, '\0');
-    if (compress2(reinterpret_cast<Bytef*>(idat.data()), &packed, reinterpret_cast<const Bytef*>(raw.data()),
-                  uLong(raw.size()), 1) != Z_OK)
+    z_stream z{};
+    if (deflateInit2(&z, 6, Z_DEFLATED, 15, 8, Z_RLE) != Z_OK)
         throw std::runtime_error(file.string() + ": cannot write image: zlib failed");
+    std::string idat(deflateBound(&z, uLong(raw.size())), '\0');
+    z.next_in = reinterpret_cast<Bytef*>(raw.data());
+    z.avail_in = uInt(raw.size());
+    z.next_out = reinterpret_cast<Bytef*>(idat.data());
+    z.avail_out = uInt(idat.size());
+    const int done = deflate(&z, Z_FINISH);
+    const uLong packed = z.total_out;
+    deflateEnd(&z);
+    if (done != Z_STREAM_END) throw std::runtime_error(file.string() + ": cannot write image: zlib failed");
     idat.resize(packed);
     std::string png("\x89PNG\r\n\x1a\n", 8);
     const auto be32 = [](std::string& o, uint32_t v) {
@@ -153,7 +163,7 @@ void writeRgb8(const std::filesystem::path& file, int width, int height,
     std::string ihdr;
     be32(ihdr, uint32_t(width));
     be32(ihdr, uint32_t(height));
-    ihdr += std::string("\x08\x02\x00\x00\x00", 5); // 8 bits, RGB, deflate, no filter set, no interlace
+    ihdr += std::string("\x08\x02\x00\x00\x00", 5); // 8 bits, RGB, deflate, filter method 0, no interlace
     chunk("IHDR", ihdr);
     chunk("IDAT", idat);
     chunk("IEND", "");
