@@ -13,8 +13,8 @@
 #include "../cli/cli_run.hpp"
 #include "core/errors.hpp"
 #include "output/export.hpp"
-#include "render/shapes.hpp"
 #include "scene/scene_loader.hpp"
+#include "scene/shapes.hpp"
 
 using namespace pp;
 namespace fs = std::filesystem;
