@@ -14,8 +14,8 @@
 #include <system_error>
 
 #include "core/atomic_file.hpp"
-#include "core/errors.hpp"
 #include "core/data_dir.hpp"
+#include "core/errors.hpp"
 #include "core/image_module.hpp"
 
 namespace pp {
@@ -27,9 +27,11 @@ std::filesystem::path modulePath() {
     if (const char* p = std::getenv("PROBEPLACE_IMAGEIO_MODULE"); p && *p) return p;
     const std::filesystem::path exe = executableDir();
     const std::filesystem::path beside = exe / "libprobeplace_imageio.so";
-    const std::filesystem::path installed = exe.parent_path() / "lib" / "probeplace" / "libprobeplace_imageio.so";
+    const std::filesystem::path installed =
+        exe.parent_path() / "lib" / "probeplace" / "libprobeplace_imageio.so";
     std::error_code ec;
-    return std::filesystem::exists(beside, ec) || !std::filesystem::exists(installed, ec) ? beside : installed;
+    return std::filesystem::exists(beside, ec) || !std::filesystem::exists(installed, ec) ? beside
+                                                                                          : installed;
 }
 
 } // namespace
