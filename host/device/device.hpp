@@ -1,4 +1,4 @@
-// The one object that talks to OpenCL (STYLE.md §2): platform, device,
+// The one object that talks to OpenCL: platform, device,
 // context, queue and a cache of built programs keyed by source hash, build
 // options and device. Stages ask it for typed buffers and typed kernels; no
 // OpenCL type leaves this folder, and every OpenCL failure leaves it as one

@@ -1,4 +1,4 @@
-// probes.json read back (DESIGN.md §11): the one parser of our own output that the exporters,
+// probes.json read back (docs/design.md): the one parser of our own output that the exporters,
 // `probeplace export` and the tests share. It keeps what an engine needs of each probe.
 #pragma once
 #include <filesystem>

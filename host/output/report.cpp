@@ -1,11 +1,11 @@
-// report.html (DESIGN.md §11, docs/report.md): the level seen from above first
-// (report_plan.cpp: walls cut from the scene, probes, boxes, volumes), one tab
-// per view (all levels and up to kMaxLevels slices) with four SVG pictures each:
-// gradient glyphs, candidates and probes, the luminance distance of figure 11,
-// the error of §8; the tables last. Every picture draws at most kMaxCells blocks
-// of grid columns and groups its cells by colour step into one <path> each, so
-// the page stays a few MB even for dense grids. One inline script switches the
-// tabs; no external reference: it opens from the folder.
+// report.html (docs/report.md): the level seen from above first (report_plan.cpp:
+// walls cut from the scene, probes, boxes, volumes), one tab per view (all levels
+// and up to kMaxLevels slices) with four SVG pictures each: gradient glyphs,
+// candidates and probes, the luminance distance of figure 11, the error
+// (docs/design.md#error); the tables last. Every picture draws at most kMaxCells
+// blocks of grid columns and groups its cells by colour step into one <path>
+// each, so the page stays a few MB even for dense grids. One inline script
+// switches the tabs; no external reference: it opens from the folder.
 #include "output/report.hpp"
 
 #include "core/atomic_file.hpp"
@@ -403,7 +403,7 @@ std::string errors(const PlacementResult& r) {
     const auto row = [](const char* name, const ErrorStats& s) {
         return std::vector<std::string>{name, num(s.mean, 4), num(s.p95, 4), num(s.max, 4)};
     };
-    std::string o = table({"e(x) of §8", "mean", "p95", "max"},
+    std::string o = table({"e(x)", "mean", "p95", "max"},
                           {row("prefiltered (cosine lobe, exponent 8)", r.evaluation.stats),
                            row("raw maps", r.evaluation.statsRaw)});
     if (r.errorBeforeLloyd < 0) return o + "<p>Lloyd refinement did not run.</p>\n";
@@ -525,7 +525,7 @@ std::string page(const PlacementResult& r, const ProbesFile& records, const std:
 
     // Step 1: one line of what came out, then the picture.
     o += "<h1>Probe placement: " + name + "</h1>\n<p>" + std::to_string(r.probes.size()) +
-         " probes; error e of §8 (0: the probe shows what the point sees, 1: nothing alike): mean " +
+         " probes; error e (0: the probe shows what the point sees, 1: nothing alike): mean " +
          num(r.evaluation.stats.mean, 3) + ", p95 " + num(r.evaluation.stats.p95, 3) +
          ". Seen from above: x to the right, z down. Hover a probe for its numbers; the buttons switch "
          "levels.";
@@ -567,7 +567,7 @@ std::string page(const PlacementResult& r, const ProbesFile& records, const std:
         o += "</p>\n<div class=\"pics\">\n" + glyphPicture(r, v, flux) + probePicture(r, v);
         o += fieldPicture(r, v, lum, dl, false, mark, dlCaption);
         o += fieldPicture(r, v, r.evaluation.error, err, true, -1,
-                          "(d) error e(x) of §8, block max; circles: probes");
+                          "(d) error e(x), block max; circles: probes");
         o += "</div>\n</section>\n";
     }
     o += "<p>All levels: per column the brightest point for (a), all points of the column for (b), the mean "
