@@ -36,6 +36,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED) # the report's PNGs (host/core/image.cpp)
 find_package(Catch2 2 REQUIRED)
 
 # Kernels: kernels/*.cl are embedded into the binary at build time, with their
@@ -64,13 +65,23 @@ add_custom_command(
           -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
   DEPENDS ${PP_SCENES} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
   COMMENT "Embedding shipped scenes" VERBATIM)
+# The Blender add-on travels too, so `probeplace export --format blender` writes it anywhere.
+file(GLOB PP_TOOLS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/blender/*.py)
+string(REPLACE ";" "," PP_TOOLS_ARG "${PP_TOOLS}")
+set(PP_EMBEDDED_TOOLS ${CMAKE_BINARY_DIR}/generated/embedded_tools.cpp)
+add_custom_command(
+  OUTPUT ${PP_EMBEDDED_TOOLS}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${PP_EMBEDDED_TOOLS} -DFUNC=embeddedTools "-DFILES=${PP_TOOLS_ARG}"
+          -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  DEPENDS ${PP_TOOLS} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  COMMENT "Embedding the Blender add-on" VERBATIM)
 
 # Everything but main() goes into one library that the CLI, the tests and the
 # benchmarks link; host/<stage>/ folders are the stages of the data flow (docs/design.md).
 file(GLOB_RECURSE PP_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
 list(FILTER PP_HOST_SOURCES EXCLUDE REGEX ".*/host/cli/main\\.cpp$")
 list(FILTER PP_HOST_SOURCES EXCLUDE REGEX ".*_module\\.cpp$")
-add_library(probeplace_lib STATIC ${PP_HOST_SOURCES} ${PP_EMBEDDED} ${PP_EMBEDDED_SCENES})
+add_library(probeplace_lib STATIC ${PP_HOST_SOURCES} ${PP_EMBEDDED} ${PP_EMBEDDED_SCENES} ${PP_EMBEDDED_TOOLS})
 target_include_directories(probeplace_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
 target_compile_definitions(probeplace_lib PUBLIC
   CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS
@@ -82,7 +93,7 @@ file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/probeplace)
 file(CREATE_LINK ${CMAKE_SOURCE_DIR}/scenes ${CMAKE_BINARY_DIR}/share/probeplace/scenes SYMBOLIC)
 target_compile_options(probeplace_lib PUBLIC -Wall -Wextra -Wno-ignored-attributes -Wno-deprecated-declarations)
 target_link_libraries(probeplace_lib PUBLIC OpenCL::OpenCL embree glm::glm
-  nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads PkgConfig::XXHASH ${CMAKE_DL_LIBS})
+  nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads PkgConfig::XXHASH ZLIB::ZLIB ${CMAKE_DL_LIBS})
 
 # OpenImageIO pulls in some 260 shared libraries whose symbol lookup costs ~0.2 s at every
 # process start, so it lives in a module that host/core/image.cpp loads with dlopen() on the

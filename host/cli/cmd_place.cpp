@@ -15,6 +15,7 @@
 #include "core/data_dir.hpp"
 #include "core/embedded.hpp"
 #include "features/cache_key.hpp"
+#include "output/export.hpp"
 #include "output/output_set.hpp"
 #include "output/outputs.hpp"
 #include "place/pipeline.hpp"
@@ -26,7 +27,7 @@ namespace {
 
 struct PlaceCommand {
     std::string scene, out, bake = "512x256", representative = "medoid", edits, probesDir, lookup = "box",
-                            mergeError, maxMemory;
+                            mergeError, maxMemory, exports;
     bool json = false, noLloyd = false, noRefine = false;
     DeviceGroup device;
     RenderGroup render;
@@ -55,6 +56,7 @@ void validate(const PlaceCommand& c) {
     c.match.validate();
     c.adaptive.validate();
     if (c.maxProbes) checkOption("--max-probes", *c.maxProbes, ranges::maxProbes);
+    if (!c.exports.empty()) parseExportFormats(c.exports, "--export");
     const PlaceOptions& o = c.options;
     checkOption("--step", o.advect.step, ranges::step);
     checkOption("--min-particles", o.cluster.minParticles, ranges::minParticles);
@@ -186,17 +188,32 @@ void run(PlaceCommand& c) {
     OutputSet out(c.out.empty() ? std::filesystem::path("out") / safeFolderName(l.scene.name)
                                 : std::filesystem::path(c.out));
     const std::filesystem::path& dir = out.target();
+    const std::vector<ExportFormat> formats =
+        c.exports.empty() ? std::vector<ExportFormat>{} : parseExportFormats(c.exports, "--export");
     const PlacementResult r = place(l.scene, o);
     const std::string hash = textHash(l.text);
     const auto written0 = std::chrono::steady_clock::now();
-    writeOutputs(out.staging(), r, hash);
+    writeOutputs(out.staging(), r, hash, &l.scene);
+    // Exports read probes.json back, so they are exactly what `probeplace export` writes from it.
+    std::vector<std::filesystem::path> exported;
+    if (!formats.empty()) {
+        const ProbesFile written = readProbesFile(out.staging() / "probes.json");
+        for (ExportFormat f : formats)
+            exported.push_back(
+                dir /
+                exportProbes(f, written, &l.scene, out.staging() / exportFileName(f)).front().filename());
+    }
     out.commit();
     const double writeSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - written0).count();
-    if (c.json)
+    if (c.json) {
         std::cout << probesJson(r, hash).dump(2) << "\n";
-    else
-        printSummary(l.label, r, dir, writeSeconds);
+        return;
+    }
+    printSummary(l.label, r, dir, writeSeconds);
+    for (const auto& p : exported)
+        std::printf("export: %s%s\n", p.string().c_str(),
+                    p.extension() == ".prefab" ? " (and a .meta beside each baked EXR)" : "");
 }
 
 } // namespace
@@ -241,6 +258,9 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--max-memory", c->maxMemory,
                     "refuse a run estimated to need more memory, e.g. 8G (default: what the machine has "
                     "available)");
+    cmd->add_option(
+        "--export", c->exports,
+        "also write godot, unity, gltf and/or blender files into the output folder (docs/export.md)");
     cmd->add_flag("--json", c->json, "print probes.json to stdout");
     cmd->callback([c] { run(*c); });
 }

@@ -17,5 +17,6 @@ void addPlaceCommand(CLI::App& app);
 void addRenderCacheCommand(CLI::App& app);
 void addEvaluateCommand(CLI::App&);
 void addBenchCommand(CLI::App&);
+void addExportCommand(CLI::App&);
 
 } // namespace pp::cli

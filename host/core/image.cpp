@@ -2,6 +2,8 @@
 // image.hpp and image_module.hpp.
 #include "core/image.hpp"
 
+#include <zlib.h>
+
 #include <dlfcn.h>
 
 #include <cmath>
@@ -163,6 +165,57 @@ void writeProbeExr(const std::filesystem::path& file, const PlanarImage& image,
     if (!imageModule().writeExr(out.temporary().string(), px, &error))
         throw std::runtime_error(file.string() + ": cannot write EXR: " + error);
     out.commit();
+}
+
+void writeRgb8(const std::filesystem::path& file, int width, int height,
+               const std::vector<unsigned char>& rgb) {
+    if (width <= 0 || height <= 0 || rgb.size() != size_t(width) * height * 3)
+        throw std::runtime_error(file.string() + ": cannot write image: expected " + std::to_string(width) +
+                                 "x" + std::to_string(height) + " RGB bytes");
+    // PNG written here on zlib rather than through the OpenImageIO module: loading that module
+    // costs most of a second, which a cached run that writes no EXR would pay for its pictures.
+    // Filter "Sub" (each byte minus the one a pixel to its left) turns the report's flat colours into
+    // runs of zeros, which zlib's run-length strategy packs at several times the speed of deflate.
+    std::string raw(size_t(height) * (1 + size_t(width) * 3), '\0');
+    for (int y = 0; y < height; ++y) {
+        const unsigned char* row = rgb.data() + size_t(y) * width * 3;
+        char* out = raw.data() + size_t(y) * (1 + size_t(width) * 3);
+        out[0] = 1;
+        for (size_t i = 0; i < size_t(width) * 3; ++i)
+            out[1 + i] = char(i < 3 ? row[i] : uint8_t(row[i] - row[i - 3]));
+    }
+    z_stream z{};
+    if (deflateInit2(&z, 6, Z_DEFLATED, 15, 8, Z_RLE) != Z_OK)
+        throw std::runtime_error(file.string() + ": cannot write image: zlib failed");
+    std::string idat(deflateBound(&z, uLong(raw.size())), '\0');
+    z.next_in = reinterpret_cast<Bytef*>(raw.data());
+    z.avail_in = uInt(raw.size());
+    z.next_out = reinterpret_cast<Bytef*>(idat.data());
+    z.avail_out = uInt(idat.size());
+    const int done = deflate(&z, Z_FINISH);
+    const uLong packed = z.total_out;
+    deflateEnd(&z);
+    if (done != Z_STREAM_END) throw std::runtime_error(file.string() + ": cannot write image: zlib failed");
+    idat.resize(packed);
+    std::string png("\x89PNG\r\n\x1a\n", 8);
+    const auto be32 = [](std::string& o, uint32_t v) {
+        for (int s = 24; s >= 0; s -= 8)
+            o += char((v >> s) & 0xff);
+    };
+    const auto chunk = [&](const char* type, const std::string& data) {
+        be32(png, uint32_t(data.size()));
+        const std::string body = std::string(type, 4) + data;
+        png += body;
+        be32(png, uint32_t(crc32(0, reinterpret_cast<const Bytef*>(body.data()), uInt(body.size()))));
+    };
+    std::string ihdr;
+    be32(ihdr, uint32_t(width));
+    be32(ihdr, uint32_t(height));
+    ihdr += std::string("\x08\x02\x00\x00\x00", 5); // 8 bits, RGB, deflate, filter method 0, no interlace
+    chunk("IHDR", ihdr);
+    chunk("IDAT", idat);
+    chunk("IEND", "");
+    writeFileAtomic(file, png);
 }
 
 } // namespace pp

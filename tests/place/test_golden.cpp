@@ -1,7 +1,7 @@
 // Golden probes.json files: a refactoring must not change what `place` writes. Three small
 // shipped scenes run through the real binary and are compared with tests/golden/<name>.json
 // bit for bit, apart from what differs between two runs of the same build (seconds, memory,
-// the device's name).
+// the device's name, the scene's path).
 //
 // When a change of behaviour is intended (a new default, a better representative), regenerate
 // them with the new binary and commit the files with the change that moves them:
@@ -25,6 +25,9 @@ const fs::path goldenDir = fs::path(PROBEPLACE_SOURCE_DIR) / "tests" / "golden";
 nlohmann::json stable(nlohmann::json j) {
     for (const char* k : {"seconds", "memory", "device"})
         j.erase(k);
+    // scene.file is relative to the output folder, so it names where this checkout and the temporary folder
+    // are.
+    if (j.contains("scene") && j["scene"].is_object()) j["scene"].erase("file");
     return j;
 }
 
