@@ -706,8 +706,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     if (o.edits) checkEdits(*o.edits, r.grid, scene.name); // before any rendering
     // Bounded resources: a run that would not fit is refused before any rendering; a cache that
     // would not fit the disk is not written.
-    const ResourceEstimate estimate =
-        estimateResources(resourceInputs(scene, o, embree, r.grid.size(), nValid, cache && !r.fromCache));
+    const ResourceEstimate estimate = estimateResources(
+        resourceInputs(scene, o, embree, r.grid.size(), r.validGrid.size(), cache && !r.fromCache));
     checkMemory(estimate, o.maxMemory, scene.name + ": grid");
     r.estimatedMemoryBytes = estimate.memoryBytes;
     if (std::string why; cache && !r.fromCache && !cacheFits(estimate, o.cacheDir, &why)) {
