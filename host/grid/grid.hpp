@@ -19,7 +19,8 @@ enum class PointState : uint8_t {
     OutsideImportance,
     Unreachable,
     AboveFloor,  ///< higher than grid.max_above_floor over the first surface below it
-    OutsideLevel ///< (the last state: the feature cache range-checks against it) no ray of the inside test hits anything: open sky, or a grid beside the level
+    OutsideLevel ///< (the last state: the feature cache range-checks against it) no ray of the inside test
+                 ///< hits anything: open sky, or a grid beside the level
 };
 
 /// A regular grid, x fastest, then y, then z. Point (x,y,z) sits at min + spacing * (x,y,z).

@@ -552,7 +552,8 @@ Scene readScene(const Ctx& base, const json& root) {
     if (auto* cl = find(gr, "min_clearance"))
         g.minClearance = c.scale * float(numberIn(c, *cl, "grid.min_clearance", 0.0, kMaxCoordinate));
     if (auto* mf = find(gr, "max_above_floor"))
-        g.maxAboveFloor = c.scale * float(numberIn(c, *mf, "grid.max_above_floor", 0.0, kMaxCoordinate, true));
+        g.maxAboveFloor =
+            c.scale * float(numberIn(c, *mf, "grid.max_above_floor", 0.0, kMaxCoordinate, true));
     const json* gmin = find(gr, "min");
     const json* gmax = find(gr, "max");
     if (gmin) g.min = position(c, *gmin, "grid.min");

@@ -72,6 +72,12 @@ TEST_CASE("features kernel agrees with its float64 twin on random probes", "[ker
         f.settings = s;
         f.resize(n);
         computeFeatures(test::device(), batch.data(), n, w, h, f);
+        // A pixel whose float32 log2 or hue lands on the other side of a bin edge moves its solid
+        // angle by one bin: on small images that is more than 1e-3 of the mass (1/32 at 8x4), so
+        // the histogram tolerances allow one such pixel of the largest size (the equator's row).
+        const double dTheta = M_PI / h, pixel = (2 * M_PI / w) * 2 * std::sin(dTheta / 2) / (4 * M_PI);
+        const double histTol = 1e-3 + pixel, lumEmdTol = 1e-3 + pixel * s.lumBinWidth(),
+                     hueEmdTol = 1e-3 + pixel * s.hueBinWidth() / 360.0;
         for (int k = 0; k < n; ++k) {
             const FeatureTwin t = featuresTwin(probes[k].px.data(), w, h, s);
             for (int c = 0; c < 3; ++c)
@@ -79,24 +85,25 @@ TEST_CASE("features kernel agrees with its float64 twin on random probes", "[ker
             worstLight = std::max(worstLight, std::fabs(f.light[4 * k + 3] - t.light[3]) / t.light[3]);
             std::vector<float> tl(t.lum.begin(), t.lum.end()), th(t.hue.begin(), t.hue.end());
             for (int b = 0; b < s.lumBins; ++b)
-                worstHist = std::max(worstHist, std::fabs(f.lumOf(k)[b] - t.lum[b]));
+                worstHist = std::max(worstHist, std::fabs(f.lumOf(k)[b] - t.lum[b]) / histTol);
             for (int b = 0; b < s.hueBins; ++b)
-                worstHist = std::max(worstHist, std::fabs(f.hueOf(k)[b] - t.hue[b]));
-            worstEmd = std::max(worstEmd, emdLinearTwin(f.lumOf(k), tl.data(), s.lumBins, s.lumBinWidth()));
+                worstHist = std::max(worstHist, std::fabs(f.hueOf(k)[b] - t.hue[b]) / histTol);
             worstEmd = std::max(worstEmd,
-                                emdCircularTwin(f.hueOf(k), th.data(), s.hueBins, s.hueBinWidth()) / 360.0);
+                                emdLinearTwin(f.lumOf(k), tl.data(), s.lumBins, s.lumBinWidth()) / lumEmdTol);
+            worstEmd = std::max(worstEmd, emdCircularTwin(f.hueOf(k), th.data(), s.hueBins, s.hueBinWidth()) /
+                                              360.0 / hueEmdTol);
             for (int c = 0; c < s.fftCount(); ++c)
                 worstFft = std::max(worstFft, std::fabs(f.fftOf(k)[c] - t.fft[c]));
         }
     }
-    // float32 sums over up to 32k pixels: about 1e-6 relative; a pixel whose float log2 or hue
-    // falls on the other side of a bin edge moves its solid angle (< 1e-3 of the mass) by one bin.
+    // float32 sums over up to 32k pixels: about 1e-6 relative. Histogram and EMD errors are in
+    // units of their tolerance (1e-3 plus one flipped pixel of the image's largest size).
     WARN("features worst errors: light/flux " << worstLight << ", histogram bin " << worstHist
-                                              << ", EMD(device, twin) " << worstEmd << ", FFT |F| "
-                                              << worstFft);
+                                              << " (of tolerance), EMD(device, twin) " << worstEmd
+                                              << " (of tolerance), FFT |F| " << worstFft);
     CHECK(worstLight < 2e-5);
-    CHECK(worstHist < 1e-3);
-    CHECK(worstEmd < 1e-3);
+    CHECK(worstHist < 1);
+    CHECK(worstEmd < 1);
     CHECK(worstFft < 2e-5);
 }
 
