@@ -58,4 +58,11 @@ std::string featureCacheKey(const std::string& sceneKey, const RenderSettings& r
     return hex16(fnv1a(what));
 }
 
+std::string featureCacheKey(const std::string& sceneKey, const Scene& scene, std::optional<float> spacing,
+                            float densityScale, const FeatureSettings& features) {
+    std::string key = sceneKey + sceneTexturesKey(scene);
+    if (scene.grid.maxAboveFloor) key += "|floor " + std::to_string(*scene.grid.maxAboveFloor);
+    return featureCacheKey(key, scene.render, spacing, densityScale, features);
+}
+
 } // namespace pp

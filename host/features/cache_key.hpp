@@ -26,4 +26,11 @@ std::string featureCacheKey(const std::string& sceneKey, const RenderSettings& r
                             std::optional<float> spacing, float densityScale,
                             const FeatureSettings& features);
 
+/// The folder's name for a loaded scene (its overrides applied): the key above with its
+/// textures and grid.max_above_floor (which changes the grid's validity, so the cached grid).
+/// Not which points the adaptive grid renders: the cache is a store of rendered points, and a
+/// run renders only those it needs and does not find (so render-cache shards serve either mode).
+std::string featureCacheKey(const std::string& sceneKey, const Scene& scene, std::optional<float> spacing,
+                            float densityScale, const FeatureSettings& features);
+
 } // namespace pp

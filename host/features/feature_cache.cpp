@@ -415,16 +415,21 @@ bool FeatureCache::loadGrid(Grid& grid, std::vector<uint32_t>& validGrid, std::s
         valid += s == PointState::Valid;
     }
     const uint64_t count = g.get<uint64_t>();
-    if (!g.ok || count != valid || count > g.left() / sizeof(uint32_t))
-        return fail("valid-point count does not match the point states");
+    // The points with a probe: every valid point, or the adaptive grid's rendered subset of them.
+    if (!g.ok || count > valid || count > g.left() / sizeof(uint32_t))
+        return fail("more points with a probe than valid points");
     validGrid.resize(count);
     g.getArray(validGrid.data(), validGrid.size());
     if (!g.ok || g.left()) return fail("length does not match its counts");
-    // Every valid point once, in grid order: then each index is below the grid size.
-    for (size_t v = 0; v < validGrid.size(); ++v)
-        if (validGrid[v] >= grid.size() || !grid.valid(validGrid[v]) ||
-            (v && validGrid[v] <= validGrid[v - 1]))
-            return fail("valid-point entry " + std::to_string(v) + " is not a valid grid point in order");
+    // Valid points, each once (in grid order, or the adaptive grid's order of rendering).
+    std::vector<bool> seen(grid.size(), false);
+    for (size_t v = 0; v < validGrid.size(); ++v) {
+        if (validGrid[v] >= grid.size() || !grid.valid(validGrid[v]) || seen[validGrid[v]])
+            return fail("entry " + std::to_string(v) +
+                        " of the points with a probe is not a valid grid "
+                        "point, or is listed twice");
+        seen[validGrid[v]] = true;
+    }
     return true;
 }
 

@@ -92,9 +92,8 @@ ShardSpec shardFromEnvironment(const std::string& option, std::optional<size_t> 
 ShardResult renderCacheShard(const Scene& scene, const ShardJob& job, const ShardSpec& shard) {
     const auto started = std::chrono::steady_clock::now();
     ShardResult out;
-    const FeatureCache cache(job.cacheDir,
-                             featureCacheKey(job.sceneKey + sceneTexturesKey(scene), scene.render,
-                                             job.spacing, job.densityScale, job.features));
+    const FeatureCache cache(
+        job.cacheDir, featureCacheKey(job.sceneKey, scene, job.spacing, job.densityScale, job.features));
     out.folder = cache.folder().string();
     out.temporariesRemoved = cache.cleanTemporaries();
 

@@ -104,8 +104,6 @@ void countGrid(PlacementResult& r) {
             "inside the level");
 }
 
-std::string adaptiveKey(const PlaceOptions& o, const Scene& scene); // below, with the render stage
-
 // Stage 1's grid: the feature cache's on a hit (keyed by what was rendered, so that other
 // placement parameters or edits reuse the probes; not with the shuffle test hook, which changes
 // the order), else built from the scene or read from the engine's folder. Returns the cache in use.
@@ -113,9 +111,7 @@ std::optional<FeatureCache> gridOrCache(const Scene& scene, const EmbreeScene& e
                                         PlacementResult& r, ProbeData& data, StageTimer& timer) {
     std::optional<FeatureCache> cache;
     if (!o.cacheDir.empty() && !o.shuffle && o.probesDir.empty()) {
-        cache.emplace(o.cacheDir, featureCacheKey(o.sceneKey + sceneTexturesKey(scene), scene.render,
-                                                  o.spacing, o.densityScale, o.features) +
-                                      adaptiveKey(o, scene));
+        cache.emplace(o.cacheDir, featureCacheKey(o.sceneKey, scene, o.spacing, o.densityScale, o.features));
         r.cacheFolder = cache->folder().string();
         CachedProbes cp;
         CacheScan scan;
@@ -145,18 +141,6 @@ std::optional<FeatureCache> gridOrCache(const Scene& scene, const EmbreeScene& e
         r.validGrid = validIndices(r.grid);
     }
     return cache;
-}
-
-// What of the adaptive grid's settings decides which points are rendered: part of the cache key.
-std::string adaptiveKey(const PlaceOptions& o, const Scene& scene) {
-    std::string k = "|full";
-    if (o.adaptive && o.probesDir.empty()) {
-        const AdaptiveSettings& a = o.adaptiveSettings;
-        k = "|adaptive " + std::to_string(a.coarseSpacing) + "," + std::to_string(a.turnDegrees) + "," +
-            std::to_string(a.particleRounds);
-    }
-    if (scene.grid.maxAboveFloor) k += "|floor " + std::to_string(*scene.grid.maxAboveFloor);
-    return k;
 }
 
 // Probe j of src into slot k of dst (the cache and the shuffle hook reorder probes).

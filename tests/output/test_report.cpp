@@ -126,7 +126,8 @@ TEST_CASE("the report is one page with four pictures per view and every table", 
     CHECK(page.find(">0</text>") != std::string::npos);
     CHECK(page.find(">1</text>") != std::string::npos);
     CHECK(page.find("probes/000.exr") == std::string::npos);
-    CHECK(occurrences(page, " (the influence box)</td>") == 2); // no fitted projection box in this run
+    // probes.json carries every probe's fitted projection box, so no row falls back to the influence box.
+    CHECK(occurrences(page, " (the influence box)</td>") == 0);
     r.baked.resize(2);
     const std::string bakedPage = report::html(r);
     CHECK(bakedPage.find("<a href=\"probes/000.exr\">") != std::string::npos);
