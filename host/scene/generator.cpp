@@ -124,58 +124,85 @@ std::string formatSceneJson(const std::string& text) {
     return dumpCompact(Json::parse(text), 0, 0, 110) + "\n";
 }
 
-GeneratedLevel generateLevel(const GeneratorOptions& o) {
+namespace {
+
+/// What the steps of generateLevel share: the lattice layout and the spaces built on it.
+struct Layout {
+    using Slot = std::pair<int, int>;
+    std::vector<Slot> slots;
+    std::set<std::pair<int, int>> edges; ///< (a, b) indices into slots, a < b
+    std::vector<Space> rooms;            ///< one per slot, same order
+    std::vector<Space> corridors;        ///< one per edge, in edge order
+    std::vector<Space> doorways;         ///< two per corridor
+};
+
+/// What the scene step builds: its shapes and lights, and the walkable volume they leave.
+struct SceneParts {
+    Json shapes = Json::array(), lights = Json::array();
+    double interiorVolume = 0.0;
+};
+
+void checkOptions(const GeneratorOptions& o) {
     if (o.rooms < 1 || o.rooms > 100000)
         throw InputError("generate: --rooms: expected an integer in [1, 100000], got " +
                          std::to_string(o.rooms));
     if (!(o.spacing > 0.0f) || !std::isfinite(o.spacing))
         throw InputError("generate: --spacing: expected a number > 0, got " + std::to_string(o.spacing));
-    Rng rng(o.seed);
-    GeneratedLevel level;
+}
 
-    // Step 1: the layout, a random spanning tree over lattice slots, plus a few loops.
-    using Slot = std::pair<int, int>;
-    std::vector<Slot> slots{{0, 0}};
+/// Step 1: the layout, a random spanning tree over lattice slots, plus a few loops.
+void growLayout(Layout& L, int rooms, Rng& rng) {
+    using Slot = Layout::Slot;
+    L.slots = {{0, 0}};
     std::map<Slot, int> index{{{0, 0}, 0}};
-    std::set<std::pair<int, int>> edges; // (a, b) with a < b
     const int dx[4] = {1, -1, 0, 0}, dz[4] = {0, 0, 1, -1};
-    while (int(slots.size()) < o.rooms) {
-        int from = int(rng.below(slots.size()));
+    while (int(L.slots.size()) < rooms) {
+        int from = int(rng.below(L.slots.size()));
         int d = int(rng.below(4));
-        Slot next{slots[size_t(from)].first + dx[d], slots[size_t(from)].second + dz[d]};
+        Slot next{L.slots[size_t(from)].first + dx[d], L.slots[size_t(from)].second + dz[d]};
         if (index.count(next)) continue;
-        index[next] = int(slots.size());
-        slots.push_back(next);
-        edges.insert({from, int(slots.size()) - 1});
+        index[next] = int(L.slots.size());
+        L.slots.push_back(next);
+        L.edges.insert({from, int(L.slots.size()) - 1});
     }
-    for (size_t a = 0; a < slots.size(); ++a) {
+    // Only the +x and +z neighbours, so that each lattice edge is offered a loop once.
+    for (size_t a = 0; a < L.slots.size(); ++a) {
         for (int d : {0, 2}) {
-            auto it = index.find({slots[a].first + dx[d], slots[a].second + dz[d]});
+            auto it = index.find({L.slots[a].first + dx[d], L.slots[a].second + dz[d]});
             if (it == index.end()) continue;
             std::pair<int, int> e{std::min(int(a), it->second), std::max(int(a), it->second)};
-            if (!edges.count(e) && rng.chance(0.15)) edges.insert(e);
+            if (!L.edges.count(e) && rng.chance(0.15)) L.edges.insert(e);
         }
     }
+}
 
-    // Step 2: rooms, each covering at least its slot centre +-2.5 m so that corridors meet it.
-    std::vector<Space> rooms;
-    for (auto& s : slots) {
+/// Step 2: rooms, each covering at least its slot centre +-2.5 m so that corridors meet it.
+void placeRooms(Layout& L, Rng& rng) {
+    for (auto& s : L.slots) {
         double cx = s.first * kSlot, cz = s.second * kSlot;
         double hx = cm(rng.uniform(2.5, 5.5)), hz = cm(rng.uniform(2.5, 5.5));
         double ox = cm(rng.uniform(-0.4, 0.4) * (hx - 2.5)), oz = cm(rng.uniform(-0.4, 0.4) * (hz - 2.5));
-        rooms.push_back(space(cm(cx + ox - hx), cm(cx + ox + hx), cm(cz + oz - hz), cm(cz + oz + hz),
-                              cm(rng.uniform(3.0, 4.5))));
+        L.rooms.push_back(space(cm(cx + ox - hx), cm(cx + ox + hx), cm(cz + oz - hz), cm(cz + oz + hz),
+                                cm(rng.uniform(3.0, 4.5))));
     }
+}
 
-    // Step 3: corridors and doorways. A corridor runs between the facing walls of two rooms,
-    // kGap short of each; a doorway room fills each gap, its end faces cut away.
-    std::vector<Space> corridors, doorways;
-    for (auto [a, b] : edges) {
+/// A cut 0.1 m thick through the wall at `wall`, spanning [d0, d1] across it.
+Json doorCut(bool alongX, double wall, double d0, double d1) {
+    return alongX ? openingBox(wall - 0.05, 0.0, d0, wall + 0.05, kDoorHeight, d1)
+                  : openingBox(d0, 0.0, wall - 0.05, d1, kDoorHeight, wall + 0.05);
+}
+
+/// Step 3: corridors and doorways. A corridor runs between the facing walls of two rooms,
+/// kGap short of each; a doorway room fills each gap, its end faces cut away.
+void joinRooms(Layout& L, Rng& rng) {
+    for (auto [a, b] : L.edges) {
+        const auto& slots = L.slots;
         bool alongX = slots[size_t(a)].second == slots[size_t(b)].second;
         if (alongX && slots[size_t(a)].first > slots[size_t(b)].first) std::swap(a, b);
         if (!alongX && slots[size_t(a)].second > slots[size_t(b)].second) std::swap(a, b);
-        Space& A = rooms[size_t(a)];
-        Space& B = rooms[size_t(b)];
+        Space& A = L.rooms[size_t(a)];
+        Space& B = L.rooms[size_t(b)];
         double centre = alongX ? slots[size_t(a)].second * kSlot : slots[size_t(a)].first * kSlot;
         double c = cm(centre + rng.uniform(-1.0, 1.0));
         double w0 = cm(c - kCorridorWidth / 2), w1 = cm(c + kCorridorWidth / 2);
@@ -184,26 +211,24 @@ GeneratedLevel generateLevel(const GeneratorOptions& o) {
         Space corridor = alongX ? space(cm(s0 + kGap), cm(s1 - kGap), w0, w1, kCorridorHeight)
                                 : space(w0, w1, cm(s0 + kGap), cm(s1 - kGap), kCorridorHeight);
         for (double wall : {s0, cm(s0 + kGap), cm(s1 - kGap), s1}) {
-            Json cut = alongX ? openingBox(wall - 0.05, 0.0, d0, wall + 0.05, kDoorHeight, d1)
-                              : openingBox(d0, 0.0, wall - 0.05, d1, kDoorHeight, wall + 0.05);
+            Json cut = doorCut(alongX, wall, d0, d1);
             if (wall == s0) A.openings.push_back(cut);
             if (wall == s1) B.openings.push_back(cut);
             if (wall != s0 && wall != s1) corridor.openings.push_back(cut);
         }
         for (auto [g0, g1] : {std::pair{s0, cm(s0 + kGap)}, std::pair{cm(s1 - kGap), s1}}) {
             Space door = alongX ? space(g0, g1, d0, d1, kDoorHeight) : space(d0, d1, g0, g1, kDoorHeight);
-            door.openings.push_back(alongX ? openingBox(g0 - 0.05, 0.0, d0, g0 + 0.05, kDoorHeight, d1)
-                                           : openingBox(d0, 0.0, g0 - 0.05, d1, kDoorHeight, g0 + 0.05));
-            door.openings.push_back(alongX ? openingBox(g1 - 0.05, 0.0, d0, g1 + 0.05, kDoorHeight, d1)
-                                           : openingBox(d0, 0.0, g1 - 0.05, d1, kDoorHeight, g1 + 0.05));
-            doorways.push_back(door);
+            door.openings.push_back(doorCut(alongX, g0, d0, d1));
+            door.openings.push_back(doorCut(alongX, g1, d0, d1));
+            L.doorways.push_back(door);
         }
         A.doors.push_back({alongX ? 3.0 : 1.0, d0, d1});
         B.doors.push_back({alongX ? 2.0 : 0.0, d0, d1});
-        corridors.push_back(corridor);
+        L.corridors.push_back(corridor);
     }
+}
 
-    // Step 4: the scene: materials, shapes, lights.
+Json sceneMaterials() {
     Json materials = Json::object();
     materials["wall"] = Json{{"albedo", colour(0.62, 0.63, 0.65)}};
     materials["corridor"] = Json{{"albedo", colour(0.45, 0.47, 0.5)}};
@@ -211,152 +236,202 @@ GeneratedLevel generateLevel(const GeneratorOptions& o) {
     materials["lamp_housing"] = Json{{"albedo", colour(0.1, 0.1, 0.1)}};
     for (const Accent& a : kAccents)
         materials[a.name] = Json{{"emission", colour(a.r, a.g, a.b)}};
-    Json shapes = Json::array(), lights = Json::array();
-    auto addSpace = [&](const Space& s, const char* material) {
-        Json j{{"type", "room"},
-               {"min", vec(s.x0, 0.0, s.z0)},
-               {"max", vec(s.x1, s.h, s.z1)},
-               {"material", material}};
-        if (!s.openings.empty()) j["openings"] = s.openings;
-        shapes.push_back(j);
-        level.interiorVolume += s.volume();
-    };
-    for (size_t r = 0; r < rooms.size(); ++r) {
-        const Space& s = rooms[r];
-        addSpace(s, "wall");
-        // Warm ceiling panels on a regular pattern, about one per 20 m^2.
-        double sx = s.x1 - s.x0, sz = s.z1 - s.z0;
-        int nx = std::max(1, int(std::lround(sx / 4.5))), nz = std::max(1, int(std::lround(sz / 4.5)));
-        double warm = rng.uniform(0.0, 1.0);
-        for (int i = 0; i < nx; ++i) {
-            for (int k = 0; k < nz; ++k) {
-                double px = s.x0 + sx * (i + 0.5) / nx, pz = s.z0 + sz * (k + 0.5) / nz;
-                lights.push_back(Json{{"type", "quad"},
-                                      {"corner", vec(px - 0.5, s.h - 0.01, pz - 0.3)},
-                                      {"u", vec(1.0, 0.0, 0.0)},
-                                      {"v", vec(0.0, 0.0, 0.6)},
-                                      {"radiance", colour(10.0, 8.8 - 1.2 * warm, 7.0 - 2.5 * warm)}});
-            }
-        }
-        // Obstacles: a few crates, kept 1.5 m clear of the walls so that doors stay open.
-        int crates = int(rng.below(3));
-        for (int k = 0; k < crates && sx > 4.0 && sz > 4.0; ++k) {
-            double w = cm(rng.uniform(0.6, 1.4)), d = cm(rng.uniform(0.6, 1.4)),
-                   h = cm(rng.uniform(0.5, 1.6));
-            double x = cm(rng.uniform(s.x0 + 1.5, s.x1 - 1.5 - w)),
-                   z = cm(rng.uniform(s.z0 + 1.5, s.z1 - 1.5 - d));
-            double mx = 0.5 * (s.x0 + s.x1), mz = 0.5 * (s.z0 + s.z1);
-            if (r == 0 && x < mx + 1.0 && x + w > mx - 1.0 && z < mz + 1.0 && z + d > mz - 1.0)
-                continue; // the player start
-            shapes.push_back(Json{{"type", "box"},
-                                  {"min", vec(x, 0.0, z)},
-                                  {"max", vec(x + w, h, z + d)},
-                                  {"material", "crate"}});
-            level.interiorVolume -= w * d * h;
-        }
-        // An occasional coloured accent lamp: an emissive face on a dark housing, on a wall.
-        if (rng.chance(0.4)) {
-            const Accent& a = kAccents[rng.below(std::size(kAccents))];
-            double y = cm(rng.uniform(1.4, std::min(2.4, s.h - 0.5)));
-            int wall = int(rng.below(4));
-            double t = cm(rng.uniform(0.25, 0.75));
-            double x = cm(s.x0 + 0.5 + t * (sx - 1.0)), z = cm(s.z0 + 0.5 + t * (sz - 1.0));
-            bool blocksDoor = false;
-            for (auto& door : s.doors)
-                if (int(door[0]) == wall && (wall < 2 ? x : z) + 0.5 > door[1] &&
-                    (wall < 2 ? x : z) - 0.5 < door[2])
-                    blocksDoor = true;
-            if (blocksDoor) continue;
-            // housing 0.4 wide, 0.3 tall, 0.12 deep; the glowing face 1 cm proud of it, facing the room
-            if (wall < 2) {
-                double zw = wall == 0 ? s.z0 : s.z1, inward = wall == 0 ? 1.0 : -1.0;
-                double za = zw, zb = cm(zw + inward * 0.12);
-                shapes.push_back(Json{{"type", "box"},
-                                      {"min", vec(x - 0.2, y, std::min(za, zb))},
-                                      {"max", vec(x + 0.2, y + 0.3, std::max(za, zb))},
-                                      {"material", "lamp_housing"}});
-                double zf = cm(zb + inward * 0.01);
-                // corner + u x v must face the room: u = +x, v = +y gives +z
-                Json quad = inward > 0 ? Json{{"type", "quad"},
-                                              {"corner", vec(x - 0.18, y + 0.02, zf)},
-                                              {"u", vec(0.36, 0, 0)},
-                                              {"v", vec(0, 0.26, 0)}}
-                                       : Json{{"type", "quad"},
-                                              {"corner", vec(x - 0.18, y + 0.02, zf)},
-                                              {"u", vec(0, 0.26, 0)},
-                                              {"v", vec(0.36, 0, 0)}};
-                quad["material"] = a.name;
-                shapes.push_back(quad);
-                level.interiorVolume -= 0.4 * 0.3 * 0.12;
-            } else {
-                double xw = wall == 2 ? s.x0 : s.x1, inward = wall == 2 ? 1.0 : -1.0;
-                double xa = xw, xb = cm(xw + inward * 0.12);
-                shapes.push_back(Json{{"type", "box"},
-                                      {"min", vec(std::min(xa, xb), y, z - 0.2)},
-                                      {"max", vec(std::max(xa, xb), y + 0.3, z + 0.2)},
-                                      {"material", "lamp_housing"}});
-                double xf = cm(xb + inward * 0.01);
-                // u = +y, v = +z gives +x
-                Json quad = inward > 0 ? Json{{"type", "quad"},
-                                              {"corner", vec(xf, y + 0.02, z - 0.18)},
-                                              {"u", vec(0, 0.26, 0)},
-                                              {"v", vec(0, 0, 0.36)}}
-                                       : Json{{"type", "quad"},
-                                              {"corner", vec(xf, y + 0.02, z - 0.18)},
-                                              {"u", vec(0, 0, 0.36)},
-                                              {"v", vec(0, 0.26, 0)}};
-                quad["material"] = a.name;
-                shapes.push_back(quad);
-                level.interiorVolume -= 0.4 * 0.3 * 0.12;
-            }
-        }
-    }
-    for (const Space& s : corridors) {
-        addSpace(s, "corridor");
-        // Cool strip lights every 4 m or so along the corridor.
-        bool alongX = (s.x1 - s.x0) > (s.z1 - s.z0);
-        double len = alongX ? s.x1 - s.x0 : s.z1 - s.z0;
-        int n = std::max(1, int(std::lround(len / 4.0)));
-        for (int i = 0; i < n; ++i) {
-            double t = (i + 0.5) / n;
-            double px = alongX ? s.x0 + t * len : 0.5 * (s.x0 + s.x1),
-                   pz = alongX ? 0.5 * (s.z0 + s.z1) : s.z0 + t * len;
-            lights.push_back(Json{{"type", "quad"},
-                                  {"corner", vec(px - 0.2, s.h - 0.01, pz - 0.2)},
-                                  {"u", vec(0.4, 0.0, 0.0)},
-                                  {"v", vec(0.0, 0.0, 0.4)},
-                                  {"radiance", colour(6.0, 7.0, 8.5)}});
-        }
-    }
-    for (const Space& s : doorways)
-        addSpace(s, "corridor");
+    return materials;
+}
 
-    // Step 5: the grid over the whole layout, and a player start in the first room, so that the
-    // grid keeps only the points reachable from inside.
+void addSpace(SceneParts& p, const Space& s, const char* material) {
+    Json j{{"type", "room"},
+           {"min", vec(s.x0, 0.0, s.z0)},
+           {"max", vec(s.x1, s.h, s.z1)},
+           {"material", material}};
+    if (!s.openings.empty()) j["openings"] = s.openings;
+    p.shapes.push_back(j);
+    p.interiorVolume += s.volume();
+}
+
+/// Warm ceiling panels on a regular pattern, about one per 20 m^2.
+void addCeilingPanels(SceneParts& p, const Space& s, Rng& rng) {
+    double sx = s.x1 - s.x0, sz = s.z1 - s.z0;
+    int nx = std::max(1, int(std::lround(sx / 4.5))), nz = std::max(1, int(std::lround(sz / 4.5)));
+    double warm = rng.uniform(0.0, 1.0);
+    for (int i = 0; i < nx; ++i) {
+        for (int k = 0; k < nz; ++k) {
+            double px = s.x0 + sx * (i + 0.5) / nx, pz = s.z0 + sz * (k + 0.5) / nz;
+            p.lights.push_back(Json{{"type", "quad"},
+                                    {"corner", vec(px - 0.5, s.h - 0.01, pz - 0.3)},
+                                    {"u", vec(1.0, 0.0, 0.0)},
+                                    {"v", vec(0.0, 0.0, 0.6)},
+                                    {"radiance", colour(10.0, 8.8 - 1.2 * warm, 7.0 - 2.5 * warm)}});
+        }
+    }
+}
+
+/// Obstacles: a few crates, kept 1.5 m clear of the walls so that doors stay open, and out of
+/// the player start when `hasStart`.
+void addCrates(SceneParts& p, const Space& s, bool hasStart, Rng& rng) {
+    double sx = s.x1 - s.x0, sz = s.z1 - s.z0;
+    int crates = int(rng.below(3));
+    for (int k = 0; k < crates && sx > 4.0 && sz > 4.0; ++k) {
+        double w = cm(rng.uniform(0.6, 1.4)), d = cm(rng.uniform(0.6, 1.4)), h = cm(rng.uniform(0.5, 1.6));
+        double x = cm(rng.uniform(s.x0 + 1.5, s.x1 - 1.5 - w)),
+               z = cm(rng.uniform(s.z0 + 1.5, s.z1 - 1.5 - d));
+        double mx = 0.5 * (s.x0 + s.x1), mz = 0.5 * (s.z0 + s.z1);
+        if (hasStart && x < mx + 1.0 && x + w > mx - 1.0 && z < mz + 1.0 && z + d > mz - 1.0) continue;
+        p.shapes.push_back(Json{
+            {"type", "box"}, {"min", vec(x, 0.0, z)}, {"max", vec(x + w, h, z + d)}, {"material", "crate"}});
+        p.interiorVolume -= w * d * h;
+    }
+}
+
+/// An accent lamp on wall 0 (z0) or 1 (z1) at x: housing 0.4 wide, 0.3 tall, 0.12 deep; the
+/// glowing face 1 cm proud of it, facing the room.
+void addLampOnZWall(SceneParts& p, const Space& s, const Accent& a, int wall, double x, double y) {
+    double zw = wall == 0 ? s.z0 : s.z1, inward = wall == 0 ? 1.0 : -1.0;
+    double za = zw, zb = cm(zw + inward * 0.12);
+    p.shapes.push_back(Json{{"type", "box"},
+                            {"min", vec(x - 0.2, y, std::min(za, zb))},
+                            {"max", vec(x + 0.2, y + 0.3, std::max(za, zb))},
+                            {"material", "lamp_housing"}});
+    double zf = cm(zb + inward * 0.01);
+    // corner + u x v must face the room: u = +x, v = +y gives +z
+    Json quad = inward > 0 ? Json{{"type", "quad"},
+                                  {"corner", vec(x - 0.18, y + 0.02, zf)},
+                                  {"u", vec(0.36, 0, 0)},
+                                  {"v", vec(0, 0.26, 0)}}
+                           : Json{{"type", "quad"},
+                                  {"corner", vec(x - 0.18, y + 0.02, zf)},
+                                  {"u", vec(0, 0.26, 0)},
+                                  {"v", vec(0.36, 0, 0)}};
+    quad["material"] = a.name;
+    p.shapes.push_back(quad);
+    p.interiorVolume -= 0.4 * 0.3 * 0.12;
+}
+
+/// As addLampOnZWall, on wall 2 (x0) or 3 (x1) at z.
+void addLampOnXWall(SceneParts& p, const Space& s, const Accent& a, int wall, double y, double z) {
+    double xw = wall == 2 ? s.x0 : s.x1, inward = wall == 2 ? 1.0 : -1.0;
+    double xa = xw, xb = cm(xw + inward * 0.12);
+    p.shapes.push_back(Json{{"type", "box"},
+                            {"min", vec(std::min(xa, xb), y, z - 0.2)},
+                            {"max", vec(std::max(xa, xb), y + 0.3, z + 0.2)},
+                            {"material", "lamp_housing"}});
+    double xf = cm(xb + inward * 0.01);
+    // u = +y, v = +z gives +x
+    Json quad = inward > 0 ? Json{{"type", "quad"},
+                                  {"corner", vec(xf, y + 0.02, z - 0.18)},
+                                  {"u", vec(0, 0.26, 0)},
+                                  {"v", vec(0, 0, 0.36)}}
+                           : Json{{"type", "quad"},
+                                  {"corner", vec(xf, y + 0.02, z - 0.18)},
+                                  {"u", vec(0, 0, 0.36)},
+                                  {"v", vec(0, 0.26, 0)}};
+    quad["material"] = a.name;
+    p.shapes.push_back(quad);
+    p.interiorVolume -= 0.4 * 0.3 * 0.12;
+}
+
+/// An occasional coloured accent lamp: an emissive face on a dark housing, on a wall, never in
+/// front of a door. All its random draws come before the door check, whatever it decides.
+void addAccentLamp(SceneParts& p, const Space& s, Rng& rng) {
+    if (!rng.chance(0.4)) return;
+    double sx = s.x1 - s.x0, sz = s.z1 - s.z0;
+    const Accent& a = kAccents[rng.below(std::size(kAccents))];
+    double y = cm(rng.uniform(1.4, std::min(2.4, s.h - 0.5)));
+    int wall = int(rng.below(4));
+    double t = cm(rng.uniform(0.25, 0.75));
+    double x = cm(s.x0 + 0.5 + t * (sx - 1.0)), z = cm(s.z0 + 0.5 + t * (sz - 1.0));
+    for (auto& door : s.doors)
+        if (int(door[0]) == wall && (wall < 2 ? x : z) + 0.5 > door[1] && (wall < 2 ? x : z) - 0.5 < door[2])
+            return;
+    if (wall < 2)
+        addLampOnZWall(p, s, a, wall, x, y);
+    else
+        addLampOnXWall(p, s, a, wall, y, z);
+}
+
+/// Cool strip lights every 4 m or so along the corridor.
+void addCorridorStrips(SceneParts& p, const Space& s) {
+    bool alongX = (s.x1 - s.x0) > (s.z1 - s.z0);
+    double len = alongX ? s.x1 - s.x0 : s.z1 - s.z0;
+    int n = std::max(1, int(std::lround(len / 4.0)));
+    for (int i = 0; i < n; ++i) {
+        double t = (i + 0.5) / n;
+        double px = alongX ? s.x0 + t * len : 0.5 * (s.x0 + s.x1),
+               pz = alongX ? 0.5 * (s.z0 + s.z1) : s.z0 + t * len;
+        p.lights.push_back(Json{{"type", "quad"},
+                                {"corner", vec(px - 0.2, s.h - 0.01, pz - 0.2)},
+                                {"u", vec(0.4, 0.0, 0.0)},
+                                {"v", vec(0.0, 0.0, 0.4)},
+                                {"radiance", colour(6.0, 7.0, 8.5)}});
+    }
+}
+
+/// Step 4: the scene's shapes and lights. Rooms draw from rng one after another, each in the
+/// order panels, crates, accent lamp; corridors and doorways draw nothing.
+SceneParts buildShapes(const Layout& L, Rng& rng) {
+    SceneParts p;
+    for (size_t r = 0; r < L.rooms.size(); ++r) {
+        addSpace(p, L.rooms[r], "wall");
+        addCeilingPanels(p, L.rooms[r], rng);
+        addCrates(p, L.rooms[r], r == 0, rng);
+        addAccentLamp(p, L.rooms[r], rng);
+    }
+    for (const Space& s : L.corridors) {
+        addSpace(p, s, "corridor");
+        addCorridorStrips(p, s);
+    }
+    for (const Space& s : L.doorways)
+        addSpace(p, s, "corridor");
+    return p;
+}
+
+/// Step 5: the grid over the whole layout, half a spacing inside its bounding box.
+Json layoutGrid(const std::vector<Space>& rooms, double sp) {
     double bx0 = 1e30, bx1 = -1e30, bz0 = 1e30, bz1 = -1e30, by1 = 0.0;
     for (const Space& s : rooms) {
         bx0 = std::min(bx0, s.x0), bx1 = std::max(bx1, s.x1), bz0 = std::min(bz0, s.z0),
         bz1 = std::max(bz1, s.z1);
         by1 = std::max(by1, s.h);
     }
-    const double sp = o.spacing, half = 0.5 * o.spacing;
-    Json grid{{"min", vec(bx0 + half, half, bz0 + half)},
-              {"max", vec(bx1 - half, by1 - half, bz1 - half)},
-              {"spacing", std::round(sp * 1e6) / 1e6},
-              {"min_clearance", cm(std::min(0.1, 0.25 * sp))}};
-    const Space& first = rooms.front();
-    double startX = 0.5 * (first.x0 + first.x1), startZ = 0.5 * (first.z0 + first.z1);
+    const double half = 0.5 * sp;
+    return Json{{"min", vec(bx0 + half, half, bz0 + half)},
+                {"max", vec(bx1 - half, by1 - half, bz1 - half)},
+                {"spacing", std::round(sp * 1e6) / 1e6},
+                {"min_clearance", cm(std::min(0.1, 0.25 * sp))}};
+}
 
-    for (const Space& s : rooms)
+/// The counts and boxes of the level, for the caller and the textured overlay.
+void summarise(GeneratedLevel& level, const Layout& L, const SceneParts& p, double sp) {
+    for (const Space& s : L.rooms)
         level.spaces.push_back({s.x0, s.x1, s.z0, s.z1, s.h, false, s.doors});
-    for (const Space& s : corridors)
+    for (const Space& s : L.corridors)
         level.spaces.push_back({s.x0, s.x1, s.z0, s.z1, s.h, true, s.doors});
-    level.rooms = int(rooms.size());
-    level.corridors = int(corridors.size());
-    level.doors = int(doorways.size());
-    level.lights = int(lights.size());
+    level.rooms = int(L.rooms.size());
+    level.corridors = int(L.corridors.size());
+    level.doors = int(L.doorways.size());
+    level.lights = int(p.lights.size());
+    level.interiorVolume = p.interiorVolume;
     level.estimatedValidPoints = level.interiorVolume / (sp * sp * sp);
+}
 
+} // namespace
+
+GeneratedLevel generateLevel(const GeneratorOptions& o) {
+    checkOptions(o);
+    Rng rng(o.seed);
+    Layout layout;
+    growLayout(layout, o.rooms, rng);
+    placeRooms(layout, rng);
+    joinRooms(layout, rng);
+    SceneParts parts = buildShapes(layout, rng);
+    const double sp = o.spacing;
+    Json grid = layoutGrid(layout.rooms, sp);
+    GeneratedLevel level;
+    summarise(level, layout, parts, sp);
+
+    // A player start in the first room, so that the grid keeps only the points reachable from inside.
+    const Space& first = layout.rooms.front();
+    double startX = 0.5 * (first.x0 + first.x1), startZ = 0.5 * (first.z0 + first.z1);
     Json scene;
     scene["name"] = "generated_rooms" + std::to_string(o.rooms) + "_seed" + std::to_string(o.seed);
     scene["notes"] = "Written by `probeplace generate --rooms " + std::to_string(o.rooms) + " --seed " +
@@ -366,9 +441,9 @@ GeneratedLevel generateLevel(const GeneratorOptions& o) {
                      "(emissive quads on dark housings). About " +
                      std::to_string(int64_t(std::llround(level.estimatedValidPoints))) +
                      " valid grid points (interior volume / spacing^3).";
-    scene["materials"] = materials;
-    scene["shapes"] = shapes;
-    scene["lights"] = lights;
+    scene["materials"] = sceneMaterials();
+    scene["shapes"] = parts.shapes;
+    scene["lights"] = parts.lights;
     scene["sky"] = Json{{"radiance", colour(0.0, 0.0, 0.0)}};
     scene["grid"] = grid;
     scene["render"] = Json{{"resolution", Json::array({128, 64})}, {"spp", 4}, {"bounces", 1}, {"seed", 1}};
