@@ -111,9 +111,21 @@ RenderOptions renderOptionsFrom(const RenderSettings& s) {
     return o;
 }
 
+// The set-up runs in the order the lights_ layout needs: analytic lights first (points and quads,
+// then spots and suns), the emissive groups after them, each block's arrays once it is complete.
 ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : scene_(scene), embree_(embree) {
-    // Step 1: analytic lights; points and quads first (their selection weights are one vectorised
-    // loop over plain arrays), then spots and suns. Quad q of EmbreeScene maps to its entry.
+    const std::vector<int> entryOfLight = addAnalyticLights();
+    buildPointLikeArrays();
+    mapQuadLights(entryOfLight);
+    buildShading();
+    addEmissiveGroups(splitEmissiveGroups());
+    buildGroupArrays();
+}
+
+// Analytic lights; points and quads first (their selection weights are one vectorised loop over
+// plain arrays), then spots and suns. Returns, per Scene::lights entry, its index into lights_.
+std::vector<int> ProbeRenderer::addAnalyticLights() {
+    const Scene& scene = scene_;
     std::vector<int> entryOfLight(scene.lights.size(), -1);
     auto pointLike = [](LightType t) { return t == LightType::Point || t == LightType::Quad; };
     std::vector<size_t> order;
@@ -123,55 +135,66 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
     for (size_t k = 0; k < scene.lights.size(); ++k)
         if (!pointLike(scene.lights[k].type)) order.push_back(k);
     for (size_t k : order) {
-        const Light& l = scene.lights[k];
-        LightEntry e{};
-        switch (l.type) {
-        case LightType::Point:
-            e.kind = Kind::Point;
-            e.position = l.position;
-            e.color = l.intensity;
-            break;
-        case LightType::Spot: {
-            e.kind = Kind::Spot;
-            e.position = l.position;
-            e.axis = unitOr(l.direction, glm::vec3(0, -1, 0));
-            e.color = l.intensity;
-            e.outer = glm::radians(std::clamp(l.angleDeg, 0.01f, 180.0f));
-            e.inner = e.outer * (1.0f - std::clamp(l.blend, 0.0f, 1.0f));
-            e.cosOuter = std::cos(e.outer);
-            break;
-        }
-        case LightType::Sun: {
-            e.kind = Kind::Sun;
-            e.axis = -unitOr(l.direction, glm::vec3(0, -1, 0));
-            e.color = l.radiance;
-            // A zero diameter would make radiance meaningless; the sun is never smaller than 0.01°.
-            const float half = 0.5f * glm::radians(std::max(l.angleDeg, 0.01f));
-            const float s = std::sin(0.5f * half);
-            e.cosOuter = std::cos(half);
-            e.sinOuter = std::sin(half);
-            e.solidAngle = 2.0f * Pi * 2.0f * s * s; // 2π(1 − cos half), without cancellation
-            break;
-        }
-        case LightType::Quad: {
-            e.kind = Kind::Quad;
-            e.corner = l.corner;
-            e.u = l.u;
-            e.v = l.v;
-            const glm::vec3 c = glm::cross(l.u, l.v);
-            e.area = glm::length(c);
-            e.normal = e.area > 0.0f ? c / e.area : glm::vec3(0, -1, 0);
-            e.color = l.radiance;
-            e.position = l.corner + 0.5f * (l.u + l.v);
-            break;
-        }
-        }
-        e.lum = luminance(e.color);
+        const LightEntry e = analyticEntry(scene.lights[k]);
         if (e.kind == Kind::Sun) suns_.push_back(uint32_t(lights_.size()));
         if (e.kind == Kind::Quad && e.area > 0.0f && e.lum > 0.0f) hasAreaLights_ = true;
         entryOfLight[k] = int(lights_.size());
         lights_.push_back(e);
     }
+    return entryOfLight;
+}
+
+// One analytic light as the entry the sampler reads, with what it needs precomputed.
+ProbeRenderer::LightEntry ProbeRenderer::analyticEntry(const Light& l) {
+    LightEntry e{};
+    switch (l.type) {
+    case LightType::Point:
+        e.kind = Kind::Point;
+        e.position = l.position;
+        e.color = l.intensity;
+        break;
+    case LightType::Spot: {
+        e.kind = Kind::Spot;
+        e.position = l.position;
+        e.axis = unitOr(l.direction, glm::vec3(0, -1, 0));
+        e.color = l.intensity;
+        e.outer = glm::radians(std::clamp(l.angleDeg, 0.01f, 180.0f));
+        e.inner = e.outer * (1.0f - std::clamp(l.blend, 0.0f, 1.0f));
+        e.cosOuter = std::cos(e.outer);
+        break;
+    }
+    case LightType::Sun: {
+        e.kind = Kind::Sun;
+        e.axis = -unitOr(l.direction, glm::vec3(0, -1, 0));
+        e.color = l.radiance;
+        // A zero diameter would make radiance meaningless; the sun is never smaller than 0.01°.
+        const float half = 0.5f * glm::radians(std::max(l.angleDeg, 0.01f));
+        const float s = std::sin(0.5f * half);
+        e.cosOuter = std::cos(half);
+        e.sinOuter = std::sin(half);
+        e.solidAngle = 2.0f * Pi * 2.0f * s * s; // 2π(1 − cos half), without cancellation
+        break;
+    }
+    case LightType::Quad: {
+        e.kind = Kind::Quad;
+        e.corner = l.corner;
+        e.u = l.u;
+        e.v = l.v;
+        const glm::vec3 c = glm::cross(l.u, l.v);
+        e.area = glm::length(c);
+        e.normal = e.area > 0.0f ? c / e.area : glm::vec3(0, -1, 0);
+        e.color = l.radiance;
+        e.position = l.corner + 0.5f * (l.u + l.v);
+        break;
+    }
+    }
+    e.lum = luminance(e.color);
+    return e;
+}
+
+// The points and quads as plain arrays, so that selectionWeights() weighs them in one
+// vectorised loop.
+void ProbeRenderer::buildPointLikeArrays() {
     for (size_t k = 0; k < numPointLike_; ++k) {
         const LightEntry& e = lights_[k];
         const bool quad = e.kind == Kind::Quad;
@@ -186,29 +209,40 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
         plReach_.push_back(quad ? 0.5f * std::max(glm::length(e.u + e.v), glm::length(e.u - e.v)) : 0.0f);
         plQuad_.push_back(quad ? 1.0f : 0.0f);
     }
-    quadEntry_.resize(embree.quadLightCount());
-    for (size_t q = 0; q < embree.quadLightCount(); ++q)
-        quadEntry_[q] = uint32_t(entryOfLight[embree.quadLight(q)]);
+}
 
-    for (const Material& m : scene.materials)
+// Quad q of EmbreeScene maps to its entry, so that a ray hitting a quad finds its light.
+void ProbeRenderer::mapQuadLights(const std::vector<int>& entryOfLight) {
+    quadEntry_.resize(embree_.quadLightCount());
+    for (size_t q = 0; q < embree_.quadLightCount(); ++q)
+        quadEntry_[q] = uint32_t(entryOfLight[embree_.quadLight(q)]);
+}
+
+// What a hit needs of each material, without its name.
+void ProbeRenderer::buildShading() {
+    for (const Material& m : scene_.materials)
         shading_.push_back({m.albedo, m.emission, maxComponent(m.emission) > 0.0f,
                             maxComponent(m.albedo) > 0.0f, m.baseColor, m.emissive});
+}
 
-    // Step 2: emissive triangles in spatial groups (at most MaxEmissiveGroups, split where they
-    // spread over more than a metre), so that the panel in this room is picked more often than
-    // the ones down the corridor; inside a group a triangle is picked by power (luminance x area).
-    const auto& em = embree.emissiveTriangles();
-    emissiveOfPrim_.assign(embree.triangleCount(), -1);
+/// A contiguous range of emissiveOrder_ and the bounding box of its triangles.
+struct ProbeRenderer::EmissiveRange {
+    size_t begin, end;
+    glm::vec3 lo, hi;
+};
+
+// Emissive triangles in spatial groups (at most MaxEmissiveGroups, split where they spread over
+// more than a metre), so that the panel in this room is picked more often than the ones down the
+// corridor. Returns the groups as ranges of emissiveOrder_.
+std::vector<ProbeRenderer::EmissiveRange> ProbeRenderer::splitEmissiveGroups() {
+    const auto& em = embree_.emissiveTriangles();
+    emissiveOfPrim_.assign(embree_.triangleCount(), -1);
     emissiveProb_.assign(em.size(), 0.0f);
     emissiveGroupOf_.assign(em.size(), -1);
     for (size_t k = 0; k < em.size(); ++k)
         emissiveOfPrim_[em[k].prim] = int32_t(k);
-    struct Range {
-        size_t begin, end;
-        glm::vec3 lo, hi;
-    };
     auto centroid = [&](uint32_t t) { return em[t].p0 + (em[t].e1 + em[t].e2) * (1.0f / 3.0f); };
-    auto bounds = [&](Range& r) {
+    auto bounds = [&](EmissiveRange& r) {
         r.lo = glm::vec3(std::numeric_limits<float>::max());
         r.hi = glm::vec3(-std::numeric_limits<float>::max());
         for (size_t i = r.begin; i < r.end; ++i) {
@@ -222,7 +256,7 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
     emissiveOrder_.resize(em.size());
     for (size_t k = 0; k < em.size(); ++k)
         emissiveOrder_[k] = uint32_t(k);
-    std::vector<Range> ranges;
+    std::vector<EmissiveRange> ranges;
     if (!em.empty()) {
         ranges.push_back({0, em.size(), {}, {}});
         bounds(ranges[0]);
@@ -241,7 +275,7 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
             }
         }
         if (widest == ranges.size()) break;
-        Range r = ranges[widest];
+        EmissiveRange r = ranges[widest];
         const glm::vec3 ext = r.hi - r.lo;
         const int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : ext.y >= ext.z ? 1 : 2;
         const size_t mid = (r.begin + r.end) / 2;
@@ -250,14 +284,21 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
                              const float ca = centroid(a)[axis], cb = centroid(b)[axis];
                              return ca < cb || (ca == cb && a < b);
                          });
-        Range left{r.begin, mid, {}, {}}, right{mid, r.end, {}, {}};
+        EmissiveRange left{r.begin, mid, {}, {}}, right{mid, r.end, {}, {}};
         bounds(left);
         bounds(right);
         ranges[widest] = left;
         ranges.push_back(right);
     }
+    return ranges;
+}
+
+// One light entry per group with power; inside a group a triangle is picked by power
+// (luminance x area) along emissiveCdf_.
+void ProbeRenderer::addEmissiveGroups(const std::vector<EmissiveRange>& ranges) {
+    const auto& em = embree_.emissiveTriangles();
     emissiveCdf_.assign(em.size(), 0.0f);
-    for (const Range& r : ranges) {
+    for (const EmissiveRange& r : ranges) {
         double power = 0.0, area = 0.0;
         for (size_t i = r.begin; i < r.end; ++i) {
             const EmissiveTriangle& t = em[emissiveOrder_[i]];
@@ -284,6 +325,11 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : sc
         lights_.push_back(e);
         hasAreaLights_ = true;
     }
+}
+
+// The emissive groups as plain arrays (box centre, half extent, power, area), so that
+// selectionWeights() weighs them in one loop.
+void ProbeRenderer::buildGroupArrays() {
     firstGroup_ = lights_.size();
     while (firstGroup_ > 0 && lights_[firstGroup_ - 1].kind == Kind::Emissive)
         --firstGroup_;

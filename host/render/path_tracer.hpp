@@ -86,6 +86,18 @@ class ProbeRenderer {
         float total = 0.0f;
     };
 
+    struct EmissiveRange;
+
+    // The constructor's steps, in its order.
+    std::vector<int> addAnalyticLights();
+    static LightEntry analyticEntry(const Light& light);
+    void buildPointLikeArrays();
+    void mapQuadLights(const std::vector<int>& entryOfLight);
+    void buildShading();
+    std::vector<EmissiveRange> splitEmissiveGroups();
+    void addEmissiveGroups(const std::vector<EmissiveRange>& ranges);
+    void buildGroupArrays();
+
     void renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1, float* out,
                     Counters& c) const;
     glm::vec3 tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key, const RenderOptions& o,
