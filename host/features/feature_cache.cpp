@@ -417,7 +417,7 @@ bool FeatureCache::loadGrid(Grid& grid, std::vector<uint32_t>& validGrid, std::s
     const uint64_t count = g.get<uint64_t>();
     // The points with a probe: every valid point, or the adaptive grid's rendered subset of them.
     if (!g.ok || count > valid || count > g.left() / sizeof(uint32_t))
-        return fail("more points with a probe than valid points");
+        return fail("count of points with a probe exceeds the valid points");
     validGrid.resize(count);
     g.getArray(validGrid.data(), validGrid.size());
     if (!g.ok || g.left()) return fail("length does not match its counts");

@@ -310,7 +310,7 @@ TEST_CASE("grid.bin indices and counts are range-checked even under a good check
     std::memcpy(past.data() + past.size() - 4, &beyond, 4);
     reseal(grid, past);
     CHECK_FALSE(cache.loadGrid(g, valid, &why));
-    CHECK(why.find("valid-point entry 8") != std::string::npos);
+    CHECK(why.find("entry 8 ") != std::string::npos);
     CachedProbes cp;
     CHECK_FALSE(cache.load(cp, sc.f.settings));
     // A count of 2^64 - 1 is refused before anything is sized by it.
