@@ -166,15 +166,10 @@ struct Row {
     double totalRatio = 0; ///< place's wall time against the scene's first density
 };
 
-void run(const BenchCommand& c) {
-    parseResolution(c.resolution, "--resolution");
-    const std::vector<float> densities = parseDensities(c.densities);
-    checkOption("--spp", c.spp, ranges::spp);
-    const std::string device = c.device.selector();
-
-    // Step 1: the scenes, the shipped multi-room ones by default.
+// The scenes of the bench: those given, or the shipped multi-room ones; `notes` gains why any
+// default was skipped, so both the stderr log and the table can say so.
+std::vector<std::string> benchScenes(const BenchCommand& c, std::vector<std::string>& notes) {
     std::vector<std::string> scenes = c.scenes;
-    std::vector<std::string> notes;
     if (scenes.empty()) {
         const fs::path dir = shippedScenesDir();
         for (const char* name : {"two_rooms", "wall_two_lights_door_open", "station"})
@@ -192,8 +187,35 @@ void run(const BenchCommand& c) {
         if (!fs::exists(s)) throw InputError(s + ": scene file not found");
     for (const auto& n : notes)
         std::fprintf(stderr, "probeplace bench: %s\n", n.c_str());
+    return scenes;
+}
 
-    // Step 2: every scene at each density of --density, each placement in a fresh process.
+// One scene at one density: the main placement, its reference twin and its full-grid twin, each
+// in a fresh directory under `tmp` numbered by `serial`. The ratios are left to the caller, which
+// knows the scene's first density.
+Row benchRow(const fs::path& exe, const std::string& scene, float k, const BenchCommand& c,
+             const std::string& device, const fs::path& tmp, size_t& serial) {
+    Row row;
+    row.scene = fs::path(scene).stem().string();
+    row.density = k;
+    std::fprintf(stderr, "probeplace bench: %s at %gx\n", row.scene.c_str(), k);
+    const fs::path mainDir = tmp / std::to_string(serial++);
+    row.main = placeOnce(exe, scene, k, c, device, mainDir);
+    if (!c.noReference)
+        row.reference = placeOnce(exe, scene, k, c, "reference", tmp / std::to_string(serial++));
+    if (!c.noFull) {
+        // The adaptive probes judged on every valid point, against the full grid's placement.
+        const fs::path dir = tmp / std::to_string(serial++);
+        row.full = placeOnce(exe, scene, k, c, device, dir, false);
+        row.errorAdaptiveOnFull = evaluateFull(exe, scene, k, c, mainDir);
+    }
+    return row;
+}
+
+// Every scene at each density, each placement in a fresh process; the scratch directory is
+// removed whether or not a placement fails.
+std::vector<Row> benchRows(const std::vector<std::string>& scenes, const std::vector<float>& densities,
+                           const BenchCommand& c, const std::string& device) {
     const fs::path exe = selfExe();
     const fs::path tmp = fs::temp_directory_path() / ("probeplace_bench_" + std::to_string(::getpid()));
     std::vector<Row> rows;
@@ -202,20 +224,7 @@ void run(const BenchCommand& c) {
         for (const auto& scene : scenes) {
             double base = 0, baseTotal = 0;
             for (float k : densities) {
-                Row row;
-                row.scene = fs::path(scene).stem().string();
-                row.density = k;
-                std::fprintf(stderr, "probeplace bench: %s at %gx\n", row.scene.c_str(), k);
-                const fs::path mainDir = tmp / std::to_string(serial++);
-                row.main = placeOnce(exe, scene, k, c, device, mainDir);
-                if (!c.noReference)
-                    row.reference = placeOnce(exe, scene, k, c, "reference", tmp / std::to_string(serial++));
-                if (!c.noFull) {
-                    // The adaptive probes judged on every valid point, against the full grid's placement.
-                    const fs::path dir = tmp / std::to_string(serial++);
-                    row.full = placeOnce(exe, scene, k, c, device, dir, false);
-                    row.errorAdaptiveOnFull = evaluateFull(exe, scene, k, c, mainDir);
-                }
+                Row row = benchRow(exe, scene, k, c, device, tmp, serial);
                 if (k == densities.front()) base = row.main.tracingClustering, baseTotal = row.main.total;
                 row.ratio = base > 0 ? row.main.tracingClustering / base : 0;
                 row.totalRatio = baseTotal > 0 ? row.main.total / baseTotal : 0;
@@ -229,77 +238,80 @@ void run(const BenchCommand& c) {
     }
     std::error_code ec;
     fs::remove_all(tmp, ec);
+    return rows;
+}
 
-    // Step 3: the table.
-    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-    const std::string dev = rows.empty() ? device : rows[0].main.device;
-    if (c.json) {
-        nlohmann::json out = nlohmann::json::array();
-        for (const Row& r : rows) {
-            nlohmann::json j = {
-                {"scene", r.scene},
-                {"density_scale", r.density},
-                {"grid_points", r.main.gridPoints},
-                {"valid", r.main.valid},
-                {"candidates", r.main.candidates},
-                {"candidates_percent_of_grid",
-                 100.0 * r.main.candidates / std::max<size_t>(1, r.main.gridPoints)},
-                {"final_probes", r.main.finalProbes},
-                {"tracing_clustering_s", r.main.tracingClustering},
-                {"tracing_clustering_ratio_to_1x", r.ratio},
-                {"render_s", r.main.render},
-                {"total_s", r.main.total},
-                {"peak_rss_bytes", r.main.peakRss},
-                {"reference_tracing_clustering_s", nullptr},
-                {"reference_final_probes", nullptr},
-                {"reference_same_probe_count", nullptr},
-                {"rendered", r.main.probePoints},
-                {"rendered_fraction", double(r.main.probePoints) / std::max<size_t>(1, r.main.valid)},
-                {"method_s", r.main.method},
-                {"total_ratio_to_first", r.totalRatio},
-                {"full_render_s", nullptr},
-                {"full_total_s", nullptr},
-                {"full_final_probes", nullptr},
-                {"full_mean_error", nullptr},
-                {"mean_error_on_full_grid", nullptr},
-                {"error_vs_full", nullptr}};
-            if (r.full) {
-                j["full_render_s"] = r.full->render;
-                j["full_total_s"] = r.full->total;
-                j["full_final_probes"] = r.full->finalProbes;
-                j["full_mean_error"] = r.full->meanError;
-                j["mean_error_on_full_grid"] = *r.errorAdaptiveOnFull;
-                j["error_vs_full"] = *r.errorVsFull();
-            }
-            if (r.reference) {
-                j["reference_tracing_clustering_s"] = r.reference->tracingClustering;
-                j["reference_final_probes"] = r.reference->finalProbes;
-                j["reference_same_probe_count"] = r.reference->finalProbes == r.main.finalProbes;
-            }
-            out.push_back(j);
-        }
-        nlohmann::json cond = {
-            {"device", dev},
-            {"reference", c.noReference ? "skipped (--no-reference)" : "reference (float64 twins)"},
-            {"resolution", c.resolution},
-            {"spp", c.spp},
-            {"bake", "off"},
-            {"cores", cores},
-            {"density_scales", densities},
-            {"full", c.noFull ? "skipped (--no-full)"
-                              : "each density again with --no-adaptive; error_vs_full is the "
-                                "adaptive probes' mean error on the full grid (evaluate "
-                                "--no-adaptive) over the full placement's, minus 1"},
-            {"process", "each placement is its own probeplace place process"},
-            {"notes", notes}};
-        std::cout << nlohmann::json{{"rows", out}, {"conditions", cond}}.dump(2) << "\n";
-        return;
+// One row as JSON. Every key is present in every row (null where a twin was skipped), so the
+// key order is the same whatever the options.
+nlohmann::json rowJson(const Row& r) {
+    nlohmann::json j = {
+        {"scene", r.scene},
+        {"density_scale", r.density},
+        {"grid_points", r.main.gridPoints},
+        {"valid", r.main.valid},
+        {"candidates", r.main.candidates},
+        {"candidates_percent_of_grid", 100.0 * r.main.candidates / std::max<size_t>(1, r.main.gridPoints)},
+        {"final_probes", r.main.finalProbes},
+        {"tracing_clustering_s", r.main.tracingClustering},
+        {"tracing_clustering_ratio_to_1x", r.ratio},
+        {"render_s", r.main.render},
+        {"total_s", r.main.total},
+        {"peak_rss_bytes", r.main.peakRss},
+        {"reference_tracing_clustering_s", nullptr},
+        {"reference_final_probes", nullptr},
+        {"reference_same_probe_count", nullptr},
+        {"rendered", r.main.probePoints},
+        {"rendered_fraction", double(r.main.probePoints) / std::max<size_t>(1, r.main.valid)},
+        {"method_s", r.main.method},
+        {"total_ratio_to_first", r.totalRatio},
+        {"full_render_s", nullptr},
+        {"full_total_s", nullptr},
+        {"full_final_probes", nullptr},
+        {"full_mean_error", nullptr},
+        {"mean_error_on_full_grid", nullptr},
+        {"error_vs_full", nullptr}};
+    if (r.full) {
+        j["full_render_s"] = r.full->render;
+        j["full_total_s"] = r.full->total;
+        j["full_final_probes"] = r.full->finalProbes;
+        j["full_mean_error"] = r.full->meanError;
+        j["mean_error_on_full_grid"] = *r.errorAdaptiveOnFull;
+        j["error_vs_full"] = *r.errorVsFull();
     }
-    std::printf(
-        "Conditions: device %s; probes %s, %d spp (bench's reduced probe size unless given), bake off; "
-        "%u cores; each placement its own process%s\n\n",
-        dev.c_str(), c.resolution.c_str(), c.spp, cores,
-        c.noReference ? "; reference skipped" : "; reference = float64 twins, no OpenCL");
+    if (r.reference) {
+        j["reference_tracing_clustering_s"] = r.reference->tracingClustering;
+        j["reference_final_probes"] = r.reference->finalProbes;
+        j["reference_same_probe_count"] = r.reference->finalProbes == r.main.finalProbes;
+    }
+    return j;
+}
+
+// --json: {rows, conditions} on stdout.
+void printJson(const BenchCommand& c, const std::vector<Row>& rows, const std::string& dev, unsigned cores,
+               const std::vector<float>& densities, const std::vector<std::string>& notes) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const Row& r : rows)
+        out.push_back(rowJson(r));
+    nlohmann::json cond = {
+        {"device", dev},
+        {"reference", c.noReference ? "skipped (--no-reference)" : "reference (float64 twins)"},
+        {"resolution", c.resolution},
+        {"spp", c.spp},
+        {"bake", "off"},
+        {"cores", cores},
+        {"density_scales", densities},
+        {"full", c.noFull ? "skipped (--no-full)"
+                          : "each density again with --no-adaptive; error_vs_full is the "
+                            "adaptive probes' mean error on the full grid (evaluate "
+                            "--no-adaptive) over the full placement's, minus 1"},
+        {"process", "each placement is its own probeplace place process"},
+        {"notes", notes}};
+    std::cout << nlohmann::json{{"rows", out}, {"conditions", cond}}.dump(2) << "\n";
+}
+
+// The paper's Table 1: counts, tracing+clustering time and its growth with density, memory, and
+// the reference twin's time and probe count.
+void printCountsTable(const std::vector<Row>& rows) {
     std::printf(
         "| scene | K | grid points | valid | candidates (%% of grid) | final probes | tracing+clustering s | "
         "2×/1× | render s | peak RSS MiB | reference t+c s | reference probes |\n");
@@ -317,7 +329,10 @@ void run(const BenchCommand& c) {
                     100.0 * r.main.candidates / std::max<size_t>(1, r.main.gridPoints), r.main.finalProbes,
                     r.main.tracingClustering, ratio, r.main.render, r.main.peakRss / 1048576.0, ref, refN);
     }
-    // The adaptive grid (issue 13): what it rendered, and what that cost in error.
+}
+
+// The adaptive grid (issue 13): what it rendered, and what that cost in error.
+void printAdaptiveTable(const std::vector<Row>& rows) {
     std::printf(
         "\n| scene | K | valid | rendered (share) | render s | method s | place s | place / first K | "
         "full render s | full place s | probes (full) | mean e on the full grid | full's mean e | "
@@ -339,8 +354,39 @@ void run(const BenchCommand& c) {
                     100.0 * r.main.probePoints / std::max<size_t>(1, r.main.valid), r.main.render,
                     r.main.method, r.main.total, r.totalRatio, fr, ft, r.main.finalProbes, fp, ea, ef, ev);
     }
+}
+
+// The Markdown output: the conditions line, both tables, then the notes.
+void printTables(const BenchCommand& c, const std::vector<Row>& rows, const std::string& dev, unsigned cores,
+                 const std::vector<std::string>& notes) {
+    std::printf(
+        "Conditions: device %s; probes %s, %d spp (bench's reduced probe size unless given), bake off; "
+        "%u cores; each placement its own process%s\n\n",
+        dev.c_str(), c.resolution.c_str(), c.spp, cores,
+        c.noReference ? "; reference skipped" : "; reference = float64 twins, no OpenCL");
+    printCountsTable(rows);
+    printAdaptiveTable(rows);
     for (const auto& n : notes)
         std::printf("\nNote: %s\n", n.c_str());
+}
+
+void run(const BenchCommand& c) {
+    parseResolution(c.resolution, "--resolution");
+    const std::vector<float> densities = parseDensities(c.densities);
+    checkOption("--spp", c.spp, ranges::spp);
+    const std::string device = c.device.selector();
+
+    std::vector<std::string> notes;
+    const std::vector<std::string> scenes = benchScenes(c, notes);
+    const std::vector<Row> rows = benchRows(scenes, densities, c, device);
+
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    // The device as the placements reported it, not as the selector asked for it.
+    const std::string dev = rows.empty() ? device : rows[0].main.device;
+    if (c.json)
+        printJson(c, rows, dev, cores, densities, notes);
+    else
+        printTables(c, rows, dev, cores, notes);
 }
 
 } // namespace
