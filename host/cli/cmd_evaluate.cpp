@@ -145,12 +145,7 @@ void renderPoints(const Grid& grid, const ProbeRenderer& renderer, const RenderO
     if (c.adaptive.noAdaptive) {
         ag = fullGrid(grid, h);
     } else {
-        h.blocked = [&](glm::vec3 a, glm::vec3 b) {
-            const glm::vec3 d = b - a;
-            const float len = glm::length(d);
-            return len > 1e-6f &&
-                   embree.occluded(a, d / len, embree.epsilon(), len - embree.epsilon(), MaskSurfaces);
-        };
+        h.blocked = [&](glm::vec3 a, glm::vec3 b) { return !embree.sees(a, b); };
         AdaptiveSettings s;
         s.coarseSpacing = float(c.adaptive.coarseSpacing);
         s.turnDegrees = float(c.adaptive.turnDegrees);

@@ -61,10 +61,7 @@ struct Decimator {
                 for (size_t r = 0; r < m; ++r) {
                     near[s * Near + r] = order[r];
                     const glm::vec3 P = probes[order[r]];
-                    const float d = glm::distance(x, P);
-                    seen[s * Near + r] = !embree || d < 1e-6f ||
-                                         !embree->occluded(x, (P - x) / d, embree->epsilon(),
-                                                           d - embree->epsilon(), MaskSurfaces);
+                    seen[s * Near + r] = !embree || embree->sees(x, P);
                 }
             }
         });

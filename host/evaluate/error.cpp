@@ -325,9 +325,8 @@ ErrorStats summarize(const std::vector<double>& e, const std::vector<float>& w) 
     return s;
 }
 
-uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
-                size_t candidates, size_t reference) {
-    if (members.size() <= 1) return members.empty() ? 0 : members[0];
+MedoidSamples medoidSamples(const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
+                            size_t candidates, size_t reference) {
     std::vector<uint32_t> sorted = members;
     std::sort(sorted.begin(), sorted.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
     auto stride = [&](size_t n) {
@@ -337,7 +336,13 @@ uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, cons
             picks.push_back(sorted[k * sorted.size() / n]);
         return picks;
     };
-    const std::vector<uint32_t> tried = stride(candidates), against = stride(reference);
+    return {stride(candidates), stride(reference)};
+}
+
+uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
+                size_t candidates, size_t reference) {
+    if (members.size() <= 1) return members.empty() ? 0 : members[0];
+    const auto [tried, against] = medoidSamples(members, key, candidates, reference);
     // Costs in blocks of four candidates, each reference read once per block (see
     // squaredDistances); every cost sums its errors in the order of `against`.
     std::vector<double> cost(tried.size(), 0.0);

@@ -85,4 +85,12 @@ ErrorStats summarize(const std::vector<double>& errors, const std::vector<float>
 uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
                 size_t candidates = 48, size_t reference = 160);
 
+/// The members a medoid search judges: in key order, and every (size/n)-th of them where there
+/// are more than n (n = candidates for those tried, reference for those they are judged against).
+struct MedoidSamples {
+    std::vector<uint32_t> tried, against;
+};
+MedoidSamples medoidSamples(const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
+                            size_t candidates, size_t reference);
+
 } // namespace pp

@@ -27,9 +27,7 @@ std::vector<uint32_t> nearestProbe(const std::vector<glm::vec3>& points,
 namespace {
 
 bool sees(const EmbreeScene* embree, const glm::vec3& x, const glm::vec3& P) {
-    const float dist = glm::length(P - x);
-    if (!embree || dist < 1e-6f) return true;
-    return !embree->occluded(x, (P - x) / dist, embree->epsilon(), dist - embree->epsilon(), MaskSurfaces);
+    return !embree || embree->sees(x, P);
 }
 
 } // namespace
@@ -185,16 +183,7 @@ uint32_t boxMedoid(const EvalMaps& maps, const std::vector<uint32_t>& members,
                    const std::vector<uint32_t>& key, const std::vector<glm::vec3>& positions,
                    const ProjectionBox& box, size_t candidates, size_t reference) {
     if (members.size() <= 1) return members.empty() ? 0 : members[0];
-    std::vector<uint32_t> sorted = members;
-    std::sort(sorted.begin(), sorted.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
-    auto stride = [&](size_t n) {
-        if (sorted.size() <= n) return sorted;
-        std::vector<uint32_t> picks;
-        for (size_t k = 0; k < n; ++k)
-            picks.push_back(sorted[k * sorted.size() / n]);
-        return picks;
-    };
-    const std::vector<uint32_t> tried = stride(candidates), against = stride(reference);
+    const auto [tried, against] = medoidSamples(members, key, candidates, reference);
     uint32_t best = tried[0];
     double bestCost = std::numeric_limits<double>::infinity();
     for (uint32_t c : tried) {

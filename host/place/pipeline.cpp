@@ -235,12 +235,7 @@ AdaptiveGrid renderProbes(const Grid& grid, const PlaceOptions& o, const DeviceP
             D[k] = d.normalized(k, refineMatch);
         return D;
     };
-    h.blocked = [&](glm::vec3 a, glm::vec3 b) {
-        const glm::vec3 d = b - a;
-        const float len = glm::length(d);
-        return len > 1e-6f &&
-               embree.occluded(a, d / len, embree.epsilon(), len - embree.epsilon(), MaskSurfaces);
-    };
+    h.blocked = [&](glm::vec3 a, glm::vec3 b) { return !embree.sees(a, b); };
     FieldGrid fg;
     fg.nx = grid.dims.x, fg.ny = grid.dims.y, fg.nz = grid.dims.z;
     fg.valid.resize(grid.size());
@@ -387,12 +382,7 @@ ClusterResult clusterCandidates(const ClusterGrid& cg, const Candidates& candida
             D[k] = d.normalized(k, match, std::max(w.weight[pairs[k][0]], w.weight[pairs[k][1]]));
         return D;
     };
-    const Visibility visible = [&](uint32_t a, uint32_t b) {
-        const glm::vec3 d = points[b] - points[a];
-        const float len = glm::length(d);
-        return len < 1e-6f ||
-               !embree.occluded(points[a], d / len, embree.epsilon(), len - embree.epsilon(), MaskSurfaces);
-    };
+    const Visibility visible = [&](uint32_t a, uint32_t b) { return embree.sees(points[a], points[b]); };
     return splitAndMerge(
         cg, candidates, metric, settings, [&](uint32_t v) { return w.radiusScale[v]; }, visible);
 }

@@ -373,6 +373,11 @@ Hit EmbreeScene::intersect(const glm::vec3& o, const glm::vec3& d, float tnear, 
     return h;
 }
 
+bool EmbreeScene::sees(const glm::vec3& a, const glm::vec3& b) const {
+    const float len = glm::length(b - a);
+    return len < 1e-6f || !occluded(a, (b - a) / len, epsilon(), len - epsilon(), MaskSurfaces);
+}
+
 bool EmbreeScene::occluded(const glm::vec3& o, const glm::vec3& d, float tnear, float tfar,
                            uint32_t mask) const {
     RTCIntersectContext ctx;

@@ -97,6 +97,9 @@ class EmbreeScene {
     /// True when anything blocks o + t d for t in (tnear, tfar).
     bool occluded(const glm::vec3& o, const glm::vec3& d, float tnear, float tfar,
                   uint32_t mask = MaskAll) const;
+    /// Line of sight: true when no surface (lights excluded) blocks the segment from a to b, its
+    /// ends kept clear by epsilon(); points closer than 1e-6 m always see each other.
+    bool sees(const glm::vec3& a, const glm::vec3& b) const;
     /// 16 closest-hit queries at once; coherent says the rays start close and point alike.
     void intersect16(const Ray16Input& rays, Hit out[16], bool coherent = false,
                      uint32_t mask = MaskAll) const;
