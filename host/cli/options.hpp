@@ -12,6 +12,7 @@
 #include "core/hash.hpp"
 #include "core/ranges.hpp"
 #include "features/features.hpp"
+#include "grid/adaptive.hpp"
 #include "grid/validity.hpp"
 #include "match/distances.hpp"
 #include "scene/scene.hpp"
@@ -62,7 +63,7 @@ struct GridGroup {
 /// --coarse-spacing, --refine-turn, --max-above-floor (overrides the scene's grid.max_above_floor).
 struct AdaptiveGroup {
     bool noAdaptive = false;
-    double coarseSpacing = 2.0, turnDegrees = 120.0;
+    double coarseSpacing = AdaptiveSettings{}.coarseSpacing, turnDegrees = AdaptiveSettings{}.turnDegrees;
     std::optional<double> maxAboveFloor;
     void add(CLI::App& app);
     void validate() const;

@@ -29,8 +29,9 @@ struct AdaptiveSettings {
     /// this (at least the fine spacing): the same coarse lattice at every density scale.
     float coarseSpacing = 2.0f;
     /// Corners along an edge whose light vectors differ by more refine their cell: beyond 90° they
-    /// face each other, a sink or a watershed of the field lies between (docs/adaptive.md).
-    float turnDegrees = 120.0f;
+    /// face each other, a sink or a watershed of the field lies between. 150° rendered 31.9 % of
+    /// the station at density 2 against 36.0 % at 120°, at no loss (docs/adaptive.md).
+    float turnDegrees = 150.0f;
     int particleRounds = 3; ///< trace-and-refine rounds for particles that end in coarse cells
 };
 

@@ -1,12 +1,17 @@
 // Golden probes.json files: a refactoring must not change what `place` writes. Three small
-// shipped scenes run through the real binary and are compared with tests/golden/<name>.json
-// bit for bit, apart from what differs between two runs of the same build (seconds, memory,
-// the device's name, the scene's path).
+// shipped scenes run through the real binary and are compared with tests/golden/<name>.json:
+// every key, string, integer and probe the same, every other number within a relative 1e-5,
+// apart from what differs between two runs of the same build (seconds, memory, the device's
+// name, the scene's path). The tolerance is for the CPU, not the code: the vectorised loops are
+// compiled for AVX-512, AVX2 and the baseline, and the loader picks one per machine, so two
+// machines differ in the last bits (a box face at 10 on one is 9.999999 on another).
 //
 // When a change of behaviour is intended (a new default, a better representative), regenerate
 // them with the new binary and commit the files with the change that moves them:
 //   PROBEPLACE_REGENERATE_GOLDEN=1 build/probeplace_tests "[golden]"
 // then look at `git diff tests/golden/` to see that only what you meant to change moved.
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
@@ -31,6 +36,33 @@ nlohmann::json stable(nlohmann::json j) {
     return j;
 }
 
+// The first place where two documents differ beyond the tolerance, as a JSON pointer; empty where
+// none.
+std::string firstDifference(const nlohmann::json& want, const nlohmann::json& got,
+                            const std::string& at = "") {
+    if (want.is_number_float() || got.is_number_float()) {
+        if (!want.is_number() || !got.is_number()) return at;
+        const double a = want.get<double>(), b = got.get<double>();
+        const double scale = std::max({1.0, std::abs(a), std::abs(b)});
+        return std::abs(a - b) <= 1e-5 * scale ? "" : at;
+    }
+    if (want.type() != got.type() || want.size() != got.size()) return at.empty() ? "/" : at;
+    if (want.is_object()) {
+        for (const auto& [k, v] : want.items()) {
+            if (!got.contains(k)) return at + "/" + k;
+            if (std::string d = firstDifference(v, got[k], at + "/" + k); !d.empty()) return d;
+        }
+        return "";
+    }
+    if (want.is_array()) {
+        for (size_t i = 0; i < want.size(); ++i)
+            if (std::string d = firstDifference(want[i], got[i], at + "/" + std::to_string(i)); !d.empty())
+                return d;
+        return "";
+    }
+    return want == got ? "" : (at.empty() ? "/" : at);
+}
+
 void compareWithGolden(const std::string& name, const std::string& args) {
     const fs::path out =
         fs::temp_directory_path() / ("probeplace-golden-" + std::to_string(::getpid())) / name;
@@ -48,16 +80,10 @@ void compareWithGolden(const std::string& name, const std::string& args) {
     }
     const std::string text = pp::test::readText(golden);
     REQUIRE_FALSE(text.empty());
-    // Compared as text: doubles are written with all their digits, so equal text is equal bits.
-    const std::string want = nlohmann::json::parse(text).dump(2), got = fresh.dump(2);
-    if (want != got) {
-        // Name the first top-level part that moved, so a failure says where to look.
-        const nlohmann::json w = nlohmann::json::parse(text);
-        for (const auto& [k, v] : w.items())
-            if (!fresh.contains(k) || fresh[k] != v)
-                FAIL_CHECK(name << ": '" << k << "' differs from " << golden);
-    }
-    CHECK(want == got);
+    const nlohmann::json want = nlohmann::json::parse(text);
+    const std::string where = firstDifference(want, fresh);
+    INFO(name << ": differs from " << golden.string() << " at " << where);
+    CHECK(where.empty());
     fs::remove_all(out);
 }
 
@@ -70,7 +96,7 @@ TEST_CASE("place gives the golden probes.json on three small shipped scenes", "[
         return;
     }
     const std::string scenes = PROBEPLACE_SOURCE_DIR "/scenes/";
-    // The full grid (--no-adaptive): these files pin the paper's pipeline, bit for bit.
+    // The full grid (--no-adaptive): these files pin the paper's pipeline.
     const std::string small = " --resolution 32x16 --spp 4 --no-adaptive";
     SECTION("room_single_light: medoid, Lloyd, refinement") {
         compareWithGolden("room_single_light",
