@@ -1,7 +1,9 @@
-// glTF 2.0: the level's triangles as loaded (world space, metres, +Y up: glTF's own frame), one
-// glTF material per scene material, and a node per probe carrying the probe in `extras.probeplace`
-// (docs/export.md), which every glTF tool keeps. A .gltf holds its buffer inline as a data URI, so
-// it is one file; a .glb is the same JSON with the buffer as its binary chunk.
+// glTF 2.0: the level (metres, +Y up: glTF's own frame) and a node per probe carrying the probe in
+// `extras.probeplace` (docs/export.md), which every glTF tool keeps. A scene mesh read from a glTF
+// file is that file's own scene, merged in whole (output/gltf_merge.*: meshes, UVs, materials,
+// textures, images) under a node with the scene file's transform; shapes and other mesh files are
+// their triangles as loaded, one glTF material per scene material. A .gltf holds its buffer inline
+// as a data URI, so it is one file; a .glb is the same JSON with the buffer as its binary chunk.
 #include <algorithm>
 #include <cstring>
 #include <map>
@@ -9,6 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "output/export.hpp"
+#include "output/gltf_merge.hpp"
+#include "scene/mesh_files.hpp"
 
 namespace pp {
 namespace {
@@ -91,11 +95,29 @@ json material(const Material& m) {
     return j;
 }
 
-/// One glTF mesh per scene mesh, one primitive per material it uses; returns the level's nodes.
+/// The glTF file a scene mesh was read from, when the export carries that file itself: a .gltf or
+/// .glb that the scene file did not turn inside out (a node transform cannot say that in glTF).
+const MeshFileShape* carriedFile(const TriangleMesh& m, const std::vector<MeshFileShape>& files) {
+    for (const MeshFileShape& f : files) {
+        if (m.source != f.field + " (" + f.file.filename().string() + ")") continue;
+        std::string ext = f.file.extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+        return (ext == ".gltf" || ext == ".glb") && !f.flipWinding ? &f : nullptr;
+    }
+    return nullptr;
+}
+
+/// One glTF mesh per scene mesh, one primitive per material it uses, or the glTF file it came
+/// from; returns the level's nodes.
 json levelMeshes(json& doc, Buffer& buf, const Scene& scene) {
     json nodes = json::array();
     std::map<uint32_t, int> materials; // scene material -> glTF material
+    const std::vector<MeshFileShape> files = meshFileShapes(scene);
     for (const TriangleMesh& m : scene.meshes) {
+        if (const MeshFileShape* f = carriedFile(m, files)) {
+            nodes.push_back(mergeGltfFile(doc, buf.bin, f->file, f->transform, m.source));
+            continue;
+        }
         if (m.triangles.empty()) continue;
         glm::vec3 lo = m.positions.front(), hi = lo;
         for (const glm::vec3& p : m.positions)
@@ -206,10 +228,8 @@ std::string gltfFile(const ProbesFile& f, const Scene* scene, const std::filesys
     doc["scenes"] = {{{"name", f.sceneName}, {"nodes", roots}}};
     if (doc.contains("materials"))
         for (const json& m : doc["materials"])
-            if (m.contains("extensions")) {
-                doc["extensionsUsed"] = {"KHR_materials_emissive_strength"};
-                break;
-            }
+            if (m.contains("extensions") && m["extensions"].contains("KHR_materials_emissive_strength"))
+                useGltfExtension(doc, "KHR_materials_emissive_strength");
     if (!buf.bin.empty()) {
         json b = {{"byteLength", buf.bin.size()}};
         if (!binary) b["uri"] = "data:application/octet-stream;base64," + base64(buf.bin);

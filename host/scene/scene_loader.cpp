@@ -21,6 +21,7 @@
 #include "core/embedded.hpp"
 #include "core/errors.hpp"
 #include "core/ranges.hpp"
+#include "scene/mesh_files.hpp"
 #include "scene/mesh_import.hpp"
 #include "scene/shapes.hpp"
 
@@ -292,7 +293,9 @@ void readMaterials(const Ctx& c, const json& j, Materials& mats) {
 
 // ---- mesh files -----------------------------------------------------------------------------
 
-void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scene& scene, Materials& mats) {
+/// A mesh shape's file (checked to exist) and its transform: shared by the loader and
+/// meshFileShapes, so that both say the same.
+MeshFileShape meshShape(const Ctx& c, const json& shape, const std::string& path) {
     checkObject(c, shape, path,
                 {"type", "file", "scale", "translate", "rotate_deg", "material", "flip_winding"});
     const std::string fileField = child(path, "file");
@@ -326,9 +329,13 @@ void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scen
     m = glm::rotate(m, glm::radians(r.y), glm::vec3(0, 1, 0));
     m = glm::rotate(m, glm::radians(r.x), glm::vec3(1, 0, 0));
     m = glm::scale(m, s);
-    const uint32_t fallback = mats.lookup(c, find(shape, "material"), child(path, "material"));
+    return {fileField, file, m, flipWinding};
+}
 
-    importMesh(MeshImport{file, m, flipWinding, fallback, c.label, fileField}, scene,
+void loadMeshFile(const Ctx& c, const json& shape, const std::string& path, Scene& scene, Materials& mats) {
+    const MeshFileShape ms = meshShape(c, shape, path);
+    const uint32_t fallback = mats.lookup(c, find(shape, "material"), child(path, "material"));
+    importMesh(MeshImport{ms.file, ms.transform, ms.flipWinding, fallback, c.label, ms.field}, scene,
                [&c](const std::string& what) { c.warn(what); });
 }
 
@@ -667,6 +674,37 @@ Scene loadScene(const std::filesystem::path& file, SceneWarnings* warnings) {
     scene.file = fs::absolute(file, ec);
     if (ec) scene.file = file;
     return scene;
+}
+
+std::vector<MeshFileShape> meshFileShapes(const Scene& scene) {
+    std::string text, label;
+    fs::path dir;
+    if (!scene.file.empty()) {
+        std::ifstream in(scene.file, std::ios::binary);
+        if (!in) throw InputError(scene.file.string() + ": cannot open the scene file");
+        text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+        label = scene.file.string();
+        dir = scene.file.parent_path();
+    } else {
+        auto it = embeddedScenes().find(scene.name + ".json");
+        if (it == embeddedScenes().end()) return {};
+        text = it->second;
+        label = it->first + " (embedded)";
+        dir = shippedScenesDir();
+    }
+    SceneWarnings ignored;
+    Ctx c{label, dir.empty() ? fs::path(".") : dir, &ignored, 1.0f};
+    const json root = parseStrict(c, text);
+    if (auto* s = find(root, "scale"))
+        c.scale = float(numberIn(c, *s, "scale", 0.0, std::numeric_limits<double>::infinity(), true));
+    std::vector<MeshFileShape> out;
+    if (auto* s = find(root, "shapes"))
+        for (size_t k = 0; k < array(c, *s, "shapes").size(); ++k) {
+            const json& shape = (*s)[k];
+            if (shape.is_object() && shape.contains("type") && shape["type"] == "mesh")
+                out.push_back(meshShape(c, shape, item("shapes", k)));
+        }
+    return out;
 }
 
 void requireTextures(const Scene& scene) {

@@ -1,17 +1,23 @@
 """Reads probeplace's exports with the engines' parsers from PyPI and checks them against probes.json.
 
-  python check_exports.py PROBES.json [--tscn F] [--prefab F] [--gltf F] [--tol 1e-5]
+  python check_exports.py PROBES.json [--tscn F] [--prefab F] [--gltf F] [--gltf-source SRC]... [--tol 1e-5]
 
 godot-parser reads the .tscn, unityparser the .prefab, pygltflib the .gltf/.glb. probes.json is
 read with the standard library, not with probeplace's own parser, so the two sides are independent.
 Every probe must be there once, at its position, with its box (`projection`, else `influence`),
-to `tol` metres. Exit 0 and one line per file when all holds; an AssertionError otherwise.
+to `tol` metres. With --gltf-source (a .gltf/.glb the scene's meshes came from), the exported glTF
+must carry that file's meshes: every mesh by name with the same primitives, attributes and accessor
+data (positions, normals, every TEXCOORD_n, byte for byte), each primitive's material by name with
+its factors, and each texture's image with the same bytes as the source's.
+Exit 0 and one line per file when all holds; an AssertionError otherwise.
 """
 import argparse
+import base64
 import json
 import math
 import os
 import sys
+import urllib.parse
 
 
 def close(a, b, tol, what):
@@ -130,12 +136,109 @@ def check_gltf(path, want, folder, tol):
     print("gltf: %d probes ok, %d meshes, %d primitives" % (len(probes), len(g.meshes), meshes))
 
 
+def buffer_bytes(g, path):
+    """The bytes of each buffer of a loaded glTF: the GLB chunk, a data: URI or a file beside it."""
+    out = []
+    for i, b in enumerate(g.buffers):
+        if b.uri is None:
+            out.append(g.binary_blob())
+        elif b.uri.startswith("data:"):
+            out.append(base64.b64decode(b.uri.split(",", 1)[1]))
+        else:
+            with open(os.path.join(os.path.dirname(path), urllib.parse.unquote(b.uri)), "rb") as f:
+                out.append(f.read())
+    return out
+
+
+def view_bytes(g, bufs, view):
+    v = g.bufferViews[view]
+    start = v.byteOffset or 0
+    return bufs[v.buffer][start:start + v.byteLength]
+
+
+def accessor_bytes(g, bufs, index):
+    """An accessor's elements, packed (the view's stride removed), as bytes."""
+    a = g.accessors[index]
+    size = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}[a.componentType]
+    n = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}[a.type]
+    v = g.bufferViews[a.bufferView]
+    data = view_bytes(g, bufs, a.bufferView)
+    stride = v.byteStride or size * n
+    start = a.byteOffset or 0
+    return b"".join(data[start + k * stride:start + k * stride + size * n] for k in range(a.count))
+
+
+def image_bytes(g, bufs, path, index):
+    im = g.images[index]
+    if im.bufferView is not None:
+        return view_bytes(g, bufs, im.bufferView)
+    if im.uri.startswith("data:"):
+        return base64.b64decode(im.uri.split(",", 1)[1])
+    with open(os.path.join(os.path.dirname(path), urllib.parse.unquote(im.uri)), "rb") as f:
+        return f.read()
+
+
+def texture_infos(material):
+    """(slot, textureInfo) of a material's core textures that are set."""
+    pbr = material.pbrMetallicRoughness
+    slots = {"baseColorTexture": pbr.baseColorTexture if pbr else None,
+             "metallicRoughnessTexture": pbr.metallicRoughnessTexture if pbr else None,
+             "normalTexture": material.normalTexture, "occlusionTexture": material.occlusionTexture,
+             "emissiveTexture": material.emissiveTexture}
+    return {k: v for k, v in slots.items() if v is not None}
+
+
+def check_gltf_source(path, source):
+    """The exported glTF carries the source file's meshes, materials, UVs and images unchanged."""
+    import pygltflib
+    out, src = pygltflib.GLTF2().load(path), pygltflib.GLTF2().load(source)
+    ob, sb = buffer_bytes(out, path), buffer_bytes(src, source)
+    by_name = {m.name: m for m in out.meshes}
+    texcoords = images = 0
+    for sm in src.meshes:
+        assert sm.name in by_name, ("mesh missing from the export", sm.name, sorted(by_name))
+        om = by_name[sm.name]
+        assert len(om.primitives) == len(sm.primitives), (sm.name, len(om.primitives), len(sm.primitives))
+        for sp, op in zip(sm.primitives, om.primitives):
+            sa = {k: v for k, v in vars(sp.attributes).items() if v is not None}
+            oa = {k: v for k, v in vars(op.attributes).items() if v is not None}
+            assert sorted(sa) == sorted(oa), (sm.name, sorted(sa), sorted(oa))
+            for k in sa:
+                assert accessor_bytes(src, sb, sa[k]) == accessor_bytes(out, ob, oa[k]), (sm.name, k)
+                texcoords += k.startswith("TEXCOORD_")
+            if sp.indices is not None:
+                assert accessor_bytes(src, sb, sp.indices) == accessor_bytes(out, ob, op.indices), sm.name
+            if sp.material is None:
+                assert op.material is None
+                continue
+            smat, omat = src.materials[sp.material], out.materials[op.material]
+            assert smat.name == omat.name, (smat.name, omat.name)
+            sp_, op_ = smat.pbrMetallicRoughness, omat.pbrMetallicRoughness
+            assert (sp_ is None) == (op_ is None), smat.name
+            if sp_ is not None:
+                assert (sp_.baseColorFactor, sp_.metallicFactor, sp_.roughnessFactor) == \
+                    (op_.baseColorFactor, op_.metallicFactor, op_.roughnessFactor), smat.name
+            assert smat.emissiveFactor == omat.emissiveFactor and smat.alphaMode == omat.alphaMode, smat.name
+            st, ot = texture_infos(smat), texture_infos(omat)
+            assert sorted(st) == sorted(ot), (smat.name, sorted(st), sorted(ot))
+            for slot in st:
+                assert st[slot].texCoord == ot[slot].texCoord, (smat.name, slot)
+                s_img = src.textures[st[slot].index].source
+                o_img = out.textures[ot[slot].index].source
+                assert image_bytes(src, sb, source, s_img) == image_bytes(out, ob, path, o_img), (smat.name, slot)
+                assert out.images[o_img].bufferView is not None or out.images[o_img].uri.startswith("data:")
+                images += 1
+    print("gltf source %s: %d meshes, %d texcoord sets, %d texture images carried" %
+          (os.path.basename(source), len(src.meshes), texcoords, images))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("probes")
     ap.add_argument("--tscn")
     ap.add_argument("--prefab")
     ap.add_argument("--gltf")
+    ap.add_argument("--gltf-source", action="append", default=[])
     ap.add_argument("--tol", type=float, default=1e-5)
     a = ap.parse_args()
     want, folder = expected(a.probes)
@@ -146,6 +249,8 @@ def main():
         check_unity(a.prefab, want, folder, a.tol)
     if a.gltf:
         check_gltf(a.gltf, want, folder, a.tol)
+        for source in a.gltf_source:
+            check_gltf_source(a.gltf, source)
 
 
 if __name__ == "__main__":

@@ -45,25 +45,47 @@ std::string parserPython() {
     return py.string();
 }
 
-/// check_exports.py on the three files; returns its output after requiring exit 0.
+/// check_exports.py on the three files (and, for each glTF file the level's meshes came from, that
+/// the export carries its meshes, UVs, materials and images); requires exit 0.
 void checkWithParsers(const fs::path& probes, const fs::path& tscn, const fs::path& prefab,
-                      const fs::path& gltf) {
+                      const fs::path& gltf, const std::vector<fs::path>& gltfSources = {}) {
     const std::string py = parserPython();
     if (py.empty()) return;
     const fs::path script = fs::path(PROBEPLACE_SOURCE_DIR) / "tests" / "output" / "check_exports.py";
-    const test::CliResult r = test::runCommand("'" + py + "' " + q(script) + " " + q(probes) + " --tscn " +
-                                               q(tscn) + " --prefab " + q(prefab) + " --gltf " + q(gltf));
+    std::string sources;
+    for (const fs::path& s : gltfSources)
+        sources += " --gltf-source " + q(s);
+    const test::CliResult r =
+        test::runCommand("'" + py + "' " + q(script) + " " + q(probes) + " --tscn " + q(tscn) + " --prefab " +
+                         q(prefab) + " --gltf " + q(gltf) + sources);
     INFO(r.output);
     CHECK(r.exitCode == 0);
     CHECK(r.output.find("godot: ") != std::string::npos);
     CHECK(r.output.find("unity: ") != std::string::npos);
     CHECK(r.output.find("gltf: ") != std::string::npos);
+    for (const fs::path& s : gltfSources)
+        CHECK(r.output.find("gltf source " + s.filename().string() + ": ") != std::string::npos);
 }
 
 size_t triangles(const Scene& s) {
     size_t n = 0;
     for (const auto& m : s.meshes)
         n += m.triangles.size();
+    return n;
+}
+
+/// The most texture coordinate sets of any mesh, and the materials that sample a texture.
+size_t texcoordSets(const Scene& s) {
+    size_t n = 0;
+    for (const auto& m : s.meshes)
+        n = std::max(n, m.texcoords.size());
+    return n;
+}
+
+size_t texturedMaterials(const Scene& s) {
+    size_t n = 0;
+    for (const Material& m : s.materials)
+        n += m.textured();
     return n;
 }
 
@@ -75,8 +97,9 @@ Box bounds(const Scene& s) {
     return b;
 }
 
-/// The exported glTF read back: the level through our scene loader (same triangles, same bounds),
-/// the probe nodes through assimp (their world positions).
+/// The exported glTF read back: the level through our scene loader (same triangles, same bounds, the
+/// same texture coordinate sets, textured materials and textures), the probe nodes through assimp
+/// (their world positions).
 void checkGltfRoundTrip(const fs::path& gltf, const Scene& original, const ProbesFile& probes) {
     const fs::path sceneFile = gltf.parent_path() / "roundtrip.json";
     std::ofstream(sceneFile) << R"({"name": "roundtrip", "shapes": [{"type": "mesh", "file": ")" +
@@ -84,6 +107,10 @@ void checkGltfRoundTrip(const fs::path& gltf, const Scene& original, const Probe
                                     R"("}], "grid": {"min": [0, 0, 0], "max": [1, 1, 1], "spacing": 0.5}})";
     const Scene back = loadScene(sceneFile);
     CHECK(triangles(back) == triangles(original));
+    CHECK(texcoordSets(back) == texcoordSets(original));
+    CHECK(texturedMaterials(back) == texturedMaterials(original));
+    CHECK(back.textures.size() == original.textures.size());
+    CHECK(back.textureProblems.empty());
     const Box a = bounds(original), b = bounds(back);
     for (int i = 0; i < 3; ++i) {
         CHECK(b.min[i] == Approx(a.min[i]).margin(1e-5));
@@ -165,18 +192,21 @@ fs::path handMadeProbes(const fs::path& dir, const std::string& scene, const std
     return file;
 }
 
-/// `probeplace export` to all three formats from a hand-made probes.json of a shipped scene.
-void exportLevel(const std::string& name, const fs::path& sceneFile, const std::vector<Box>& boxes) {
+/// `probeplace export` to all four formats from a hand-made probes.json of a scene whose meshes came
+/// from `gltfSources` (none: shapes and other mesh files).
+void exportLevel(const std::string& name, const fs::path& sceneFile, const std::vector<Box>& boxes,
+                 const std::vector<fs::path>& gltfSources = {}) {
     const fs::path dir = tempDir(name);
     const fs::path probes = handMadeProbes(dir, name, boxes);
-    for (const char* f : {"godot", "unity", "gltf"}) {
+    for (const char* f : {"godot", "unity", "gltf", "blender"}) {
         const test::CliResult r =
             test::runCli("export " + q(probes) + " --format " + f + " --scene " + q(sceneFile));
         INFO(r.output);
         REQUIRE(r.exitCode == 0);
     }
-    checkWithParsers(probes, dir / "probes.tscn", dir / "probes.prefab", dir / "level.gltf");
+    checkWithParsers(probes, dir / "probes.tscn", dir / "probes.prefab", dir / "level.gltf", gltfSources);
     checkGltfRoundTrip(dir / "level.gltf", loadScene(sceneFile), readProbesFile(probes));
+    checkBlenderBoxes(dir); // issue 12: the Blender import of the same probes.json gives the same boxes
     fs::remove_all(dir);
 }
 
@@ -305,7 +335,45 @@ TEST_CASE("export of the station and of a glTF level from ../shared/scenes, read
         return;
     }
     exportLevel("living_room", fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "living_room.json",
-                {{{-4.5f, 0.1f, -2.0f}, {4.5f, 3.0f, 2.5f}}, {{-4.0f, 0.1f, 2.5f}, {4.0f, 2.8f, 8.0f}}});
+                {{{-4.0f, 1.0f, -2.0f}, {4.0f, 3.5f, 2.3f}}, {{-4.0f, 0.9f, 2.5f}, {4.0f, 2.8f, 8.0f}}},
+                {living});
+}
+
+TEST_CASE("glTF export of a textured glTF level carries its meshes, UVs, materials and images",
+          "[export][cli][textures]") {
+    const fs::path dir = tempDir("textured");
+    const test::CliResult g =
+        test::runCli("generate --rooms 2 --seed 3 --textured -o " + q(dir / "src" / "level.json"));
+    INFO(g.output);
+    REQUIRE(g.exitCode == 0);
+    const Scene scene = loadScene(dir / "src" / "level.json");
+    REQUIRE(scene.textures.size() == 4); // what the test is about: a level whose glTF has textures
+    REQUIRE(texcoordSets(scene) == 2);
+    const fs::path probes = handMadeProbes(dir, scene.name, {{{0.5f, 0.5f, 0.5f}, {4, 2.5f, 4}}});
+    for (const char* out : {"level.gltf", "level.glb"}) {
+        const test::CliResult r = test::runCli("export " + q(probes) + " --format gltf --scene " +
+                                               q(dir / "src" / "level.json") + " -o " + q(dir / "out" / out));
+        INFO(r.output);
+        REQUIRE(r.exitCode == 0);
+        // One file: the images are in it, not beside it (none was copied to the output folder).
+        CHECK_FALSE(fs::exists(dir / "out" / "level_textures"));
+        checkGltfRoundTrip(dir / "out" / out, scene, readProbesFile(probes));
+    }
+    const std::string py = parserPython();
+    if (!py.empty()) {
+        const fs::path script = fs::path(PROBEPLACE_SOURCE_DIR) / "tests" / "output" / "check_exports.py";
+        for (const char* out : {"level.gltf", "level.glb"}) {
+            const test::CliResult r =
+                test::runCommand(q(py) + " " + q(script) + " " + q(probes) + " --gltf " +
+                                 q(dir / "out" / out) + " --gltf-source " + q(dir / "src" / "level.gltf"));
+            INFO(r.output);
+            CHECK(r.exitCode == 0);
+            CHECK(r.output.find("gltf source level.gltf: ") != std::string::npos);
+            CHECK(r.output.find(" 0 texcoord sets") == std::string::npos);
+            CHECK(r.output.find(" 0 texture images") == std::string::npos);
+        }
+    }
+    fs::remove_all(dir);
 }
 
 TEST_CASE("export: bad input exits 2 naming the field; an existing file is replaced whole", "[export][cli]") {
