@@ -70,6 +70,7 @@ GridCounts countStates(const Grid& g) {
             break;
         case PointState::AboveFloor:
             ++c.aboveFloor;
+            break;
         case PointState::OutsideLevel:
             ++c.outsideLevel;
             break;
