@@ -447,11 +447,11 @@ details{margin:.5em 0}summary{font-weight:bold;cursor:pointer}
 .tabs{display:flex;flex-wrap:wrap;gap:4px;margin:.5em 0}.tabs button{font:inherit;padding:3px 10px;border:1px solid #bbb;background:#f4f4f4;cursor:pointer;border-radius:3px}
 .tabs button.on{background:#2f4b7c;color:#fff;border-color:#2f4b7c}.view>h2{margin:.3em 0}
 svg.plan .floor{fill:#f7f7f2}svg.plan .geometry{fill-rule:nonzero}svg.plan .importance{fill:#59a14f;fill-opacity:.25;stroke:#59a14f}
-svg.plan .exclude{fill:#c82828;fill-opacity:.25;stroke:#c82828}svg.plan .pbox{fill:none;stroke:#f28e2b;stroke-opacity:.55;stroke-width:1.2;stroke-dasharray:5 3}
-svg.plan .pbox-hi{fill:none;stroke:none;pointer-events:none}svg.plan g.probe:hover .pbox-hi{stroke:#d62728;stroke-width:3}
-svg.plan .probe-mark{fill:#f28e2b;stroke:#000;stroke-width:1.5;cursor:help}svg.plan .existing .probe-mark{fill:#fff;stroke:#7b3294}
-svg.plan .refine .probe-mark{fill:#59a14f}svg.plan .elsewhere .probe-mark{fill:#fff;stroke-dasharray:2 2}
-svg.plan .probe-key{fill:#f28e2b;stroke:#000}svg.plan .bar{stroke:#222;stroke-width:2}svg.plan text.id{font-size:13px}
+svg.plan .exclude{fill:#c82828;fill-opacity:.25;stroke:#c82828}svg.plan .pbox{fill:none;stroke:var(--c);stroke-width:2}
+svg.plan .pbox-hi{fill:none;stroke:none;pointer-events:none}svg.plan g.probe:hover .pbox-hi{stroke:var(--c);stroke-width:4}
+svg.plan .probe-mark{fill:var(--c);stroke:#000;stroke-width:1.5;cursor:help}svg.plan .existing .probe-mark{stroke:#7b3294;stroke-width:3;stroke-dasharray:3 2}
+svg.plan .refine .probe-mark{stroke:#2a7a2a;stroke-width:3}svg.plan .elsewhere .probe-mark{fill:#fff;stroke-dasharray:2 2}
+svg.plan .probe-key{fill:#1f77b4;stroke:#000}svg.plan .bar{stroke:#222;stroke-width:2}svg.plan text.id{font-size:13px}
 </style>)";
 
 // Switches the views (all levels, each slice); records script errors and console.error calls into
@@ -555,7 +555,9 @@ std::string page(const PlacementResult& r, const ProbesFile& records, const std:
              "</h2>\n" + planSvg(plans[i], i == 0 ? "plan-all" : "plan-" + std::to_string(i)) +
              "<p>Walls: the scene cut at " +
              (plans[i].level < 0 ? std::string("every level shown") : "this height") +
-             ". Dashed: projection boxes (an engine's box projection). Also as report/" +
+             ". Each probe's projection box (the box an engine projects onto) is a thin line in the probe's "
+             "colour, "
+             "drawn just inside the box so that it runs beside the walls. Also as report/" +
              std::string(3 - std::min<size_t>(3, std::to_string(i).size()), '0') + std::to_string(i) +
              ".png.";
         if (i == 0 && int(plans.size()) - 1 < ny)

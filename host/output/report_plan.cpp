@@ -4,6 +4,7 @@
 #include "output/report_plan.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -101,7 +102,7 @@ struct Frame {
     glm::vec2 lo{0.0f};
     double x(double wx) const { return kLeft + (wx - lo.x) * scale; }
     double z(double wz) const { return kTop + (wz - lo.y) * scale; }
-    double width() const { return kLeft + std::max(w, 330.0) + kRight; }
+    double width() const { return kLeft + std::max(w, 470.0) + kRight; } // the legend fits
     double height() const { return kTop + h + kBottom; }
 };
 
@@ -153,6 +154,35 @@ double scaleBarMetres(const Frame& f) {
 }
 
 const char* kWall = "#3d3f45";
+
+/// Each probe's colour: its mark's fill and its box's line, by id, so that neighbours (consecutive
+/// ids) differ. Eight hues that stand out on the pale floor and beside the walls' dark grey.
+constexpr unsigned char kProbeColours[8][3] = {{31, 119, 180},  {255, 127, 14},  {44, 160, 44},
+                                               {214, 39, 40},   {148, 103, 189}, {23, 190, 207},
+                                               {227, 119, 194}, {140, 86, 75}};
+
+glm::vec3 probeColour(int id) {
+    const unsigned char* c = kProbeColours[unsigned(id) % 8];
+    return {c[0], c[1], c[2]};
+}
+
+std::string probeColourHex(int id) {
+    const glm::vec3 c = probeColour(id);
+    char b[8];
+    std::snprintf(b, sizeof b, "#%02x%02x%02x", int(c.x), int(c.y), int(c.z));
+    return b;
+}
+
+/// Pixels a box's line is drawn inside its box: the box is fitted to the walls' surfaces, so its
+/// line then runs beside a wall, on the room's side, rather than on the wall's edge.
+constexpr double kBoxInset = 3;
+
+/// A box's (x, z) extent in pixels, pulled in by kBoxInset on each side (less for a tiny box).
+std::array<double, 4> insetBox(const Frame& f, const Box& b) {
+    double x0 = f.x(b.min.x), x1 = f.x(b.max.x), z0 = f.z(b.min.z), z1 = f.z(b.max.z);
+    const double ix = std::min(kBoxInset, 0.25 * (x1 - x0)), iz = std::min(kBoxInset, 0.25 * (z1 - z0));
+    return {x0 + ix, z0 + iz, x1 - ix, z1 - iz};
+}
 
 } // namespace
 
@@ -268,19 +298,27 @@ std::string planSvg(const PlanView& v, const std::string& id) {
     }
     if (!d.empty()) o += "<path class=\"geometry\" fill=\"" + std::string(kWall) + "\" d=\"" + d + "\"/>\n";
     o += "</g>\n";
-    // Boxes under every mark, so no box hides a probe; the mark's group highlights its box on hover.
+    // Boxes under every mark, so no box hides a probe: a thin line in the probe's colour, inset so
+    // that it runs beside the walls; the mark's group thickens its box on hover.
+    const auto boxRect = [&](const ProbeRecord& p, const std::string& cls) {
+        const std::array<double, 4> r = insetBox(f, p.projection);
+        return "<rect class=\"" + cls + "\" style=\"--c:" + probeColourHex(p.id) + "\" x=\"" + px(r[0]) +
+               "\" y=\"" + px(r[1]) + "\" width=\"" + px(r[2] - r[0]) + "\" height=\"" + px(r[3] - r[1]) +
+               "\"/>";
+    };
     for (size_t k = 0; k < v.probes.size(); ++k)
-        o += rect(v.probes[k].probe.projection, "pbox") + "\n";
+        o += boxRect(v.probes[k].probe, "pbox") + "\n";
     for (const PlanProbe& p : v.probes) {
         const double cx = f.x(p.probe.position.x), cz = f.z(p.probe.position.z);
         const std::string kind = p.probe.source == "existing" ? " existing"
                                  : p.probe.source == "refine" ? " refine"
                                                               : "";
-        o += "<g class=\"probe" + kind + (p.here ? "" : " elsewhere") + "\" data-id=\"" +
-             std::to_string(p.probe.id) + "\"><title>" + esc(p.tooltip) + "</title>" +
-             rect(p.probe.projection, "pbox-hi") + "<circle class=\"probe-mark\" cx=\"" + px(cx) +
-             "\" cy=\"" + px(cz) + "\" r=\"7\"/><text class=\"id halo\" x=\"" + px(cx + 8) + "\" y=\"" +
-             px(cz - 7) + "\">" + std::to_string(p.probe.id) + "</text></g>\n";
+        o += "<g class=\"probe" + kind + (p.here ? "" : " elsewhere") +
+             "\" style=\"--c:" + probeColourHex(p.probe.id) + "\" data-id=\"" + std::to_string(p.probe.id) +
+             "\"><title>" + esc(p.tooltip) + "</title>" + boxRect(p.probe, "pbox-hi") +
+             "<circle class=\"probe-mark\" cx=\"" + px(cx) + "\" cy=\"" + px(cz) +
+             "\" r=\"7\"/><text class=\"id halo\" x=\"" + px(cx + 8) + "\" y=\"" + px(cz - 7) + "\">" +
+             std::to_string(p.probe.id) + "</text></g>\n";
     }
     o += "<rect class=\"frame\" x=\"" + px(kLeft) + "\" y=\"" + px(kTop) + "\" width=\"" + px(f.w) +
          "\" height=\"" + px(f.h) + "\"/>\n";
@@ -299,12 +337,12 @@ std::string planSvg(const PlanView& v, const std::string& id) {
          "\"/><text x=\"" + px(kLeft + 18) + "\" y=\"" + px(ly) +
          "\">walls</text><circle class=\"probe-key\" cx=\"" + px(kLeft + 70) + "\" cy=\"" + px(ly - 4) +
          "\" r=\"5\"/><text x=\"" + px(kLeft + 80) + "\" y=\"" + px(ly) +
-         "\">probe and id</text><rect class=\"pbox\" x=\"" + px(kLeft + 160) + "\" y=\"" + px(ly - 9) +
-         "\" width=\"14\" height=\"10\"/><text x=\"" + px(kLeft + 178) + "\" y=\"" + px(ly) +
-         "\">projection box</text><rect class=\"importance\" x=\"" + px(kLeft + 270) + "\" y=\"" +
-         px(ly - 9) + "\" width=\"14\" height=\"10\"/><text x=\"" + px(kLeft + 288) + "\" y=\"" + px(ly) +
-         "\">importance</text><rect class=\"exclude\" x=\"" + px(kLeft + 360) + "\" y=\"" + px(ly - 9) +
-         "\" width=\"14\" height=\"10\"/><text x=\"" + px(kLeft + 378) + "\" y=\"" + px(ly) +
+         "\">probe and id</text><rect class=\"pbox\" style=\"--c:#444\" x=\"" + px(kLeft + 160) + "\" y=\"" +
+         px(ly - 9) + "\" width=\"14\" height=\"10\"/><text x=\"" + px(kLeft + 178) + "\" y=\"" + px(ly) +
+         "\">its projection box</text><rect class=\"importance\" x=\"" + px(kLeft + 300) + "\" y=\"" +
+         px(ly - 9) + "\" width=\"14\" height=\"10\"/><text x=\"" + px(kLeft + 318) + "\" y=\"" + px(ly) +
+         "\">importance</text><rect class=\"exclude\" x=\"" + px(kLeft + 390) + "\" y=\"" + px(ly - 9) +
+         "\" width=\"14\" height=\"10\"/><text x=\"" + px(kLeft + 408) + "\" y=\"" + px(ly) +
          "\">excluded</text>\n";
     return o + "</svg>\n";
 }
@@ -345,14 +383,10 @@ struct Canvas {
     void rect(double x0, double y0, double x1, double y1, glm::vec3 c, float a = 1) {
         fill({{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}, c, a);
     }
-    /// A dashed outline, 2 px wide: the projection boxes.
-    void dashed(double x0, double y0, double x1, double y1, glm::vec3 c, float a) {
-        for (double x = x0; x < x1; x += 8)
-            rect(x, y0 - 1, std::min(x + 5, x1), y0 + 1, c, a),
-                rect(x, y1 - 1, std::min(x + 5, x1), y1 + 1, c, a);
-        for (double y = y0; y < y1; y += 8)
-            rect(x0 - 1, y, x0 + 1, std::min(y + 5, y1), c, a),
-                rect(x1 - 1, y, x1 + 1, std::min(y + 5, y1), c, a);
+    /// A solid outline 2 px wide, centred on the rectangle's edges: the projection boxes.
+    void outline(double x0, double y0, double x1, double y1, glm::vec3 c) {
+        rect(x0 - 1, y0 - 1, x1 + 1, y0 + 1, c), rect(x0 - 1, y1 - 1, x1 + 1, y1 + 1, c);
+        rect(x0 - 1, y0 + 1, x0 + 1, y1 - 1, c), rect(x1 - 1, y0 + 1, x1 + 1, y1 - 1, c);
     }
     void disc(double cx, double cy, double r, glm::vec3 c) {
         for (int y = int(cy - r - 1); y <= int(cy + r + 1); ++y)
@@ -406,13 +440,14 @@ std::vector<unsigned char> planRaster(const PlanView& v, int* width, int* height
             q.push_back({std::clamp(f.x(w.x), kLeft, kLeft + f.w), std::clamp(f.z(w.y), kTop, kTop + f.h)});
         c.fill(q, {61, 63, 69});
     }
-    for (const PlanProbe& p : v.probes)
-        c.dashed(f.x(p.probe.projection.min.x), f.z(p.probe.projection.min.z), f.x(p.probe.projection.max.x),
-                 f.z(p.probe.projection.max.z), {242, 142, 43}, 0.5f);
+    for (const PlanProbe& p : v.probes) {
+        const std::array<double, 4> r = insetBox(f, p.probe.projection);
+        c.outline(r[0], r[1], r[2], r[3], probeColour(p.probe.id));
+    }
     for (const PlanProbe& p : v.probes) {
         const double cx = f.x(p.probe.position.x), cz = f.z(p.probe.position.z);
         c.disc(cx, cz, 7, {0, 0, 0});
-        c.disc(cx, cz, 5.5, p.here ? glm::vec3(242, 142, 43) : glm::vec3(255, 255, 255));
+        c.disc(cx, cz, 5.5, p.here ? probeColour(p.probe.id) : glm::vec3(255, 255, 255));
         c.digits(std::to_string(p.probe.id), cx + 8, cz - 16, 2);
     }
     *width = c.w;

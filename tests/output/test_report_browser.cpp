@@ -1,8 +1,11 @@
 // report.html in a real browser (issue 12): headless Chromium opens a two_rooms report, runs its
 // script, and what it saw is checked: no console errors, the tab script ran, one probe mark per
-// probe and the walls in the lead picture, and a screenshot with wall-coloured pixels in it.
+// probe and the walls in the lead picture, and a screenshot with wall-coloured pixels in it and,
+// for each probe, far more pixels of its colour than its mark holds: its box's line.
 // Skips with a warning where Chromium is not installed (scripts/setup installs Debian's).
+#include <array>
 #include <filesystem>
+#include <regex>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
@@ -61,6 +64,15 @@ TEST_CASE("report.html in headless Chromium: no errors, every probe and the wall
     CHECK(occurrences(plan, "class=\"geometry\"") >= 1);
     CHECK(occurrences(dom.output, "<section class=\"view\"") ==
           occurrences(dom.output, "<button type=\"button\""));
+    // Each probe's colour, as its group on the plan gives it to its mark and its box.
+    std::vector<std::array<float, 3>> colours;
+    const std::regex group("<g class=\"probe[^\"]*\" style=\"--c:#([0-9a-f]{6})\"");
+    for (auto it = std::sregex_iterator(plan.begin(), plan.end(), group); it != std::sregex_iterator();
+         ++it) {
+        const unsigned long c = std::stoul((*it)[1].str(), nullptr, 16);
+        colours.push_back({float(c >> 16 & 255) / 255, float(c >> 8 & 255) / 255, float(c & 255) / 255});
+    }
+    CHECK(colours.size() == probes);
 
     const fs::path shot = dir / "shot.png";
     const pp::test::CliResult s =
@@ -75,5 +87,16 @@ TEST_CASE("report.html in headless Chromium: no errors, every probe and the wall
         wall += std::abs(img.pixels[p] - 0x3d / 255.0f) < 0.01f &&
                 std::abs(img.pixels[size_t(img.width) * img.height * 2 + p] - 0x45 / 255.0f) < 0.01f;
     CHECK(wall > 500);
+    // A mark is a disc of radius 7 px (under 160 px of its colour); a box's line, 2 px wide around a
+    // room, is hundreds more. Lines and marks of one colour at least 400 px: the box is drawn in it.
+    const size_t plane = size_t(img.width) * img.height;
+    for (const auto& c : colours) {
+        size_t n = 0;
+        for (size_t p = 0; p < plane; ++p)
+            n += std::abs(img.pixels[p] - c[0]) < 0.02f && std::abs(img.pixels[plane + p] - c[1]) < 0.02f &&
+                 std::abs(img.pixels[2 * plane + p] - c[2]) < 0.02f;
+        INFO("colour " << c[0] << " " << c[1] << " " << c[2]);
+        CHECK(n >= 400);
+    }
     fs::remove_all(dir);
 }
