@@ -156,13 +156,14 @@ double scaleBarMetres(const Frame& f) {
 const char* kWall = "#3d3f45";
 
 /// Each probe's colour: its mark's fill and its box's line, by id, so that neighbours (consecutive
-/// ids) differ. Eight hues that stand out on the pale floor and beside the walls' dark grey.
-constexpr unsigned char kProbeColours[8][3] = {{31, 119, 180},  {255, 127, 14},  {44, 160, 44},
-                                               {214, 39, 40},   {148, 103, 189}, {23, 190, 207},
-                                               {227, 119, 194}, {140, 86, 75}};
+/// ids) differ. Ten hues that stand out on the pale floor and beside the walls' dark grey: a
+/// level of up to ten probes (the station has nine) has no colour twice.
+constexpr unsigned char kProbeColours[10][3] = {
+    {31, 119, 180}, {255, 127, 14},  {44, 160, 44}, {214, 39, 40},  {148, 103, 189},
+    {23, 190, 207}, {227, 119, 194}, {140, 86, 75}, {188, 189, 34}, {57, 59, 121}};
 
 glm::vec3 probeColour(int id) {
-    const unsigned char* c = kProbeColours[unsigned(id) % 8];
+    const unsigned char* c = kProbeColours[unsigned(id) % 10];
     return {c[0], c[1], c[2]};
 }
 
@@ -177,11 +178,24 @@ std::string probeColourHex(int id) {
 /// line then runs beside a wall, on the room's side, rather than on the wall's edge.
 constexpr double kBoxInset = 3;
 
-/// A box's (x, z) extent in pixels, pulled in by kBoxInset on each side (less for a tiny box).
-std::array<double, 4> insetBox(const Frame& f, const Box& b) {
-    double x0 = f.x(b.min.x), x1 = f.x(b.max.x), z0 = f.z(b.min.z), z1 = f.z(b.max.z);
-    const double ix = std::min(kBoxInset, 0.25 * (x1 - x0)), iz = std::min(kBoxInset, 0.25 * (z1 - z0));
-    return {x0 + ix, z0 + iz, x1 - ix, z1 - iz};
+/// Each probe's box in pixels (x0, z0, x1, z1), pulled in by kBoxInset, and by kBoxInset more for
+/// each earlier probe of the view whose box has the same outline (two probes serving one room), so
+/// that every box's line shows. A tiny box is pulled in by at most a quarter of its size.
+std::vector<std::array<double, 4>> boxOutlines(const Frame& f, const PlanView& v) {
+    std::vector<std::array<double, 4>> raw, out;
+    for (const PlanProbe& p : v.probes) {
+        const Box& b = p.probe.projection;
+        const std::array<double, 4> r = {f.x(b.min.x), f.z(b.min.z), f.x(b.max.x), f.z(b.max.z)};
+        int same = 0;
+        for (const auto& q : raw)
+            same += std::abs(q[0] - r[0]) < 2 && std::abs(q[1] - r[1]) < 2 && std::abs(q[2] - r[2]) < 2 &&
+                    std::abs(q[3] - r[3]) < 2;
+        raw.push_back(r);
+        const double in = kBoxInset * (1 + same);
+        const double ix = std::min(in, 0.25 * (r[2] - r[0])), iz = std::min(in, 0.25 * (r[3] - r[1]));
+        out.push_back({r[0] + ix, r[1] + iz, r[2] - ix, r[3] - iz});
+    }
+    return out;
 }
 
 } // namespace
@@ -300,22 +314,25 @@ std::string planSvg(const PlanView& v, const std::string& id) {
     o += "</g>\n";
     // Boxes under every mark, so no box hides a probe: a thin line in the probe's colour, inset so
     // that it runs beside the walls; the mark's group thickens its box on hover.
-    const auto boxRect = [&](const ProbeRecord& p, const std::string& cls) {
-        const std::array<double, 4> r = insetBox(f, p.projection);
+    const std::vector<std::array<double, 4>> outlines = boxOutlines(f, v);
+    const auto boxRect = [&](size_t k, const std::string& cls) {
+        const ProbeRecord& p = v.probes[k].probe;
+        const std::array<double, 4>& r = outlines[k];
         return "<rect class=\"" + cls + "\" style=\"--c:" + probeColourHex(p.id) + "\" x=\"" + px(r[0]) +
                "\" y=\"" + px(r[1]) + "\" width=\"" + px(r[2] - r[0]) + "\" height=\"" + px(r[3] - r[1]) +
                "\"/>";
     };
     for (size_t k = 0; k < v.probes.size(); ++k)
-        o += boxRect(v.probes[k].probe, "pbox") + "\n";
-    for (const PlanProbe& p : v.probes) {
+        o += boxRect(k, "pbox") + "\n";
+    for (size_t k = 0; k < v.probes.size(); ++k) {
+        const PlanProbe& p = v.probes[k];
         const double cx = f.x(p.probe.position.x), cz = f.z(p.probe.position.z);
         const std::string kind = p.probe.source == "existing" ? " existing"
                                  : p.probe.source == "refine" ? " refine"
                                                               : "";
         o += "<g class=\"probe" + kind + (p.here ? "" : " elsewhere") +
              "\" style=\"--c:" + probeColourHex(p.probe.id) + "\" data-id=\"" + std::to_string(p.probe.id) +
-             "\"><title>" + esc(p.tooltip) + "</title>" + boxRect(p.probe, "pbox-hi") +
+             "\"><title>" + esc(p.tooltip) + "</title>" + boxRect(k, "pbox-hi") +
              "<circle class=\"probe-mark\" cx=\"" + px(cx) + "\" cy=\"" + px(cz) +
              "\" r=\"7\"/><text class=\"id halo\" x=\"" + px(cx + 8) + "\" y=\"" + px(cz - 7) + "\">" +
              std::to_string(p.probe.id) + "</text></g>\n";
@@ -440,9 +457,10 @@ std::vector<unsigned char> planRaster(const PlanView& v, int* width, int* height
             q.push_back({std::clamp(f.x(w.x), kLeft, kLeft + f.w), std::clamp(f.z(w.y), kTop, kTop + f.h)});
         c.fill(q, {61, 63, 69});
     }
-    for (const PlanProbe& p : v.probes) {
-        const std::array<double, 4> r = insetBox(f, p.probe.projection);
-        c.outline(r[0], r[1], r[2], r[3], probeColour(p.probe.id));
+    const std::vector<std::array<double, 4>> outlines = boxOutlines(f, v);
+    for (size_t k = 0; k < v.probes.size(); ++k) {
+        const std::array<double, 4>& r = outlines[k];
+        c.outline(r[0], r[1], r[2], r[3], probeColour(v.probes[k].probe.id));
     }
     for (const PlanProbe& p : v.probes) {
         const double cx = f.x(p.probe.position.x), cz = f.z(p.probe.position.z);

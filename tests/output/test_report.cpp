@@ -247,6 +247,29 @@ TEST_CASE("the plan views draw the walls, every probe once and its box, as SVG a
     };
     CHECK(pixel(1.1f, 1.6f) == glm::ivec3(61, 63, 69));
     CHECK(pixel(0.6f, 0.6f) != glm::ivec3(61, 63, 69));
+    // Each probe's box is a line in its mark's colour, a few pixels inside the box's edge (so that
+    // it runs beside a wall there, not on it): looked for along the row through the box's middle.
+    const float scale =
+        std::min(820.0f / (views[1].hi.x - views[1].lo.x), 620.0f / (views[1].hi.y - views[1].lo.y));
+    size_t lines = 0;
+    for (const report::PlanProbe& p : views[1].probes) {
+        if (!p.here) continue;
+        const glm::ivec3 mark = pixel(p.probe.position.x, p.probe.position.z);
+        CHECK(mark != glm::ivec3(61, 63, 69));
+        CHECK(mark != glm::ivec3(247, 247, 242));
+        const int edge = int(46 + (p.probe.projection.min.x - views[1].lo.x) * scale);
+        const int row =
+            int(16 + (0.5f * (p.probe.projection.min.z + p.probe.projection.max.z) - views[1].lo.y) * scale);
+        int found = -1;
+        for (int x = edge; x <= edge + 8 && found < 0; ++x) {
+            const unsigned char* c = &rgb[(size_t(row) * w + x) * 3];
+            if (glm::ivec3(c[0], c[1], c[2]) == mark) found = x - edge;
+        }
+        INFO("probe " << p.probe.id);
+        CHECK(found >= 1); // inside the box, not on its edge
+        lines += found >= 1;
+    }
+    CHECK(lines >= 1);
 }
 
 TEST_CASE("report::write leaves report.html and one PNG per view that an image reader opens", "[output]") {
