@@ -359,10 +359,22 @@ TEST_CASE("glTF export of a textured glTF level carries its meshes, UVs, materia
         CHECK_FALSE(fs::exists(dir / "out" / "level_textures"));
         checkGltfRoundTrip(dir / "out" / out, scene, readProbesFile(probes));
     }
+    // The scene file's transform of the shape becomes the node's matrix: the same glTF under a
+    // scene scale, a rotation, a translation and a non-uniform scale reads back at the same place.
+    std::ofstream(dir / "src" / "moved.json") << R"({"name": "moved", "scale": 2, "shapes": [{"type": "mesh",
+        "file": "level.gltf", "translate": [1, 2, 3], "rotate_deg": [10, 90, 0], "scale": [0.5, 1, 1.5]}],
+        "grid": {"min": [0, 0, 0], "max": [1, 1, 1], "spacing": 0.5}})";
+    const Scene moved = loadScene(dir / "src" / "moved.json");
+    const test::CliResult m =
+        test::runCli("export " + q(probes) + " --format gltf --scene " + q(dir / "src" / "moved.json") +
+                     " -o " + q(dir / "out" / "moved.glb"));
+    INFO(m.output);
+    REQUIRE(m.exitCode == 0);
+    checkGltfRoundTrip(dir / "out" / "moved.glb", moved, readProbesFile(probes));
     const std::string py = parserPython();
     if (!py.empty()) {
         const fs::path script = fs::path(PROBEPLACE_SOURCE_DIR) / "tests" / "output" / "check_exports.py";
-        for (const char* out : {"level.gltf", "level.glb"}) {
+        for (const char* out : {"level.gltf", "level.glb", "moved.glb"}) {
             const test::CliResult r =
                 test::runCommand(q(py) + " " + q(script) + " " + q(probes) + " --gltf " +
                                  q(dir / "out" / out) + " --gltf-source " + q(dir / "src" / "level.gltf"));
