@@ -40,6 +40,22 @@ static float8 loadTail(__global const float* p, int n) {
     return vload8(0, t);
 }
 
+/* Row j's share of the column DFT, for both kernels: with the row's sums R_j(kx) = Σ y
+   e^{-2πi kx i/W} = rc - i rs (negative kx is its conjugate), adds R_j(kx) e^{-2πi ky j/H} to each
+   kept coefficient (cy, sy: the row table's cos and sin of ky). */
+static void addRowToDft(float2* coef, __global const float* row, const float* rc, const float* rs) {
+    int c = 0;
+    for (int ky = 0; ky <= FFT_ORDER; ++ky) {
+        const float cy = row[3 + 2 * ky], sy = row[4 + 2 * ky];
+        const int kmax = FFT_ORDER - ky;
+        for (int kx = (ky == 0 ? 0 : -kmax); kx <= kmax; ++kx, ++c) {
+            const int a = abs(kx);
+            const float re = rc[a], im = kx < 0 ? rs[a] : -rs[a];
+            coef[c] += (float2)(re * cy + im * sy, im * cy - re * sy);
+        }
+    }
+}
+
 __kernel void features(__global const float* images, __global const float* colTable,
                        __global const float* rowTable, const PpFeatureParams p,
                        __global float4* light, __global float* lumHist,
@@ -140,17 +156,7 @@ __kernel void features(__global const float* images, __global const float* colTa
         sumY += rowY;
         greyMass += dOmega * (dot(accMin.lo, (float4)(1.0f)) + dot(accMin.hi, (float4)(1.0f)));
 
-        int c = 0;
-        for (int ky = 0; ky <= FFT_ORDER; ++ky) {
-            const float cy = row[3 + 2 * ky], sy = row[4 + 2 * ky];
-            const int kmax = FFT_ORDER - ky;
-            for (int kx = (ky == 0 ? 0 : -kmax); kx <= kmax; ++kx, ++c) {
-                const int a = abs(kx);
-                /* R_j(kx) = Σ y e^{-2πi kx i/W} = rc - i rs; negative kx is its conjugate. */
-                const float re = rc[a], im = kx < 0 ? rs[a] : -rs[a];
-                coef[c] += (float2)(re * cy + im * sy, im * cy - re * sy);
-            }
-        }
+        addRowToDft(coef, row, rc, rs);
     }
 
     /* Normalise: histograms to mass 1, the DFT by Σ Y (that is, of Y/mean(Y) over W·H). */
@@ -281,16 +287,7 @@ features_wg(__global const float* images, __global const float* colTable, __glob
         flux += dOmega * rc[0];
         sumY += rc[0];
         greyMass += dOmega * rowMin;
-        int c = 0;
-        for (int ky = 0; ky <= FFT_ORDER; ++ky) {
-            const float cy = row[3 + 2 * ky], sy = row[4 + 2 * ky];
-            const int kmax = FFT_ORDER - ky;
-            for (int kx = (ky == 0 ? 0 : -kmax); kx <= kmax; ++kx, ++c) {
-                const int a = abs(kx);
-                const float re = rc[a], im = kx < 0 ? rs[a] : -rs[a];
-                coef[c] += (float2)(re * cy + im * sy, im * cy - re * sy);
-            }
-        }
+        addRowToDft(coef, row, rc, rs);
     }
 
     /* The reduction, then the normalisation of features(). */
