@@ -92,6 +92,10 @@ target_compile_definitions(probeplace_lib PUBLIC
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/probeplace)
 file(CREATE_LINK ${CMAKE_SOURCE_DIR}/scenes ${CMAKE_BINARY_DIR}/share/probeplace/scenes SYMBOLIC)
 target_compile_options(probeplace_lib PUBLIC -Wall -Wextra -Wno-ignored-attributes -Wno-deprecated-declarations)
+# The box lookup's direction loop vectorises only when sqrt is an instruction (no errno) and
+# selects may evaluate both sides (no FP traps; nothing here enables them): host/evaluate/lookup.cpp.
+set_source_files_properties(${CMAKE_SOURCE_DIR}/host/evaluate/lookup.cpp PROPERTIES
+  COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 target_link_libraries(probeplace_lib PUBLIC OpenCL::OpenCL embree glm::glm
   nlohmann_json::nlohmann_json CLI11::CLI11 assimp::assimp Threads::Threads PkgConfig::XXHASH ZLIB::ZLIB ${CMAKE_DL_LIBS})
 

@@ -3,15 +3,16 @@
 // maps of random content (the cost does not depend on it), 100 probes from the
 // uniform baseline. Times the axis rays of the box fit once, then the whole
 // evaluation (plain assignment, box fit, box rule, lookups, errors) with the
-// box and with the plain lookup, median of the repetitions. Never fails for
-// being slow.
+// box and with the plain lookup, median of the repetitions, in wall-clock and
+// in process CPU seconds (all threads; on a loaded machine the CPU time is the
+// steadier figure). Never fails for being slow.
 //   build/bench_lookup [--probes N] [--repeat R] [--threads T]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <optional>
-#include <random>
 #include <thread>
 
 #include "evaluate/baselines.hpp"
@@ -31,10 +32,31 @@ double median(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
-template <class F> double seconds(F&& f) {
+double cpuSeconds() {
+    timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+struct Time {
+    double wall, cpu;
+};
+
+template <class F> Time seconds(F&& f) {
     const auto t0 = Clock::now();
+    const double c0 = cpuSeconds();
     f();
-    return std::chrono::duration<double>(Clock::now() - t0).count();
+    return {std::chrono::duration<double>(Clock::now() - t0).count(), cpuSeconds() - c0};
+}
+
+// Map content in [0, 2) from splitmix64 (the cost does not depend on it; std::mt19937 took
+// longer than the benchmark itself).
+float uniform2(uint64_t& state) {
+    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    z ^= z >> 31;
+    return float(z >> 40) * (2.0f / float(1 << 24));
 }
 
 } // namespace
@@ -57,10 +79,9 @@ int main(int argc, char** argv) {
         if (grid.valid(k)) points.push_back(grid.position(k));
     EvalMaps maps;
     maps.resize(points.size());
-    std::mt19937 rng(1);
-    std::uniform_real_distribution<float> u(0.0f, 2.0f);
+    uint64_t rng = 1;
     for (size_t k = 0; k < maps.raw.size(); ++k)
-        maps.raw[k] = u(rng), maps.filtered[k] = u(rng);
+        maps.raw[k] = uniform2(rng), maps.filtered[k] = uniform2(rng);
     maps.refreshNorms();
     const std::vector<uint32_t> pick = uniformBaseline(points, grid.spacing, nProbes);
     std::vector<glm::vec3> probes;
@@ -71,26 +92,28 @@ int main(int argc, char** argv) {
         probeMaps.copyFrom(k, maps, pick[k]);
     }
     std::optional<BoxFitter> fitter;
-    const double rays = seconds([&] { fitter.emplace(points, &embree, threads); });
-    std::vector<double> box, plain;
+    const double rays = seconds([&] { fitter.emplace(points, &embree, threads); }).wall;
+    std::vector<double> box, plain, boxCpu, plainCpu;
     double uncovered = 0;
     for (int r = 0; r < repeat; ++r) {
-        box.push_back(seconds([&] {
+        const Time b = seconds([&] {
             uncovered =
                 evaluatePlacement(points, maps, probes, probeMaps, &embree, threads, RawErrors::No, &*fitter)
                     .uncoveredFraction;
-        }));
-        plain.push_back(seconds(
-            [&] { evaluatePlacement(points, maps, probes, probeMaps, &embree, threads, RawErrors::No); }));
+        });
+        const Time p = seconds(
+            [&] { evaluatePlacement(points, maps, probes, probeMaps, &embree, threads, RawErrors::No); });
+        box.push_back(b.wall), boxCpu.push_back(b.cpu), plain.push_back(p.wall), plainCpu.push_back(p.cpu);
     }
     std::printf("# box-projected evaluation\n");
     std::printf("station at density 2; maps of random content; probes from the uniform baseline; %u hardware "
                 "threads, %d used (0: all); median of %d\n\n",
                 std::thread::hardware_concurrency(), threads, repeat);
     std::printf(
-        "| valid points | probes | box fit rays s | box evaluation s | plain evaluation s | uncovered |\n"
+        "| valid points | probes | box fit rays s | box evaluation s (CPU s) | plain evaluation s (CPU "
+        "s) | uncovered |\n"
         "|---|---|---|---|---|---|\n");
-    std::printf("| %zu | %zu | %.3f | %.3f | %.3f | %.3f |\n", points.size(), probes.size(), rays,
-                median(box), median(plain), uncovered);
+    std::printf("| %zu | %zu | %.3f | %.3f (%.3f) | %.3f (%.3f) | %.3f |\n", points.size(), probes.size(),
+                rays, median(box), median(boxCpu), median(plain), median(plainCpu), uncovered);
     return 0;
 }

@@ -1,5 +1,6 @@
 // Reduction, prefiltering and the map error of docs/design.md#error.
 #include "evaluate/error.hpp"
+#include "evaluate/error_parts.hpp"
 
 #include <algorithm>
 #include <array>
@@ -32,17 +33,6 @@ double solidAngle(int j, int w, int h) {
 glm::dvec3 direction(int j, int i, int w, int h) {
     const double th = std::numbers::pi * (j + 0.5) / h, ph = 2 * std::numbers::pi * (i + 0.5) / w;
     return {std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph)};
-}
-
-// Row weights ΔΩ of the 32×16 map.
-const std::vector<float>& evalSolidAngles() {
-    static const std::vector<float> w = [] {
-        std::vector<float> v(EvalHeight);
-        for (int j = 0; j < EvalHeight; ++j)
-            v[j] = float(solidAngle(j, EvalWidth, EvalHeight));
-        return v;
-    }();
-    return w;
 }
 
 // The cos^8 lobe as a sparse operator: for each output pixel, the input pixels whose weight
@@ -87,6 +77,16 @@ const Lobe& lobe() {
 }
 
 } // namespace
+
+const float* evalRowSolidAngles() {
+    static const std::array<float, EvalHeight> w = [] {
+        std::array<float, EvalHeight> v;
+        for (int j = 0; j < EvalHeight; ++j)
+            v[j] = float(solidAngle(j, EvalWidth, EvalHeight));
+        return v;
+    }();
+    return w.data();
+}
 
 PP_CLONES
 void reduceProbe(const float* image, int W, int H, float* out) {
@@ -194,7 +194,7 @@ namespace {
 template <int N>
 __attribute__((always_inline)) inline void squaredDistancesTo(const float* const* a, const float* b,
                                                               double* out) {
-    const auto& w = evalSolidAngles();
+    const float* w = evalRowSolidAngles();
     Lanes acc[N];
     for (int n = 0; n < N; ++n)
         acc[n] = Lanes{};
@@ -228,18 +228,42 @@ void squaredDistances(const float* const* a, int n, const float* b, double* out)
         squaredDistancesTo<1>(a, b, out);
 }
 
+// Σ ΔΩ (a − b)² and Σ ΔΩ b² in one pass over both maps, each with the very arithmetic of
+// squaredDistancesTo<1> (b − 0 is b), so the pair equals weightedSquaredDistance(a, b) and
+// mapNorm(b)² to the bit: the box lookup's error reads its looked-up map once.
+PP_CLONES
+void squaredDistanceAndNorm(const float* a, const float* b, double& dd, double& bb) {
+    const float* w = evalRowSolidAngles();
+    Lanes accD = Lanes{}, accB = Lanes{};
+    for (int r = 0; r < 3 * EvalHeight; ++r) {
+        const float wr = w[r % EvalHeight];
+        Lanes a0, a1, b0, b1;
+        std::memcpy(&a0, a + r * EvalWidth, sizeof a0);
+        std::memcpy(&a1, a + r * EvalWidth + 16, sizeof a1);
+        std::memcpy(&b0, b + r * EvalWidth, sizeof b0);
+        std::memcpy(&b1, b + r * EvalWidth + 16, sizeof b1);
+        const Lanes d0 = a0 - b0, d1 = a1 - b1;
+        const Lanes z0 = b0 - Lanes{}, z1 = b1 - Lanes{};
+        accD += wr * (d0 * d0 + d1 * d1);
+        accB += wr * (z0 * z0 + z1 * z1);
+    }
+    dd = 0, bb = 0;
+    for (int l = 0; l < 16; ++l)
+        dd += double(accD[l]), bb += double(accB[l]);
+}
+
 double weightedSquaredDistance(const float* a, const float* b) {
     double d;
     squaredDistances(&a, 1, b, &d);
     return d;
 }
 
-double errorOf(double dd, double na, double nb) {
+} // namespace
+
+double errorOfSums(double dd, double na, double nb) {
     const double den = na + nb;
     return den > 0 ? std::sqrt(dd) / den : 0.0;
 }
-
-} // namespace
 
 double mapNorm(const float* a) {
     static const std::vector<float> zero(EvalFloats, 0.0f);
@@ -247,17 +271,19 @@ double mapNorm(const float* a) {
 }
 
 double mapError(const float* a, const float* b) {
-    return errorOf(weightedSquaredDistance(a, b), mapNorm(a), mapNorm(b));
+    return errorOfSums(weightedSquaredDistance(a, b), mapNorm(a), mapNorm(b));
 }
 
 double mapError(const float* a, double normA, const float* b) {
-    return errorOf(weightedSquaredDistance(a, b), normA, mapNorm(b));
+    double dd, bb;
+    squaredDistanceAndNorm(a, b, dd, bb);
+    return errorOfSums(dd, normA, std::sqrt(bb));
 }
 
 double mapError(const EvalMaps& a, size_t i, const EvalMaps& b, size_t j, bool raw) {
-    if (raw) return errorOf(weightedSquaredDistance(a.rawOf(i), b.rawOf(j)), a.rawNorm[i], b.rawNorm[j]);
-    return errorOf(weightedSquaredDistance(a.filteredOf(i), b.filteredOf(j)), a.filteredNorm[i],
-                   b.filteredNorm[j]);
+    if (raw) return errorOfSums(weightedSquaredDistance(a.rawOf(i), b.rawOf(j)), a.rawNorm[i], b.rawNorm[j]);
+    return errorOfSums(weightedSquaredDistance(a.filteredOf(i), b.filteredOf(j)), a.filteredNorm[i],
+                       b.filteredNorm[j]);
 }
 
 void EvalMaps::add(const float* images, size_t n, int width, int height, size_t first) {
@@ -357,7 +383,8 @@ uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, cons
             // Each member counts for the volume it stands for (the adaptive grid; 1 without).
             const double w = maps.weight.empty() ? 1.0 : maps.weight[m];
             for (int k = 0; k < nb; ++k)
-                cost[t0 + k] += w * errorOf(dd[k], maps.filteredNorm[tried[t0 + k]], maps.filteredNorm[m]);
+                cost[t0 + k] +=
+                    w * errorOfSums(dd[k], maps.filteredNorm[tried[t0 + k]], maps.filteredNorm[m]);
         }
     }
     uint32_t best = tried[0];

@@ -6,6 +6,7 @@
 
 #include "core/parallel.hpp"
 #include "evaluate/box_fit.hpp"
+#include "evaluate/lookup_map.hpp"
 #include "render/embree_scene.hpp"
 
 namespace pp {
@@ -100,22 +101,43 @@ int64_t boxOwner(const glm::vec3& x, const std::vector<glm::vec3>& probes,
     return ties[0];
 }
 
+namespace {
+
+// boxError with the probe's map already laid out for the lookup (its prefiltered map, or its raw
+// one when raw): what a loop over many points of one probe calls.
+double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const LookupMap& probeMap,
+                const glm::vec3& P, const ProjectionBox& b, bool raw = false) {
+    return raw ? boxLookupError(pointMaps.rawOf(p), pointMaps.rawNorm[p], probeMap, P, b, x)
+               : boxLookupError(pointMaps.filteredOf(p), pointMaps.filteredNorm[p], probeMap, P, b, x);
+}
+
+} // namespace
+
 double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const EvalMaps& probeMaps, size_t k,
                 const glm::vec3& P, const ProjectionBox& b, bool raw) {
-    float looked[EvalFloats];
-    boxLookup(raw ? probeMaps.rawOf(k) : probeMaps.filteredOf(k), P, b, x, looked);
-    return raw ? mapError(pointMaps.rawOf(p), pointMaps.rawNorm[p], looked)
-               : mapError(pointMaps.filteredOf(p), pointMaps.filteredNorm[p], looked);
+    return boxError(pointMaps, p, x, LookupMap(raw ? probeMaps.rawOf(k) : probeMaps.filteredOf(k)), P, b,
+                    raw);
 }
 
 namespace {
 
-// The error of point p under the evaluation's assignment (and box, when it is covered).
+// Every probe's map laid out for the box lookup, once (prefiltered, or raw).
+std::vector<LookupMap> lookupMaps(const EvalMaps& probeMaps, bool raw) {
+    std::vector<LookupMap> out;
+    out.reserve(probeMaps.count);
+    for (size_t k = 0; k < probeMaps.count; ++k)
+        out.emplace_back(raw ? probeMaps.rawOf(k) : probeMaps.filteredOf(k));
+    return out;
+}
+
+// The error of point p under the evaluation's assignment (and box, when it is covered); `prepared`
+// holds the probes' lookup maps of the same kind (raw or prefiltered).
 double pointError(const Evaluation& ev, const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
-                  const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps, size_t p, bool raw) {
+                  const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
+                  const std::vector<LookupMap>& prepared, size_t p, bool raw) {
     const uint32_t k = ev.assigned[p];
     if (ev.lookup == LookupModel::Box && ev.covered[p])
-        return boxError(pointMaps, p, points[p], probeMaps, k, probes[k], ev.boxes[k], raw);
+        return boxError(pointMaps, p, points[p], prepared[k], probes[k], ev.boxes[k], raw);
     return mapError(pointMaps, p, probeMaps, k, raw);
 }
 
@@ -156,11 +178,15 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
         ev.uncoveredFraction = n ? double(uncovered) / n : 0.0;
     }
     // Step 3: the errors.
+    const bool box = ev.lookup == LookupModel::Box;
+    const std::vector<LookupMap> filtered = box ? lookupMaps(probeMaps, false) : std::vector<LookupMap>{};
+    const std::vector<LookupMap> rawMaps =
+        box && raw == RawErrors::Yes ? lookupMaps(probeMaps, true) : std::vector<LookupMap>{};
     parallelFor(n, threads, [&](size_t begin, size_t end) {
         for (size_t p = begin; p < end; ++p) {
-            ev.error[p] = pointError(ev, points, pointMaps, probes, probeMaps, p, false);
+            ev.error[p] = pointError(ev, points, pointMaps, probes, probeMaps, filtered, p, false);
             if (raw == RawErrors::Yes)
-                ev.errorRaw[p] = pointError(ev, points, pointMaps, probes, probeMaps, p, true);
+                ev.errorRaw[p] = pointError(ev, points, pointMaps, probes, probeMaps, rawMaps, p, true);
         }
     });
     ev.stats = summarize(ev.error, pointMaps.weight);
@@ -172,9 +198,11 @@ void addRawErrors(Evaluation& ev, const std::vector<glm::vec3>& points, const Ev
                   const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps, int threads) {
     ev.errorRaw.assign(ev.assigned.size(), 0.0);
     if (probeMaps.count == 0) return;
+    const std::vector<LookupMap> rawMaps =
+        ev.lookup == LookupModel::Box ? lookupMaps(probeMaps, true) : std::vector<LookupMap>{};
     parallelFor(ev.assigned.size(), threads, [&](size_t begin, size_t end) {
         for (size_t p = begin; p < end; ++p)
-            ev.errorRaw[p] = pointError(ev, points, pointMaps, probes, probeMaps, p, true);
+            ev.errorRaw[p] = pointError(ev, points, pointMaps, probes, probeMaps, rawMaps, p, true);
     });
     ev.statsRaw = summarize(ev.errorRaw, pointMaps.weight);
 }
@@ -187,9 +215,10 @@ uint32_t boxMedoid(const EvalMaps& maps, const std::vector<uint32_t>& members,
     uint32_t best = tried[0];
     double bestCost = std::numeric_limits<double>::infinity();
     for (uint32_t c : tried) {
+        const LookupMap candidate(maps.filteredOf(c));
         double cost = 0;
         for (uint32_t m : against)
-            cost += boxError(maps, m, positions[m], maps, c, positions[c], box);
+            cost += boxError(maps, m, positions[m], candidate, positions[c], box);
         if (cost < bestCost) bestCost = cost, best = c;
     }
     return best;

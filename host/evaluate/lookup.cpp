@@ -1,12 +1,17 @@
 // The box lookup of DESIGN.md §8 in float (the evaluation's hot loop) and its
 // plain float64 twin. The float version works in two passes over the 512
-// directions: first the corrected direction's map coordinates (branch-free, so
-// the compiler vectorises it), then the bilinear taps.
+// directions: first the corrected direction's map coordinates, then the
+// bilinear taps from a copy of the map with its texels' RGB side by side and a
+// wrapped column and a repeated bottom row added, so that a tap is one 16-byte
+// load and its neighbours are at fixed offsets.
 #include "evaluate/lookup.hpp"
+#include "evaluate/error_parts.hpp"
+#include "evaluate/lookup_map.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
@@ -32,12 +37,6 @@ bool ProjectionBox::contains(const glm::vec3& p) const {
 }
 
 namespace {
-
-#if defined(__x86_64__)
-#define PP_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define PP_CLONES
-#endif
 
 // The 512 directions of the 32×16 map, as structure of arrays, with their reciprocals (none of
 // the 512 has a zero component: θ and φ are at pixel centres).
@@ -78,52 +77,149 @@ inline float fastAtan2(float y, float x) {
     return y < 0.0f ? -r : r;
 }
 
-// Exit distance of x + tω from [lo, hi] along one axis (inverse: 1/ω, never 0 for the map's
-// directions).
-inline float slabExit(float x, float w, float inverse, float lo, float hi) {
-    return ((w > 0.0f ? hi : lo) - x) * inverse;
+// Pass 1: the corrected direction ω' of each of the 512 directions ω, as continuous pixel
+// coordinates (u, v) of the probe's map. Written so that GCC vectorises it (8 directions per
+// AVX2 instruction): every comparison is unconditional and selects instead of branching, and no
+// library call is left (the file is compiled with -fno-math-errno and -fno-trapping-math, see
+// CMakeLists.txt: sqrt is an instruction, and selects may be computed on both sides).
+// q = x − P; the face ahead on each axis is a select on the sign of ω (no ω component is zero).
+__attribute__((always_inline)) inline void correctedCoordinates(const glm::vec3& P, const ProjectionBox& box,
+                                                                const glm::vec3& x, float* __restrict us,
+                                                                float* __restrict vs) {
+    const Directions& d = directions();
+    const float* __restrict dx = d.x.data();
+    const float* __restrict dy = d.y.data();
+    const float* __restrict dz = d.z.data();
+    const float* __restrict ix = d.ix.data();
+    const float* __restrict iy = d.iy.data();
+    const float* __restrict iz = d.iz.data();
+    // Distances from x to the faces, and x relative to P: per point, not per direction.
+    const float loX = box.min.x - x.x, hiX = box.max.x - x.x, loY = box.min.y - x.y, hiY = box.max.y - x.y,
+                loZ = box.min.z - x.z, hiZ = box.max.z - x.z;
+    const float qx = x.x - P.x, qy = x.y - P.y, qz = x.z - P.z;
+    constexpr float uScale = float(EvalWidth / (2 * std::numbers::pi)),
+                    vScale = float(EvalHeight / std::numbers::pi), twoPi = float(2 * std::numbers::pi);
+    for (int k = 0; k < EvalPixels; ++k) {
+        const float wx = dx[k], wy = dy[k], wz = dz[k];
+        const float tx = (wx > 0.0f ? hiX : loX) * ix[k], ty = (wy > 0.0f ? hiY : loY) * iy[k],
+                    tz = (wz > 0.0f ? hiZ : loZ) * iz[k];
+        const float t = std::max(std::min(tx, std::min(ty, tz)), 0.0f); // x on a face or outside: h = x
+        float hx = qx + t * wx, hy = qy + t * wy, hz = qz + t * wz;
+        // h at P (or a box so large that t overflows): read along ω itself. (One comparison of a
+        // min: GCC does not vectorise the & of two comparisons.)
+        const float n2 = hx * hx + hy * hy + hz * hz;
+        const bool usable = std::min(n2 - 1e-12f, 1e30f - t) > 0.0f;
+        hx = usable ? hx : wx;
+        hy = usable ? hy : wy;
+        hz = usable ? hz : wz;
+        float ph = fastAtan2(hz, hx); // (−π, π]
+        ph = ph < 0.0f ? ph + twoPi : ph;
+        const float th = fastAtan2(std::sqrt(hx * hx + hz * hz), hy); // [0, π]
+        us[k] = ph * uScale - 0.5f;
+        vs[k] = std::min(std::max(th * vScale - 0.5f, 0.0f), float(EvalHeight - 1));
+    }
 }
+
+// Pass 2: the bilinear taps of direction k, each texel's RGB at once (GCC's vector extension:
+// one 16-byte load and multiply-add per tap, from LookupMap's layout).
+typedef float Rgbx __attribute__((vector_size(16)));
+
+__attribute__((always_inline)) inline Rgbx bilinearTap(const LookupMap& p, float u, float v) {
+    const float uf = std::floor(u), vf = std::floor(v);
+    const float fu = u - uf, fv = v - vf;
+    // u ≥ −0.5, so uf ≥ −1: & 31 wraps −1 to 31 (two's complement), like a modulo.
+    const int i0 = int(uf) & (EvalWidth - 1), j0 = int(vf);
+    const float* t = p.texel[j0 * LookupMap::Width + i0];
+    Rgbx a, b, c, e;
+    std::memcpy(&a, t, sizeof a);
+    std::memcpy(&b, t + 4, sizeof b);
+    std::memcpy(&c, t + 4 * LookupMap::Width, sizeof c);
+    std::memcpy(&e, t + 4 * LookupMap::Width + 4, sizeof e);
+    return (1 - fv) * ((1 - fu) * a + fu * b) + fv * ((1 - fu) * c + fu * e);
+}
+
+__attribute__((always_inline)) inline void lookupBody(const LookupMap& map, const glm::vec3& P,
+                                                      const ProjectionBox& box, const glm::vec3& x,
+                                                      float* out) {
+    alignas(64) float us[EvalPixels], vs[EvalPixels];
+    correctedCoordinates(P, box, x, us, vs);
+    for (int k = 0; k < EvalPixels; ++k) {
+        const Rgbx v = bilinearTap(map, us[k], vs[k]);
+        out[k] = v[0], out[EvalPixels + k] = v[1], out[2 * EvalPixels + k] = v[2];
+    }
+}
+
+// The error against the point's map a as the taps come: per row, Σ (a − v)² and Σ v² in four
+// interleaved RGB accumulators (so that additions do not wait on each other), then times the
+// row's ΔΩ, in double.
+__attribute__((always_inline)) inline double lookupErrorBody(const float* a, double normA,
+                                                             const LookupMap& map, const glm::vec3& P,
+                                                             const ProjectionBox& box, const glm::vec3& x) {
+    alignas(64) float us[EvalPixels], vs[EvalPixels];
+    correctedCoordinates(P, box, x, us, vs);
+    const float* rowWeight = evalRowSolidAngles();
+    double dd = 0, bb = 0;
+    for (int j = 0; j < EvalHeight; ++j) {
+        Rgbx accD[4] = {}, accB[4] = {};
+        for (int i = 0; i < EvalWidth; ++i) {
+            const int k = j * EvalWidth + i;
+            const Rgbx v = bilinearTap(map, us[k], vs[k]);
+            const Rgbx own = {a[k], a[EvalPixels + k], a[2 * EvalPixels + k], 0.0f};
+            const Rgbx d = own - v;
+            accD[i & 3] += d * d;
+            accB[i & 3] += v * v;
+        }
+        const Rgbx sd = (accD[0] + accD[1]) + (accD[2] + accD[3]),
+                   sb = (accB[0] + accB[1]) + (accB[2] + accB[3]);
+        dd += double(rowWeight[j]) * (double(sd[0]) + double(sd[1]) + double(sd[2]));
+        bb += double(rowWeight[j]) * (double(sb[0]) + double(sb[1]) + double(sb[2]));
+    }
+    return errorOfSums(dd, normA, std::sqrt(bb));
+}
+
+// Compiled for AVX-512, AVX2 and the baseline; the loader picks one per machine. (Function
+// multiversioning by `target`: GCC 12 does not vectorise pass 1 inside `target_clones`.)
+#if defined(__x86_64__)
+#define PP_VERSION(isa) __attribute__((target(isa)))
+#define PP_VERSIONS(declaration, body)                                                                       \
+    PP_VERSION("arch=x86-64-v4")                                                                             \
+    declaration body PP_VERSION("arch=x86-64-v3") declaration body PP_VERSION("default") declaration body
+#else
+#define PP_VERSIONS(declaration, body) declaration body
+#endif
+
+PP_VERSIONS(void lookupKernel(const LookupMap& map, const glm::vec3& P, const ProjectionBox& box,
+                              const glm::vec3& x, float* out),
+            { lookupBody(map, P, box, x, out); })
+
+PP_VERSIONS(double lookupErrorKernel(const float* a, double normA, const LookupMap& map, const glm::vec3& P,
+                                     const ProjectionBox& box, const glm::vec3& x),
+            { return lookupErrorBody(a, normA, map, P, box, x); })
 
 } // namespace
 
-PP_CLONES
+LookupMap::LookupMap(const float* map) {
+    for (int j = 0; j < Rows; ++j)
+        for (int i = 0; i < Width; ++i) {
+            const int src = std::min(j, EvalHeight - 1) * EvalWidth + i % EvalWidth;
+            float* t = texel[j * Width + i];
+            t[0] = map[src], t[1] = map[EvalPixels + src], t[2] = map[2 * EvalPixels + src], t[3] = 0.0f;
+        }
+}
+
+void boxLookup(const LookupMap& map, const glm::vec3& P, const ProjectionBox& box, const glm::vec3& x,
+               float* out) {
+    lookupKernel(map, P, box, x, out);
+}
+
 void boxLookup(const float* map, const glm::vec3& P, const ProjectionBox& box, const glm::vec3& x,
                float* out) {
-    const Directions& d = directions();
-    alignas(64) float us[EvalPixels], vs[EvalPixels];
-    // Pass 1: the corrected direction ω' of every ω, as continuous pixel coordinates (u, v).
-    for (int k = 0; k < EvalPixels; ++k) {
-        const float wx = d.x[k], wy = d.y[k], wz = d.z[k];
-        float t = std::min(slabExit(x.x, wx, d.ix[k], box.min.x, box.max.x),
-                           std::min(slabExit(x.y, wy, d.iy[k], box.min.y, box.max.y),
-                                    slabExit(x.z, wz, d.iz[k], box.min.z, box.max.z)));
-        t = t > 0.0f ? t : 0.0f; // x on a face or outside the box: h = x
-        float hx = x.x + t * wx - P.x, hy = x.y + t * wy - P.y, hz = x.z + t * wz - P.z;
-        const bool degenerate = !(hx * hx + hy * hy + hz * hz > 1e-12f) | !(t < 1e30f);
-        hx = degenerate ? wx : hx;
-        hy = degenerate ? wy : hy;
-        hz = degenerate ? wz : hz;
-        float ph = fastAtan2(hz, hx); // (−π, π]
-        ph = ph < 0.0f ? ph + float(2 * std::numbers::pi) : ph;
-        const float th = fastAtan2(std::sqrt(hx * hx + hz * hz), hy); // [0, π]
-        us[k] = ph * float(EvalWidth / (2 * std::numbers::pi)) - 0.5f;
-        vs[k] =
-            std::min(std::max(th * float(EvalHeight / std::numbers::pi) - 0.5f, 0.0f), float(EvalHeight - 1));
-    }
-    // Pass 2: bilinear taps, wrapping in azimuth.
-    for (int k = 0; k < EvalPixels; ++k) {
-        const float uf = std::floor(us[k]), vf = std::floor(vs[k]);
-        const float fu = us[k] - uf, fv = vs[k] - vf;
-        const int i0 = (int(uf) + 2 * EvalWidth) % EvalWidth, i1 = (i0 + 1) % EvalWidth;
-        const int j0 = int(vf), j1 = std::min(j0 + 1, EvalHeight - 1);
-        const int a = j0 * EvalWidth + i0, b = j0 * EvalWidth + i1, c = j1 * EvalWidth + i0,
-                  e = j1 * EvalWidth + i1;
-        const float wa = (1 - fu) * (1 - fv), wb = fu * (1 - fv), wc = (1 - fu) * fv, we = fu * fv;
-        for (int ch = 0; ch < 3; ++ch) {
-            const float* m = map + ch * EvalPixels;
-            out[ch * EvalPixels + k] = wa * m[a] + wb * m[b] + wc * m[c] + we * m[e];
-        }
-    }
+    lookupKernel(LookupMap(map), P, box, x, out);
+}
+
+double boxLookupError(const float* pointMap, double pointNorm, const LookupMap& probeMap,
+                      const glm::vec3& probe, const ProjectionBox& box, const glm::vec3& x) {
+    return lookupErrorKernel(pointMap, pointNorm, probeMap, probe, box, x);
 }
 
 void boxLookupReference(const float* map, const glm::dvec3& P, const glm::dvec3& lo, const glm::dvec3& hi,

@@ -60,6 +60,18 @@ TEST_CASE("the stored-norm error equals the direct one, raw and prefiltered", "[
     CHECK(mapError(m, 1, copy, 0) == 0.0);
 }
 
+TEST_CASE("the error with a known norm is the direct error to the bit", "[evaluate]") {
+    // mapError(a, ‖a‖, b) sums Σ ΔΩ (a − b)² and ‖b‖² in one pass; each sum must keep the
+    // arithmetic of the two-pass form, so the box lookup's errors equal the plain ones' bits.
+    const uint64_t seed = test::freshSeed();
+    INFO("seed " << seed);
+    std::mt19937_64 rng(seed);
+    for (int trial = 0; trial < 20; ++trial) {
+        const std::vector<float> a = randomMap(rng), b = randomMap(rng);
+        CHECK(mapError(a.data(), mapNorm(a.data()), b.data()) == mapError(a.data(), b.data()));
+    }
+}
+
 TEST_CASE("a constant probe reduces and prefilters to the same constant", "[evaluate]") {
     for (auto [w, h] : {std::pair{128, 64}, {64, 32}, {40, 20}, {8, 4}}) {
         std::vector<float> img(size_t(3) * w * h);
