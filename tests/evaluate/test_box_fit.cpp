@@ -104,10 +104,13 @@ TEST_CASE("a doorway does not pull a room's box into the next room", "[evaluate]
     }
 }
 
-// Issue 10 asks for box mean e <= 0.12 here. Measured with this code (prefilter, then look up, as
-// DESIGN.md §8 says) it is 0.44 (the plain lookup 0.82); reading the raw map through the box and
-// prefiltering afterwards gives 0.16. docs/evaluation.md has the figures; the case asserts
-// what holds: the box lookup at most 0.6 times the plain one, and the plain one >= 0.5.
+// Issue 10 asks for box mean e <= 0.12 here. The contract's order (prefilter, then look up,
+// docs/design.md#error) gives 0.44 (plain 0.82), and an independent numpy evaluation of the
+// same `probeplace render` maps gives the same to 5e-5 per point (docs/evaluation.md,
+// tools/box_lookup_check.py): P's prefiltered lobe around the lamp's hot spot on the ceiling
+// is seen from far points as a few degrees, not a lobe. The case asserts what holds: the box
+// lookup at most 0.6 times the plain one, the plain one >= 0.5, and the measured cause: P's
+// raw map read through the box and prefiltered afterwards (0.15) is below half the contract's.
 TEST_CASE("a box-projected centre probe serves a one-lamp room far better than the plain lookup",
           "[evaluate][boxfit]") {
     const Scene s = loadSceneText(BoxRoom, ".", "box_room_lamp");
@@ -120,8 +123,17 @@ TEST_CASE("a box-projected centre probe serves a one-lamp room far better than t
     const Evaluation box =
         evaluatePlacement(points, maps, probe, probeMaps, &embree, 0, RawErrors::Yes, &fitter);
     const Evaluation plain = evaluatePlacement(points, maps, probe, probeMaps, &embree);
-    INFO("box mean " << box.stats.mean << ", plain mean " << plain.stats.mean);
+    double rawThenFilter = 0;
+    for (size_t p = 0; p < points.size(); ++p) {
+        float looked[EvalFloats], filtered[EvalFloats];
+        boxLookup(probeMaps.rawOf(0), probe[0], box.boxes[0], points[p], looked);
+        prefilterMap(looked, filtered);
+        rawThenFilter += mapError(maps.filteredOf(p), filtered) / double(points.size());
+    }
+    INFO("box mean " << box.stats.mean << ", plain mean " << plain.stats.mean << ", raw map looked up, then "
+                     << "prefiltered " << rawThenFilter);
     CHECK(box.stats.mean <= 0.6 * plain.stats.mean);
+    CHECK(rawThenFilter < 0.5 * box.stats.mean);
     CHECK(plain.stats.mean >= 0.5);
     CHECK(box.uncoveredFraction == 0.0);
     CHECK(plain.uncoveredFraction == 0.0);
