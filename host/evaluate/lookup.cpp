@@ -1,9 +1,10 @@
 // The box lookup of DESIGN.md §8 in float (the evaluation's hot loop) and its
 // plain float64 twin. The float version works in two passes over the 512
-// directions: first the corrected direction's map coordinates, then the
-// bilinear taps from a copy of the map with its texels' RGB side by side and a
-// wrapped column and a repeated bottom row added, so that a tap is one 16-byte
-// load and its neighbours are at fixed offsets.
+// directions: first the corrected direction's map coordinates (vectorised),
+// then the bilinear taps from the probe's LookupMap (each texel's RGB in one
+// 16-byte load, the four taps at fixed offsets), either written out
+// (boxLookup) or summed into e against the point's map as they come
+// (boxLookupError).
 #include "evaluate/lookup.hpp"
 #include "evaluate/error_parts.hpp"
 #include "evaluate/lookup_map.hpp"
