@@ -22,6 +22,10 @@ inline constexpr double kMaxCoordinate = 1e6;
 /// grid at kMaxCoordinate coincide, and no level needs it.
 inline constexpr double kMinSpacing = 1e-4;
 
+/// Largest grid spacing: the width of the coordinate bound. A larger spacing leaves no room for
+/// a second point inside it, and a value of 1e300 would overflow float arithmetic downstream.
+inline constexpr double kMaxSpacing = 2 * kMaxCoordinate;
+
 /// Largest image side read from a file, and the largest pixel count, checked against the
 /// file's header before any pixel is allocated: a header may claim 100000x100000. The count is
 /// that of the largest probe `--resolution` makes, 16384x8192 (1.5 GiB of float RGB).

@@ -8,6 +8,8 @@
 #include <limits>
 #include <string>
 
+#include "core/bounds.hpp"
+
 namespace pp {
 
 /// An integer range [lo, hi].
@@ -37,8 +39,8 @@ constexpr int64_t intMax = std::numeric_limits<int>::max();
 constexpr IntRange resolution{1, 16384}; ///< width and height of a probe
 constexpr IntRange spp{1, 1 << 20};
 constexpr IntRange bounces{0, 64};
-constexpr RealRange spacing{0, inf, true};        ///< metres
-constexpr RealRange aggressiveness{0, inf, true}; ///< multiplies every threshold
+constexpr RealRange spacing{kMinSpacing, kMaxSpacing}; ///< metres (after the scene's scale)
+constexpr RealRange aggressiveness{0, inf, true};      ///< multiplies every threshold
 constexpr IntRange maxProbes{1, intMax};
 // Options with no scene field.
 constexpr RealRange densityScale{0, 64, true};

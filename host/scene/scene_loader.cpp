@@ -532,12 +532,12 @@ Scene readScene(const Ctx& base, const json& root) {
     const json empty = json::object();
     const json& gr = gj ? *gj : empty;
     if (auto* s = find(gr, "spacing")) {
-        // The range is that of --spacing (core/ranges.hpp); the coordinate bound after the scale.
-        g.spacing = c.scale * float(numberIn(c, *s, "grid.spacing", ranges::spacing));
-        if (!(*g.spacing >= kMinSpacing && *g.spacing <= 2 * kMaxCoordinate))
-            c.fail("grid.spacing", "expected a spacing in [" + fmtNumber(kMinSpacing) + ", " +
-                                       fmtNumber(2 * kMaxCoordinate) + "] m after the scene's scale, got " +
-                                       s->dump());
+        // Positive as given; after the scale, the range of --spacing (core/ranges.hpp).
+        const double given = numberIn(c, *s, "grid.spacing", 0.0, ranges::inf, true);
+        if (!ranges::spacing.contains(c.scale * given))
+            c.fail("grid.spacing", "expected " + ranges::spacing.expected() +
+                                       " (metres, after the scene's scale), got " + s->dump());
+        g.spacing = float(c.scale * given);
     }
     if (auto* d = find(gr, "dims")) {
         if (g.spacing) c.fail("grid", "give either spacing or dims, not both");

@@ -37,7 +37,8 @@ TEST_CASE("place refuses every out-of-range option, naming it and the range", "[
         {"--lum-bins -1", "--lum-bins -1: expected an integer in [2, 256]"},
         {"--spp 0", "--spp 0: expected an integer in [1, 1048576]"},
         {"--density-scale 0", "--density-scale 0: expected a number in (0, 64]"},
-        {"--spacing -1", "--spacing -1: expected a number > 0"},
+        {"--spacing -1", "--spacing -1: expected a number in [0.0001, 2e+06]"},
+        {"--spacing 1e300", "--spacing 1e+300: expected a number in [0.0001, 2e+06]"},
         {"--resolution 0x5", "--resolution '0x5': expected WxH"},
         {"--bake-resolution 5x0", "--bake-resolution '5x0': expected WxH"},
         {"--representative lloyd", "--representative 'lloyd': expected medoid or mean"}};
