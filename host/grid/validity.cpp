@@ -70,6 +70,7 @@ GridCounts countStates(const Grid& g) {
             break;
         case PointState::AboveFloor:
             ++c.aboveFloor;
+            break;
         case PointState::OutsideLevel:
             ++c.outsideLevel;
             break;
@@ -208,6 +209,39 @@ PointState pointRules(const Scene& scene, const EmbreeScene& embree, const glm::
 PointState pointState(const Scene& scene, const EmbreeScene& embree, const glm::vec3& p) {
     static const std::vector<glm::vec3> dirs = fibonacciDirections(InsideTestRays);
     return pointRules(scene, embree, p, dirs, scene.grid.minClearance);
+}
+
+ValiditySample sampleValidity(const Scene& scene, const EmbreeScene& embree, const Grid& layout,
+                              size_t samples, int threads) {
+    const size_t N = layout.size();
+    std::vector<size_t> at;
+    if (samples >= N) {
+        at.resize(N);
+        for (size_t k = 0; k < N; ++k)
+            at[k] = k;
+    } else {
+        // splitmix64 of a fixed seed: the same points every run, and no stride that could fall
+        // in step with a row of the lattice.
+        uint64_t x = 0x9e3779b97f4a7c15ull;
+        at.resize(samples);
+        for (size_t& i : at) {
+            uint64_t z = (x += 0x9e3779b97f4a7c15ull);
+            z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+            z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+            i = size_t((z ^ (z >> 31)) % N);
+        }
+    }
+    const auto dirs = fibonacciDirections(InsideTestRays);
+    std::vector<PointState> state(at.size());
+    parallelForDynamic(at.size(), 64, threads, [&](size_t c0, size_t c1) {
+        for (size_t k = c0; k < c1; ++k)
+            state[k] = pointRules(scene, embree, layout.position(at[k]), dirs, scene.grid.minClearance);
+    });
+    ValiditySample out;
+    out.sampled = at.size();
+    out.valid = size_t(std::count(state.begin(), state.end(), PointState::Valid));
+    out.outsideLevel = size_t(std::count(state.begin(), state.end(), PointState::OutsideLevel));
+    return out;
 }
 
 Grid buildGrid(const Scene& scene, const EmbreeScene& embree, const GridOptions& options) {

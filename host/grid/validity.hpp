@@ -34,6 +34,18 @@ Grid gridLayout(const Scene& scene, const GridOptions& options = {});
 
 GridCounts countStates(const Grid& grid);
 
+/// How many of a sample of lattice points pass the per-point rules of buildGrid.
+struct ValiditySample {
+    size_t sampled = 0, valid = 0;
+    size_t outsideLevel = 0; ///< of the sampled points, those that see no level at all
+};
+
+/// The per-point rules of buildGrid (not reachability, which needs the whole grid) at `samples`
+/// points of layout drawn with a fixed seed (every point when the lattice has no more), so that
+/// the resource check can bound the valid points before the validity rays of a huge grid run.
+ValiditySample sampleValidity(const Scene& scene, const EmbreeScene& embree, const Grid& layout,
+                              size_t samples, int threads = 0);
+
 /// The per-point rules of buildGrid (exclude, only_importance, inside geometry, min_clearance) at
 /// any position, e.g. a representative off the grid. Reachability needs the grid and is not
 /// checked: the answer is Valid or one of the other four states.

@@ -134,9 +134,14 @@ std::optional<FeatureCache> gridOrCache(const Scene& scene, const EmbreeScene& e
         go.spacing = o.spacing;
         go.densityScale = o.densityScale;
         go.progress = o.progress;
-        if (o.probesDir.empty()) // the bare layout must fit before the validity rays run
-            checkMemory(estimateResources(resourceInputs(scene, o, embree, gridLayout(scene, go).size(), 0)),
-                        o.maxMemory, scene.name + ": grid");
+        if (o.probesDir.empty()) { // the lattice must fit before the validity rays run
+            const Grid layout = gridLayout(scene, go);
+            std::function<ValiditySample(size_t)> sample;
+            if (scene.playerStarts.empty())
+                sample = [&](size_t n) { return sampleValidity(scene, embree, layout, n); };
+            checkLattice(resourceInputs(scene, o, embree, layout.size(), 0), o.maxMemory,
+                         scene.name + ": grid", sample);
+        }
         r.grid = o.probesDir.empty() ? buildGrid(scene, embree, go) : loadProbeGrid(o.probesDir);
         r.validGrid = validIndices(r.grid);
     }
@@ -616,7 +621,7 @@ bool bakeStage(const ProbeRenderer& renderer, RenderOptions options, glm::ivec2 
     for (const auto& p : r.probes)
         positions.push_back(p.position);
     size_t fromCache = 0;
-    r.baked = bakeProbes(renderer, options, positions, sceneName, cacheFolder, fromCache);
+    r.baked = bakeProbes(renderer, options, positions, sceneName, cacheFolder, fromCache, r.skipped);
     r.counts.bakedFromCache = fromCache;
     r.counts.bakedRendered = r.probes.size() - fromCache;
     return true;

@@ -110,9 +110,62 @@ std::string formatBytes(size_t bytes) {
     return buf;
 }
 
+size_t memoryLimit(size_t maxMemory) {
+    return maxMemory > 0 ? maxMemory : machineMemoryBytes();
+}
+
+namespace {
+
+// The lower end of the Wilson score interval of k successes in n: the true share is below it
+// with odds of 3e-5 (z = 4).
+double wilsonLow(size_t k, size_t n) {
+    const double m = double(std::max<size_t>(n, 1)), p = double(k) / m, z = 4.0;
+    return std::max(0.0, (p + z * z / (2 * m) - z * std::sqrt(p * (1 - p) / m + z * z / (4 * m * m))) /
+                             (1 + z * z / m));
+}
+
+std::string percent(double share) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f %%", 100.0 * share);
+    return buf;
+}
+
+} // namespace
+
+void checkLattice(ResourceInputs in, size_t maxMemory, const std::string& where,
+                  const std::function<ValiditySample(size_t)>& sample) {
+    const size_t lattice = in.gridPoints, limit = memoryLimit(maxMemory);
+    in.validPoints = lattice;
+    const ResourceEstimate all = estimateResources(in);
+    if (limit == 0 || all.memoryBytes <= limit) return;
+    in.validPoints = 0;
+    if (!sample) return checkMemory(estimateResources(in), maxMemory, where);
+    constexpr size_t kSamples = 4096;
+    const ValiditySample s = sample(kSamples);
+    const std::string of = "of " + std::to_string(lattice) + " lattice points, ";
+    // A grid box that is mostly empty space around the level (a box 100 km tall) would spend
+    // its validity rays there: refused as the input mistake it is.
+    if (const double outside = wilsonLow(s.outsideLevel, s.sampled); outside >= 0.5)
+        throw InputError(
+            where + ": the grid box reaches far outside the level: " + of + "at least " + percent(outside) +
+            " see no geometry at all (" + std::to_string(s.outsideLevel) + " of " +
+            std::to_string(s.sampled) + " sampled), and all valid they would need an estimated " +
+            formatBytes(all.memoryBytes) + " of memory, beyond the " + formatBytes(limit) +
+            (maxMemory ? " of --max-memory" : " this machine has available") +
+            "; expected a grid box around the level (grid.min, grid.max): shrink it or raise the "
+            "spacing");
+    const double low = wilsonLow(s.valid, s.sampled);
+    in.validPoints = size_t(std::floor(low * double(lattice)));
+    ResourceEstimate e = estimateResources(in);
+    e.breakdown = "before validity: " + of + std::to_string(s.valid) + " of " + std::to_string(s.sampled) +
+                  " sampled pass the validity rules, so at least " + percent(low) + " are valid; " +
+                  e.breakdown;
+    checkMemory(e, maxMemory, where);
+}
+
 void checkMemory(const ResourceEstimate& e, size_t maxMemory, const std::string& where) {
     const bool given = maxMemory > 0;
-    const size_t limit = given ? maxMemory : machineMemoryBytes();
+    const size_t limit = memoryLimit(maxMemory);
     if (limit > 0 && e.memoryBytes > limit)
         throw InputError(where + ": the run needs an estimated " + formatBytes(e.memoryBytes) +
                          " of memory (" + e.breakdown + "); " +

@@ -5,9 +5,11 @@
 // measured.
 #pragma once
 #include <cstddef>
+#include <functional>
 #include <string>
 
 #include "features/features.hpp"
+#include "grid/validity.hpp"
 
 namespace pp {
 
@@ -40,6 +42,21 @@ std::string formatBytes(size_t bytes);
 /// Throws InputError with the estimate when it exceeds maxMemory (0: machineMemoryBytes()).
 /// where names the grid for the message.
 void checkMemory(const ResourceEstimate& e, size_t maxMemory, const std::string& where);
+
+/// The limit checkMemory holds an estimate to: maxMemory, else machineMemoryBytes() (0: unknown).
+size_t memoryLimit(size_t maxMemory);
+
+/// The check before the validity rays, on the lattice alone (in.gridPoints its points;
+/// in.validPoints is not used). Every lattice point counted valid bounds the run: when that fits,
+/// nothing more is done. Else `sample` (the per-point rules at 4,096 lattice points) decides,
+/// each share taken at the lower end of its Wilson interval (z = 4): a lattice mostly outside
+/// the level (at least half its points see no geometry: a grid box 100 km tall) is refused as
+/// such, and otherwise the run is refused only when its valid share would not fit, so that a
+/// large lattice that is mostly solid goes on to the exact check after validity. Without
+/// `sample` (reachability from player starts, which no sample sees, may leave far fewer points)
+/// only the lattice's own bytes are checked.
+void checkLattice(ResourceInputs in, size_t maxMemory, const std::string& where,
+                  const std::function<ValiditySample(size_t)>& sample);
 
 /// Whether the cache's estimated files fit the free space of cacheDir (or of its nearest
 /// existing ancestor); when not, *why says so. The cache is a convenience: a cache that does
