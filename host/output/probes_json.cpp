@@ -4,6 +4,7 @@
 #include "core/atomic_file.hpp"
 #include "core/image.hpp"
 #include "core/parallel.hpp"
+#include "output/bake.hpp"
 #include "output/outputs.hpp"
 #include "output/report.hpp"
 
@@ -88,7 +89,7 @@ void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, co
             const PlacementResult::Baked& b = r.baked[k];
             const std::filesystem::path target = dir / report::bakedName(k);
             if (b.image.width == 0) {
-                copyFileAtomic(b.cached, target);
+                restoreBake(b.cached, target); // checked again: the cache may change under us
                 continue;
             }
             const glm::vec3 p = r.probes[k].position;
@@ -98,7 +99,7 @@ void writeOutputs(const std::filesystem::path& dir, const PlacementResult& r, co
                  {"position", std::to_string(p.x) + "," + std::to_string(p.y) + "," + std::to_string(p.z)}});
             if (b.cached.empty()) continue;
             try {
-                copyFileAtomic(target, b.cached); // the cache is a convenience: a failure only warns
+                storeBake(target, b.cached); // the cache is a convenience: a failure only warns
             } catch (const std::exception& e) {
                 std::fprintf(stderr, "probeplace: warning: bake cache: %s\n", e.what());
             }

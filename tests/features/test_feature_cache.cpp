@@ -14,6 +14,7 @@
 #include "../fixture.hpp"
 #include "core/image.hpp"
 #include "features/feature_cache.hpp"
+#include "output/bake.hpp"
 #include "output/outputs.hpp"
 #include "output/report.hpp"
 #include "place/pipeline.hpp"
@@ -200,6 +201,70 @@ TEST_CASE("a re-run bakes only the probes at new positions, to the same bits", "
     const PlacementResult third = place(s, edited);
     CHECK(third.probes.size() == first.probes.size() + 1);
     CHECK(third.counts.bakedRendered.value() == 1);
+    fs::remove_all(dir);
+}
+
+TEST_CASE("a damaged baked probe in the cache is baked again, never copied", "[features][cache]") {
+    const fs::path dir = fs::temp_directory_path() / ("probeplace-bakesum-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const Scene s = loadScene(kTwoRooms);
+    PlaceOptions o = cachedTwoRooms(dir / "cache");
+    o.bakeResolution = {16, 8};
+    o.lloyd = false;
+    const PlacementResult first = place(s, o);
+    REQUIRE(first.probes.size() >= 2);
+    writeOutputs(dir / "a", first, "h");
+    // Each cache file is the output's EXR followed by the XXH3-64 of its bytes.
+    std::vector<fs::path> files;
+    for (size_t k = 0; k < first.baked.size(); ++k) {
+        const fs::path file = first.baked[k].cached;
+        const std::string bytes = test::readText(file),
+                          exr = test::readText(dir / "a" / report::bakedName(k));
+        REQUIRE(bytes.size() == exr.size() + 8);
+        CHECK(bytes.substr(0, exr.size()) == exr);
+        uint64_t stored = 0;
+        std::memcpy(&stored, bytes.data() + exr.size(), 8);
+        CHECK(stored == XXH3_64bits(exr.data(), exr.size()));
+        files.push_back(file);
+    }
+    // Any flipped bit of the first file, header, pixels or checksum, fails the check.
+    const std::string good = test::readText(files[0]);
+    size_t caught = 0;
+    for (size_t k = 0; k < good.size(); ++k) {
+        std::string bad = good;
+        bad[k] = char(bad[k] ^ (1 << (k % 8)));
+        std::ofstream(files[0], std::ios::binary | std::ios::trunc) << bad;
+        std::string why;
+        caught += !bakeCacheSound(files[0], &why) && why == "checksum mismatch";
+    }
+    CHECK(caught == good.size());
+    std::ofstream(files[0], std::ios::binary | std::ios::trunc)
+        << good.substr(0, good.size() - 3); // cut short
+    CHECK_FALSE(bakeCacheSound(files[0]));
+    std::string bad = good;
+    bad[bad.size() / 2] ^= 0x10;
+    std::ofstream(files[0], std::ios::binary | std::ios::trunc) << bad;
+    CHECK_THROWS(restoreBake(files[0], dir / "never.exr"));
+    CHECK_FALSE(fs::exists(dir / "never.exr"));
+
+    // place bakes the damaged probe again, says so, and the outputs hold the clean run's pixels
+    // (the EXR's capture date differs).
+    const PlacementResult again = place(s, o);
+    CHECK(again.counts.bakedRendered.value() == 1);
+    CHECK(again.counts.bakedFromCache.value() == first.probes.size() - 1);
+    CHECK(std::any_of(again.skipped.begin(), again.skipped.end(), [&](const auto& k) {
+        return k.what == "bake cache file" &&
+               k.why == files[0].filename().string() + ": checksum mismatch; baked again";
+    }));
+    writeOutputs(dir / "b", again, "h");
+    for (size_t k = 0; k < first.probes.size(); ++k)
+        CHECK(readImage(dir / "a" / report::bakedName(k)).pixels ==
+              readImage(dir / "b" / report::bakedName(k)).pixels);
+    // Rewritten: the new output's bytes under a sound checksum.
+    CHECK(bakeCacheSound(files[0]));
+    const std::string rewritten = test::readText(files[0]);
+    CHECK(rewritten.substr(0, rewritten.size() - 8) == test::readText(dir / "b" / report::bakedName(0)));
+    CHECK(place(s, o).counts.bakedFromCache.value() == first.probes.size());
     fs::remove_all(dir);
 }
 
