@@ -183,7 +183,7 @@ void run(const EvaluateCommand& c) {
     if (!file.sceneName.empty() && file.sceneName != scene.name)
         std::fprintf(stderr, "probeplace: warning: %s was placed in scene '%s'; evaluating it in '%s'\n",
                      c.probes.c_str(), file.sceneName.c_str(), scene.name.c_str());
-    const bool progress = ::isatty(2);
+    const bool progress = true; // a bar on a terminal, else a line every 10 s (core/progress.hpp)
 
     // Step 2: the grid and its valid points.
     auto t = Clock::now();

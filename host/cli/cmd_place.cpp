@@ -135,7 +135,7 @@ PlaceOptions placeOptions(const PlaceCommand& c, const LoadedScene& l) {
         o.sceneKey = sceneRenderKey(text, c.scene.empty() ? shippedScenesDir()
                                                           : std::filesystem::path(c.scene).parent_path());
     if (!c.maxMemory.empty()) o.maxMemory = parseMemorySize(c.maxMemory, "--max-memory");
-    o.progress = ::isatty(2);
+    o.progress = true; // a bar on a terminal, else a line every 10 s (core/progress.hpp)
     return o;
 }
 

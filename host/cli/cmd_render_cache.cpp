@@ -59,7 +59,7 @@ void run(const RenderCacheCommand& c) {
                        c.cache.folder(),
                        sceneRenderKey(text, c.scene.empty() ? shippedScenesDir()
                                                             : std::filesystem::path(c.scene).parent_path()),
-                       bool(::isatty(2))};
+                       true}; // progress: a bar on a terminal, else a line every 10 s (core/progress.hpp)
     const ShardResult r = renderCacheShard(scene, job, spec);
     std::printf(
         "probeplace render-cache %s: shard %zu/%zu (from %s): valid points %zu..%zu of %zu, %zu rendered "
