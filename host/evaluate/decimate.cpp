@@ -203,10 +203,21 @@ DecimateResult decimate(const std::vector<glm::vec3>& points, const EvalMaps& po
     const size_t S = std::min(settings.sample, order.size());
     for (size_t k = 0; k < S; ++k)
         d.sample.push_back(order[k * order.size() / S]);
-    // A point of weight w counts w times in the mean (divided by the sample's size, not by the
-    // weights' sum, so that an importance volume raises the rise of removing a probe inside it).
+    // Each point counts for the volume it stands for (the adaptive grid's weights, in
+    // pointMaps.weight), so that the sample's mean estimates the full grid's: without it a corner
+    // of a coarse cell, which stands for up to 64 fine points, counted as much as a fine point
+    // next to a wall, and a room lit evenly (coarse) was cheap to lose. A point of importance w
+    // counts w times more (divided by the volumes' sum, not by the importance weights', so that an
+    // importance volume raises the rise of removing a probe inside it).
+    auto volume = [&](uint32_t p) {
+        return pointMaps.weight.size() == points.size() ? double(pointMaps.weight[p]) : 1.0;
+    };
+    double volumes = 0;
     for (uint32_t p : d.sample)
-        d.w.push_back((weight.empty() ? 1.0 : double(weight[p])) / double(d.sample.size()));
+        volumes += volume(p);
+    if (!(volumes > 0)) volumes = double(d.sample.size());
+    for (uint32_t p : d.sample)
+        d.w.push_back((weight.empty() ? 1.0 : double(weight[p])) * volume(p) / volumes);
     d.init(0);
     out.meanBefore = d.mean();
     // Lazy greedy: every rise is measured once, then only the smallest stale rises are measured

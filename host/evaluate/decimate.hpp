@@ -31,8 +31,10 @@ struct DecimateResult {
 /// probes [0, removable) may be removed, the others (existing probes) stay. budget: at most this
 /// many probes remain (SIZE_MAX: none), reached by the same order whatever the rise. At least
 /// one probe always stays. fitter null: the plain lookup (no boxes). key orders the points for
-/// the sample (their grid index). weight (per point, may be empty: all 1): a point's error counts
-/// that many times in the mean, so an importance volume keeps more probes.
+/// the sample (their grid index). Each point counts for the volume it stands for
+/// (pointMaps.weight, the adaptive grid; empty: 1 each), so that the mean is the full grid's.
+/// weight (per point, may be empty: all 1): a point's error counts that many times more in the
+/// mean, so an importance volume keeps more probes.
 DecimateResult decimate(const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
                         const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps, size_t removable,
                         const EmbreeScene* embree, const BoxFitter* fitter, const std::vector<uint32_t>& key,

@@ -180,12 +180,11 @@ TEST_CASE("the fewest probes by default: one per room, one in a one-lamp room or
              {"ring_room", {-1e9f, 1e9f}},
              {"two_rooms", {0.0f, 5.0f, 10.0f}},
              {"three_rooms", {0.0f, 6.0f, 12.0f, 18.0f}}}) {
-        // On the full grid: with the adaptive grid's volume weights decimation keeps 2 probes in
-        // three_rooms (one room shares a probe), an open problem of the two together.
-        PlaceOptions full = quick();
-        full.adaptive = false;
+        // The default settings: the adaptive grid, box lookup and decimation (which weighs each
+        // rendered point by the volume it stands for; unweighted, three_rooms lost a room's probe).
         const PlacementResult r =
-            run(name == "box_room_lamp" ? loadSceneText(BoxRoomLamp, ".", name) : shipped(name), full);
+            run(name == "box_room_lamp" ? loadSceneText(BoxRoomLamp, ".", name) : shipped(name));
+        REQUIRE(r.parameters.at("adaptive") == "on");
         INFO(name << ": " << describe(r));
         REQUIRE(r.probes.size() == rooms.size() - 1);
         // One probe in each room (rooms split along x at the given walls), each box inside its room.
