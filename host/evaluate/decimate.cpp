@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <numeric>
 
 #include "core/parallel.hpp"
@@ -28,6 +30,38 @@ struct State {
     std::vector<double> err;                   // per sample point
 };
 
+// The box errors already measured, per sample point: trial removals of neighbouring probes, and
+// the lazy greedy's re-measures, read the same point through the same probe and box again and
+// again (on the station at density 2, five times in six). Shared by the trials that run in
+// parallel, so guarded by a stripe of locks.
+class ErrorMemo {
+  public:
+    explicit ErrorMemo(size_t points) : entries_(points) {}
+    bool find(size_t s, uint32_t owner, const ProjectionBox& b, double& e) const {
+        std::lock_guard<std::mutex> lock(stripes_[s % Stripes]);
+        for (const Entry& x : entries_[s])
+            if (x.owner == owner && x.box.min == b.min && x.box.max == b.max) {
+                e = x.error;
+                return true;
+            }
+        return false;
+    }
+    void add(size_t s, uint32_t owner, const ProjectionBox& b, double e) {
+        std::lock_guard<std::mutex> lock(stripes_[s % Stripes]);
+        entries_[s].push_back({owner, b, e});
+    }
+
+  private:
+    struct Entry {
+        uint32_t owner;
+        ProjectionBox box;
+        double error;
+    };
+    static constexpr size_t Stripes = 64;
+    std::vector<std::vector<Entry>> entries_;
+    mutable std::mutex stripes_[Stripes];
+};
+
 struct Decimator {
     const std::vector<glm::vec3>& points;
     const EvalMaps& pointMaps;
@@ -41,9 +75,11 @@ struct Decimator {
     std::vector<uint8_t> seen;    // Near per sample point
     std::vector<uint8_t> count;   // valid entries of near per sample point
     State st;
+    std::unique_ptr<ErrorMemo> memo;
 
     void init(int threads) {
         const size_t K = probes.size(), S = sample.size();
+        memo = std::make_unique<ErrorMemo>(S);
         near.assign(S * Near, 0);
         seen.assign(S * Near, 0);
         count.assign(S, 0);
@@ -114,9 +150,12 @@ struct Decimator {
 
     double errorOf(size_t s, int64_t owner, uint32_t plain, const std::vector<ProjectionBox>& boxes) const {
         const uint32_t p = sample[s];
-        if (owner >= 0)
-            return boxError(pointMaps, p, points[p], probeMaps, size_t(owner), probes[owner], boxes[owner]);
-        return mapError(pointMaps, p, probeMaps, plain);
+        if (owner < 0) return mapError(pointMaps, p, probeMaps, plain);
+        double e;
+        if (memo->find(s, uint32_t(owner), boxes[owner], e)) return e;
+        e = boxError(pointMaps, p, points[p], probeMaps, size_t(owner), probes[owner], boxes[owner]);
+        memo->add(s, uint32_t(owner), boxes[owner], e);
+        return e;
     }
 
     static bool same(const ProjectionBox& a, const ProjectionBox& b) {
@@ -195,7 +234,7 @@ DecimateResult decimate(const std::vector<glm::vec3>& points, const EvalMaps& po
                         const DecimateSettings& settings, size_t budget, const std::vector<float>& weight) {
     DecimateResult out;
     if (probes.size() <= 1 || removable == 0 || points.empty()) return out;
-    Decimator d{points, pointMaps, probes, probeMaps, embree, fitter, {}, {}, {}, {}, {}, {}};
+    Decimator d{points, pointMaps, probes, probeMaps, embree, fitter, {}, {}, {}, {}, {}, {}, {}};
     // A stride sample in key order, so that the answer does not depend on how points are numbered.
     std::vector<uint32_t> order(points.size());
     std::iota(order.begin(), order.end(), 0u);
