@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "core/parallel.hpp"
+#include "evaluate/reevaluate.hpp"
 
 namespace pp {
 namespace {
@@ -76,8 +77,10 @@ RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
             for (size_t k = 0; k < probeMaps.count; ++k)
                 nextMaps.copyFrom(k, probeMaps, k);
             nextMaps.copyFrom(probeMaps.count, maps, c);
-            Evaluation next =
-                evaluatePlacement(points, maps, nextProbes, nextMaps, embree, 0, RawErrors::No, boxes);
+            // Only the points the new probe takes, and those of the boxes it changes, are read again.
+            std::vector<uint8_t> changed(nextProbes.size(), 0);
+            changed.back() = 1;
+            Evaluation next = *reevaluate(ev, points, maps, nextProbes, nextMaps, changed, embree, boxes);
             if (ev.stats.mean - next.stats.mean < s.minGain) continue; // it does not pay for itself
             probes = std::move(nextProbes);
             probeMaps = std::move(nextMaps);

@@ -2,13 +2,21 @@
 #include "place/lloyd.hpp"
 
 #include "core/parallel.hpp"
+#include "evaluate/reevaluate.hpp"
 
 namespace pp {
+namespace {
+
+// Points a round is first judged on; the decimation's sample size.
+constexpr size_t ScreenSample = 4096;
+
+} // namespace
 
 int lloyd(const std::vector<glm::vec3>& points, const EvalMaps& maps, const std::vector<uint32_t>& validGrid,
           const EmbreeScene& embree, size_t movable, int maxRounds, ProbeList& list, Evaluation& ev,
           const BoxFitter* boxes) {
     int rounds = 0;
+    const Screen screen{strideSample(points.size(), validGrid, ScreenSample)};
     for (int round = 0; round < maxRounds; ++round) {
         const std::vector<uint32_t> owner = nearestProbe(points, list.positions);
         std::vector<std::vector<uint32_t>> served(list.positions.size());
@@ -30,11 +38,17 @@ int lloyd(const std::vector<glm::vec3>& points, const EvalMaps& maps, const std:
             }
         if (!moved) break;
         EvalMaps nextMaps = list.maps;
+        std::vector<uint8_t> changed(list.positions.size(), 0);
         for (size_t k = 0; k < movable; ++k)
-            if (nextPoint[k] >= 0) nextMaps.copyFrom(k, maps, nextPoint[k]);
-        Evaluation next =
-            evaluatePlacement(points, maps, nextPos, nextMaps, &embree, 0, RawErrors::No, boxes);
-        if (next.stats.mean > ev.stats.mean) break;
+            if (nextPoint[k] != list.probes[k].point) {
+                nextMaps.copyFrom(k, maps, nextPoint[k]);
+                changed[k] = 1;
+            }
+        // Only the points whose probe or box changes are read again; a round whose sample says the
+        // mean rises is not read in full.
+        std::optional<Evaluation> next =
+            reevaluate(ev, points, maps, nextPos, nextMaps, changed, &embree, boxes, &screen);
+        if (!next || next->stats.mean > ev.stats.mean) break;
         ++rounds;
         for (size_t k = 0; k < movable; ++k)
             if (nextPoint[k] != list.probes[k].point) {
@@ -44,7 +58,7 @@ int lloyd(const std::vector<glm::vec3>& points, const EvalMaps& maps, const std:
             }
         list.positions = std::move(nextPos);
         list.maps = std::move(nextMaps);
-        ev = std::move(next);
+        ev = std::move(*next);
     }
     return rounds;
 }

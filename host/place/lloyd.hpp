@@ -1,6 +1,8 @@
 // Lloyd refinement of the automatic probes: every valid point goes to its nearest probe, each
 // automatic probe moves to the medoid of the points it serves, for as long as something moves
-// and the mean error does not rise. Existing and artist probes stay where they are.
+// and the mean error does not rise. Existing and artist probes stay where they are. A round is
+// evaluated incrementally (evaluate/reevaluate.hpp): only the points whose probe or box changes are
+// read again, and a round whose 4096-point stride sample says the mean rises stops there.
 #pragma once
 #include <cstdint>
 #include <vector>

@@ -1,0 +1,114 @@
+// See reevaluate.hpp. The steps are evaluatePlacement's (evaluate.cpp): the plain assignment,
+// the boxes around what each probe would serve, the box rule, the errors; only the last is
+// incremental.
+#include "evaluate/reevaluate.hpp"
+
+#include <algorithm>
+#include <numeric>
+
+#include "core/parallel.hpp"
+#include "evaluate/box_fit.hpp"
+
+namespace pp {
+namespace {
+
+bool sameBox(const ProjectionBox& a, const ProjectionBox& b) {
+    return a.min == b.min && a.max == b.max;
+}
+
+// Step 1–2 of evaluatePlacement: who serves each point, and through which box.
+void assign(Evaluation& ev, const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& probes,
+            const EmbreeScene* embree, const BoxFitter* fitter, int threads) {
+    const size_t n = points.size();
+    ev.assigned = nearestInSight(points, probes, embree, threads);
+    if (!fitter) return;
+    std::vector<std::vector<uint32_t>> served(probes.size());
+    for (size_t p = 0; p < n; ++p)
+        served[ev.assigned[p]].push_back(uint32_t(p));
+    ev.boxes.resize(probes.size());
+    parallelFor(probes.size(), threads, [&](size_t b, size_t e) {
+        for (size_t k = b; k < e; ++k)
+            ev.boxes[k] = fitter->fit(served[k], probes[k]);
+    });
+    ev.covered.assign(n, 0);
+    parallelFor(n, threads, [&](size_t b, size_t e) {
+        for (size_t p = b; p < e; ++p) {
+            const int64_t k = boxOwner(points[p], probes, ev.boxes, ev.assigned[p], embree);
+            if (k >= 0) ev.assigned[p] = uint32_t(k), ev.covered[p] = 1;
+        }
+    });
+    size_t uncovered = 0;
+    for (uint8_t c : ev.covered)
+        uncovered += !c;
+    ev.uncoveredFraction = n ? double(uncovered) / n : 0.0;
+}
+
+} // namespace
+
+std::vector<uint32_t> strideSample(size_t count, const std::vector<uint32_t>& key, size_t n) {
+    std::vector<uint32_t> order(count);
+    std::iota(order.begin(), order.end(), 0u);
+    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
+    if (order.size() <= n) return order;
+    std::vector<uint32_t> out;
+    for (size_t k = 0; k < n; ++k)
+        out.push_back(order[k * order.size() / n]);
+    return out;
+}
+
+std::optional<Evaluation> reevaluate(const Evaluation& before, const std::vector<glm::vec3>& points,
+                                     const EvalMaps& pointMaps, const std::vector<glm::vec3>& probes,
+                                     const EvalMaps& probeMaps, const std::vector<uint8_t>& changed,
+                                     const EmbreeScene* embree, const BoxFitter* fitter, const Screen* screen,
+                                     int threads) {
+    Evaluation ev;
+    const size_t n = points.size();
+    ev.lookup = fitter ? LookupModel::Box : LookupModel::Plain;
+    ev.assigned.assign(n, 0);
+    ev.error.assign(n, 0.0);
+    if (probes.empty()) return ev;
+    assign(ev, points, probes, embree, fitter, threads);
+    // A point keeps its error when it is read from the same unchanged probe the same way.
+    auto probeChanged = [&](uint32_t k) { return k >= changed.size() || changed[k]; };
+    auto keeps = [&](size_t p) {
+        const uint32_t k = ev.assigned[p];
+        if (k != before.assigned[p] || probeChanged(k)) return false;
+        if (!fitter) return true;
+        if (ev.covered[p] != before.covered[p]) return false;
+        return !ev.covered[p] || (k < before.boxes.size() && sameBox(ev.boxes[k], before.boxes[k]));
+    };
+    auto errorOf = [&](size_t p) {
+        const uint32_t k = ev.assigned[p];
+        if (fitter && ev.covered[p])
+            return boxError(pointMaps, p, points[p], probeMaps, k, probes[k], ev.boxes[k]);
+        return mapError(pointMaps, p, probeMaps, k);
+    };
+    std::vector<uint8_t> done(n, 0);
+    auto read = [&](const std::vector<uint32_t>& which) {
+        parallelFor(which.size(), threads, [&](size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i) {
+                const uint32_t p = which[i];
+                if (done[p]) continue;
+                ev.error[p] = keeps(p) ? before.error[p] : errorOf(p);
+                done[p] = 1;
+            }
+        });
+    };
+    if (screen && screen->sample.size() < n) {
+        read(screen->sample);
+        double was = 0, now = 0;
+        for (uint32_t p : screen->sample) {
+            const double w = pointMaps.weight.empty() ? 1.0 : pointMaps.weight[p];
+            was += w * before.error[p];
+            now += w * ev.error[p];
+        }
+        if (now > was) return std::nullopt;
+    }
+    std::vector<uint32_t> all(n);
+    std::iota(all.begin(), all.end(), 0u);
+    read(all);
+    ev.stats = summarize(ev.error, pointMaps.weight);
+    return ev;
+}
+
+} // namespace pp
