@@ -208,6 +208,7 @@ void run(const EvaluateCommand& c) {
     t = Clock::now();
     std::vector<glm::vec3> probes;
     EvalMaps probeMaps;
+    std::optional<BoxFitter> fitter;
     if (c.baseline.empty()) {
         probes = file.positions;
         std::vector<uint64_t> ids(probes.size());
@@ -215,8 +216,10 @@ void run(const EvaluateCommand& c) {
             ids[k] = grid.pointAt(probes[k]).value_or(uint64_t(grid.size()) + k);
         renderMaps(renderer, ro, probes, ids, c.render.batchProbes(), probeMaps, nullptr);
     } else {
-        const std::vector<uint32_t> pick =
-            runBaseline(c.baseline, points, grid.spacing, pointMaps, validGrid, file.positions.size());
+        // Greedy searches with the lookup it is judged by.
+        if (*lookup == LookupModel::Box) fitter.emplace(points, &embree);
+        const std::vector<uint32_t> pick = runBaseline(c.baseline, points, grid.spacing, pointMaps, validGrid,
+                                                       file.positions.size(), fitter ? &*fitter : nullptr);
         probeMaps.resize(pick.size());
         for (size_t k = 0; k < pick.size(); ++k) {
             probes.push_back(points[pick[k]]);
@@ -231,8 +234,7 @@ void run(const EvaluateCommand& c) {
 
     // Step 5: the error, with line of sight, boxes fitted to the geometry for every probe set.
     t = Clock::now();
-    std::optional<BoxFitter> fitter;
-    if (*lookup == LookupModel::Box) fitter.emplace(points, &embree);
+    if (*lookup == LookupModel::Box && !fitter) fitter.emplace(points, &embree);
     const Evaluation ev = evaluatePlacement(points, pointMaps, probes, probeMaps, &embree, 0, RawErrors::Yes,
                                             fitter ? &*fitter : nullptr);
     const double evalSeconds = since(t);

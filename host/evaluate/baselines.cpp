@@ -10,6 +10,7 @@
 
 #include "core/errors.hpp"
 #include "core/parallel.hpp"
+#include "evaluate/box_fit.hpp"
 #include "evaluate/evaluate.hpp"
 
 namespace pp {
@@ -206,7 +207,7 @@ std::vector<uint32_t> kmeansBaseline(const std::vector<glm::vec3>& points, size_
 
 std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const EvalMaps& maps, size_t n,
                                      const std::vector<uint32_t>& key, size_t candidatesPerStep,
-                                     uint64_t seed, int threads) {
+                                     uint64_t seed, int threads, const BoxFitter* boxes, size_t reference) {
     const size_t m = points.size();
     n = std::min(n, m);
     if (n == 0) return {};
@@ -222,17 +223,50 @@ std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const
     std::vector<double> cur(m);
     std::vector<char> chosen(m, 0);
     std::vector<uint32_t> out;
+    // The points that would switch to c among `among` (all of them for the first probe).
+    auto switchers = [&](uint32_t c, const std::vector<uint32_t>& among) {
+        std::vector<uint32_t> s;
+        for (uint32_t i : among) {
+            const glm::vec3 d = points[c] - points[i];
+            if (out.empty() || glm::dot(d, d) < near[i]) s.push_back(i);
+        }
+        return s;
+    };
+    // Point i's error from probe c: plain, or read through c's box (fitted around the points it
+    // takes) where the box holds i, as the box rule's fallback does elsewhere.
+    auto errorFrom = [&](uint32_t i, uint32_t c, const ProjectionBox* box) {
+        if (box && box->contains(points[i])) return boxError(maps, i, points[i], maps, c, points[c], *box);
+        return mapError(maps.filteredOf(i), maps.filteredOf(c));
+    };
+    const std::vector<uint32_t> all = allIndices(m);
     auto add = [&](uint32_t c) {
+        const std::vector<uint32_t> taken = switchers(c, all);
+        ProjectionBox box;
+        if (boxes) box = boxes->fit(taken, points[c]);
         chosen[c] = 1;
         out.push_back(c);
-        for (size_t i = 0; i < m; ++i) {
-            const glm::vec3 d = points[c] - points[i];
-            const float d2 = glm::dot(d, d);
-            if (out.size() == 1 || d2 < near[i])
-                near[i] = d2, cur[i] = mapError(maps.filteredOf(i), maps.filteredOf(c));
-        }
+        parallelFor(taken.size(), threads, [&](size_t b, size_t e) {
+            for (size_t k = b; k < e; ++k) {
+                const uint32_t i = taken[k];
+                const glm::vec3 d = points[c] - points[i];
+                near[i] = glm::dot(d, d);
+                cur[i] = errorFrom(i, c, boxes ? &box : nullptr);
+            }
+        });
     };
-    add(medoid(maps, allIndices(m), key));
+    if (boxes)
+        add(boxMedoid(maps, all, key, points, boxes->fit(all, points[0])));
+    else
+        add(medoid(maps, all, key));
+    // With boxes the gains are measured on a stride sample of the points (each costs a lookup).
+    std::vector<uint32_t> ref = all;
+    if (boxes && m > reference) {
+        std::vector<uint32_t> order = all;
+        std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
+        ref.clear();
+        for (size_t k = 0; k < reference; ++k)
+            ref.push_back(order[k * m / reference]);
+    }
 
     for (size_t step = 1; step < n; ++step) {
         // Step 1: the candidates.
@@ -263,17 +297,19 @@ std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const
             std::sort(cand.begin(), cand.end());
         }
 
-        // Step 2: the gain of each candidate, Σ over the points it would take of (old − new error).
+        // Step 2: the gain of each candidate, Σ over the points it would take of (old − new error);
+        // with boxes, through the box fitted around the sample's points it would take (the boxes
+        // of the probes that lose them are not refitted: the final evaluation does that).
         std::vector<double> gain(cand.size(), 0.0);
         parallelFor(cand.size(), threads, [&](size_t begin, size_t end) {
             for (size_t k = begin; k < end; ++k) {
                 const uint32_t c = cand[k];
+                const std::vector<uint32_t> taken = switchers(c, ref);
+                ProjectionBox box;
+                if (boxes) box = boxes->fit(taken, points[c]);
                 double g = 0;
-                for (size_t i = 0; i < m; ++i) {
-                    const glm::vec3 d = points[c] - points[i];
-                    if (glm::dot(d, d) < near[i])
-                        g += cur[i] - mapError(maps.filteredOf(i), maps.filteredOf(c));
-                }
+                for (uint32_t i : taken)
+                    g += cur[i] - errorFrom(i, c, boxes ? &box : nullptr);
                 gain[k] = g;
             }
         });
@@ -294,10 +330,10 @@ const std::vector<std::string>& baselineNames() {
 
 std::vector<uint32_t> runBaseline(const std::string& name, const std::vector<glm::vec3>& points,
                                   float spacing, const EvalMaps& maps, const std::vector<uint32_t>& key,
-                                  size_t n) {
+                                  size_t n, const BoxFitter* boxes) {
     if (name == "uniform") return uniformBaseline(points, spacing, n);
     if (name == "kmeans") return kmeansBaseline(points, n);
-    if (name == "greedy") return greedyBaseline(points, maps, n, key);
+    if (name == "greedy") return greedyBaseline(points, maps, n, key, 64, 1, 0, boxes);
     throw InputError("--baseline '" + name + "': expected uniform, kmeans or greedy");
 }
 

@@ -15,6 +15,8 @@
 
 namespace pp {
 
+class BoxFitter;
+
 /// Uniform sub-grid: the valid points whose grid coordinates, counted from the lowest valid
 /// point in `spacing` steps, are offset + stride * k on every axis (the sub-grid centred in the
 /// valid points' bounding box), for the integer stride whose count is closest to n (ties: the
@@ -39,16 +41,23 @@ std::vector<uint32_t> kmeansBaseline(const std::vector<glm::vec3>& points, size_
 /// (splitmix64 stream of seed and the step), distinct. Ties: the lowest index. The first n
 /// probes of a run with a larger n are the probes of a run with n. Returns min(n, points.size())
 /// distinct indices, in insertion order.
+/// boxes (the box lookup; null: plain, as above): the search uses the box-projected error. The
+/// start is the box medoid (pp::boxMedoid, through the box fitted around all points); a probe
+/// reads the points it takes through the box fitted around them (BoxFitter::fit), falling back to
+/// the plain error for a point outside that box; gains are measured on a stride sample of at most
+/// `reference` points in key order, and the boxes of the probes that lose points are not refitted.
 std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const EvalMaps& maps, size_t n,
                                      const std::vector<uint32_t>& key, size_t candidatesPerStep = 64,
-                                     uint64_t seed = 1, int threads = 0);
+                                     uint64_t seed = 1, int threads = 0, const BoxFitter* boxes = nullptr,
+                                     size_t reference = 4096);
 
 /// The names --baseline accepts: uniform, kmeans, greedy.
 const std::vector<std::string>& baselineNames();
 
-/// One of the baselines by name with the defaults above; InputError for another name.
+/// One of the baselines by name with the defaults above; InputError for another name. boxes: the
+/// lookup greedy searches with (null: plain).
 std::vector<uint32_t> runBaseline(const std::string& name, const std::vector<glm::vec3>& points,
                                   float spacing, const EvalMaps& maps, const std::vector<uint32_t>& key,
-                                  size_t n);
+                                  size_t n, const BoxFitter* boxes = nullptr);
 
 } // namespace pp

@@ -7,6 +7,7 @@
 
 #include "core/errors.hpp"
 #include "evaluate/baselines.hpp"
+#include "evaluate/box_fit.hpp"
 #include "evaluate/evaluate.hpp"
 
 namespace {
@@ -153,6 +154,46 @@ TEST_CASE("greedy baseline: the error never rises as N grows, and runs nest", "[
     CHECK(three[1] >= 20);
     CHECK(three[1] < 40);
     CHECK(three[2] >= 40);
+}
+
+TEST_CASE("greedy baseline with boxes: the box medoid first, runs nest, better under the box error",
+          "[evaluate][boxfit]") {
+    const auto points = row();
+    const auto maps = plateaus(3);
+    // No geometry: every box is the row's bounds widened by 2 m, close enough that the box lookup
+    // reads other directions than the plain one.
+    const pp::BoxFitter fitter(points, nullptr, 0, 2.0f);
+    std::vector<uint32_t> all(RowPoints);
+    for (uint32_t i = 0; i < RowPoints; ++i)
+        all[i] = i;
+    const auto four = pp::greedyBaseline(points, maps, 4, keys(), 64, 1, 0, &fitter);
+    requireDistinctInRange(four, 4);
+    CHECK(four[0] == pp::boxMedoid(maps, all, keys(), points, fitter.fit(all, points[0])));
+    for (size_t n = 1; n < 4; ++n) {
+        const auto pick = pp::greedyBaseline(points, maps, n, keys(), 64, 1, 0, &fitter);
+        CHECK(std::equal(pick.begin(), pick.end(), four.begin()));
+    }
+    // Searching with the box error serves the row better under it than searching with the plain
+    // one, at every count.
+    auto boxMean = [&](const std::vector<uint32_t>& pick) {
+        std::vector<glm::vec3> probes;
+        pp::EvalMaps probeMaps;
+        probeMaps.resize(pick.size());
+        for (size_t k = 0; k < pick.size(); ++k) {
+            probes.push_back(points[pick[k]]);
+            probeMaps.copyFrom(k, maps, pick[k]);
+        }
+        return pp::evaluatePlacement(points, maps, probes, probeMaps, nullptr, 0, pp::RawErrors::No, &fitter)
+            .stats.mean;
+    };
+    for (size_t n = 2; n <= 4; ++n) {
+        const auto box = pp::greedyBaseline(points, maps, n, keys(), 64, 1, 0, &fitter);
+        const auto plain = pp::greedyBaseline(points, maps, n, keys());
+        INFO(n << " probes: box search " << boxMean(box) << ", plain search " << boxMean(plain));
+        CHECK(boxMean(box) <= boxMean(plain) + 1e-12);
+    }
+    // By name, with the fitter: the same search.
+    CHECK(pp::runBaseline("greedy", points, Spacing, maps, keys(), 4, &fitter) == four);
 }
 
 TEST_CASE("baselines by name", "[evaluate]") {
