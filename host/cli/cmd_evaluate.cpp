@@ -235,6 +235,10 @@ void run(const EvaluateCommand& c) {
     // Step 5: the error, with line of sight, boxes fitted to the geometry for every probe set.
     t = Clock::now();
     if (*lookup == LookupModel::Box && !fitter) fitter.emplace(points, &embree);
+    // An existing probe whose projection box the scene gives is read through it, as in place.
+    for (size_t e = 0; fitter && e < scene.existingProjections.size(); ++e)
+        if (const auto& b = scene.existingProjections[e])
+            fitter->fix(scene.existingProbes[e], {b->min, b->max});
     const Evaluation ev = evaluatePlacement(points, pointMaps, probes, probeMaps, &embree, 0, RawErrors::Yes,
                                             fitter ? &*fitter : nullptr);
     const double evalSeconds = since(t);

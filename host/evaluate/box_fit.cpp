@@ -79,7 +79,18 @@ std::array<float, 6> BoxFitter::cast(const glm::vec3& o) const {
     return h;
 }
 
+void BoxFitter::fix(const glm::vec3& probe, const ProjectionBox& box) {
+    for (auto& [at, b] : fixed_)
+        if (at == probe) {
+            b = box;
+            return;
+        }
+    fixed_.emplace_back(probe, box);
+}
+
 ProjectionBox BoxFitter::fit(const std::vector<uint32_t>& served, const glm::vec3& probe) const {
+    for (const auto& [at, b] : fixed_)
+        if (at == probe) return b;
     ProjectionBox box;
     if (served.empty()) {
         const auto h = cast(probe);

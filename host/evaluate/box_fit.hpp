@@ -7,6 +7,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -26,8 +27,13 @@ class BoxFitter {
               float openReach = 1000.0f);
 
     /// The box of a probe at `probe` serving `served` (indices into the points). With no served
-    /// point, the probe's own axis rays give it.
+    /// point, the probe's own axis rays give it. A probe at a position given to `fix` gets that box.
     ProjectionBox fit(const std::vector<uint32_t>& served, const glm::vec3& probe) const;
+
+    /// A box that is given, not fitted: an existing probe's projection from the scene file. Every
+    /// fit() for a probe at exactly this position returns it, whatever the probe serves, so the
+    /// evaluation, decimation, Lloyd, refinement and the baselines all use it. Call before fitting.
+    void fix(const glm::vec3& probe, const ProjectionBox& box);
 
     /// Where point p's ray along axis a (0: −x, 1: +x, 2: −y, 3: +y, 4: −z, 5: +z) hits: the
     /// coordinate on that axis.
@@ -39,6 +45,7 @@ class BoxFitter {
     const EmbreeScene* embree_;
     glm::vec3 openMin_, openMax_;
     std::vector<float> hits_; ///< 6 per point
+    std::vector<std::pair<glm::vec3, ProjectionBox>> fixed_;
 };
 
 } // namespace pp

@@ -559,16 +559,25 @@ void assignBasins(std::vector<PlacedProbe>& probes, const Evaluation& ev,
     }
 }
 
+// The existing probes whose projection box the scene file gives keep it (BoxFitter::fix).
+BoxFitter& fixExistingBoxes(const Scene& scene, BoxFitter& fitter) {
+    for (size_t e = 0; e < scene.existingProbes.size() && e < scene.existingProjections.size(); ++e)
+        if (const auto& b = scene.existingProjections[e])
+            fitter.fix(scene.existingProbes[e], {b->min, b->max});
+    return fitter;
+}
+
 // The projection boxes: the evaluation's, or with the plain lookup fitted the same way around
 // the points each probe serves.
 void fitProjections(std::vector<PlacedProbe>& probes, const Evaluation& ev,
-                    const std::vector<glm::vec3>& points, const EmbreeScene& embree) {
+                    const std::vector<glm::vec3>& points, const EmbreeScene& embree, const Scene& scene) {
     if (ev.boxes.size() == probes.size()) {
         for (size_t k = 0; k < probes.size(); ++k)
             probes[k].projection = ev.boxes[k];
         return;
     }
-    const BoxFitter fit(points, &embree);
+    BoxFitter fit(points, &embree);
+    fixExistingBoxes(scene, fit);
     std::vector<std::vector<uint32_t>> served(probes.size());
     for (size_t v = 0; v < points.size(); ++v)
         served[ev.assigned[v]].push_back(uint32_t(v));
@@ -757,7 +766,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
 
     // Stage 8b: the fewest probes under the error's lookup.
     std::optional<BoxFitter> fitter;
-    if (o.lookup == LookupModel::Box) fitter.emplace(points, &embree);
+    if (o.lookup == LookupModel::Box) fixExistingBoxes(scene, fitter.emplace(points, &embree));
     const BoxFitter* boxes = fitter ? &*fitter : nullptr;
     timer.lap("box fit rays");
     decimateProbes(at, embree, boxes, o, scene.placement.maxProbes, w.weight, reps, list, r);
@@ -805,7 +814,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     timer.lap("evaluation");
     r.probes = std::move(list.probes);
     assignBasins(r.probes, ev, points, data.maps.weight);
-    fitProjections(r.probes, ev, points, embree);
+    fitProjections(r.probes, ev, points, embree, scene);
     r.evaluation = std::move(ev);
     r.counts.finalProbes = r.probes.size();
     r.candidateCluster = candidateClusters(r.probes, clusters, r.candidates.point.size());

@@ -128,6 +128,9 @@ struct Scene {
     std::vector<ClusterScaleVolume> clusterScale;
     std::vector<glm::vec3> playerStarts;
     std::vector<glm::vec3> existingProbes;
+    /// Per existing probe: the projection box the scene file gives (used instead of the fitted
+    /// one), or none.
+    std::vector<std::optional<Box>> existingProjections;
 };
 
 } // namespace pp

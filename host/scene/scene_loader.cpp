@@ -435,6 +435,29 @@ std::vector<glm::vec3> points(const Ctx& c, const json& j, const std::string& pa
     return out;
 }
 
+/// existing_probes: each [x, y, z], or {"position": [x, y, z], "projection": {"min", "max"}} with
+/// the probe's projection box (min < max on every axis, within the coordinate bound).
+void readExistingProbes(const Ctx& c, const json& j, Scene& scene) {
+    for (size_t k = 0; k < array(c, j, "existing_probes").size(); ++k) {
+        const std::string p = item("existing_probes", k);
+        const json& e = j[k];
+        if (!e.is_object()) {
+            scene.existingProbes.push_back(position(c, e, p));
+            scene.existingProjections.emplace_back();
+            continue;
+        }
+        checkObject(c, e, p, {"position", "projection"});
+        scene.existingProbes.push_back(
+            position(c, required(c, e, "position", p, "an array of 3 numbers"), child(p, "position")));
+        std::optional<Box> projection;
+        if (auto* b = find(e, "projection")) {
+            checkObject(c, *b, child(p, "projection"), {"min", "max"});
+            projection = box(c, *b, child(p, "projection"));
+        }
+        scene.existingProjections.push_back(projection);
+    }
+}
+
 /// Parses JSON text with line and column in the error, and rejects duplicate keys.
 json parseStrict(const Ctx& c, const std::string& text) {
     std::vector<std::set<std::string>> keys;
@@ -637,7 +660,7 @@ Scene readScene(const Ctx& base, const json& root) {
         }
     }
     if (auto* v = find(root, "player_starts")) scene.playerStarts = points(c, *v, "player_starts");
-    if (auto* v = find(root, "existing_probes")) scene.existingProbes = points(c, *v, "existing_probes");
+    if (auto* v = find(root, "existing_probes")) readExistingProbes(c, *v, scene);
     return scene;
 }
 

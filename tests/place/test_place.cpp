@@ -232,6 +232,41 @@ TEST_CASE("an existing probe suppresses the automatic probe that matches it", "[
     CHECK(r.counts.droppedForExisting == 1);
 }
 
+TEST_CASE("an existing probe's projection box from the scene file is used instead of the fit",
+          "[pipeline][decimate]") {
+    Scene s = shipped("room_single_light");
+    // The artist's box stops 1 m short of the walls on x and z; the fitted one lies on the walls.
+    const Box artist{{1.0f, 0.0f, 1.0f}, {9.0f, 3.0f, 5.0f}};
+    s.existingProbes = {{5.25f, 1.25f, 3.25f}};
+    s.existingProjections = {artist};
+    for (LookupModel lookup : {LookupModel::Box, LookupModel::Plain}) {
+        PlaceOptions o = quick();
+        o.lookup = lookup;
+        const PlacementResult r = run(s, o);
+        INFO(lookupName(lookup) << ": " << describe(r));
+        const auto existing = std::find_if(r.probes.begin(), r.probes.end(), [](const PlacedProbe& p) {
+            return p.source == ProbeSource::Existing;
+        });
+        REQUIRE(existing != r.probes.end());
+        CHECK(existing->projection.min == artist.min);
+        CHECK(existing->projection.max == artist.max);
+        if (lookup == LookupModel::Box) {
+            // The evaluation read it through that box: points outside it are not covered by it.
+            const size_t k = size_t(existing - r.probes.begin());
+            REQUIRE(r.evaluation.boxes.size() == r.probes.size());
+            CHECK(r.evaluation.boxes[k].min == artist.min);
+            for (size_t v = 0; v < r.evaluation.assigned.size(); ++v)
+                if (r.evaluation.covered[v] && r.evaluation.assigned[v] == k)
+                    CHECK(artist.contains(r.grid.position(r.validGrid[v])));
+        }
+    }
+    // Without the projection the same probe's box is fitted to the room's walls.
+    s.existingProjections.clear();
+    const PlacementResult fitted = run(s);
+    for (const auto& p : fitted.probes)
+        if (p.source == ProbeSource::Existing) CHECK(p.projection.min.x < 0.5f);
+}
+
 TEST_CASE("Lloyd refinement never raises the error and stops within its rounds", "[pipeline]") {
     for (const char* name : {"room_single_light", "room_pillar", "two_rooms", "wall_two_lights_door_open",
                              "lift_shaft", "ring_room"}) {

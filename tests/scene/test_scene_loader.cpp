@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -610,4 +611,36 @@ TEST_CASE("coordinates beyond the bound and numbers beyond double are input erro
     // At the bound itself a scene is still taken.
     CHECK_NOTHROW(pp::loadSceneText(
         R"({"shapes": [{"type": "box", "min": [-1e6, 0, 0], "max": [1e6, 1, 1]}]})", ".", "bounds.json"));
+}
+
+TEST_CASE("an existing probe may give its projection box; a bad one names the field", "[scene]") {
+    const std::string room = R"({"type": "room", "min": [0, 0, 0], "max": [8, 3, 6]})";
+    const pp::Scene s = pp::loadSceneText(R"({"scale": 2, "shapes": [)" + room +
+                                              R"(], "existing_probes": [[1, 1, 1], {"position": [2, 1, 1]},
+               {"position": [3, 1, 1], "projection": {"min": [0, 0, 0], "max": [4, 1.5, 3]}}]})",
+                                          ".", "p.json");
+    REQUIRE(s.existingProbes.size() == 3);
+    REQUIRE(s.existingProjections.size() == 3);
+    CHECK(s.existingProbes[1] == glm::vec3(4, 2, 2)); // scale 2
+    CHECK_FALSE(s.existingProjections[0]);
+    CHECK_FALSE(s.existingProjections[1]);
+    REQUIRE(s.existingProjections[2]);
+    CHECK(s.existingProjections[2]->min == glm::vec3(0.0f));
+    CHECK(s.existingProjections[2]->max == glm::vec3(8, 3, 6)); // scale 2 applies to the box too
+    for (const auto& [probe, field, what] : std::vector<std::array<std::string, 3>>{
+             {R"({"position": [1, 1, 1], "projection": {"min": [2, 0, 0], "max": [1, 3, 6]}})",
+              "existing_probes[0].projection", "min < max"},
+             {R"({"position": [1, 1, 1], "projection": {"min": [0, 0, 0]}})",
+              "existing_probes[0].projection.max", "required"},
+             {R"({"position": [1, 1, 1], "projection": {"min": [0, 0, 0], "max": [1e7, 3, 6]}})",
+              "existing_probes[0].projection.max", "within"},
+             {R"({"projection": {"min": [0, 0, 0], "max": [1, 3, 6]}})", "existing_probes[0].position",
+              "required"},
+             {R"({"position": [1, 1, 1], "box": {}})", "existing_probes[0].box", "unknown field"}}) {
+        const std::string msg =
+            loadError(R"({"shapes": [)" + room + R"(], "existing_probes": [)" + probe + "]}");
+        INFO(probe << "\n" << msg);
+        CHECK(msg.find(field) != std::string::npos);
+        CHECK(msg.find(what) != std::string::npos);
+    }
 }
