@@ -70,7 +70,11 @@ std::optional<Evaluation> reevaluate(const Evaluation& before, const std::vector
     assign(ev, points, probes, embree, fitter, threads);
     // A point keeps its error when it is read from the same unchanged probe the same way.
     auto probeChanged = [&](uint32_t k) { return k >= changed.size() || changed[k]; };
+    // An evaluation of other points or of the other lookup is no help: every point is read.
+    const bool comparable = before.error.size() == n && before.assigned.size() == n &&
+                            before.lookup == ev.lookup && (!fitter || before.covered.size() == n);
     auto keeps = [&](size_t p) {
+        if (!comparable) return false;
         const uint32_t k = ev.assigned[p];
         if (k != before.assigned[p] || probeChanged(k)) return false;
         if (!fitter) return true;
@@ -94,7 +98,7 @@ std::optional<Evaluation> reevaluate(const Evaluation& before, const std::vector
             }
         });
     };
-    if (screen && screen->sample.size() < n) {
+    if (screen && comparable && screen->sample.size() < n) {
         read(screen->sample);
         double was = 0, now = 0;
         for (uint32_t p : screen->sample) {
