@@ -4,9 +4,10 @@
 // so the table shows what shading and sampling cost on top of the rays.
 // With no scene: scenes/station.json, else a procedural multi-room level.
 // "procedural" as a scene name picks that level. A scene with textured materials is measured
-// twice: as it is and with every texture taken off (same geometry and factors, "no tex"), so
-// the table shows what the textures cost. Options: --threads=N (default all cores),
-// --reps=N (default 5).
+// twice: as it is and with every texture taken off (same geometry and factors, "no tex"), the
+// two renderers taking turns, one repetition each, so that the textured/plain ratio is measured
+// under the same load. Options: --threads=N (default all cores),
+// --reps=N (default 5); --lookups=TEXTURE measures ns per texture lookup instead.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -15,10 +16,12 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "core/texture_io.hpp"
 #include "grid/validity.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
@@ -99,13 +102,51 @@ uint64_t bareLoop(const EmbreeScene& e, const std::vector<glm::vec3>& pos, uint6
     return hits;
 }
 
-void benchScene(const std::string& label, const Scene& scene, int threads, int reps, size_t maxProbes) {
-    // Step 1: geometry and grid.
+/// One renderer being measured: its scene, Embree scene, renderer and timings.
+struct Subject {
+    std::string label;
+    const Scene* scene;
+    std::unique_ptr<EmbreeScene> embree;
+    std::unique_ptr<ProbeRenderer> renderer;
+    double buildS = 0.0;
+    uint64_t rays = 0;
+    std::vector<double> wall, cpu;
+};
+
+void printRow(const Subject& s, const GridCounts& counts, double gridS, int threads, size_t probes, int reps,
+              double bareWall, double bareCpu, double bareRaysPerS) {
+    const double tr = median(s.wall), cr = median(s.cpu);
+    std::printf("| %-20s | %9zu | %7zu/%-7zu | %4.2f/%4.2f | %3d | %6zu | %4d | %8.4f | %8.1f | %6.2f | "
+                "%6.2f | %7.1f %% | %7.1f %% | %5.2f |\n",
+                s.label.c_str(), s.embree->triangleCount(), counts.valid, counts.total, s.buildS, gridS,
+                threads, probes, reps, tr, probes / tr, s.rays / tr * 1e-6, bareRaysPerS * 1e-6,
+                100.0 * (tr / bareWall - 1.0), 100.0 * (cr / bareCpu - 1.0),
+                double(s.rays) / (probes * 128 * 64));
+}
+
+/// Renders the probes of `scene` (and, when `plain` is given, of the same geometry without its
+/// textures), alternating with the bare loop, one repetition of each in turn, so that a machine
+/// shared with others slows them alike; prints one row per renderer and the textured/plain ratio.
+void benchScene(const std::string& label, const Scene& scene, const Scene* plain, int threads, int reps,
+                size_t maxProbes) {
+    // Step 1: geometry and grid (of the scene as it is; the plain twin renders the same positions).
+    std::vector<Subject> subjects;
+    subjects.emplace_back();
+    subjects.back().label = label;
+    subjects.back().scene = &scene;
+    if (plain) {
+        subjects.emplace_back();
+        subjects.back().label = label + " (no tex)";
+        subjects.back().scene = plain;
+    }
+    for (Subject& s : subjects) {
+        const auto t0 = Clock::now();
+        s.embree = std::make_unique<EmbreeScene>(*s.scene);
+        s.buildS = seconds(t0);
+        s.renderer = std::make_unique<ProbeRenderer>(*s.scene, *s.embree);
+    }
     auto t0 = Clock::now();
-    const EmbreeScene embree(scene);
-    const double buildS = seconds(t0);
-    t0 = Clock::now();
-    const Grid grid = buildGrid(scene, embree);
+    const Grid grid = buildGrid(scene, *subjects[0].embree);
     const double gridS = seconds(t0);
     const GridCounts counts = countStates(grid);
     std::vector<glm::vec3> pos;
@@ -124,7 +165,7 @@ void benchScene(const std::string& label, const Scene& scene, int threads, int r
         return;
     }
 
-    // Step 2: the renderer, repeated; then the bare loop with the renderer's ray count.
+    // Step 2: the renderers and the bare loop (with the first renderer's ray count), in turn.
     RenderOptions o;
     o.width = 128;
     o.height = 64;
@@ -132,36 +173,75 @@ void benchScene(const std::string& label, const Scene& scene, int threads, int r
     o.bounces = 1;
     o.seed = 1;
     o.threads = threads;
-    const ProbeRenderer renderer(scene, embree);
     std::vector<float> out(pos.size() * 3 * o.width * o.height);
-    std::vector<double> renderTimes, bareTimes, renderCpu, bareCpu;
-    uint64_t rays = 0;
-    RenderStats warm;
-    renderer.render(pos, ids, o, out.data(), &warm); // warm-up, and the ray count of one repetition
-    rays = warm.rays;
-    const uint64_t raysPerProbe = rays / pos.size();
-    // Renderer and bare loop alternate, so that a machine shared with others slows both alike.
+    for (Subject& s : subjects) {
+        RenderStats warm;
+        s.renderer->render(pos, ids, o, out.data(), &warm); // warm-up, and the ray count of one repetition
+        s.rays = warm.rays;
+    }
+    const uint64_t raysPerProbe = subjects[0].rays / pos.size();
+    std::vector<double> bareTimes, bareCpu, ratios;
     for (int r = 0; r < reps; ++r) {
-        RenderStats st;
-        double c0 = cpuSeconds();
-        renderer.render(pos, ids, o, out.data(), &st);
-        renderCpu.push_back(cpuSeconds() - c0);
-        renderTimes.push_back(st.seconds);
+        for (Subject& s : subjects) {
+            RenderStats st;
+            const double c0 = cpuSeconds();
+            s.renderer->render(pos, ids, o, out.data(), &st);
+            s.cpu.push_back(cpuSeconds() - c0);
+            s.wall.push_back(st.seconds);
+        }
+        if (subjects.size() == 2) ratios.push_back(subjects[0].wall.back() / subjects[1].wall.back());
         t0 = Clock::now();
-        c0 = cpuSeconds();
-        bareLoop(embree, pos, raysPerProbe, threads);
+        const double c0 = cpuSeconds();
+        bareLoop(*subjects[0].embree, pos, raysPerProbe, threads);
         bareCpu.push_back(cpuSeconds() - c0);
         bareTimes.push_back(seconds(t0));
     }
-    const double tr = median(renderTimes), tb = median(bareTimes);
-    const double probesPerS = pos.size() / tr;
-    const double mraysR = rays / tr * 1e-6, mraysB = double(raysPerProbe) * pos.size() / tb * 1e-6;
-    const double cr = median(renderCpu), cb = median(bareCpu);
-    std::printf("| %-20s | %9zu | %7zu/%-7zu | %4.2f/%4.2f | %3d | %6zu | %4d | %8.4f | %8.1f | %6.2f | "
-                "%6.2f | %7.1f %% | %7.1f %% | %5.2f |\n",
-                label.c_str(), embree.triangleCount(), counts.valid, counts.total, buildS, gridS, threads,
-                pos.size(), reps, tr, probesPerS, mraysR, mraysB, 100.0 * (tr / tb - 1.0),
-                100.0 * (cr / cb - 1.0), double(rays) / (pos.size() * 128 * 64));
+    const double tb = median(bareTimes), cb = median(bareCpu);
+    for (const Subject& s : subjects)
+        printRow(s, counts, gridS, threads, pos.size(), reps, tb, cb, double(raysPerProbe) * pos.size() / tb);
+    if (subjects.size() == 2) {
+        std::printf("\n%s: textured / no tex, per repetition (wall):", label.c_str());
+        for (double q : ratios)
+            std::printf(" %.3f", q);
+        std::printf("; median %.3f wall, %.3f CPU (medians)\n\n", median(ratios),
+                    median(subjects[0].cpu) / median(subjects[1].cpu));
+    }
+}
+
+/// ns per texture lookup at random uv, one thread: the in-memory levels (TextureLookup) against
+/// OpenImageIO's TextureSystem through the image module (TextureSystemLookup), bilinear on the
+/// finest level and trilinear at a footprint of 1.5 texels, each three times in turn.
+void benchLookups(const std::string& file) {
+    TextureLookup mine;
+    TextureSystemLookup oiio;
+    const int a = mine.add(file, nullptr), b = oiio.add(file, nullptr);
+    const size_t n = 1000000;
+    std::vector<glm::vec2> uv(n);
+    for (size_t k = 0; k < n; ++k) {
+        const uint64_t z = mix(k);
+        uv[k] = glm::vec2(float(z >> 40) * 0x1p-24f, float((z >> 16) & 0xffffff) * 0x1p-24f);
+    }
+    const ImageHeader h = readImageHeader(file, nullptr);
+    const float footprint = 1.5f / float(std::max(h.width, h.height));
+    float sink = 0.0f;
+    auto time = [&](auto&& lookup) {
+        const auto t0 = Clock::now();
+        for (size_t k = 0; k < n; ++k)
+            sink += lookup(uv[k]).x;
+        return seconds(t0) / double(n) * 1e9;
+    };
+    std::printf("texture lookups, %s (%dx%d), ns per lookup, three rounds:\n", file.c_str(), h.width,
+                h.height);
+    for (int round = 0; round < 3; ++round) {
+        const double m0 = time([&](glm::vec2 p) { return mine.sample(a, p, 0.0f, 0, 0); });
+        const double o0 = time([&](glm::vec2 p) { return oiio.sample(b, p, 0.0f, 0, 0); });
+        const double m1 = time([&](glm::vec2 p) { return mine.sample(a, p, footprint, 0, 0); });
+        const double o1 = time([&](glm::vec2 p) { return oiio.sample(b, p, footprint, 0, 0); });
+        std::printf(
+            "  bilinear: in memory %.1f, TextureSystem %.1f; trilinear: in memory %.1f, TextureSystem %.1f\n",
+            m0, o0, m1, o1);
+    }
+    std::printf("  (sink %g)\n", double(sink));
 }
 
 /// The scene with every material's textures and cut-outs taken off: its factors only.
@@ -183,7 +263,10 @@ int main(int argc, char** argv) {
         const std::string arg = argv[a];
         if (arg.rfind("--threads=", 0) == 0)
             threads = std::max(1, std::atoi(arg.c_str() + 10));
-        else if (arg.rfind("--reps=", 0) == 0)
+        else if (arg.rfind("--lookups=", 0) == 0) {
+            benchLookups(arg.substr(10));
+            return 0;
+        } else if (arg.rfind("--reps=", 0) == 0)
             reps = std::max(1, std::atoi(arg.c_str() + 7));
         else
             files.push_back(arg);
@@ -208,18 +291,19 @@ int main(int argc, char** argv) {
     }
     try {
         if (files.empty())
-            benchScene("procedural 8 rooms", shapes::proceduralLevel(8), threads, reps, maxProbes);
+            benchScene("procedural 8 rooms", shapes::proceduralLevel(8), nullptr, threads, reps, maxProbes);
         for (const auto& f : files) {
             if (f == "procedural")
-                benchScene("procedural 8 rooms", shapes::proceduralLevel(8), threads, reps, maxProbes);
+                benchScene("procedural 8 rooms", shapes::proceduralLevel(8), nullptr, threads, reps,
+                           maxProbes);
             else {
                 const Scene scene = loadScene(f);
                 const std::string name = std::filesystem::path(f).filename().string();
-                benchScene(name, scene, threads, reps, maxProbes);
                 bool textured = false;
                 for (const Material& m : scene.materials)
                     textured = textured || m.textured() || m.alphaMode != AlphaMode::Opaque;
-                if (textured) benchScene(name + " (no tex)", untextured(scene), threads, reps, maxProbes);
+                const Scene plain = textured ? untextured(scene) : Scene{};
+                benchScene(name, scene, textured ? &plain : nullptr, threads, reps, maxProbes);
             }
         }
     } catch (const std::exception& e) {
