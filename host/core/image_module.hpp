@@ -13,7 +13,7 @@
 namespace pp::imageio {
 
 /// Bumped whenever this struct changes, so that a stale module is refused, not misused.
-inline constexpr int kModuleVersion = 2;
+inline constexpr int kModuleVersion = 3;
 
 struct Pixels {
     int width = 0, height = 0, channels = 0;
@@ -26,6 +26,7 @@ struct Header {
     int width = 0, height = 0, channels = 0;
     bool floatData = false; ///< half or float samples (EXR, HDR): linear, may hold NaN
     std::string colorSpace; ///< OpenImageIO's "oiio:ColorSpace" guess ("sRGB", "Linear", ...)
+    int bits = 8;           ///< bits per sample of the file's format
 };
 
 /// Encoded bytes in memory, or null for a file on disk.
@@ -50,9 +51,16 @@ struct Module {
     void (*texturesDestroy)(void* system);
     /// Registers a texture (bytes, when given, must outlive the system); null with *error on failure.
     void* (*texturesAdd)(void* system, const std::string& name, Bytes bytes, std::string* error);
-    /// A bilinear lookup at (s, t), t down from the top row; wrap 0 repeat, 1 clamp, 2 mirror.
+    /// A lookup at (s, t), t down from the top row; wrap 0 repeat, 1 clamp, 2 mirror. width 0:
+    /// bilinear on the finest level; width > 0: a footprint that wide in s and t, trilinear.
     /// rgba: grey is replicated, a missing alpha is 1.
-    void (*texturesLookup)(void* system, void* texture, float s, float t, int wrapS, int wrapT, float* rgba);
+    void (*texturesLookup)(void* system, void* texture, float s, float t, float width, int wrapS, int wrapT,
+                           float* rgba);
+    /// A texture (file, or bytes) as float RGBA, grey replicated and a missing alpha 1, and its
+    /// mip levels made by OpenImageIO, finest first, each side halved (at least 1) down to 1x1;
+    /// the header is checked against the size bound first. False with *error on failure.
+    bool (*readMipChain)(const std::string& name, Bytes bytes, std::vector<Pixels>* levels,
+                         std::string* error);
 };
 
 } // namespace pp::imageio

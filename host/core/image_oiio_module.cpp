@@ -1,6 +1,8 @@
 // The image I/O module: OpenImageIO behind the interface of image_module.hpp. Built as
 // libprobeplace_imageio.so and loaded on first use (see image_module.hpp for why).
 #include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imagecache.h>
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/texture.h>
@@ -98,6 +100,7 @@ bool readHeader(const std::string& name, pp::imageio::Bytes bytes, pp::imageio::
                      spec.format.basetype == OIIO::TypeDesc::HALF ||
                      spec.format.basetype == OIIO::TypeDesc::DOUBLE;
     out->colorSpace = spec.get_string_attribute("oiio:ColorSpace");
+    out->bits = int(spec.format.size() * 8);
     return true;
 }
 
@@ -138,6 +141,62 @@ bool write8(const std::string& file, const Pixels& px, std::string* error) {
         return false;
     }
     return o->close();
+}
+
+/// A texture as float RGBA (grey replicated, a missing alpha 1) and its mip levels, each made by
+/// OpenImageIO from the one before (ImageBufAlgo::resize with a box filter one destination
+/// pixel wide: a 2x2 mean where the sides halve evenly), finest first, down to 1x1.
+bool readMipChain(const std::string& name, pp::imageio::Bytes bytes, std::vector<Pixels>* levels,
+                  std::string* error) {
+    std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy;
+    auto in = openAny(name, bytes, proxy);
+    if (!in) {
+        *error = OIIO::geterror();
+        return false;
+    }
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1) {
+        *error = "it has no pixels";
+        return false;
+    }
+    if (tooLarge(spec, error)) return false;
+    const int nc = std::min(spec.nchannels, 4);
+    std::vector<float> raw(size_t(spec.width) * spec.height * nc);
+    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, raw.data())) {
+        *error = in->geterror();
+        return false;
+    }
+    in->close();
+    Pixels base{spec.width, spec.height, 4, std::vector<float>(size_t(spec.width) * spec.height * 4), {}};
+    for (size_t k = 0; k < size_t(spec.width) * spec.height; ++k) {
+        const float* v = &raw[k * nc];
+        float* o = &base.interleaved[k * 4];
+        o[0] = v[0];
+        o[1] = nc >= 3 ? v[1] : v[0];
+        o[2] = nc >= 3 ? v[2] : v[0];
+        o[3] = nc == 2 ? v[1] : nc == 4 ? v[3] : 1.0f;
+    }
+    levels->clear();
+    levels->push_back(std::move(base));
+    while (levels->back().width > 1 || levels->back().height > 1) {
+        Pixels& fine = levels->back();
+        OIIO::ImageBuf src(OIIO::ImageSpec(fine.width, fine.height, 4, OIIO::TypeDesc::FLOAT),
+                           fine.interleaved.data());
+        const int w = std::max(1, fine.width / 2), h = std::max(1, fine.height / 2);
+        OIIO::ImageBuf dst(OIIO::ImageSpec(w, h, 4, OIIO::TypeDesc::FLOAT));
+        if (!OIIO::ImageBufAlgo::resize(dst, src, "box", 1.0f)) {
+            *error = "cannot make its mip levels: " + dst.geterror();
+            return false;
+        }
+        Pixels coarse{w, h, 4, std::vector<float>(size_t(w) * h * 4), {}};
+        if (!dst.get_pixels(OIIO::ROI(0, w, 0, h, 0, 1, 0, 4), OIIO::TypeDesc::FLOAT,
+                            coarse.interleaved.data())) {
+            *error = "cannot make its mip levels: " + dst.geterror();
+            return false;
+        }
+        levels->push_back(std::move(coarse));
+    }
+    return true;
 }
 
 /// A TextureSystem of its own (not OpenImageIO's shared one) and the memory readers of its
@@ -194,7 +253,8 @@ void* texturesAdd(void* system, const std::string& name, pp::imageio::Bytes byte
     return t->entries.back().get();
 }
 
-void texturesLookup(void* system, void* texture, float s, float t, int wrapS, int wrapT, float* rgba) {
+void texturesLookup(void* system, void* texture, float s, float t, float width, int wrapS, int wrapT,
+                    float* rgba) {
     auto* ts = static_cast<Textures*>(system)->ts;
     const auto* e = static_cast<const Textures::Entry*>(texture);
     // The per-thread record, looked up once per thread and system rather than on every call.
@@ -210,12 +270,12 @@ void texturesLookup(void* system, void* texture, float s, float t, int wrapS, in
     opt.swrap = wraps[wrapS < 0 || wrapS > 2 ? 0 : wrapS];
     opt.twrap = wraps[wrapT < 0 || wrapT > 2 ? 0 : wrapT];
     opt.interpmode = OIIO::TextureOpt::InterpBilinear;
-    // Lookups carry no footprint (a probe's rays have none to speak of), so the finest level is
-    // the one used: skipping the level selection saves its cost.
-    opt.mipmode = OIIO::TextureOpt::MipModeNoMIP;
+    // No footprint: the finest level, bilinear. A footprint of `width` (in s and t alike): trilinear
+    // between the two levels it falls between, OpenImageIO's own level selection.
+    opt.mipmode = width > 0.0f ? OIIO::TextureOpt::MipModeTrilinear : OIIO::TextureOpt::MipModeNoMIP;
     const int nc = std::min(e->channels, 4);
     float v[4] = {0.0f, 0.0f, 0.0f, 1.0f};
-    if (!ts->texture(e->handle, perthread, opt, s, t, 0, 0, 0, 0, nc, v)) v[0] = v[1] = v[2] = 0.0f;
+    if (!ts->texture(e->handle, perthread, opt, s, t, width, 0, 0, width, nc, v)) v[0] = v[1] = v[2] = 0.0f;
     if (nc <= 2) { // grey, or grey and alpha
         rgba[3] = nc == 2 ? v[1] : 1.0f;
         rgba[0] = rgba[1] = rgba[2] = v[0];
@@ -234,7 +294,8 @@ const pp::imageio::Module kModule{pp::imageio::kModuleVersion,
                                   texturesCreate,
                                   texturesDestroy,
                                   texturesAdd,
-                                  texturesLookup};
+                                  texturesLookup,
+                                  readMipChain};
 
 } // namespace
 

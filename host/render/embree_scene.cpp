@@ -132,6 +132,7 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
     rtcSetSceneBuildQuality(scene_.get(), RTC_BUILD_QUALITY_HIGH);
     loadTextures(scene);
     flatten(scene);
+    measureTexcoords();
     attachSurfaces();
     attachQuadLights(scene);
     rtcCommitScene(scene_.get());
@@ -295,6 +296,24 @@ void EmbreeScene::loadTextures(const Scene& scene) {
     }
 }
 
+// Texture-coordinate units per metre of each triangle, per set, for the lookups' footprints.
+void EmbreeScene::measureTexcoords() {
+    uvPerMetre_.resize(texcoords_.size());
+    for (size_t set = 0; set < texcoords_.size(); ++set) {
+        const std::vector<glm::vec2>& tc = texcoords_[set];
+        uvPerMetre_[set].resize(triangles_.size());
+        for (size_t k = 0; k < triangles_.size(); ++k) {
+            const glm::uvec3 t = triangles_[k];
+            const glm::vec2 a = tc[t.y] - tc[t.x], b = tc[t.z] - tc[t.x];
+            const float uvArea = std::fabs(a.x * b.y - a.y * b.x);
+            const float area =
+                glm::length(glm::cross(positions_[t.y] - positions_[t.x], positions_[t.z] - positions_[t.x]));
+            const float r = area > 0.0f ? std::sqrt(uvArea / area) : 0.0f;
+            uvPerMetre_[set][k] = std::isfinite(r) ? r : 0.0f;
+        }
+    }
+}
+
 glm::vec2 EmbreeScene::texcoord(uint32_t prim, float u, float v, uint32_t set) const {
     if (set >= texcoords_.size()) return glm::vec2(0.0f);
     const glm::uvec3 t = triangles_[prim];
@@ -324,10 +343,15 @@ float srgbToLinear(float c) {
 }
 } // namespace
 
-glm::vec4 EmbreeScene::sample(const TextureSlot& slot, uint32_t prim, float u, float v) const {
+glm::vec4 EmbreeScene::sample(const TextureSlot& slot, uint32_t prim, float u, float v, float footprint,
+                              bool blend) const {
     if (!slot.used() || !textures_ || size_t(slot.texture) >= lookupId_.size()) return glm::vec4(1.0f);
     const glm::vec2 uv = texcoord(prim, u, v, slot.texcoord);
-    glm::vec4 c = textures_->sample(lookupId_[size_t(slot.texture)], uv, int(slot.wrapS), int(slot.wrapT));
+    const float width = footprint > 0.0f && slot.texcoord < uvPerMetre_.size()
+                            ? footprint * uvPerMetre_[slot.texcoord][prim]
+                            : 0.0f;
+    glm::vec4 c = textures_->sample(lookupId_[size_t(slot.texture)], uv, width, int(slot.wrapS),
+                                    int(slot.wrapT), blend);
     if (srgb_[size_t(slot.texture)])
         for (int k = 0; k < 3; ++k)
             c[k] = srgbToLinear(c[k]);

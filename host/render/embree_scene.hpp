@@ -115,8 +115,11 @@ class EmbreeScene {
     /// True when some material has a texture (base colour, emissive or cut-out).
     bool textured() const { return textures_ != nullptr; }
     /// A material channel's texture at barycentrics (u, v) of surface triangle prim: RGB decoded
-    /// to linear where the texture is sRGB, and alpha. (1,1,1,1) for an unused slot.
-    glm::vec4 sample(const TextureSlot& slot, uint32_t prim, float u, float v) const;
+    /// to linear where the texture is sRGB, and alpha. (1,1,1,1) for an unused slot. footprint:
+    /// the width in metres on the surface that the lookup stands for (0: none, the finest level).
+    /// blend false: the nearest mip level alone instead of trilinear.
+    glm::vec4 sample(const TextureSlot& slot, uint32_t prim, float u, float v, float footprint = 0.0f,
+                     bool blend = true) const;
     /// Texture coordinates of set `set` at barycentrics (u, v) of prim; zero when the mesh has none.
     glm::vec2 texcoord(uint32_t prim, float u, float v, uint32_t set) const;
     /// True when the material of prim is cut out at (u, v): its alpha is below the cutoff.
@@ -137,6 +140,7 @@ class EmbreeScene {
     void attachSurfaces();
     void attachQuadLights(const Scene& scene);
     void loadTextures(const Scene& scene);
+    void measureTexcoords();
     static void alphaFilter(const RTCFilterFunctionNArguments* args);
     float pointQuery(const glm::vec3& p, float radius, float best, bool anyHit) const;
     static void errorCallback(void* user, RTCError code, const char* message);
@@ -164,6 +168,8 @@ class EmbreeScene {
     std::vector<int> lookupId_;                     ///< Scene::textures index -> id in textures_
     std::vector<uint8_t> srgb_;                     ///< per Scene::textures entry
     std::vector<std::vector<glm::vec2>> texcoords_; ///< per set, per flattened vertex
+    /// Per set, per triangle: sqrt(uv area / area), texture-coordinate units per metre.
+    std::vector<std::vector<float>> uvPerMetre_;
     /// What the alpha filter needs of each material.
     struct Cutout {
         bool active = false;

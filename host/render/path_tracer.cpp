@@ -529,10 +529,11 @@ glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, 
 }
 
 glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key,
-                                   const RenderOptions& o, Selection& sel, Counters& c) const {
+                                   float spread, const RenderOptions& o, Selection& sel, Counters& c) const {
     glm::vec3 radiance(0.0f), beta(1.0f), rayOrigin = origin;
     const bool areaLights = hasAreaLights_ && !o.bsdfOnly;
-    float pdfBsdf = 0.0f; // density of the direction that led to this hit; 0 for the camera ray
+    float pdfBsdf = 0.0f;   // density of the direction that led to this hit; 0 for the camera ray
+    float travelled = 0.0f; // path length so far, for the texture footprint
     const int lastVertex = o.bounces + 1;
     for (int depth = 0;; ++depth) {
         const uint32_t dim = 2 + uint32_t(depth) * DimsPerVertex;
@@ -564,11 +565,19 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
         const Shading& m = shading_[embree_.material(hit.prim)];
         const bool front = glm::dot(dir, ng) < 0.0f;
         const glm::vec3 n = front ? ng : -ng;
-        // Textures multiply the factors, each looked up only where it is used (a lookup costs
-        // about as much as a ray); an untextured material takes none.
+        // Textures multiply the factors, each looked up only where it is used; an untextured
+        // material takes none. A lookup filters over the footprint of the camera sample's cone on
+        // the surface (its width at the distance travelled, widened by 1/cos up to 20x at grazing
+        // angles), so that a distant floor does not alias; later vertices continue the cone on the
+        // nearest level alone (the light they gather is an integral over their hemisphere,
+        // blurred anyway).
+        travelled += hit.t;
+        const float footprint = spread * travelled / std::max(std::fabs(glm::dot(dir, ng)), 0.05f);
         if (front && m.emits && emissiveOfPrim_[hit.prim] >= 0) {
             glm::vec3 emission = m.emission;
-            if (m.emissive.used()) emission *= glm::vec3(embree_.sample(m.emissive, hit.prim, hit.u, hit.v));
+            if (m.emissive.used())
+                emission *=
+                    glm::vec3(embree_.sample(m.emissive, hit.prim, hit.u, hit.v, footprint, depth == 0));
             float w = 1.0f;
             const int32_t t = emissiveOfPrim_[hit.prim];
             if (depth > 0 && areaLights && sel.total > 0.0f && emissiveGroupOf_[t] >= 0) {
@@ -581,7 +590,8 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
         }
         if (depth == lastVertex || !m.reflects) break;
         glm::vec3 albedo = m.albedo;
-        if (m.baseColor.used()) albedo *= glm::vec3(embree_.sample(m.baseColor, hit.prim, hit.u, hit.v));
+        if (m.baseColor.used())
+            albedo *= glm::vec3(embree_.sample(m.baseColor, hit.prim, hit.u, hit.v, footprint, depth == 0));
 
         // Step 3: next-event estimation at x.
         selectionWeights(x.p, n, areaLights, sel);
@@ -620,6 +630,9 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
     glm::vec3 dirs[16];
     for (int j = row0; j < row1; ++j) {
         const float c0 = std::cos(Pi * float(j) / float(H)), c1 = std::cos(Pi * float(j + 1) / float(H));
+        // The angular width of one sample's cone: the pixel's solid angle shared among its spp
+        // samples (the jitter already averages over the pixel), for the texture footprint.
+        const float spread = std::sqrt(2.0f * Pi / float(W) * (c0 - c1) / float(o.spp));
         for (int i0 = 0; i0 < W; i0 += 16) {
             const int n = std::min(16, W - i0);
             glm::vec3 sum[16];
@@ -650,7 +663,7 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
                 // Step 2: each path on its own from its first hit.
                 for (int k = 0; k < n; ++k) {
                     const uint64_t key = pathKey(seed, uint64_t(j) * W + (i0 + k), uint64_t(s));
-                    const glm::vec3 v = tracePath(p, dirs[k], hits[k], key, o, sel, c);
+                    const glm::vec3 v = tracePath(p, dirs[k], hits[k], key, spread, o, sel, c);
                     ++c.samples;
                     if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z))
                         sum[k] += v;

@@ -16,7 +16,7 @@ namespace pp {
 
 /// Bumped whenever a change makes the renderer give other pixels for the same scene, settings
 /// and seed: it is part of the feature cache's key and of baked probes' cache names.
-constexpr int RendererRevision = 2;
+constexpr int RendererRevision = 3;
 
 struct RenderOptions {
     int width = 128, height = 64;
@@ -100,8 +100,8 @@ class ProbeRenderer {
 
     void renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1, float* out,
                     Counters& c) const;
-    glm::vec3 tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key, const RenderOptions& o,
-                        Selection& sel, Counters& c) const;
+    glm::vec3 tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key, float spread,
+                        const RenderOptions& o, Selection& sel, Counters& c) const;
     void selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights, Selection& sel) const;
     glm::vec3 directLight(const SurfacePoint& x, const glm::vec3& n, uint64_t key, uint32_t dim,
                           const Selection& sel, Counters& c) const;
