@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
 #include "../fixture.hpp"
 #include "core/errors.hpp"
@@ -374,4 +375,215 @@ TEST_CASE(
     d.write("huge.gltf", gltf::toGltf(doc));
     CHECK_THROWS_WITH(loadSceneText(sceneJson("huge.gltf"), d.path, "huge.json"),
                       Catch::Contains("100000x100000"));
+}
+
+TEST_CASE("texture lookups in memory filter as OpenImageIO's TextureSystem does, in every wrap mode",
+          "[render][textures]") {
+    // Non-square and odd-sized, so that every wrap rule and both axes are exercised; 8-bit (held as
+    // bytes) and float (held as floats) alike, against the TextureSystem on the same file.
+    Dir d;
+    const int W = 7, H = 5;
+    std::vector<float> codes(W * H * 4);
+    for (size_t k = 0; k < codes.size(); ++k)
+        codes[k] = float((k * 131 + 17) % 256);
+    writeImage8((d.path / "rgba.png").string(), W, H, 4, codes);
+    writeExrTexture(d.path / "lin.exr", W, H,
+                    [](int i, int j, int c) { return 0.1f * i + 0.37f * j + 0.05f * c; });
+    for (const char* name : {"rgba.png", "lin.exr"}) {
+        const std::string file = (d.path / name).string();
+        TextureLookup mine;
+        TextureSystemLookup oiio;
+        const int a = mine.add(file, nullptr), b = oiio.add(file, nullptr);
+        REQUIRE(mine.levels(a) == 3); // 7x5, 3x2, 1x1
+        CHECK_FALSE(mine.uniform(a));
+        uint64_t z = 12345;
+        for (int k = 0; k < 2000; ++k) {
+            z = z * 6364136223846793005ull + 1442695040888963407ull;
+            const glm::vec2 uv(float(z >> 40) * 0x1p-24f * 5.0f - 2.0f,
+                               float((z >> 16) & 0xffffff) * 0x1p-24f * 5.0f - 2.0f);
+            for (int ws = 0; ws < 3; ++ws)
+                for (int wt = 0; wt < 3; ++wt) {
+                    const glm::vec4 x = mine.sample(a, uv, 0.0f, ws, wt),
+                                    y = oiio.sample(b, uv, 0.0f, ws, wt);
+                    INFO(name << " uv " << uv.x << "," << uv.y << " wrap " << ws << "," << wt);
+                    for (int c = 0; c < 4; ++c)
+                        REQUIRE(std::abs(x[c] - y[c]) < 2e-5f * (1.0f + std::abs(y[c])));
+                }
+        }
+    }
+}
+
+TEST_CASE("mip levels are 2x2 means made by OpenImageIO, and the footprint picks the level",
+          "[render][textures]") {
+    Dir d;
+    const int N = 8;
+    auto value = [](int i, int j, int c) { return float((i * 7 + j * 13 + c * 5) % 11) / 10.0f; };
+    writeExrTexture(d.path / "t.exr", N, N, value);
+    writeExrTexture(d.path / "flat.exr", N, N, [](int, int, int c) { return 0.25f + 0.25f * c; });
+    TextureLookup t;
+    const int id = t.add((d.path / "t.exr").string(), nullptr);
+    REQUIRE(t.levels(id) == 4); // 8, 4, 2, 1
+    // A footprint of two texels of 8 is level 1 exactly: at a level-1 texel centre, the mean of
+    // the four level-0 texels under it.
+    for (int j = 0; j < N / 2; ++j)
+        for (int i = 0; i < N / 2; ++i) {
+            const glm::vec2 uv((i + 0.5f) / (N / 2), (j + 0.5f) / (N / 2));
+            const glm::vec4 v = t.sample(id, uv, 2.0f / N, 1, 1);
+            for (int c = 0; c < 3; ++c) {
+                const double mean = (value(2 * i, 2 * j, c) + value(2 * i + 1, 2 * j, c) +
+                                     value(2 * i, 2 * j + 1, c) + value(2 * i + 1, 2 * j + 1, c)) /
+                                    4.0;
+                REQUIRE(std::abs(v[c] - mean) < 1e-5);
+            }
+        }
+    // A footprint wider than the texture: the mean of every texel; none: the texel itself.
+    for (int c = 0; c < 3; ++c) {
+        double mean = 0;
+        for (int j = 0; j < N; ++j)
+            for (int i = 0; i < N; ++i)
+                mean += value(i, j, c) / double(N * N);
+        CHECK(std::abs(t.sample(id, {0.3f, 0.6f}, 4.0f, 0, 0)[c] - mean) < 1e-5);
+        CHECK(std::abs(t.sample(id, {2.5f / N, 5.5f / N}, 0.0f, 0, 0)[c] - value(2, 5, c)) < 1e-6);
+    }
+    // Halfway between levels 0 and 1 (lod 0.5): the mean of the two levels' lookups.
+    const glm::vec2 uv(0.3f, 0.45f);
+    const glm::vec4 half = t.sample(id, uv, std::sqrt(2.0f) / N, 0, 0);
+    const glm::vec4 l0 = t.sample(id, uv, 0.0f, 0, 0), l1 = t.sample(id, uv, 2.0f / N, 0, 0);
+    for (int c = 0; c < 3; ++c)
+        CHECK(std::abs(half[c] - 0.5f * (l0[c] + l1[c])) < 1e-5);
+    // A uniform texture is found so and returns its texel without a fetch.
+    const int flat = t.add((d.path / "flat.exr").string(), nullptr);
+    CHECK(t.uniform(flat));
+    CHECK(t.sample(flat, {0.7f, 0.1f}, 0.0f, 0, 0) == glm::vec4(0.25f, 0.5f, 0.75f, 1.0f));
+}
+
+TEST_CASE("far texels are filtered: a fine checker floor at 1 spp is nearly its mean far away",
+          "[render][textures]") {
+    // 1 cm checks of 0.1 and 0.7 on a 40 m floor, seen from 1 m up: near the horizon a pixel covers
+    // thousands of checks. Unfiltered, each 1-spp pixel is 0.1 or 0.7 at random; filtered over the
+    // sample's footprint it is close to the mean.
+    Dir d;
+    writeExrTexture(d.path / "fine.exr", 16, 16,
+                    [](int i, int j, int) { return ((i / 8) + (j / 8)) % 2 ? 0.7f : 0.1f; });
+    gltf::Document doc;
+    doc.images.push_back({"fine.exr", {}});
+    gltf::Material m;
+    m.baseColorTexture.image = 0;
+    doc.materials.push_back(m);
+    doc.quads.push_back(floorQuad(0, 2000.0f, 20.0f)); // 2000 repeats over 40 m: 2 cm per repeat
+    d.write("floor.gltf", gltf::toGltf(doc));
+    const Scene s = loadSceneText(
+        R"({"shapes": [{"type": "mesh", "file": "floor.gltf"}], "sky": {"radiance": [1, 1, 1]},
+            "grid": {"min": [0, 1, 0], "max": [0, 1, 0]}})",
+        d.path, "fine.json");
+    const EmbreeScene e(s);
+    const ProbeRenderer r(s, e);
+    const int W = 128, H = 64;
+    const PlanarImage img = r.renderOne({0.0f, 1.0f, 0.0f}, 1, options(W, H, 1, 0));
+    // Rows 34..40 look 7 to 23 degrees below the horizon, 8 to 2.6 m away: checks far below a pixel.
+    double sum = 0, sum2 = 0;
+    int n = 0;
+    for (int j = 34; j <= 40; ++j)
+        for (int i = 0; i < W; ++i) {
+            // Direct sky light of a floor under a uniform sky of 1: the albedo itself (times 0.99 clamping).
+            const double a = img.plane(1)[j * W + i];
+            sum += a;
+            sum2 += a * a;
+            ++n;
+        }
+    const double mean = sum / n, sd = std::sqrt(std::max(0.0, sum2 / n - mean * mean));
+    INFO("mean " << mean << " sd " << sd);
+    CHECK(std::abs(mean - 0.4 * 0.99) < 0.03);
+    CHECK(sd < 0.1); // unfiltered: about 0.3 (a coin flip between 0.1 and 0.7)
+}
+
+namespace {
+
+/// A closed 6 x 3 x 6 m room of glTF quads: a checkered floor, a striped wall, plain walls and
+/// ceiling, a panel with an emissive texture, lit by a quad light under the ceiling. Returns the
+/// scene file.
+fs::path writeTexturedRoom(const Dir& d) {
+    auto code = [](double linear) { return float(std::round(255.0 * std::pow(linear, 1.0 / 2.2))); };
+    const int N = 32;
+    std::vector<float> checker(N * N * 3), stripes(N * N * 3), panel(N * N * 3);
+    for (int j = 0; j < N; ++j)
+        for (int i = 0; i < N; ++i)
+            for (int c = 0; c < 3; ++c) {
+                const size_t k = (size_t(j) * N + i) * 3 + c;
+                checker[k] = code(((i / 8) + (j / 8)) % 2 ? 0.05 : 0.8);
+                stripes[k] = code((i / 4) % 2 ? (c == 0 ? 0.7 : 0.2) : (c == 2 ? 0.6 : 0.15));
+                panel[k] = code((j / 8) % 2 ? 0.0 : (c == (j / 16) % 3 ? 1.0 : 0.1));
+            }
+    writeImage8((d.path / "checker.png").string(), N, N, 3, checker);
+    writeImage8((d.path / "stripes.png").string(), N, N, 3, stripes);
+    writeImage8((d.path / "panel.png").string(), N, N, 3, panel);
+    gltf::Document doc;
+    doc.images = {{"checker.png", {}}, {"stripes.png", {}}, {"panel.png", {}}};
+    gltf::Material floor, striped, plain, blue, lamp;
+    floor.baseColorTexture.image = 0;
+    striped.baseColorTexture.image = 1;
+    plain.baseColorFactor = glm::vec4(0.6f, 0.6f, 0.6f, 1.0f);
+    blue.baseColorFactor = glm::vec4(0.3f, 0.5f, 0.6f, 1.0f);
+    lamp.baseColorFactor = glm::vec4(0.05f, 0.05f, 0.05f, 1.0f);
+    lamp.emissiveFactor = glm::vec3(1.0f);
+    lamp.emissiveTexture.image = 2;
+    doc.materials = {floor, striped, plain, blue, lamp};
+    doc.quads = {{{-3, 0, -3}, {0, 0, 6}, {6, 0, 0}, {3, 3}, 0},        // floor, up
+                 {{-3, 3, -3}, {6, 0, 0}, {0, 0, 6}, {1, 1}, 2},        // ceiling, down
+                 {{-3, 0, -3}, {0, 3, 0}, {0, 0, 6}, {1, 2}, 1},        // x = -3, striped
+                 {{3, 0, -3}, {0, 0, 6}, {0, 3, 0}, {1, 1}, 2},         // x = +3
+                 {{-3, 0, -3}, {6, 0, 0}, {0, 3, 0}, {1, 1}, 3},        // z = -3, blue
+                 {{-3, 0, 3}, {0, 3, 0}, {6, 0, 0}, {1, 1}, 2},         // z = +3
+                 {{-1, 1, 2.99f}, {0, 0.8f, 0}, {2, 0, 0}, {1, 1}, 4}}; // the emissive panel, facing -z
+    d.write("room.gltf", gltf::toGltf(doc));
+    d.write("room.json", R"({"shapes": [{"type": "mesh", "file": "room.gltf"}],
+        "lights": [{"type": "quad", "corner": [-0.5, 2.99, -0.5], "u": [1, 0, 0], "v": [0, 0, 1],
+                    "radiance": [8, 8, 8]}],
+        "grid": {"min": [0, 1, 0], "max": [0, 1, 0]}})");
+    return d.path / "room.json";
+}
+
+} // namespace
+
+TEST_CASE("a textured room agrees with Blender Cycles, an independent renderer, on the same files",
+          "[render][textures][blender]") {
+    // tools/cycles_probe.py renders the same glTF room (read by Blender's own importer) with Cycles
+    // at the same position, mapping, bounces and light units; the probes must agree per pixel
+    // within the noise of 256 samples of each (a median of 4.6 %, halving at 1024 spp), and in
+    // their mean luminance within 3 %.
+    if (std::system("command -v blender > /dev/null 2>&1") != 0) {
+        WARN("skipped: no blender on PATH (Debian's blender package runs tools/cycles_probe.py)");
+        return;
+    }
+    Dir d;
+    const fs::path scene = writeTexturedRoom(d);
+    const Scene s = loadScene(scene);
+    const EmbreeScene e(s);
+    const ProbeRenderer r(s, e);
+    const glm::vec3 at(0.4f, 1.3f, -0.6f);
+    // PROBEPLACE_CYCLES_SPP raises the samples of both (docs/renderer.md quotes 256 and 1024).
+    const char* env = std::getenv("PROBEPLACE_CYCLES_SPP");
+    const int W = 64, H = 32, spp = env ? std::max(1, std::atoi(env)) : 256, bounces = 1;
+    writeProbeExr(d.path / "ours.exr", r.renderOne(at, 1, options(W, H, spp, bounces)));
+    const fs::path script = fs::path(PROBEPLACE_SOURCE_DIR) / "tools" / "cycles_probe.py";
+    const std::string cmd =
+        "cd '" + d.path.string() + "' && timeout 300 blender -b --factory-startup --python '" +
+        script.string() + "' -- room.json --at 0.4,1.3,-0.6 --resolution " + std::to_string(W) + "x" +
+        std::to_string(H) + " --spp " + std::to_string(spp) + " --bounces " + std::to_string(bounces) +
+        " -o cycles.exr --compare ours.exr --json compare.json > blender.log 2>&1";
+    const int rc = std::system(cmd.c_str());
+    std::ifstream log(d.path / "blender.log");
+    const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+    INFO(text.substr(text.size() > 3000 ? text.size() - 3000 : 0));
+    REQUIRE(rc == 0);
+    std::ifstream in(d.path / "compare.json");
+    const nlohmann::json j = nlohmann::json::parse(in);
+    WARN("ours against Cycles, 64x32 at "
+         << spp << " spp each, 1 bounce: median relative error " << j["median_rel_error"] << ", p95 "
+         << j["p95_rel_error"] << " over " << j["pixels"] << " pixels; mean luminance ours / Cycles "
+         << j["mean_ratio"]);
+    CHECK(j["pixels"].get<int>() > W * H * 9 / 10);
+    CHECK(std::abs(j["mean_ratio"].get<double>() - 1.0) < 0.03);
+    CHECK(j["median_rel_error"].get<double>() < 0.06);
+    CHECK(j["p95_rel_error"].get<double>() < 0.3);
 }
