@@ -57,11 +57,12 @@ class TextureSystemLookup {
     std::vector<void*> textures_;
 };
 
-/// The renderer's textures: each one's mip levels as float RGBA in memory, decoded and filtered
-/// by OpenImageIO once at load (readMipChain), and looked up here without a call through the
-/// image module: a TextureSystem lookup costs about a microsecond, as much as a ray (see
-/// docs/renderer.md#textures), these about 30 ns. Textures past a memory budget of
-/// kInMemoryBytes go through a TextureSystem instead (bounded by its cache). Thread-safe lookups.
+/// The renderer's textures: each one's mip levels in memory (8-bit RGBA, or float RGBA for
+/// files with wider samples), decoded and filtered by OpenImageIO once at load (readMipChain),
+/// and looked up here without a call through the image module: a TextureSystem lookup costs
+/// about a microsecond, as much as a ray, these 5-10x less (docs/renderer.md#textures).
+/// Textures past a memory budget of kInMemoryBytes go through a TextureSystem instead (bounded
+/// by its cache). Thread-safe lookups.
 class TextureLookup {
   public:
     /// Bytes of mip levels held in memory before textures go through the TextureSystem.
