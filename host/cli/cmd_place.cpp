@@ -237,7 +237,7 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--lookup", c->lookup, "how the error reads a probe: box (parallax-corrected) or plain")
         ->capture_default_str();
     cmd->add_option("--merge-error", c->mergeError,
-                    "remove probes while the mean error rises less than this (default " +
+                    "remove probes while the mean error rises by less than this in all (default " +
                         std::to_string(c->options.decimateSettings.mergeError) +
                         "; off: keep every cluster)");
     cmd->add_option(

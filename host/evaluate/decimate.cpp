@@ -288,7 +288,10 @@ DecimateResult decimate(const std::vector<glm::vec3>& points, const EvalMaps& po
             continue;
         }
         const uint32_t best = order[0];
-        if (alive <= budget && !(rise[best] < settings.mergeError)) break;
+        // The threshold bounds the total rise since the first removal, not each step's: in a
+        // level of 36 rooms one room's probe is under 1/36 of the mean, and a per-step bound let
+        // decimation take the rooms one at a time down to a single probe.
+        if (alive <= budget && !(d.mean() + rise[best] - out.meanBefore < settings.mergeError)) break;
         d.removal(best, true);
         out.removed.push_back(best);
         out.rise.push_back(rise[best]);

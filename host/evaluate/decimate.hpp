@@ -1,8 +1,10 @@
 // The fewest probes that serve the level (issue 10, item 3). Clustering
 // proposes probes; this stage removes them one at a time, each time the probe
 // whose removal (its points reassigned, the neighbours' boxes refitted) raises
-// the box-projected mean error least, while that rise stays below
-// `mergeError`. A budget (max_probes) takes the same order past the threshold.
+// the box-projected mean error least, while the total rise since the first
+// removal stays below `mergeError` (a bound per step would let a level of many
+// rooms lose them one at a time). A budget (max_probes) takes the same order
+// past the threshold.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -18,7 +20,7 @@ class EmbreeScene;
 class BoxFitter;
 
 struct DecimateSettings {
-    double mergeError = 0.01; ///< a removal may raise the mean error by less than this
+    double mergeError = 0.01; ///< decimation may raise the mean error by less than this in all
     size_t sample = 4096;     ///< points the rises are measured on (stride sample in key order)
 };
 

@@ -92,3 +92,43 @@ TEST_CASE("decimation weighs each point by the volume it stands for", "[evaluate
         gone[k] = 1;
     CHECK((!gone[0] || !gone[1]));
 }
+
+TEST_CASE("decimation bounds the total rise, so many rooms are not lost one at a time",
+          "[evaluate][decimate]") {
+    // 100 "rooms" 10 m apart, three points each, each room's maps bright in a pixel of its own, a
+    // probe in each. Losing a room's probe costs its points e near 1, which is under 0.01 of the
+    // level's mean: a bound per step would take the rooms one by one down to a single probe.
+    const int rooms = 100;
+    std::vector<glm::vec3> points;
+    std::vector<uint32_t> key;
+    pp::EvalMaps maps;
+    maps.resize(size_t(rooms) * 3);
+    for (int g = 0; g < rooms; ++g)
+        for (int i = 0; i < 3; ++i) {
+            const size_t p = points.size();
+            points.push_back({10.0f * float(g) + 0.5f * float(i), 1.0f, 1.0f});
+            key.push_back(uint32_t(p));
+            for (int c = 0; c < 3; ++c)
+                for (int px = 0; px < pp::EvalPixels; ++px) {
+                    const float v = px == (g * 5) % pp::EvalPixels ? 10.0f : 0.01f;
+                    maps.raw[p * pp::EvalFloats + c * pp::EvalPixels + px] = v;
+                    maps.filtered[p * pp::EvalFloats + c * pp::EvalPixels + px] = v;
+                }
+        }
+    maps.refreshNorms();
+    std::vector<glm::vec3> probes;
+    pp::EvalMaps probeMaps;
+    probeMaps.resize(size_t(rooms));
+    for (int g = 0; g < rooms; ++g) {
+        probes.push_back(points[size_t(g) * 3 + 1]);
+        probeMaps.copyFrom(size_t(g), maps, size_t(g) * 3 + 1);
+    }
+    pp::DecimateSettings s;
+    const pp::DecimateResult r =
+        pp::decimate(points, maps, probes, probeMaps, probes.size(), nullptr, nullptr, key, s);
+    REQUIRE_FALSE(r.rise.empty());
+    INFO("first rise " << r.rise.front() << ", removed " << r.removed.size());
+    CHECK(r.rise.front() < s.mergeError);             // one step alone is under the bound
+    CHECK(r.meanAfter - r.meanBefore < s.mergeError); // the total stays under it
+    CHECK(r.removed.size() < size_t(rooms) / 10);     // nowhere near one probe
+}
