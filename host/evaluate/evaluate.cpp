@@ -143,6 +143,32 @@ double pointError(const Evaluation& ev, const std::vector<glm::vec3>& points, co
 
 } // namespace
 
+void assignProbes(Evaluation& ev, const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& probes,
+                  const EmbreeScene* embree, const BoxFitter* fitter, int threads) {
+    const size_t n = points.size();
+    ev.assigned = nearestInSight(points, probes, embree, threads);
+    if (!fitter) return;
+    std::vector<std::vector<uint32_t>> served(probes.size());
+    for (size_t p = 0; p < n; ++p)
+        served[ev.assigned[p]].push_back(uint32_t(p));
+    ev.boxes.resize(probes.size());
+    parallelFor(probes.size(), threads, [&](size_t b, size_t e) {
+        for (size_t k = b; k < e; ++k)
+            ev.boxes[k] = fitter->fit(served[k], probes[k]);
+    });
+    ev.covered.assign(n, 0);
+    parallelFor(n, threads, [&](size_t b, size_t e) {
+        for (size_t p = b; p < e; ++p) {
+            const int64_t k = boxOwner(points[p], probes, ev.boxes, ev.assigned[p], embree);
+            if (k >= 0) ev.assigned[p] = uint32_t(k), ev.covered[p] = 1;
+        }
+    });
+    size_t uncovered = 0;
+    for (uint8_t c : ev.covered)
+        uncovered += !c;
+    ev.uncoveredFraction = n ? double(uncovered) / n : 0.0;
+}
+
 Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
                              const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
                              const EmbreeScene* embree, int threads, RawErrors raw, const BoxFitter* fitter) {
@@ -153,30 +179,7 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
     ev.error.assign(n, 0.0);
     if (raw == RawErrors::Yes) ev.errorRaw.assign(n, 0.0);
     if (probes.empty()) return ev;
-    // Step 1: the plain assignment; with the box lookup it decides which points fit each box.
-    ev.assigned = nearestInSight(points, probes, embree, threads);
-    if (fitter) {
-        // Step 2: boxes around the points each probe would serve, then the box rule per point.
-        std::vector<std::vector<uint32_t>> served(probes.size());
-        for (size_t p = 0; p < n; ++p)
-            served[ev.assigned[p]].push_back(uint32_t(p));
-        ev.boxes.resize(probes.size());
-        parallelFor(probes.size(), threads, [&](size_t b, size_t e) {
-            for (size_t k = b; k < e; ++k)
-                ev.boxes[k] = fitter->fit(served[k], probes[k]);
-        });
-        ev.covered.assign(n, 0);
-        parallelFor(n, threads, [&](size_t b, size_t e) {
-            for (size_t p = b; p < e; ++p) {
-                const int64_t k = boxOwner(points[p], probes, ev.boxes, ev.assigned[p], embree);
-                if (k >= 0) ev.assigned[p] = uint32_t(k), ev.covered[p] = 1;
-            }
-        });
-        size_t uncovered = 0;
-        for (uint8_t c : ev.covered)
-            uncovered += !c;
-        ev.uncoveredFraction = n ? double(uncovered) / n : 0.0;
-    }
+    assignProbes(ev, points, probes, embree, fitter, threads); // steps 1–2
     // Step 3: the errors.
     const bool box = ev.lookup == LookupModel::Box;
     const std::vector<LookupMap> filtered = box ? lookupMaps(probeMaps, false) : std::vector<LookupMap>{};

@@ -43,6 +43,12 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
                              const EmbreeScene* embree, int threads = 0, RawErrors raw = RawErrors::Yes,
                              const BoxFitter* boxes = nullptr);
 
+/// Steps 1–2 of evaluatePlacement: ev.assigned (the plain assignment, then with a fitter the box
+/// rule), ev.boxes fitted around what each probe would serve, ev.covered and
+/// ev.uncoveredFraction. Reevaluation (reevaluate.hpp) runs the same steps.
+void assignProbes(Evaluation& ev, const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& probes,
+                  const EmbreeScene* embree, const BoxFitter* fitter, int threads);
+
 /// Fills errorRaw and statsRaw of an evaluation made with RawErrors::No, for its assignment
 /// (and its boxes, with the box lookup).
 void addRawErrors(Evaluation& ev, const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,

@@ -16,33 +16,6 @@ bool sameBox(const ProjectionBox& a, const ProjectionBox& b) {
     return a.min == b.min && a.max == b.max;
 }
 
-// Step 1–2 of evaluatePlacement: who serves each point, and through which box.
-void assign(Evaluation& ev, const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& probes,
-            const EmbreeScene* embree, const BoxFitter* fitter, int threads) {
-    const size_t n = points.size();
-    ev.assigned = nearestInSight(points, probes, embree, threads);
-    if (!fitter) return;
-    std::vector<std::vector<uint32_t>> served(probes.size());
-    for (size_t p = 0; p < n; ++p)
-        served[ev.assigned[p]].push_back(uint32_t(p));
-    ev.boxes.resize(probes.size());
-    parallelFor(probes.size(), threads, [&](size_t b, size_t e) {
-        for (size_t k = b; k < e; ++k)
-            ev.boxes[k] = fitter->fit(served[k], probes[k]);
-    });
-    ev.covered.assign(n, 0);
-    parallelFor(n, threads, [&](size_t b, size_t e) {
-        for (size_t p = b; p < e; ++p) {
-            const int64_t k = boxOwner(points[p], probes, ev.boxes, ev.assigned[p], embree);
-            if (k >= 0) ev.assigned[p] = uint32_t(k), ev.covered[p] = 1;
-        }
-    });
-    size_t uncovered = 0;
-    for (uint8_t c : ev.covered)
-        uncovered += !c;
-    ev.uncoveredFraction = n ? double(uncovered) / n : 0.0;
-}
-
 } // namespace
 
 std::vector<uint32_t> strideSample(size_t count, const std::vector<uint32_t>& key, size_t n) {
@@ -67,7 +40,7 @@ std::optional<Evaluation> reevaluate(const Evaluation& before, const std::vector
     ev.assigned.assign(n, 0);
     ev.error.assign(n, 0.0);
     if (probes.empty()) return ev;
-    assign(ev, points, probes, embree, fitter, threads);
+    assignProbes(ev, points, probes, embree, fitter, threads);
     // A point keeps its error when it is read from the same unchanged probe the same way.
     auto probeChanged = [&](uint32_t k) { return k >= changed.size() || changed[k]; };
     // An evaluation of other points or of the other lookup is no help: every point is read.
