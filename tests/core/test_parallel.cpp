@@ -1,7 +1,9 @@
 // parallelFor: every index exactly once, in contiguous chunks, and a chunk's exception reaches
 // the caller instead of ending the program.
 #include <atomic>
+#include <chrono>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -56,6 +58,12 @@ TEST_CASE("parallelForDynamic: a worker's exception reaches the caller and stops
                                          [&](size_t b, size_t) {
                                              ++started;
                                              if (b == 10) throw std::runtime_error("chunk 10 failed");
+                                             // Later chunks sleep, so the throwing thread gets a
+                                             // core on a loaded machine (CI ran this at load 2 with
+                                             // 4 threads on 2 cores, and 50,000 empty chunks ran
+                                             // before it did).
+                                             if (b > 10)
+                                                 std::this_thread::sleep_for(std::chrono::microseconds(20));
                                          }),
                       Catch::Contains("chunk 10 failed"));
     // The other threads stop at their next chunk: far fewer than all 100,000 chunks ran.
