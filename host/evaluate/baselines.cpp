@@ -259,14 +259,7 @@ std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const
     else
         add(medoid(maps, all, key));
     // With boxes the gains are measured on a stride sample of the points (each costs a lookup).
-    std::vector<uint32_t> ref = all;
-    if (boxes && m > reference) {
-        std::vector<uint32_t> order = all;
-        std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
-        ref.clear();
-        for (size_t k = 0; k < reference; ++k)
-            ref.push_back(order[k * m / reference]);
-    }
+    const std::vector<uint32_t> ref = boxes && m > reference ? strideSample(all, key, reference) : all;
 
     for (size_t step = 1; step < n; ++step) {
         // Step 1: the candidates.

@@ -40,7 +40,7 @@ class ErrorMemo {
     bool find(size_t s, uint32_t owner, const ProjectionBox& b, double& e) const {
         std::lock_guard<std::mutex> lock(stripes_[s % Stripes]);
         for (const Entry& x : entries_[s])
-            if (x.owner == owner && x.box.min == b.min && x.box.max == b.max) {
+            if (x.owner == owner && x.box == b) {
                 e = x.error;
                 return true;
             }
@@ -158,10 +158,6 @@ struct Decimator {
         return e;
     }
 
-    static bool same(const ProjectionBox& a, const ProjectionBox& b) {
-        return a.min == b.min && a.max == b.max;
-    }
-
     // The rise of the sample's mean error when probe k goes; with `apply`, the state takes it.
     double removal(uint32_t k, bool apply) {
         const size_t S = sample.size();
@@ -184,7 +180,7 @@ struct Decimator {
             std::vector<uint32_t> served = st.served[g];
             served.insert(served.end(), gained[g].begin(), gained[g].end());
             boxes[g] = fitter->fit(served, probes[g]);
-            if (!same(boxes[g], st.boxes[g])) changed.push_back(uint32_t(g));
+            if (boxes[g] != st.boxes[g]) changed.push_back(uint32_t(g));
         }
         // Step 2: the points whose probe or box may change, read again.
         double rise = 0;
@@ -197,7 +193,7 @@ struct Decimator {
                 touched = (fitter && (st.boxes[changed[c]].contains(x) || boxes[changed[c]].contains(x)));
             if (!touched) continue;
             const int64_t o = ownerOf(s, boxes, plain[s], active);
-            const bool boxMoved = o >= 0 && !same(boxes[o], st.boxes[o]);
+            const bool boxMoved = o >= 0 && boxes[o] != st.boxes[o];
             double e = st.err[s];
             if (o != st.owner[s] || boxMoved || (o < 0 && plain[s] != st.plain[s]))
                 e = errorOf(s, o, plain[s], boxes);
@@ -236,12 +232,7 @@ DecimateResult decimate(const std::vector<glm::vec3>& points, const EvalMaps& po
     if (probes.size() <= 1 || removable == 0 || points.empty()) return out;
     Decimator d{points, pointMaps, probes, probeMaps, embree, fitter, {}, {}, {}, {}, {}, {}, {}};
     // A stride sample in key order, so that the answer does not depend on how points are numbered.
-    std::vector<uint32_t> order(points.size());
-    std::iota(order.begin(), order.end(), 0u);
-    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
-    const size_t S = std::min(settings.sample, order.size());
-    for (size_t k = 0; k < S; ++k)
-        d.sample.push_back(order[k * order.size() / S]);
+    d.sample = strideSample(points.size(), key, settings.sample);
     // Each point counts for the volume it stands for (the adaptive grid's weights, in
     // pointMaps.weight), so that the sample's mean estimates the full grid's: without it a corner
     // of a coarse cell, which stands for up to 64 fine points, counted as much as a fine point

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <numbers>
+#include <numeric>
 
 namespace pp {
 namespace {
@@ -351,18 +352,38 @@ ErrorStats summarize(const std::vector<double>& e, const std::vector<float>& w) 
     return s;
 }
 
+namespace {
+
+void sortByKey(std::vector<uint32_t>& items, const std::vector<uint32_t>& key) {
+    std::sort(items.begin(), items.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
+}
+
+std::vector<uint32_t> strideOfSorted(const std::vector<uint32_t>& sorted, size_t n) {
+    if (sorted.size() <= n) return sorted;
+    std::vector<uint32_t> picks;
+    for (size_t k = 0; k < n; ++k)
+        picks.push_back(sorted[k * sorted.size() / n]);
+    return picks;
+}
+
+} // namespace
+
+std::vector<uint32_t> strideSample(std::vector<uint32_t> items, const std::vector<uint32_t>& key, size_t n) {
+    sortByKey(items, key);
+    return strideOfSorted(items, n);
+}
+
+std::vector<uint32_t> strideSample(size_t count, const std::vector<uint32_t>& key, size_t n) {
+    std::vector<uint32_t> all(count);
+    std::iota(all.begin(), all.end(), 0u);
+    return strideSample(std::move(all), key, n);
+}
+
 MedoidSamples medoidSamples(const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
                             size_t candidates, size_t reference) {
     std::vector<uint32_t> sorted = members;
-    std::sort(sorted.begin(), sorted.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
-    auto stride = [&](size_t n) {
-        if (sorted.size() <= n) return sorted;
-        std::vector<uint32_t> picks;
-        for (size_t k = 0; k < n; ++k)
-            picks.push_back(sorted[k * sorted.size() / n]);
-        return picks;
-    };
-    return {stride(candidates), stride(reference)};
+    sortByKey(sorted, key); // once for both samples
+    return {strideOfSorted(sorted, candidates), strideOfSorted(sorted, reference)};
 }
 
 uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,

@@ -85,6 +85,11 @@ ErrorStats summarize(const std::vector<double>& errors, const std::vector<float>
 uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
                 size_t candidates = 48, size_t reference = 160);
 
+/// A stride sample of at most n of the items: in key order, and every (size/n)-th of them where
+/// there are more than n. The second form samples the points 0..count-1.
+std::vector<uint32_t> strideSample(std::vector<uint32_t> items, const std::vector<uint32_t>& key, size_t n);
+std::vector<uint32_t> strideSample(size_t count, const std::vector<uint32_t>& key, size_t n);
+
 /// The members a medoid search judges: in key order, and every (size/n)-th of them where there
 /// are more than n (n = candidates for those tried, reference for those they are judged against).
 struct MedoidSamples {

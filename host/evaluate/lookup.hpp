@@ -26,6 +26,7 @@ struct ProjectionBox {
     float volume() const;
     /// Closed: a point on a face is inside.
     bool contains(const glm::vec3& p) const;
+    bool operator==(const ProjectionBox&) const = default;
 };
 
 /// Ĩ_P(ω) for every direction ω of the 32×16 map (DESIGN.md §2 mapping): h is where x + tω

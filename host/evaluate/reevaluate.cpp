@@ -10,25 +10,6 @@
 #include "evaluate/box_fit.hpp"
 
 namespace pp {
-namespace {
-
-bool sameBox(const ProjectionBox& a, const ProjectionBox& b) {
-    return a.min == b.min && a.max == b.max;
-}
-
-} // namespace
-
-std::vector<uint32_t> strideSample(size_t count, const std::vector<uint32_t>& key, size_t n) {
-    std::vector<uint32_t> order(count);
-    std::iota(order.begin(), order.end(), 0u);
-    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
-    if (order.size() <= n) return order;
-    std::vector<uint32_t> out;
-    for (size_t k = 0; k < n; ++k)
-        out.push_back(order[k * order.size() / n]);
-    return out;
-}
-
 std::optional<Evaluation> reevaluate(const Evaluation& before, const std::vector<glm::vec3>& points,
                                      const EvalMaps& pointMaps, const std::vector<glm::vec3>& probes,
                                      const EvalMaps& probeMaps, const std::vector<uint8_t>& changed,
@@ -52,7 +33,7 @@ std::optional<Evaluation> reevaluate(const Evaluation& before, const std::vector
         if (k != before.assigned[p] || probeChanged(k)) return false;
         if (!fitter) return true;
         if (ev.covered[p] != before.covered[p]) return false;
-        return !ev.covered[p] || (k < before.boxes.size() && sameBox(ev.boxes[k], before.boxes[k]));
+        return !ev.covered[p] || (k < before.boxes.size() && ev.boxes[k] == before.boxes[k]);
     };
     auto errorOf = [&](size_t p) {
         const uint32_t k = ev.assigned[p];

@@ -31,7 +31,4 @@ std::optional<Evaluation> reevaluate(const Evaluation& before, const std::vector
                                      const EmbreeScene* embree, const BoxFitter* fitter,
                                      const Screen* screen = nullptr, int threads = 0);
 
-/// A stride sample of at most n of the points 0..count-1, in key order (key: their grid index).
-std::vector<uint32_t> strideSample(size_t count, const std::vector<uint32_t>& key, size_t n);
-
 } // namespace pp

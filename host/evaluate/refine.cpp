@@ -8,20 +8,6 @@
 #include "evaluate/reevaluate.hpp"
 
 namespace pp {
-namespace {
-
-// A stride sample of at most n of the items, in key order.
-std::vector<uint32_t> strideSample(std::vector<uint32_t> items, const std::vector<uint32_t>& key, size_t n) {
-    std::sort(items.begin(), items.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
-    if (items.size() <= n) return items;
-    std::vector<uint32_t> out;
-    for (size_t k = 0; k < n; ++k)
-        out.push_back(items[k * items.size() / n]);
-    return out;
-}
-
-} // namespace
-
 RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
                     std::vector<glm::vec3>& probes, EvalMaps& probeMaps, Evaluation ev,
                     const EmbreeScene* embree, const std::vector<uint32_t>& key, const RefineSettings& s,
