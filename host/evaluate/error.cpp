@@ -21,10 +21,24 @@ namespace {
 #define PP_CLONES
 #endif
 
-// Sixteen floats in GCC's vector extension: a map row is two of them. The functions that use
-// it are compiled for AVX-512, AVX2 and the baseline (target_clones), and the loader picks one.
-typedef float Lanes __attribute__((vector_size(64)));
-static_assert(EvalWidth == 32, "a row is two vectors of 16 floats");
+// Eight floats in GCC's vector extension: a map row is four of them. The functions that use it
+// are compiled for AVX-512, AVX2 and the baseline (target_clones), and the loader picks one.
+// Eight, not sixteen: a 64-byte vector on an AVX2 clone is lowered through the stack, which made
+// the prefilter 12× slower (152 µs a map against 12.7 µs, bit for bit the same sums).
+typedef float Lanes __attribute__((vector_size(32)));
+// The helpers below are always inlined and never cross a call boundary, so GCC's note that a
+// 32-byte vector changes the baseline's ABI does not apply to this file.
+#pragma GCC diagnostic ignored "-Wpsabi"
+constexpr int LaneCount = 8, RowVectors = 4;
+static_assert(EvalWidth == LaneCount * RowVectors, "a row is four vectors of 8 floats");
+
+__attribute__((always_inline)) inline Lanes loadLanes(const float* p) {
+    Lanes v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+
+__attribute__((always_inline)) inline Lanes broadcast(float x) { return Lanes{} + x; }
 
 double solidAngle(int j, int w, int h) {
     const double t0 = std::numbers::pi * j / h, t1 = std::numbers::pi * (j + 1) / h;
@@ -159,33 +173,31 @@ void prefilterMap(const float* in, float* out) {
     const Lobe& l = lobe();
     float twice[3][EvalHeight][2 * EvalWidth];
     for (int c = 0; c < 3; ++c)
-        for (int j = 0; j < EvalHeight; ++j)
-            for (int i = 0; i < 2 * EvalWidth; ++i)
-                twice[c][j][i] = in[c * EvalPixels + j * EvalWidth + i % EvalWidth];
+        for (int j = 0; j < EvalHeight; ++j) {
+            const float* row = in + c * EvalPixels + j * EvalWidth;
+            std::copy_n(row, EvalWidth, twice[c][j]);
+            std::copy_n(row, EvalWidth, twice[c][j] + EvalWidth);
+        }
     for (int jo = 0; jo < EvalHeight; ++jo) {
-        Lanes acc[3][2] = {};
+        Lanes acc[3][RowVectors] = {};
         for (uint32_t t = l.start[jo]; t < l.start[jo + 1]; ++t) {
             const Lobe::Tap tap = l.taps[t];
+            const Lanes w = broadcast(tap.w);
             for (int c = 0; c < 3; ++c) {
                 const float* src = twice[c][tap.j] + tap.delta;
-                Lanes s0, s1;
-                std::memcpy(&s0, src, sizeof s0);
-                std::memcpy(&s1, src + 16, sizeof s1);
-                acc[c][0] += tap.w * s0;
-                acc[c][1] += tap.w * s1;
+                for (int q = 0; q < RowVectors; ++q)
+                    acc[c][q] += w * loadLanes(src + LaneCount * q);
             }
         }
-        for (int c = 0; c < 3; ++c) {
-            std::memcpy(out + c * EvalPixels + jo * EvalWidth, &acc[c][0], sizeof(Lanes));
-            std::memcpy(out + c * EvalPixels + jo * EvalWidth + 16, &acc[c][1], sizeof(Lanes));
-        }
+        for (int c = 0; c < 3; ++c)
+            std::memcpy(out + c * EvalPixels + jo * EvalWidth, acc[c], sizeof acc[c]);
     }
 }
 
 namespace {
 
 // Σ over RGB and rows of ΔΩ_row · Σ_i (a[n] − b)², for N maps a[n] against one map b. Each
-// pair's arithmetic is the same whatever N is (a row's 32 squared differences in 16 lanes, times
+// pair's arithmetic is the same whatever N is (a row's 32 squared differences in 16 sums, times
 // ΔΩ_row, summed over rows per lane in float, the lanes in double), so mapError and the tiled
 // medoid agree to the bit. N > 1 reads b once for N pairs: the medoid's inner loop is bound by
 // reading maps from L2, and four candidates (24 KB) stay in L1 while the references stream by.
@@ -196,27 +208,29 @@ template <int N>
 __attribute__((always_inline)) inline void squaredDistancesTo(const float* const* a, const float* b,
                                                               double* out) {
     const float* w = evalRowSolidAngles();
-    Lanes acc[N];
+    // Sixteen partial sums per pair, as two vectors: sum l (l < 16) adds the squares of columns
+    // l and l + 16, so half h holds columns 8h.. and 16 + 8h.. of every row.
+    Lanes acc[N][2];
     for (int n = 0; n < N; ++n)
-        acc[n] = Lanes{};
+        acc[n][0] = acc[n][1] = Lanes{};
     for (int r = 0; r < 3 * EvalHeight; ++r) {
         const float wr = w[r % EvalHeight];
-        Lanes b0, b1;
-        std::memcpy(&b0, b + r * EvalWidth, sizeof b0);
-        std::memcpy(&b1, b + r * EvalWidth + 16, sizeof b1);
+        const float* br = b + r * EvalWidth;
+        const Lanes b0 = loadLanes(br), b1 = loadLanes(br + 8), b2 = loadLanes(br + 16),
+                    b3 = loadLanes(br + 24);
         for (int n = 0; n < N; ++n) {
-            Lanes a0, a1;
-            std::memcpy(&a0, a[n] + r * EvalWidth, sizeof a0);
-            std::memcpy(&a1, a[n] + r * EvalWidth + 16, sizeof a1);
-            const Lanes d0 = a0 - b0, d1 = a1 - b1;
-            const Lanes row = d0 * d0 + d1 * d1;
-            acc[n] += wr * row;
+            const float* ar = a[n] + r * EvalWidth;
+            const Lanes d0 = loadLanes(ar) - b0, d1 = loadLanes(ar + 8) - b1;
+            const Lanes d2 = loadLanes(ar + 16) - b2, d3 = loadLanes(ar + 24) - b3;
+            acc[n][0] += wr * (d0 * d0 + d2 * d2);
+            acc[n][1] += wr * (d1 * d1 + d3 * d3);
         }
     }
     for (int n = 0; n < N; ++n) {
         double total = 0;
-        for (int l = 0; l < 16; ++l)
-            total += double(acc[n][l]);
+        for (int h = 0; h < 2; ++h)
+            for (int l = 0; l < LaneCount; ++l)
+                total += double(acc[n][h][l]);
         out[n] = total;
     }
 }
@@ -235,22 +249,23 @@ void squaredDistances(const float* const* a, int n, const float* b, double* out)
 PP_CLONES
 void squaredDistanceAndNorm(const float* a, const float* b, double& dd, double& bb) {
     const float* w = evalRowSolidAngles();
-    Lanes accD = Lanes{}, accB = Lanes{};
+    Lanes accD[2] = {}, accB[2] = {};
     for (int r = 0; r < 3 * EvalHeight; ++r) {
         const float wr = w[r % EvalHeight];
-        Lanes a0, a1, b0, b1;
-        std::memcpy(&a0, a + r * EvalWidth, sizeof a0);
-        std::memcpy(&a1, a + r * EvalWidth + 16, sizeof a1);
-        std::memcpy(&b0, b + r * EvalWidth, sizeof b0);
-        std::memcpy(&b1, b + r * EvalWidth + 16, sizeof b1);
-        const Lanes d0 = a0 - b0, d1 = a1 - b1;
-        const Lanes z0 = b0 - Lanes{}, z1 = b1 - Lanes{};
-        accD += wr * (d0 * d0 + d1 * d1);
-        accB += wr * (z0 * z0 + z1 * z1);
+        const float* ar = a + r * EvalWidth;
+        const float* br = b + r * EvalWidth;
+        for (int h = 0; h < 2; ++h) {
+            const Lanes bl = loadLanes(br + 8 * h), bh = loadLanes(br + 16 + 8 * h);
+            const Lanes dl = loadLanes(ar + 8 * h) - bl, dh = loadLanes(ar + 16 + 8 * h) - bh;
+            const Lanes zl = bl - Lanes{}, zh = bh - Lanes{};
+            accD[h] += wr * (dl * dl + dh * dh);
+            accB[h] += wr * (zl * zl + zh * zh);
+        }
     }
     dd = 0, bb = 0;
-    for (int l = 0; l < 16; ++l)
-        dd += double(accD[l]), bb += double(accB[l]);
+    for (int h = 0; h < 2; ++h)
+        for (int l = 0; l < LaneCount; ++l)
+            dd += double(accD[h][l]), bb += double(accB[h][l]);
 }
 
 double weightedSquaredDistance(const float* a, const float* b) {
