@@ -234,8 +234,9 @@ std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const
     };
     // Point i's error from probe c: plain, or read through c's box (fitted around the points it
     // takes) where the box holds i, as the box rule's fallback does elsewhere.
-    auto errorFrom = [&](uint32_t i, uint32_t c, const ProjectionBox* box) {
-        if (box && box->contains(points[i])) return boxError(maps, i, points[i], maps, c, points[c], *box);
+    // `lookup` is c's map laid out once for the many points read through it.
+    auto errorFrom = [&](uint32_t i, uint32_t c, const ProjectionBox* box, const LookupMap* lookup) {
+        if (box && box->contains(points[i])) return boxError(maps, i, points[i], *lookup, points[c], *box);
         return mapError(maps.filteredOf(i), maps.filteredOf(c));
     };
     const std::vector<uint32_t> all = allIndices(m);
@@ -243,6 +244,7 @@ std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const
         const std::vector<uint32_t> taken = switchers(c, all);
         ProjectionBox box;
         if (boxes) box = boxes->fit(taken, points[c]);
+        const LookupMap lookup(maps.filteredOf(c));
         chosen[c] = 1;
         out.push_back(c);
         parallelFor(taken.size(), threads, [&](size_t b, size_t e) {
@@ -250,7 +252,7 @@ std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const
                 const uint32_t i = taken[k];
                 const glm::vec3 d = points[c] - points[i];
                 near[i] = glm::dot(d, d);
-                cur[i] = errorFrom(i, c, boxes ? &box : nullptr);
+                cur[i] = errorFrom(i, c, boxes ? &box : nullptr, &lookup);
             }
         });
     };
@@ -300,9 +302,10 @@ std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const
                 const std::vector<uint32_t> taken = switchers(c, ref);
                 ProjectionBox box;
                 if (boxes) box = boxes->fit(taken, points[c]);
+                const LookupMap lookup(maps.filteredOf(c));
                 double g = 0;
                 for (uint32_t i : taken)
-                    g += cur[i] - errorFrom(i, c, boxes ? &box : nullptr);
+                    g += cur[i] - errorFrom(i, c, boxes ? &box : nullptr, &lookup);
                 gain[k] = g;
             }
         });

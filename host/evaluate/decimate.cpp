@@ -69,7 +69,8 @@ struct Decimator {
     const EvalMaps& probeMaps;
     const EmbreeScene* embree;
     const BoxFitter* fitter;
-    std::vector<uint32_t> sample; // point indices
+    std::vector<LookupMap> lookup; // per probe, when boxes are fitted
+    std::vector<uint32_t> sample;  // point indices
     std::vector<double> w;        // per sample point: its weight over the sample's size
     std::vector<uint32_t> near;   // Near per sample point (probe indices, by distance)
     std::vector<uint8_t> seen;    // Near per sample point
@@ -153,7 +154,7 @@ struct Decimator {
         if (owner < 0) return mapError(pointMaps, p, probeMaps, plain);
         double e;
         if (memo->find(s, uint32_t(owner), boxes[owner], e)) return e;
-        e = boxError(pointMaps, p, points[p], probeMaps, size_t(owner), probes[owner], boxes[owner]);
+        e = boxError(pointMaps, p, points[p], lookup[owner], probes[owner], boxes[owner]);
         memo->add(s, uint32_t(owner), boxes[owner], e);
         return e;
     }
@@ -230,7 +231,8 @@ DecimateResult decimate(const std::vector<glm::vec3>& points, const EvalMaps& po
                         const DecimateSettings& settings, size_t budget, const std::vector<float>& weight) {
     DecimateResult out;
     if (probes.size() <= 1 || removable == 0 || points.empty()) return out;
-    Decimator d{points, pointMaps, probes, probeMaps, embree, fitter, {}, {}, {}, {}, {}, {}, {}};
+    Decimator d{points, pointMaps, probes, probeMaps, embree, fitter, {}, {}, {}, {}, {}, {}, {}, {}};
+    if (fitter) d.lookup = lookupMaps(probeMaps);
     // A stride sample in key order, so that the answer does not depend on how points are numbered.
     d.sample = strideSample(points.size(), key, settings.sample);
     // Each point counts for the volume it stands for (the adaptive grid's weights, in

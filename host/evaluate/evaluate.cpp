@@ -101,17 +101,11 @@ int64_t boxOwner(const glm::vec3& x, const std::vector<glm::vec3>& probes,
     return ties[0];
 }
 
-namespace {
-
-// boxError with the probe's map already laid out for the lookup (its prefiltered map, or its raw
-// one when raw): what a loop over many points of one probe calls.
 double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const LookupMap& probeMap,
-                const glm::vec3& P, const ProjectionBox& b, bool raw = false) {
+                const glm::vec3& P, const ProjectionBox& b, bool raw) {
     return raw ? boxLookupError(pointMaps.rawOf(p), pointMaps.rawNorm[p], probeMap, P, b, x)
                : boxLookupError(pointMaps.filteredOf(p), pointMaps.filteredNorm[p], probeMap, P, b, x);
 }
-
-} // namespace
 
 double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const EvalMaps& probeMaps, size_t k,
                 const glm::vec3& P, const ProjectionBox& b, bool raw) {
@@ -119,9 +113,6 @@ double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const E
                     raw);
 }
 
-namespace {
-
-// Every probe's map laid out for the box lookup, once (prefiltered, or raw).
 std::vector<LookupMap> lookupMaps(const EvalMaps& probeMaps, bool raw) {
     std::vector<LookupMap> out;
     out.reserve(probeMaps.count);
@@ -129,6 +120,8 @@ std::vector<LookupMap> lookupMaps(const EvalMaps& probeMaps, bool raw) {
         out.emplace_back(raw ? probeMaps.rawOf(k) : probeMaps.filteredOf(k));
     return out;
 }
+
+namespace {
 
 // The error of point p under the evaluation's assignment (and box, when it is covered); `prepared`
 // holds the probes' lookup maps of the same kind (raw or prefiltered).

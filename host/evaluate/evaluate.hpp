@@ -14,6 +14,7 @@
 
 #include "evaluate/error.hpp"
 #include "evaluate/lookup.hpp"
+#include "evaluate/lookup_map.hpp"
 
 namespace pp {
 
@@ -76,6 +77,14 @@ int64_t boxOwner(const glm::vec3& x, const std::vector<glm::vec3>& probes,
 /// box b; prefiltered maps, or raw ones.
 double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const EvalMaps& probeMaps, size_t k,
                 const glm::vec3& P, const ProjectionBox& b, bool raw = false);
+
+/// The same with probe k's map already laid out for the lookup: what a loop over many points of
+/// one probe calls, with the maps of lookupMaps.
+double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const LookupMap& probeMap,
+                const glm::vec3& P, const ProjectionBox& b, bool raw = false);
+
+/// Every probe's map laid out for the box lookup, once (prefiltered, or raw): 9 KB a probe.
+std::vector<LookupMap> lookupMaps(const EvalMaps& probeMaps, bool raw = false);
 
 /// The medoid under the box lookup: the member whose map, read through `box` at each reference
 /// member's position, is closest to that member's own map on average. Stride samples in key order
