@@ -5,9 +5,55 @@
 #include <numeric>
 
 #include "core/parallel.hpp"
+#include "evaluate/box_fit.hpp"
 #include "evaluate/reevaluate.hpp"
 
 namespace pp {
+namespace {
+
+// What a probe at point c would gain on the reference sample: Σ w (e − e from c) over the points
+// it would take. Plainly: those nearer to c than to their probe. Under the box lookup the box rule
+// decides, as the evaluation's would: c's box is fitted around the points nearer to it, and takes
+// the points it holds whose box is larger, or as large and whose probe is farther, or who have
+// none, read through it; the points nearer
+// to c that no box holds take c plainly. Ranked by the plain error instead, the three candidates
+// tried on the station at density 2 under the adaptive grid all missed the corridor the full
+// grid's refinement serves.
+template <class WeightOf>
+double estimatedGain(uint32_t c, const std::vector<glm::vec3>& points, const EvalMaps& maps,
+                     const std::vector<glm::vec3>& probes, const Evaluation& ev,
+                     const std::vector<uint32_t>& reference, const WeightOf& weightOf, const BoxFitter* boxes) {
+    auto nearer = [&](uint32_t p) {
+        return glm::distance(points[p], points[c]) < glm::distance(points[p], probes[ev.assigned[p]]);
+    };
+    auto gainAt = [&](uint32_t p, double now) { return weightOf(p) * std::max(0.0, ev.error[p] - now); };
+    double g = 0;
+    if (!boxes) {
+        for (uint32_t p : reference)
+            if (nearer(p)) g += gainAt(p, mapError(maps, p, maps, c));
+        return g;
+    }
+    std::vector<uint32_t> served;
+    for (uint32_t p : reference)
+        if (nearer(p)) served.push_back(p);
+    const ProjectionBox box = boxes->fit(served, points[c]);
+    const LookupMap lookup(maps.filteredOf(c));
+    const float volume = box.volume();
+    for (uint32_t p : reference) {
+        const bool covered = ev.covered[p] != 0;
+        // boxOwner's rule: the smallest box, boxes within 1 % tie and the nearer probe wins.
+        const float held = covered ? ev.boxes[ev.assigned[p]].volume() : 0.0f;
+        const bool takes = !covered || volume * 1.01f < held || (volume <= held * 1.01f && nearer(p));
+        if (box.contains(points[p]) && takes)
+            g += gainAt(p, boxError(maps, p, points[p], lookup, points[c], box));
+        else if (!covered && !box.contains(points[p]) && nearer(p))
+            g += gainAt(p, mapError(maps, p, maps, c));
+    }
+    return g;
+}
+
+} // namespace
+
 RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
                     std::vector<glm::vec3>& probes, EvalMaps& probeMaps, Evaluation ev,
                     const EmbreeScene* embree, const std::vector<uint32_t>& key, const RefineSettings& s,
@@ -37,16 +83,8 @@ RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
         const std::vector<uint32_t> tried = strideSample(bad, key, s.candidates);
         std::vector<double> gain(tried.size(), 0.0);
         parallelFor(tried.size(), 0, [&](size_t b, size_t e) {
-            for (size_t t = b; t < e; ++t) {
-                const uint32_t c = tried[t];
-                double g = 0;
-                for (uint32_t p : reference) {
-                    const float dc = glm::distance(points[p], points[c]);
-                    if (dc >= glm::distance(points[p], probes[ev.assigned[p]])) continue;
-                    g += weightOf(p) * std::max(0.0, ev.error[p] - mapError(maps, p, maps, c));
-                }
-                gain[t] = g;
-            }
+            for (size_t t = b; t < e; ++t)
+                gain[t] = estimatedGain(tried[t], points, maps, probes, ev, reference, weightOf, boxes);
         });
         std::vector<size_t> order(tried.size());
         std::iota(order.begin(), order.end(), size_t(0));
