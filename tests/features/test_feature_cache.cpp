@@ -39,6 +39,26 @@ PlaceOptions cachedTwoRooms(const fs::path& cacheDir) {
 
 const fs::path kTwoRooms = fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "two_rooms.json";
 
+// two_rooms placed once with 16x8 bakes into a fresh folder (name + pid under the temp folder),
+// the outputs written to dir/a: where the bake-cache tests start.
+struct BakedTwoRooms {
+    fs::path dir;
+    Scene s = loadScene(kTwoRooms);
+    PlaceOptions o;
+    PlacementResult first;
+    explicit BakedTwoRooms(const std::string& name)
+        : dir(fs::temp_directory_path() / (name + std::to_string(::getpid()))) {
+        fs::remove_all(dir);
+        o = cachedTwoRooms(dir / "cache");
+        o.bakeResolution = {16, 8};
+        o.lloyd = false;
+        first = place(s, o);
+        REQUIRE(first.probes.size() >= 2);
+        writeOutputs(dir / "a", first, "h");
+    }
+    ~BakedTwoRooms() { fs::remove_all(dir); }
+};
+
 } // namespace
 
 TEST_CASE("a re-run from the feature cache renders nothing and places the same probes", "[features][cache]") {
@@ -175,16 +195,9 @@ TEST_CASE("shards written apart merge into one cache", "[features][cache]") {
 }
 
 TEST_CASE("a re-run bakes only the probes at new positions, to the same bits", "[features][cache]") {
-    const fs::path dir = fs::temp_directory_path() / ("probeplace-bake-" + std::to_string(::getpid()));
-    fs::remove_all(dir);
-    const Scene s = loadScene(kTwoRooms);
-    PlaceOptions o = cachedTwoRooms(dir / "cache");
-    o.bakeResolution = {16, 8};
-    o.lloyd = false;
-    const PlacementResult first = place(s, o);
-    REQUIRE(first.probes.size() >= 2);
+    const BakedTwoRooms t("probeplace-bake-");
+    const auto& [dir, s, o, first] = t;
     CHECK(first.counts.bakedRendered.value() == first.probes.size());
-    writeOutputs(dir / "a", first, "h");
     const PlacementResult again = place(s, o);
     CHECK(again.counts.bakedRendered.value() == 0);
     CHECK(again.counts.bakedFromCache.value() == first.probes.size());
@@ -201,19 +214,11 @@ TEST_CASE("a re-run bakes only the probes at new positions, to the same bits", "
     const PlacementResult third = place(s, edited);
     CHECK(third.probes.size() == first.probes.size() + 1);
     CHECK(third.counts.bakedRendered.value() == 1);
-    fs::remove_all(dir);
 }
 
 TEST_CASE("a damaged baked probe in the cache is baked again, never copied", "[features][cache]") {
-    const fs::path dir = fs::temp_directory_path() / ("probeplace-bakesum-" + std::to_string(::getpid()));
-    fs::remove_all(dir);
-    const Scene s = loadScene(kTwoRooms);
-    PlaceOptions o = cachedTwoRooms(dir / "cache");
-    o.bakeResolution = {16, 8};
-    o.lloyd = false;
-    const PlacementResult first = place(s, o);
-    REQUIRE(first.probes.size() >= 2);
-    writeOutputs(dir / "a", first, "h");
+    const BakedTwoRooms t("probeplace-bakesum-");
+    const auto& [dir, s, o, first] = t;
     // Each cache file is the output's EXR followed by the XXH3-64 of its bytes.
     std::vector<fs::path> files;
     for (size_t k = 0; k < first.baked.size(); ++k) {
@@ -265,7 +270,6 @@ TEST_CASE("a damaged baked probe in the cache is baked again, never copied", "[f
     const std::string rewritten = test::readText(files[0]);
     CHECK(rewritten.substr(0, rewritten.size() - 8) == test::readText(dir / "b" / report::bakedName(0)));
     CHECK(place(s, o).counts.bakedFromCache.value() == first.probes.size());
-    fs::remove_all(dir);
 }
 
 namespace {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "../cli/cli_run.hpp"
+#include "../fixture.hpp"
 #include "core/errors.hpp"
 #include "output/output_set.hpp"
 
@@ -19,18 +20,8 @@ using namespace pp;
 
 namespace {
 
-struct TempDir {
-    fs::path path;
-    TempDir() {
-        static std::atomic<int> counter{0};
-        path = fs::temp_directory_path() /
-               ("pp_output_set_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-        fs::create_directories(path);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(path, ec);
-    }
+struct TempDir : pp::test::TempDir {
+    TempDir() : pp::test::TempDir("pp_output_set_") {}
 };
 
 void touch(const fs::path& p, const std::string& text = "x") {

@@ -17,29 +17,16 @@
 
 #include "core/embedded.hpp"
 #include "core/errors.hpp"
+#include "../fixture.hpp"
 #include "scene/scene_loader.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-/// A fresh folder under the system temp dir, removed at the end of the test.
-struct TempDir {
-    fs::path path;
-    TempDir() {
-        static std::atomic<int> counter{0};
-        path = fs::temp_directory_path() /
-               ("pp_scene_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-        fs::create_directories(path);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(path, ec);
-    }
-    fs::path write(const std::string& name, const std::string& text) const {
-        std::ofstream(path / name, std::ios::binary) << text;
-        return path / name;
-    }
+// A fresh folder per test, named for this file.
+struct TempDir : pp::test::TempDir {
+    TempDir() : pp::test::TempDir("pp_scene_test_") {}
 };
 
 fs::path sharedScenes() {
