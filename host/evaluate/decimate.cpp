@@ -233,23 +233,16 @@ DecimateResult decimate(const std::vector<glm::vec3>& points, const EvalMaps& po
     if (probes.size() <= 1 || removable == 0 || points.empty()) return out;
     Decimator d{points, pointMaps, probes, probeMaps, embree, fitter, {}, {}, {}, {}, {}, {}, {}, {}};
     if (fitter) d.lookup = lookupMaps(probeMaps);
-    // A stride sample in key order, so that the answer does not depend on how points are numbered.
-    d.sample = strideSample(points.size(), key, settings.sample);
-    // Each point counts for the volume it stands for (the adaptive grid's weights, in
-    // pointMaps.weight), so that the sample's mean estimates the full grid's: without it a corner
-    // of a coarse cell, which stands for up to 64 fine points, counted as much as a fine point
-    // next to a wall, and a room lit evenly (coarse) was cheap to lose. A point of importance w
-    // counts w times more (divided by the volumes' sum, not by the importance weights', so that an
-    // importance volume raises the rise of removing a probe inside it).
-    auto volume = [&](uint32_t p) {
-        return pointMaps.weight.size() == points.size() ? double(pointMaps.weight[p]) : 1.0;
-    };
-    double volumes = 0;
-    for (uint32_t p : d.sample)
-        volumes += volume(p);
-    if (!(volumes > 0)) volumes = double(d.sample.size());
-    for (uint32_t p : d.sample)
-        d.w.push_back((weight.empty() ? 1.0 : double(weight[p])) * volume(p) / volumes);
+    // A sample in key order, so that the answer does not depend on how points are numbered, drawn
+    // by the volume each point stands for (the adaptive grid's weights, in pointMaps.weight), so
+    // that the sample's mean estimates the full grid's: without it a corner of a coarse cell, which
+    // stands for up to 64 fine points at density 2, counted as much as a fine point next to a
+    // wall, and a room lit evenly (coarse) was cheap to lose. A point of importance w counts w
+    // times more (an importance volume raises the rise of removing a probe inside it).
+    const WeightedSample drawn = weightedSample(points.size(), key, pointMaps.weight, settings.sample);
+    d.sample = drawn.items;
+    for (size_t s = 0; s < d.sample.size(); ++s)
+        d.w.push_back((weight.empty() ? 1.0 : double(weight[d.sample[s]])) * drawn.share[s]);
     d.init(0);
     out.meanBefore = d.mean();
     // Lazy greedy: every rise is measured once, then only the smallest stale rises are measured

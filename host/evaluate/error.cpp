@@ -394,6 +394,41 @@ std::vector<uint32_t> strideSample(size_t count, const std::vector<uint32_t>& ke
     return strideSample(std::move(all), key, n);
 }
 
+WeightedSample weightedSample(size_t count, const std::vector<uint32_t>& key, const std::vector<float>& weight,
+                              size_t n) {
+    WeightedSample out;
+    const bool weighted = weight.size() == count;
+    double total = 0;
+    for (size_t p = 0; weighted && p < count; ++p)
+        total += std::max(0.0f, weight[p]);
+    if (!weighted || !(total > 0) || count <= n) {
+        out.items = strideSample(count, key, n);
+        for (uint32_t p : out.items)
+            out.share.push_back(weighted && total > 0 ? std::max(0.0f, weight[p]) / total
+                                                      : 1.0 / double(out.items.size()));
+        return out;
+    }
+    std::vector<uint32_t> sorted(count);
+    std::iota(sorted.begin(), sorted.end(), 0u);
+    sortByKey(sorted, key);
+    // Draw k falls where the running weight passes (k + 1/2) · total / n.
+    const double step = total / double(n);
+    double below = 0, next = 0.5 * step;
+    size_t drawn = 0;
+    for (uint32_t p : sorted) {
+        below += std::max(0.0f, weight[p]);
+        size_t d = 0;
+        for (; drawn < n && next < below; ++drawn, ++d)
+            next += step;
+        if (d == 0) continue;
+        out.items.push_back(p);
+        out.share.push_back(double(d));
+    }
+    for (double& s : out.share)
+        s /= double(drawn);
+    return out;
+}
+
 MedoidSamples medoidSamples(const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
                             size_t candidates, size_t reference) {
     std::vector<uint32_t> sorted = members;

@@ -90,6 +90,19 @@ uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, cons
 std::vector<uint32_t> strideSample(std::vector<uint32_t> items, const std::vector<uint32_t>& key, size_t n);
 std::vector<uint32_t> strideSample(size_t count, const std::vector<uint32_t>& key, size_t n);
 
+/// A sample of at most n points for a weighted mean (the adaptive grid's volumes, EvalMaps::weight),
+/// in key order: where there are more than n, drawn systematically with probability proportional
+/// to weight, so that a point standing for many fine points is drawn as often as its share says
+/// and every draw counts the same. (A stride sample of the rendered points gives a coarse corner
+/// that stands for 4,096 points at density 4 a place in 1 of 13 samples and a weight of 4,096: the
+/// sample's mean then hangs on a few corners.) Empty weights: the stride sample, equal shares.
+struct WeightedSample {
+    std::vector<uint32_t> items; ///< distinct points, in key order
+    std::vector<double> share;   ///< per item: its part of the sample's mean (they sum to 1)
+};
+WeightedSample weightedSample(size_t count, const std::vector<uint32_t>& key, const std::vector<float>& weight,
+                              size_t n);
+
 /// The members a medoid search judges: in key order, and every (size/n)-th of them where there
 /// are more than n (n = candidates for those tried, reference for those they are judged against).
 struct MedoidSamples {
