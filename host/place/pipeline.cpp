@@ -139,8 +139,9 @@ std::optional<FeatureCache> gridOrCache(const Scene& scene, const EmbreeScene& e
             std::function<ValiditySample(size_t)> sample;
             if (scene.playerStarts.empty())
                 sample = [&](size_t n) { return sampleValidity(scene, embree, layout, n); };
-            checkLattice(resourceInputs(scene, o, embree, layout.size(), 0), o.maxMemory,
-                         scene.name + ": grid", sample);
+            ResourceInputs lattice = resourceInputs(scene, o, embree, layout.size(), 0);
+            if (o.adaptive) lattice.renderedPoints = 0; // checked round by round (below)
+            checkLattice(lattice, o.maxMemory, scene.name + ": grid", sample);
         }
         r.grid = o.probesDir.empty() ? buildGrid(scene, embree, go) : loadProbeGrid(o.probesDir);
         r.validGrid = validIndices(r.grid);
@@ -184,7 +185,8 @@ AdaptiveGrid renderProbes(const Grid& grid, const PlaceOptions& o, const DeviceP
                           const ProbeRenderer& renderer, const RenderOptions& ro, bool useHue,
                           const EmbreeScene& embree, const ProbeData* cached,
                           const std::vector<uint32_t>& cachedGrid, ProbeData& data, StageTimer& timer,
-                          size_t& renderedNow, size_t& pixelBytes) {
+                          size_t& renderedNow, size_t& pixelBytes,
+                          const std::function<void(size_t probes)>& checkMemoryFor) {
     std::vector<int32_t> cachedSlot;
     if (cached) {
         cachedSlot.assign(grid.size(), -1);
@@ -197,6 +199,7 @@ AdaptiveGrid renderProbes(const Grid& grid, const PlaceOptions& o, const DeviceP
     h.render = [&](const std::vector<uint32_t>& pts) {
         timer.lap("adaptive");
         const size_t first = data.features.count;
+        checkMemoryFor(first + pts.size()); // before this round's probes are allocated
         data.resize(first + pts.size());
         std::vector<glm::vec3> pos;
         std::vector<uint64_t> ids;
@@ -262,7 +265,8 @@ AdaptiveGrid renderProbes(const Grid& grid, const PlaceOptions& o, const DeviceP
 // data their probes, and counts and skipped what was done; returns the adaptive grid.
 AdaptiveGrid gridProbes(const PlaceOptions& o, const DevicePtr& device, const ProbeRenderer& renderer,
                         const RenderOptions& ro, bool useHue, const EmbreeScene& embree, PlacementResult& r,
-                        ProbeData& data, StageTimer& timer, size_t& pixelBytes) {
+                        ProbeData& data, StageTimer& timer, size_t& pixelBytes,
+                        const std::function<void(size_t probes)>& checkMemoryFor) {
     AdaptiveGrid ag;
     AdaptiveHooks read;
     read.render = [](const std::vector<uint32_t>&) {}; // read below, in grid order
@@ -287,7 +291,7 @@ AdaptiveGrid gridProbes(const PlaceOptions& o, const DevicePtr& device, const Pr
         data = ProbeData(o.features);
         size_t renderedNow = 0;
         ag = renderProbes(r.grid, o, device, renderer, ro, useHue, embree, cached ? &*cached : nullptr,
-                          r.validGrid, data, timer, renderedNow, pixelBytes);
+                          r.validGrid, data, timer, renderedNow, pixelBytes, checkMemoryFor);
         r.counts.rendered = renderedNow;
         if (r.fromCache && renderedNow == 0)
             r.skipped.push_back({"rendering " + std::to_string(ag.rendered.size()) + " probes",
@@ -693,11 +697,22 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     countGrid(r);
     if (o.edits) checkEdits(*o.edits, r.grid, scene.name); // before any rendering
     // Bounded resources: a run that would not fit is refused before any rendering; a cache that
-    // would not fit the disk is not written.
-    const ResourceEstimate estimate = estimateResources(
-        resourceInputs(scene, o, embree, r.grid.size(), r.validGrid.size(), cache && !r.fromCache));
+    // would not fit the disk is not written. The adaptive grid renders a share of the valid
+    // points that it finds as it refines: up front only what every valid point costs is checked,
+    // then each round's probes before they are rendered.
+    const bool adaptive = o.adaptive && o.probesDir.empty();
+    ResourceInputs inputs = resourceInputs(scene, o, embree, r.grid.size(), r.validGrid.size(), cache && !r.fromCache);
+    if (adaptive) inputs.renderedPoints = 0;
+    const ResourceEstimate estimate = estimateResources(inputs);
     checkMemory(estimate, o.maxMemory, scene.name + ": grid");
     r.estimatedMemoryBytes = estimate.memoryBytes;
+    auto checkMemoryFor = [&](size_t probes) {
+        if (!adaptive) return;
+        inputs.renderedPoints = probes;
+        const ResourceEstimate e = estimateResources(inputs);
+        checkMemory(e, o.maxMemory, scene.name + ": adaptive grid");
+        r.estimatedMemoryBytes = std::max(r.estimatedMemoryBytes, e.memoryBytes);
+    };
     if (std::string why; cache && !r.fromCache && !cacheFits(estimate, o.cacheDir, &why)) {
         cache.reset();
         r.cacheFolder.clear();
@@ -711,7 +726,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     timer.lap("grid");
     size_t pixelBytes = 0;
     const AdaptiveGrid ag =
-        gridProbes(o, device, renderer, ro, match.useHue, embree, r, data, timer, pixelBytes);
+        gridProbes(o, device, renderer, ro, match.useHue, embree, r, data, timer, pixelBytes, checkMemoryFor);
     if (cache && !r.fromCache) writeCacheInBackground(cacheWriter, *cache, r.grid, r.validGrid, data);
     if (o.shuffle) shuffleProbes(r.validGrid, data, o.shuffleSeed); // never with a cache
     const size_t nValid = r.validGrid.size();                       // the points with a probe of their own

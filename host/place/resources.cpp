@@ -39,17 +39,22 @@ ResourceEstimate estimateResources(const ResourceInputs& in) {
     const size_t pixels = std::min(batch, std::max<size_t>(in.validPoints, 1)) * stride;
 
     ResourceEstimate e;
-    const size_t perValid = featureBytes + mapBytes + kPerValidOverhead;
-    const size_t points = in.validPoints * perValid, grid = in.gridPoints * kPerGridPoint,
-                 tris = in.triangles * kPerTriangle;
+    const size_t rendered = std::min(in.renderedPoints, in.validPoints);
+    const size_t perRendered = featureBytes + mapBytes;
+    const size_t points = rendered * perRendered + in.validPoints * kPerValidOverhead,
+                 grid = in.gridPoints * kPerGridPoint, tris = in.triangles * kPerTriangle;
     e.memoryBytes = kBase + points + grid + tris + pixels;
-    e.breakdown = std::to_string(in.validPoints) + " valid points x " + formatBytes(perValid) +
-                  " (features and evaluation maps) = " + formatBytes(points) + ", " +
-                  std::to_string(in.gridPoints) + " grid points x " + std::to_string(kPerGridPoint) +
-                  " B = " + formatBytes(grid) + ", probe pixels in flight " + formatBytes(pixels) + ", " +
-                  std::to_string(in.triangles) + " triangles " + formatBytes(tris) + ", runtime " +
-                  formatBytes(kBase);
-    if (in.cache) e.cacheBytes = in.validPoints * (featureBytes + mapBytes + 4) + in.gridPoints + 4096;
+    e.breakdown = rendered == in.validPoints
+                      ? std::to_string(in.validPoints) + " valid points x " +
+                            formatBytes(perRendered + kPerValidOverhead) + " (features and evaluation maps)"
+                      : std::to_string(rendered) + " rendered points x " + formatBytes(perRendered) +
+                            " (features and evaluation maps) + " + std::to_string(in.validPoints) +
+                            " valid points x " + std::to_string(kPerValidOverhead) + " B";
+    e.breakdown += " = " + formatBytes(points) + ", " + std::to_string(in.gridPoints) + " grid points x " +
+                   std::to_string(kPerGridPoint) + " B = " + formatBytes(grid) + ", probe pixels in flight " +
+                   formatBytes(pixels) + ", " + std::to_string(in.triangles) + " triangles " +
+                   formatBytes(tris) + ", runtime " + formatBytes(kBase);
+    if (in.cache) e.cacheBytes = rendered * (featureBytes + mapBytes + 4) + in.gridPoints + 4096;
     return e;
 }
 
@@ -136,7 +141,11 @@ void checkLattice(ResourceInputs in, size_t maxMemory, const std::string& where,
                   const std::function<ValiditySample(size_t)>& sample) {
     const size_t lattice = in.gridPoints, limit = memoryLimit(maxMemory);
     in.validPoints = lattice;
-    const ResourceEstimate all = estimateResources(in);
+    // The bound that skips the sample counts every lattice point rendered, even under the
+    // adaptive grid (in.renderedPoints 0): a box mostly outside the level is refused all the same.
+    ResourceInputs every = in;
+    every.renderedPoints = SIZE_MAX;
+    const ResourceEstimate all = estimateResources(every);
     if (limit == 0 || all.memoryBytes <= limit) return;
     in.validPoints = 0;
     if (!sample) return checkMemory(estimateResources(in), maxMemory, where);

@@ -5,6 +5,7 @@
 // measured.
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
 
@@ -22,6 +23,10 @@ struct ResourceEstimate {
 /// The sizes that drive the estimate.
 struct ResourceInputs {
     size_t gridPoints = 0, validPoints = 0, triangles = 0;
+    /// Points with a probe of their own (features and evaluation maps): at most validPoints, all
+    /// of them when not given. The adaptive grid renders a share it learns only as it refines, so
+    /// it checks the coarse lattice up front and then each round before it renders (pipeline.cpp).
+    size_t renderedPoints = SIZE_MAX;
     int width = 128, height = 64; ///< probe resolution
     size_t batch = 0;             ///< probes rendered at once (0: the pipeline's 64 MiB default)
     FeatureSettings features;
@@ -47,14 +52,15 @@ void checkMemory(const ResourceEstimate& e, size_t maxMemory, const std::string&
 size_t memoryLimit(size_t maxMemory);
 
 /// The check before the validity rays, on the lattice alone (in.gridPoints its points;
-/// in.validPoints is not used). Every lattice point counted valid bounds the run: when that fits,
-/// nothing more is done. Else `sample` (the per-point rules at 4,096 lattice points) decides,
+/// in.validPoints is not used). Every lattice point counted valid and rendered bounds the run:
+/// when that fits, nothing more is done. Else `sample` (the per-point rules at 4,096 lattice points) decides,
 /// each share taken at the lower end of its Wilson interval (z = 4): a lattice mostly outside
 /// the level (at least half its points see no geometry: a grid box 100 km tall) is refused as
 /// such, and otherwise the run is refused only when its valid share would not fit, so that a
 /// large lattice that is mostly solid goes on to the exact check after validity. Without
 /// `sample` (reachability from player starts, which no sample sees, may leave far fewer points)
-/// only the lattice's own bytes are checked.
+/// only the lattice's own bytes are checked. in.renderedPoints applies to the valid share (the
+/// adaptive grid: 0, its rounds are checked as they come).
 void checkLattice(ResourceInputs in, size_t maxMemory, const std::string& where,
                   const std::function<ValiditySample(size_t)>& sample);
 

@@ -144,7 +144,9 @@ struct PlacementResult {
     using Baked = BakedProbe;
     std::vector<BakedProbe> baked; ///< per probe (empty: no bake)
     size_t peakRssBytes = 0, peakPixelBytes = 0;
-    size_t estimatedMemoryBytes = 0; ///< the estimate checked before rendering (place/resources.hpp)
+    /// The estimate checked before rendering (place/resources.hpp); under the adaptive grid the
+    /// largest of those checked before each round of rendering.
+    size_t estimatedMemoryBytes = 0;
     bool fromCache = false;          ///< the probes' features and maps came from the feature cache
     std::string cacheFolder;
     double seconds(const std::string& stage) const;

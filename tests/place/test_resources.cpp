@@ -65,6 +65,37 @@ TEST_CASE("a placement estimated beyond --max-memory is refused with the estimat
     }
 }
 
+TEST_CASE("the adaptive grid is held to the memory of what it renders, round by round", "[resources][pipeline]") {
+    const Scene s = loadScene(PROBEPLACE_SOURCE_DIR "/scenes/two_rooms.json");
+    PlaceOptions o;
+    o.device = "reference";
+    o.bakeResolution = {0, 0};
+    o.spp = 1;
+    const PlacementResult free = place(s, o);
+    const size_t rendered = free.counts.rendered, valid = free.counts.valid;
+    REQUIRE(rendered < valid);
+    // The estimate it was held to is that of its rendered points; the full grid's is larger.
+    PlaceOptions full = o;
+    full.adaptive = false;
+    const size_t fullEstimate = place(s, full).estimatedMemoryBytes;
+    REQUIRE(free.estimatedMemoryBytes < fullEstimate);
+    // A limit between the two: the adaptive run goes through, the full grid is refused up front.
+    o.maxMemory = full.maxMemory = (free.estimatedMemoryBytes + fullEstimate) / 2;
+    CHECK(place(s, o).counts.rendered == rendered);
+    CHECK_THROWS_WITH(place(s, full), Catch::Contains("two_rooms: grid: the run needs an estimated"));
+    // A limit the coarse lattice fits but the refined rounds do not: refused before the round
+    // that would not fit is rendered, naming the adaptive grid and its rendered points.
+    o.maxMemory = free.estimatedMemoryBytes - 1;
+    try {
+        place(s, o);
+        FAIL("expected an InputError");
+    } catch (const InputError& e) {
+        const std::string m = e.what();
+        CHECK_THAT(m, Catch::Contains("two_rooms: adaptive grid: the run needs an estimated"));
+        CHECK_THAT(m, Catch::Contains("rendered points x"));
+    }
+}
+
 TEST_CASE("the lattice check samples only when the lattice could not fit, and refuses on the sample's "
           "lower bound",
           "[resources]") {
