@@ -73,8 +73,8 @@ int main(int argc, char** argv) {
                 "maps s | tracing s | "
                 "clustering s | tracing+clustering s | box rays s | decimation s | Lloyd s | refine s | "
                 "evaluation s | "
-                "after render s | probe points |\n"
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+                "after render s | probe points | place CPU s |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (auto& c : cases) {
         PlaceOptions o;
         o.device = device;
