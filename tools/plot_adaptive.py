@@ -93,10 +93,11 @@ def main():
         out.append(f'<rect x="{xf - 5:.1f}" y="{yf - 5:.1f}" width="10" height="10" fill="none" stroke="{c}" '
                    'stroke-width="2"/>')
         out.append(f'<text x="{xa + 8:.1f}" y="{ya - 8:.1f}" fill="{c}">{label}</text>')
-    out.append(f'<circle cx="{W - 200}" cy="{TOP + 8}" r="5" fill="black"/>'
-               f'<text x="{W - 190}" y="{TOP + 12}">adaptive (default)</text>')
-    out.append(f'<rect x="{W - 205}" y="{TOP + 23}" width="10" height="10" fill="none" stroke="black" '
-               f'stroke-width="2"/><text x="{W - 190}" y="{TOP + 32}">full grid (--no-adaptive)</text>')
+    lx = LEFT + 20  # the legend, top left: the cheap, accurate corner where no run falls
+    out.append(f'<circle cx="{lx}" cy="{TOP + 8}" r="5" fill="black"/>'
+               f'<text x="{lx + 10}" y="{TOP + 12}">adaptive (default)</text>')
+    out.append(f'<rect x="{lx - 5}" y="{TOP + 23}" width="10" height="10" fill="none" stroke="black" '
+               f'stroke-width="2"/><text x="{lx + 10}" y="{TOP + 32}">full grid (--no-adaptive)</text>')
     out.append('</svg>')
     with open(sys.argv[1], "w") as f:
         f.write("\n".join(out) + "\n")
