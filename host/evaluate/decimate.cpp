@@ -71,10 +71,10 @@ struct Decimator {
     const BoxFitter* fitter;
     std::vector<LookupMap> lookup; // per probe, when boxes are fitted
     std::vector<uint32_t> sample;  // point indices
-    std::vector<double> w;        // per sample point: its weight over the sample's size
-    std::vector<uint32_t> near;   // Near per sample point (probe indices, by distance)
-    std::vector<uint8_t> seen;    // Near per sample point
-    std::vector<uint8_t> count;   // valid entries of near per sample point
+    std::vector<double> w;         // per sample point: its weight over the sample's size
+    std::vector<uint32_t> near;    // Near per sample point (probe indices, by distance)
+    std::vector<uint8_t> seen;     // Near per sample point
+    std::vector<uint8_t> count;    // valid entries of near per sample point
     State st;
     std::unique_ptr<ErrorMemo> memo;
 

@@ -38,7 +38,9 @@ __attribute__((always_inline)) inline Lanes loadLanes(const float* p) {
     return v;
 }
 
-__attribute__((always_inline)) inline Lanes broadcast(float x) { return Lanes{} + x; }
+__attribute__((always_inline)) inline Lanes broadcast(float x) {
+    return Lanes{} + x;
+}
 
 double solidAngle(int j, int w, int h) {
     const double t0 = std::numbers::pi * j / h, t1 = std::numbers::pi * (j + 1) / h;
@@ -394,8 +396,8 @@ std::vector<uint32_t> strideSample(size_t count, const std::vector<uint32_t>& ke
     return strideSample(std::move(all), key, n);
 }
 
-WeightedSample weightedSample(size_t count, const std::vector<uint32_t>& key, const std::vector<float>& weight,
-                              size_t n) {
+WeightedSample weightedSample(size_t count, const std::vector<uint32_t>& key,
+                              const std::vector<float>& weight, size_t n) {
     WeightedSample out;
     const bool weighted = weight.size() == count;
     double total = 0;

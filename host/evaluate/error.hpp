@@ -100,8 +100,8 @@ struct WeightedSample {
     std::vector<uint32_t> items; ///< distinct points, in key order
     std::vector<double> share;   ///< per item: its part of the sample's mean (they sum to 1)
 };
-WeightedSample weightedSample(size_t count, const std::vector<uint32_t>& key, const std::vector<float>& weight,
-                              size_t n);
+WeightedSample weightedSample(size_t count, const std::vector<uint32_t>& key,
+                              const std::vector<float>& weight, size_t n);
 
 /// The members a medoid search judges: in key order, and every (size/n)-th of them where there
 /// are more than n (n = candidates for those tried, reference for those they are judged against).

@@ -38,7 +38,8 @@ std::optional<Evaluation> reevaluate(const Evaluation& before, const std::vector
     const std::vector<LookupMap> lookup = fitter ? lookupMaps(probeMaps) : std::vector<LookupMap>{};
     auto errorOf = [&](size_t p) {
         const uint32_t k = ev.assigned[p];
-        if (fitter && ev.covered[p]) return boxError(pointMaps, p, points[p], lookup[k], probes[k], ev.boxes[k]);
+        if (fitter && ev.covered[p])
+            return boxError(pointMaps, p, points[p], lookup[k], probes[k], ev.boxes[k]);
         return mapError(pointMaps, p, probeMaps, k);
     };
     std::vector<uint8_t> done(n, 0);

@@ -22,7 +22,8 @@ namespace {
 template <class WeightOf>
 double estimatedGain(uint32_t c, const std::vector<glm::vec3>& points, const EvalMaps& maps,
                      const std::vector<glm::vec3>& probes, const Evaluation& ev,
-                     const std::vector<uint32_t>& reference, const WeightOf& weightOf, const BoxFitter* boxes) {
+                     const std::vector<uint32_t>& reference, const WeightOf& weightOf,
+                     const BoxFitter* boxes) {
     auto nearer = [&](uint32_t p) {
         return glm::distance(points[p], points[c]) < glm::distance(points[p], probes[ev.assigned[p]]);
     };

@@ -701,7 +701,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     // points that it finds as it refines: up front only what every valid point costs is checked,
     // then each round's probes before they are rendered.
     const bool adaptive = o.adaptive && o.probesDir.empty();
-    ResourceInputs inputs = resourceInputs(scene, o, embree, r.grid.size(), r.validGrid.size(), cache && !r.fromCache);
+    ResourceInputs inputs =
+        resourceInputs(scene, o, embree, r.grid.size(), r.validGrid.size(), cache && !r.fromCache);
     if (adaptive) inputs.renderedPoints = 0;
     const ResourceEstimate estimate = estimateResources(inputs);
     checkMemory(estimate, o.maxMemory, scene.name + ": grid");

@@ -147,7 +147,7 @@ struct PlacementResult {
     /// The estimate checked before rendering (place/resources.hpp); under the adaptive grid the
     /// largest of those checked before each round of rendering.
     size_t estimatedMemoryBytes = 0;
-    bool fromCache = false;          ///< the probes' features and maps came from the feature cache
+    bool fromCache = false; ///< the probes' features and maps came from the feature cache
     std::string cacheFolder;
     double seconds(const std::string& stage) const;
 };

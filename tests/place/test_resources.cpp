@@ -65,7 +65,8 @@ TEST_CASE("a placement estimated beyond --max-memory is refused with the estimat
     }
 }
 
-TEST_CASE("the adaptive grid is held to the memory of what it renders, round by round", "[resources][pipeline]") {
+TEST_CASE("the adaptive grid is held to the memory of what it renders, round by round",
+          "[resources][pipeline]") {
     const Scene s = loadScene(PROBEPLACE_SOURCE_DIR "/scenes/two_rooms.json");
     PlaceOptions o;
     o.device = "reference";

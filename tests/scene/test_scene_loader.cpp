@@ -15,9 +15,9 @@
 
 #include <unistd.h>
 
+#include "../fixture.hpp"
 #include "core/embedded.hpp"
 #include "core/errors.hpp"
-#include "../fixture.hpp"
 #include "scene/scene_loader.hpp"
 
 namespace fs = std::filesystem;
