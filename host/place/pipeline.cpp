@@ -714,7 +714,12 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         checkMemory(e, o.maxMemory, scene.name + ": adaptive grid");
         r.estimatedMemoryBytes = std::max(r.estimatedMemoryBytes, e.memoryBytes);
     };
-    if (std::string why; cache && !r.fromCache && !cacheFits(estimate, o.cacheDir, &why)) {
+    // The cache's disk check still counts every valid point rendered: the adaptive grid's share is
+    // not known yet, and a cache that runs out of disk half-way is worth less than none.
+    ResourceInputs allRendered = inputs;
+    allRendered.renderedPoints = SIZE_MAX;
+    if (std::string why;
+        cache && !r.fromCache && !cacheFits(estimateResources(allRendered), o.cacheDir, &why)) {
         cache.reset();
         r.cacheFolder.clear();
         r.skipped.push_back({"feature cache", "not written: " + why});
