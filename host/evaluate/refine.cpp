@@ -13,12 +13,11 @@ namespace {
 
 // What a probe at point c would gain on the reference sample: Σ w (e − e from c) over the points
 // it would take. Plainly: those nearer to c than to their probe. Under the box lookup the box rule
-// decides, as the evaluation's would: c's box is fitted around the points nearer to it, and takes
-// the points it holds whose box is larger, or as large and whose probe is farther, or who have
-// none, read through it; the points nearer
-// to c that no box holds take c plainly. Ranked by the plain error instead, the three candidates
-// tried on the station at density 2 under the adaptive grid all missed the corridor the full
-// grid's refinement serves.
+// decides, as the evaluation's would: c's box is fitted around the points nearer to it and takes
+// the points it holds whose box is larger (or as large, and whose probe is farther) or who have
+// none, each read through it; the points nearer to c that no box holds take c plainly. Ranked by
+// the plain error instead, the three candidates tried on the station at density 2 under the
+// adaptive grid all missed the corridor that the full grid's refinement serves.
 template <class WeightOf>
 double estimatedGain(uint32_t c, const std::vector<glm::vec3>& points, const EvalMaps& maps,
                      const std::vector<glm::vec3>& probes, const Evaluation& ev,
