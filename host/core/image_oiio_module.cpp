@@ -76,26 +76,41 @@ bool writeExr(const std::string& file, const Pixels& px, std::string* error) {
     return o->close();
 }
 
-/// Opens a file, or bytes through an IOProxy that reads memory.
-std::unique_ptr<OIIO::ImageInput> openAny(const std::string& name, pp::imageio::Bytes bytes,
-                                          std::unique_ptr<OIIO::Filesystem::IOMemReader>& proxy) {
-    if (!bytes) return OIIO::ImageInput::open(name);
-    proxy = std::make_unique<OIIO::Filesystem::IOMemReader>(bytes->data(), bytes->size());
-    return OIIO::ImageInput::open(name, nullptr, proxy.get());
+/// An open image: a file, or bytes through an IOProxy that reads memory (kept alive with it).
+struct OpenImage {
+    std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy;
+    std::unique_ptr<OIIO::ImageInput> in;
+};
+
+/// Opens name (or bytes); false, with OIIO's message, when it cannot.
+bool openImage(const std::string& name, pp::imageio::Bytes bytes, OpenImage& image, std::string* error) {
+    if (bytes) {
+        image.proxy = std::make_unique<OIIO::Filesystem::IOMemReader>(bytes->data(), bytes->size());
+        image.in = OIIO::ImageInput::open(name, nullptr, image.proxy.get());
+    } else {
+        image.in = OIIO::ImageInput::open(name);
+    }
+    if (!image.in) *error = OIIO::geterror();
+    return bool(image.in);
+}
+
+/// openImage, then its size copied into out (a Header or Pixels).
+template <class Sized>
+bool openSized(const std::string& name, pp::imageio::Bytes bytes, OpenImage& image, Sized* out,
+               std::string* error) {
+    if (!openImage(name, bytes, image, error)) return false;
+    const OIIO::ImageSpec& spec = image.in->spec();
+    out->width = spec.width;
+    out->height = spec.height;
+    out->channels = spec.nchannels;
+    return true;
 }
 
 bool readHeader(const std::string& name, pp::imageio::Bytes bytes, pp::imageio::Header* out,
                 std::string* error) {
-    std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy;
-    auto in = openAny(name, bytes, proxy);
-    if (!in) {
-        *error = OIIO::geterror();
-        return false;
-    }
-    const OIIO::ImageSpec& spec = in->spec();
-    out->width = spec.width;
-    out->height = spec.height;
-    out->channels = spec.nchannels;
+    OpenImage image;
+    if (!openSized(name, bytes, image, out, error)) return false;
+    const OIIO::ImageSpec& spec = image.in->spec();
     out->floatData = spec.format.basetype == OIIO::TypeDesc::FLOAT ||
                      spec.format.basetype == OIIO::TypeDesc::HALF ||
                      spec.format.basetype == OIIO::TypeDesc::DOUBLE;
@@ -106,21 +121,14 @@ bool readHeader(const std::string& name, pp::imageio::Bytes bytes, pp::imageio::
 
 bool readAny(const std::string& name, pp::imageio::Bytes bytes, Pixels* out, std::string* error) {
     if (!bytes) return readPixels(name, out, error);
-    std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy;
-    auto in = openAny(name, bytes, proxy);
-    if (!in) {
-        *error = OIIO::geterror();
-        return false;
-    }
-    const OIIO::ImageSpec& spec = in->spec();
-    out->width = spec.width;
-    out->height = spec.height;
-    out->channels = spec.nchannels;
+    OpenImage image;
+    if (!openSized(name, bytes, image, out, error)) return false;
+    const OIIO::ImageSpec& spec = image.in->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1) return true; // caller reports
     if (tooLarge(spec, error)) return false;
     out->interleaved.assign(size_t(spec.width) * spec.height * spec.nchannels, 0.0f);
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, out->interleaved.data())) {
-        *error = in->geterror();
+    if (!image.in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, out->interleaved.data())) {
+        *error = image.in->geterror();
         return false;
     }
     return true;
@@ -148,12 +156,9 @@ bool write8(const std::string& file, const Pixels& px, std::string* error) {
 /// pixel wide: a 2x2 mean where the sides halve evenly), finest first, down to 1x1.
 bool readMipChain(const std::string& name, pp::imageio::Bytes bytes, std::vector<Pixels>* levels,
                   std::string* error) {
-    std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy;
-    auto in = openAny(name, bytes, proxy);
-    if (!in) {
-        *error = OIIO::geterror();
-        return false;
-    }
+    OpenImage image;
+    if (!openImage(name, bytes, image, error)) return false;
+    const auto& in = image.in;
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1) {
         *error = "it has no pixels";
