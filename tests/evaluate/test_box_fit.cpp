@@ -7,6 +7,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "../place/place_fixture.hpp"
 #include "evaluate/box_fit.hpp"
 #include "evaluate/evaluate.hpp"
 #include "render/embree_scene.hpp"
@@ -27,9 +28,7 @@ const char* BoxRoom = R"({
   "render": {"resolution": [64, 32], "spp": 16, "bounces": 1, "seed": 1}
 })";
 
-Scene shipped(const std::string& name) {
-    return loadScene(std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes" / (name + ".json"));
-}
+using test::shipped;
 
 // Every grid position of the scene's grid box (all inside the rooms' air in these scenes).
 std::vector<glm::vec3> gridPoints(const Scene& s) {

@@ -3,10 +3,10 @@
 // grid.max_above_floor on the open-sky arena.
 #include <cmath>
 
-#include "../fixture.hpp"
 #include "core/errors.hpp"
 #include "grid/validity.hpp"
 #include "place/pipeline.hpp"
+#include "place_fixture.hpp"
 #include "render/embree_scene.hpp"
 #include "scene/scene_loader.hpp"
 
@@ -14,17 +14,10 @@ using namespace pp;
 
 namespace {
 
-Scene shipped(const std::string& name) {
-    return loadScene(std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes" / (name + ".json"));
-}
+using test::shipped;
 
 PlaceOptions quick() {
-    PlaceOptions o;
-    o.device = test::deviceSelector();
-    o.bakeResolution = {0, 0};
-    o.spp = 2;
-    o.refine = false;
-    return o;
+    return test::quickOptions(2);
 }
 
 // Distance from p straight down to the first surface (infinity when there is none).

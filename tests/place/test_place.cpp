@@ -3,27 +3,20 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../fixture.hpp"
 #include "output/outputs.hpp"
 #include "place/pipeline.hpp"
+#include "place_fixture.hpp"
 #include "scene/scene_loader.hpp"
 
 using namespace pp;
 
 namespace {
 
-Scene shipped(const std::string& name) {
-    return loadScene(std::filesystem::path(PROBEPLACE_SOURCE_DIR) / "scenes" / (name + ".json"));
-}
+using test::shipped;
 
+// Refinement off: the method of the paper and docs/design.md#clusters-representatives-control.
 PlaceOptions quick() {
-    PlaceOptions o;
-    o.device = test::deviceSelector();
-    o.bakeResolution = {0, 0};
-    o.spp = 4;
-    o.refine = false; // the method of the paper and docs/design.md#clusters-representatives-control;
-                      // refinement has its own case
-    return o;
+    return test::quickOptions(4);
 }
 
 // The paper's own representative: the mean position of a cluster's candidates, rendered and
