@@ -375,6 +375,14 @@ void sortByKey(std::vector<uint32_t>& items, const std::vector<uint32_t>& key) {
     std::sort(items.begin(), items.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
 }
 
+// The points 0..count-1 in key order.
+std::vector<uint32_t> sortedByKey(size_t count, const std::vector<uint32_t>& key) {
+    std::vector<uint32_t> all(count);
+    std::iota(all.begin(), all.end(), 0u);
+    sortByKey(all, key);
+    return all;
+}
+
 std::vector<uint32_t> strideOfSorted(const std::vector<uint32_t>& sorted, size_t n) {
     if (sorted.size() <= n) return sorted;
     std::vector<uint32_t> picks;
@@ -391,9 +399,7 @@ std::vector<uint32_t> strideSample(std::vector<uint32_t> items, const std::vecto
 }
 
 std::vector<uint32_t> strideSample(size_t count, const std::vector<uint32_t>& key, size_t n) {
-    std::vector<uint32_t> all(count);
-    std::iota(all.begin(), all.end(), 0u);
-    return strideSample(std::move(all), key, n);
+    return strideOfSorted(sortedByKey(count, key), n);
 }
 
 WeightedSample weightedSample(size_t count, const std::vector<uint32_t>& key,
@@ -410,9 +416,7 @@ WeightedSample weightedSample(size_t count, const std::vector<uint32_t>& key,
                                                       : 1.0 / double(out.items.size()));
         return out;
     }
-    std::vector<uint32_t> sorted(count);
-    std::iota(sorted.begin(), sorted.end(), 0u);
-    sortByKey(sorted, key);
+    const std::vector<uint32_t> sorted = sortedByKey(count, key);
     // Draw k falls where the running weight passes (k + 1/2) · total / n.
     const double step = total / double(n);
     double below = 0, next = 0.5 * step;

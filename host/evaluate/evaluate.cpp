@@ -121,10 +121,6 @@ std::vector<LookupMap> lookupMaps(const EvalMaps& probeMaps, bool raw) {
     return out;
 }
 
-namespace {
-
-// The error of point p under the evaluation's assignment (and box, when it is covered); `prepared`
-// holds the probes' lookup maps of the same kind (raw or prefiltered).
 double pointError(const Evaluation& ev, const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
                   const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
                   const std::vector<LookupMap>& prepared, size_t p, bool raw) {
@@ -133,8 +129,6 @@ double pointError(const Evaluation& ev, const std::vector<glm::vec3>& points, co
         return boxError(pointMaps, p, points[p], prepared[k], probes[k], ev.boxes[k], raw);
     return mapError(pointMaps, p, probeMaps, k, raw);
 }
-
-} // namespace
 
 void assignProbes(Evaluation& ev, const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& probes,
                   const EmbreeScene* embree, const BoxFitter* fitter, int threads) {

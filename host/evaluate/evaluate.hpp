@@ -86,6 +86,13 @@ double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const L
 /// Every probe's map laid out for the box lookup, once (prefiltered, or raw): 9 KB a probe.
 std::vector<LookupMap> lookupMaps(const EvalMaps& probeMaps, bool raw = false);
 
+/// The error of point p under ev's assignment: through its probe's box when ev uses the box
+/// lookup and a box holds p, else plainly. `prepared` holds the probes' lookup maps of the same
+/// kind (lookupMaps with the same raw; may be empty with the plain lookup).
+double pointError(const Evaluation& ev, const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
+                  const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
+                  const std::vector<LookupMap>& prepared, size_t p, bool raw);
+
 /// The medoid under the box lookup: the member whose map, read through `box` at each reference
 /// member's position, is closest to that member's own map on average. Stride samples in key order
 /// as pp::medoid, smaller by default (each pair costs a lookup). Ties: the lowest key.

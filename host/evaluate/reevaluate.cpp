@@ -36,19 +36,15 @@ std::optional<Evaluation> reevaluate(const Evaluation& before, const std::vector
         return !ev.covered[p] || (k < before.boxes.size() && ev.boxes[k] == before.boxes[k]);
     };
     const std::vector<LookupMap> lookup = fitter ? lookupMaps(probeMaps) : std::vector<LookupMap>{};
-    auto errorOf = [&](size_t p) {
-        const uint32_t k = ev.assigned[p];
-        if (fitter && ev.covered[p])
-            return boxError(pointMaps, p, points[p], lookup[k], probes[k], ev.boxes[k]);
-        return mapError(pointMaps, p, probeMaps, k);
-    };
     std::vector<uint8_t> done(n, 0);
     auto read = [&](const std::vector<uint32_t>& which) {
         parallelFor(which.size(), threads, [&](size_t b, size_t e) {
             for (size_t i = b; i < e; ++i) {
                 const uint32_t p = which[i];
                 if (done[p]) continue;
-                ev.error[p] = keeps(p) ? before.error[p] : errorOf(p);
+                ev.error[p] = keeps(p)
+                                  ? before.error[p]
+                                  : pointError(ev, points, pointMaps, probes, probeMaps, lookup, p, false);
                 done[p] = 1;
             }
         });

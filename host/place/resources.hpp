@@ -25,7 +25,8 @@ struct ResourceInputs {
     size_t gridPoints = 0, validPoints = 0, triangles = 0;
     /// Points with a probe of their own (features and evaluation maps): at most validPoints, all
     /// of them when not given. The adaptive grid renders a share it learns only as it refines, so
-    /// it checks the coarse lattice up front and then each round before it renders (pipeline.cpp).
+    /// it is checked with 0 up front and then with each round's total before that round renders
+    /// (pipeline.cpp).
     size_t renderedPoints = SIZE_MAX;
     int width = 128, height = 64; ///< probe resolution
     size_t batch = 0;             ///< probes rendered at once (0: the pipeline's 64 MiB default)
