@@ -227,18 +227,23 @@ def scaled(nt, colour, factor):
     return mul.outputs["Color"]
 
 
-def material(path, g, k, images):
-    """glTF material k as a Diffuse BSDF (Lambertian, as ours) of base colour texture x factor,
-    clamped below 0.99 as our loader does, plus its emission (texture x factor) from the front only."""
-    m = g["materials"][k]
-    pbr = m.get("pbrMetallicRoughness", {})
-    mat = bpy.data.materials.new(m.get("name", "material_%d" % k))
+def bare_material(name):
+    """A node material with nothing but its output node: (material, node tree, output node)."""
+    mat = bpy.data.materials.new(name)
     mat.use_nodes = True
     nt = mat.node_tree
     for n in list(nt.nodes):
         if n.type != "OUTPUT_MATERIAL":
             nt.nodes.remove(n)
-    out = nt.nodes[0]
+    return mat, nt, nt.nodes[0]
+
+
+def material(path, g, k, images):
+    """glTF material k as a Diffuse BSDF (Lambertian, as ours) of base colour texture x factor,
+    clamped below 0.99 as our loader does, plus its emission (texture x factor) from the front only."""
+    m = g["materials"][k]
+    pbr = m.get("pbrMetallicRoughness", {})
+    mat, nt, out = bare_material(m.get("name", "material_%d" % k))
     factor = [min(0.99, x) for x in pbr.get("baseColorFactor", [1, 1, 1, 1])[:3]]
     diffuse = nt.nodes.new("ShaderNodeBsdfDiffuse")
     diffuse.inputs["Color"].default_value = (factor[0], factor[1], factor[2], 1.0)
@@ -278,13 +283,7 @@ def quad_light(k, q):
     mesh.from_pydata([to_blender(p) for p in pts], [], [(0, 1, 2, 3)])  # winding: normal u x v
     obj = bpy.data.objects.new(mesh.name, mesh)
     bpy.context.scene.collection.objects.link(obj)
-    mat = bpy.data.materials.new(mesh.name)
-    mat.use_nodes = True
-    nt = mat.node_tree
-    for n in list(nt.nodes):
-        if n.type != "OUTPUT_MATERIAL":
-            nt.nodes.remove(n)
-    out = nt.nodes[0]
+    mat, nt, out = bare_material(mesh.name)
     em = nt.nodes.new("ShaderNodeEmission")
     em.inputs["Color"].default_value = (q["radiance"][0], q["radiance"][1], q["radiance"][2], 1.0)
     em.inputs["Strength"].default_value = 1.0

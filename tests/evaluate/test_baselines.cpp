@@ -49,7 +49,10 @@ std::vector<uint32_t> keys() {
     return k;
 }
 
-double meanError(const std::vector<uint32_t>& pick, const pp::EvalMaps& maps) {
+// The mean error on the row of probes at the picked points: plain, or under the box lookup with
+// a fitter.
+double meanError(const std::vector<uint32_t>& pick, const pp::EvalMaps& maps,
+                 const pp::BoxFitter* fitter = nullptr) {
     const auto points = row();
     std::vector<glm::vec3> probes;
     pp::EvalMaps probeMaps;
@@ -58,7 +61,8 @@ double meanError(const std::vector<uint32_t>& pick, const pp::EvalMaps& maps) {
         probes.push_back(points[pick[k]]);
         probeMaps.copyFrom(k, maps, pick[k]);
     }
-    return pp::evaluatePlacement(points, maps, probes, probeMaps, nullptr).stats.mean;
+    return pp::evaluatePlacement(points, maps, probes, probeMaps, nullptr, 0, pp::RawErrors::No, fitter)
+        .stats.mean;
 }
 
 void requireDistinctInRange(const std::vector<uint32_t>& pick, size_t n) {
@@ -175,17 +179,7 @@ TEST_CASE("greedy baseline with boxes: the box medoid first, runs nest, better u
     }
     // Searching with the box error serves the row better under it than searching with the plain
     // one, at every count.
-    auto boxMean = [&](const std::vector<uint32_t>& pick) {
-        std::vector<glm::vec3> probes;
-        pp::EvalMaps probeMaps;
-        probeMaps.resize(pick.size());
-        for (size_t k = 0; k < pick.size(); ++k) {
-            probes.push_back(points[pick[k]]);
-            probeMaps.copyFrom(k, maps, pick[k]);
-        }
-        return pp::evaluatePlacement(points, maps, probes, probeMaps, nullptr, 0, pp::RawErrors::No, &fitter)
-            .stats.mean;
-    };
+    auto boxMean = [&](const std::vector<uint32_t>& pick) { return meanError(pick, maps, &fitter); };
     for (size_t n = 2; n <= 4; ++n) {
         const auto box = pp::greedyBaseline(points, maps, n, keys(), 64, 1, 0, &fitter);
         const auto plain = pp::greedyBaseline(points, maps, n, keys());
