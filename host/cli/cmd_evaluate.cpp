@@ -28,6 +28,7 @@
 #include "features/features.hpp"
 #include "grid/adaptive.hpp"
 #include "grid/validity.hpp"
+#include "place/resources.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
 #include "render/probe_batches.hpp"
@@ -76,6 +77,19 @@ ProbeFile readProbeFile(const std::string& file) {
         out.positions.push_back({pos[0].get<float>(), pos[1].get<float>(), pos[2].get<float>()});
     }
     return out;
+}
+
+// What evaluate holds, for the check before the grid's validity rays (place/resources.hpp): the
+// evaluation maps of every point it renders (the adaptive grid: 0 up front, as place). The
+// estimate counts place's features too, about 5 % of a point's bytes, which evaluate does not keep.
+ResourceInputs evaluateResources(const Scene& scene, const EmbreeScene& embree, const EvaluateCommand& c) {
+    ResourceInputs in;
+    in.triangles = embree.triangleCount();
+    in.width = scene.render.width;
+    in.height = scene.render.height;
+    in.batch = c.render.batchProbes();
+    if (!c.adaptive.noAdaptive) in.renderedPoints = 0;
+    return in;
 }
 
 // Renders probes in batches and keeps only their evaluation maps.
@@ -188,6 +202,7 @@ void run(const EvaluateCommand& c) {
     // Step 2: the grid and its valid points.
     auto t = Clock::now();
     const EmbreeScene embree(scene);
+    checkGridBox(scene, embree, c.grid.options(progress), evaluateResources(scene, embree, c), 0);
     const Grid grid = buildGrid(scene, embree, c.grid.options(progress));
     if (grid.validCount() == 0)
         throw InputError(scene.name + ": grid: no valid grid point (" + std::to_string(grid.size()) +

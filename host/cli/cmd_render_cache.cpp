@@ -13,6 +13,7 @@
 #include "core/embedded.hpp"
 #include "features/cache_key.hpp"
 #include "features/render_cache.hpp"
+#include "place/resources.hpp"
 #include "scene/scene_loader.hpp"
 
 namespace pp::cli {
@@ -51,15 +52,29 @@ void run(const RenderCacheCommand& c) {
     }
     c.render.apply(scene.render);
     const GridOptions go = c.grid.options(false);
-    const ShardJob job{c.device.selector(),
-                       go.spacing,
-                       go.densityScale,
-                       c.match.features,
-                       c.render.batchProbes(),
-                       c.cache.folder(),
-                       sceneRenderKey(text, c.scene.empty() ? shippedScenesDir()
-                                                            : std::filesystem::path(c.scene).parent_path()),
-                       true}; // progress: a bar on a terminal, else a line every 10 s (core/progress.hpp)
+    ShardJob job{c.device.selector(),
+                 go.spacing,
+                 go.densityScale,
+                 c.match.features,
+                 c.render.batchProbes(),
+                 c.cache.folder(),
+                 sceneRenderKey(text, c.scene.empty() ? shippedScenesDir()
+                                                      : std::filesystem::path(c.scene).parent_path()),
+                 true, // progress: a bar on a terminal, else a line every 10 s (core/progress.hpp)
+                 {}};  // beforeGrid: below
+    // A shard holds one file's points at a time, so the check counts the grid and the valid
+    // points' overhead, not every point's features (renderedPoints 0): what it refuses is a grid
+    // box mostly outside the level, or a lattice too large to hold at all.
+    job.beforeGrid = [&](const EmbreeScene& embree, const GridOptions& options) {
+        ResourceInputs in;
+        in.triangles = embree.triangleCount();
+        in.width = scene.render.width;
+        in.height = scene.render.height;
+        in.batch = job.batch;
+        in.features = job.features;
+        in.renderedPoints = 0;
+        checkGridBox(scene, embree, options, in, 0);
+    };
     const ShardResult r = renderCacheShard(scene, job, spec);
     std::printf(
         "probeplace render-cache %s: shard %zu/%zu (from %s): valid points %zu..%zu of %zu, %zu rendered "

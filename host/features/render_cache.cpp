@@ -108,6 +108,7 @@ ShardResult renderCacheShard(const Scene& scene, const ShardJob& job, const Shar
         go.spacing = job.spacing;
         go.densityScale = job.densityScale;
         go.progress = job.progress;
+        if (job.beforeGrid) job.beforeGrid(embree, go);
         grid = buildGrid(scene, embree, go);
         for (size_t k = 0; k < grid.size(); ++k)
             if (grid.valid(k)) validGrid.push_back(uint32_t(k));

@@ -7,10 +7,12 @@
 // temporaries, and its re-run renders only what is missing.
 #pragma once
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <string>
 
 #include "features/features.hpp"
+#include "grid/validity.hpp"
 #include "scene/scene.hpp"
 
 namespace pp {
@@ -38,6 +40,9 @@ struct ShardJob {
     size_t batch = 0;               ///< probes at once; 0 as place's --batch 0
     std::string cacheDir, sceneKey; ///< the shared folder and sceneRenderKey() of the scene file
     bool progress = false;
+    /// Called before the shard builds the grid (not when grid.bin is there), before its validity
+    /// rays run: the CLI's check of the lattice (place/resources.hpp, checkGridBox). May throw.
+    std::function<void(const EmbreeScene&, const GridOptions&)> beforeGrid;
 };
 
 struct ShardResult {

@@ -135,13 +135,9 @@ std::optional<FeatureCache> gridOrCache(const Scene& scene, const EmbreeScene& e
         go.densityScale = o.densityScale;
         go.progress = o.progress;
         if (o.probesDir.empty()) { // the lattice must fit before the validity rays run
-            const Grid layout = gridLayout(scene, go);
-            std::function<ValiditySample(size_t)> sample;
-            if (scene.playerStarts.empty())
-                sample = [&](size_t n) { return sampleValidity(scene, embree, layout, n); };
-            ResourceInputs lattice = resourceInputs(scene, o, embree, layout.size(), 0);
+            ResourceInputs lattice = resourceInputs(scene, o, embree, 0, 0);
             if (o.adaptive) lattice.renderedPoints = 0; // checked round by round (below)
-            checkLattice(lattice, o.maxMemory, scene.name + ": grid", sample);
+            checkGridBox(scene, embree, go, lattice, o.maxMemory);
         }
         r.grid = o.probesDir.empty() ? buildGrid(scene, embree, go) : loadProbeGrid(o.probesDir);
         r.validGrid = validIndices(r.grid);

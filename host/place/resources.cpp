@@ -172,6 +172,16 @@ void checkLattice(ResourceInputs in, size_t maxMemory, const std::string& where,
     checkMemory(e, maxMemory, where);
 }
 
+void checkGridBox(const Scene& scene, const EmbreeScene& embree, const GridOptions& options,
+                  ResourceInputs in, size_t maxMemory) {
+    const Grid layout = gridLayout(scene, options);
+    in.gridPoints = layout.size();
+    std::function<ValiditySample(size_t)> sample;
+    if (scene.playerStarts.empty())
+        sample = [&](size_t n) { return sampleValidity(scene, embree, layout, n); };
+    checkLattice(in, maxMemory, scene.name + ": grid", sample);
+}
+
 void checkMemory(const ResourceEstimate& e, size_t maxMemory, const std::string& where) {
     const bool given = maxMemory > 0;
     const size_t limit = memoryLimit(maxMemory);

@@ -65,6 +65,13 @@ size_t memoryLimit(size_t maxMemory);
 void checkLattice(ResourceInputs in, size_t maxMemory, const std::string& where,
                   const std::function<ValiditySample(size_t)>& sample);
 
+/// checkLattice on the grid that `options` lays out in scene, before buildGrid's validity rays
+/// run: place, evaluate and render-cache call it, so that none of them spends minutes on a grid
+/// box 100 km tall. `in` gives all but the lattice's size (set here); the message names
+/// "<scene>: grid". The validity sample is left out for a scene with player starts (above).
+void checkGridBox(const Scene& scene, const EmbreeScene& embree, const GridOptions& options,
+                  ResourceInputs in, size_t maxMemory);
+
 /// Whether the cache's estimated files fit the free space of cacheDir (or of its nearest
 /// existing ancestor); when not, *why says so. The cache is a convenience: a cache that does
 /// not fit is not written, and the run goes on.
