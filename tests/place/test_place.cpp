@@ -165,7 +165,7 @@ const char* BoxRoomLamp = R"({"name": "box_room_lamp", "materials": {"wall": {"a
   "sky": {"radiance": [0, 0, 0]}, "grid": {"min": [0.25, 0.25, 0.25], "max": [7.75, 2.75, 11.75], "spacing": 0.5},
   "render": {"resolution": [32, 16], "spp": 8, "bounces": 1, "seed": 1}})";
 
-TEST_CASE("the fewest probes by default: one per room, one in a one-lamp room or a ring",
+TEST_CASE("the fewest probes, refinement off: one per room, one in a one-lamp room or a ring",
           "[pipeline][decimate]") {
     for (const auto& [name, rooms] : std::vector<std::pair<std::string, std::vector<float>>>{
              {"room_single_light", {0.0f, 10.0f}},
@@ -173,8 +173,13 @@ TEST_CASE("the fewest probes by default: one per room, one in a one-lamp room or
              {"ring_room", {-1e9f, 1e9f}},
              {"two_rooms", {0.0f, 5.0f, 10.0f}},
              {"three_rooms", {0.0f, 6.0f, 12.0f, 18.0f}}}) {
-        // The default settings: the adaptive grid, box lookup and decimation (which weighs each
-        // rendered point by the volume it stands for; unweighted, three_rooms lost a room's probe).
+        // The default settings but refinement and 4 spp (quickOptions; refinement has its own cases): the
+        // adaptive grid, box lookup and decimation (which weighs each rendered point by the volume
+        // it stands for; unweighted, three_rooms lost a room's probe). With refinement on, as
+        // `probeplace place` runs, room_single_light gets a second probe: under design.md's order
+        // (prefilter, then look up) one probe leaves enough points above refinement's threshold, and
+        // the second lowers the mean by 0.04 (docs/evaluation.md, "What the placement does under
+        // each order").
         const PlacementResult r =
             run(name == "box_room_lamp" ? loadSceneText(BoxRoomLamp, ".", name) : shipped(name));
         REQUIRE(r.parameters.at("adaptive") == "on");
