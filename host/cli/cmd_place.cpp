@@ -62,6 +62,7 @@ void validate(const PlaceCommand& c) {
     checkOption("--min-particles", o.cluster.minParticles, ranges::minParticles);
     checkOption("--merge-radius", o.cluster.mergeRadius, ranges::mergeRadius);
     checkOption("--refine-threshold", o.refineSettings.threshold, ranges::refineThreshold);
+    checkOption("--probe-clearance", o.probeClearance, ranges::probeClearance);
     parseResolution(c.bake, "--bake-resolution", true);
     if (c.representative != "medoid" && c.representative != "mean")
         throw InputError("--representative '" + c.representative + "': expected medoid or mean");
@@ -247,6 +248,10 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_flag("--no-refine", c->noRefine, "do not add probes where the error stays high");
     cmd->add_option("--refine-threshold", o.refineSettings.threshold,
                     "error e(x) that counts as badly served")
+        ->capture_default_str();
+    cmd->add_option(
+           "--probe-clearance", o.probeClearance,
+           "metres: automatic probes stand no nearer a surface where their points allow (0: anywhere)")
         ->capture_default_str();
     cmd->add_option("--bake-resolution", c->bake, "WxH of the baked probes, 0x0 for none")
         ->capture_default_str();

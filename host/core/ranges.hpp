@@ -54,7 +54,8 @@ constexpr RealRange step{0, 64, true};         ///< RK2 step, grid cells
 constexpr IntRange minParticles{1, intMax};
 constexpr RealRange mergeRadius{0, inf}; ///< grid cells
 constexpr RealRange refineThreshold{0, inf, true};
-constexpr IntRange threads{0, 4096}; ///< 0: all cores
+constexpr RealRange probeClearance{0, 100}; ///< metres
+constexpr IntRange threads{0, 4096};        ///< 0: all cores
 } // namespace ranges
 
 inline std::string IntRange::expected() const {

@@ -435,17 +435,25 @@ WeightedSample weightedSample(size_t count, const std::vector<uint32_t>& key,
     return out;
 }
 
-MedoidSamples medoidSamples(const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
-                            size_t candidates, size_t reference) {
+std::vector<uint32_t> sitesOf(const EvalMaps& maps, const std::vector<uint32_t>& items) {
+    if (maps.site.empty()) return items;
+    std::vector<uint32_t> sites;
+    for (uint32_t m : items)
+        if (maps.site[m]) sites.push_back(m);
+    return sites.empty() ? items : sites;
+}
+
+MedoidSamples medoidSamples(const EvalMaps& maps, const std::vector<uint32_t>& members,
+                            const std::vector<uint32_t>& key, size_t candidates, size_t reference) {
     std::vector<uint32_t> sorted = members;
     sortByKey(sorted, key); // once for both samples
-    return {strideOfSorted(sorted, candidates), strideOfSorted(sorted, reference)};
+    return {strideOfSorted(sitesOf(maps, sorted), candidates), strideOfSorted(sorted, reference)};
 }
 
 uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
                 size_t candidates, size_t reference) {
     if (members.size() <= 1) return members.empty() ? 0 : members[0];
-    const auto [tried, against] = medoidSamples(members, key, candidates, reference);
+    const auto [tried, against] = medoidSamples(maps, members, key, candidates, reference);
     // Costs in blocks of four candidates, each reference read once per block (see
     // squaredDistances); every cost sums its errors in the order of `against`.
     std::vector<double> cost(tried.size(), 0.0);

@@ -5,6 +5,7 @@
 // independent of exposure.
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -47,6 +48,10 @@ struct EvalMaps {
     /// Per map of a grid point: the volume it stands for, in grid cells (the adaptive grid,
     /// host/grid/adaptive.hpp). Empty: 1 each. Means over these points are weighted by it.
     std::vector<float> weight;
+    /// Per map of a grid point: 1 where a probe may stand (place's --probe-clearance); empty: every
+    /// point. The medoid searches try only such members where a set has any (medoidSamples), and
+    /// refinement adds probes only there where any badly served point is one.
+    std::vector<uint8_t> site;
 
     void resize(size_t n) {
         count = n;
@@ -105,10 +110,15 @@ WeightedSample weightedSample(size_t count, const std::vector<uint32_t>& key,
 
 /// The members a medoid search judges: in key order, and every (size/n)-th of them where there
 /// are more than n (n = candidates for those tried, reference for those they are judged against).
+/// Those tried are the members that are sites (EvalMaps::site) where any is; all are judged against.
 struct MedoidSamples {
     std::vector<uint32_t> tried, against;
 };
-MedoidSamples medoidSamples(const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
-                            size_t candidates, size_t reference);
+MedoidSamples medoidSamples(const EvalMaps& maps, const std::vector<uint32_t>& members,
+                            const std::vector<uint32_t>& key, size_t candidates, size_t reference);
+
+/// The items that are sites (EvalMaps::site), in their order; all of them when none is or every
+/// point is a site.
+std::vector<uint32_t> sitesOf(const EvalMaps& maps, const std::vector<uint32_t>& items);
 
 } // namespace pp

@@ -201,7 +201,7 @@ uint32_t boxMedoid(const EvalMaps& maps, const std::vector<uint32_t>& members,
                    const std::vector<uint32_t>& key, const std::vector<glm::vec3>& positions,
                    const ProjectionBox& box, size_t candidates, size_t reference) {
     if (members.size() <= 1) return members.empty() ? 0 : members[0];
-    const auto [tried, against] = medoidSamples(members, key, candidates, reference);
+    const auto [tried, against] = medoidSamples(maps, members, key, candidates, reference);
     uint32_t best = tried[0];
     double bestCost = std::numeric_limits<double>::infinity();
     for (uint32_t c : tried) {

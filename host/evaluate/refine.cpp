@@ -79,8 +79,9 @@ RefineResult refine(const std::vector<glm::vec3>& points, const EvalMaps& maps,
         if (badWeight < minPoints) break;
         // The badly served point whose probe would lower the error most, estimated on the
         // reference sample with nearest-probe switching; the best few are checked with line of
-        // sight, and the first that pays for itself is taken.
-        const std::vector<uint32_t> tried = strideSample(bad, key, s.candidates);
+        // sight, and the first that pays for itself is taken. Only sites are tried where any
+        // badly served point is one (EvalMaps::site).
+        const std::vector<uint32_t> tried = strideSample(sitesOf(maps, bad), key, s.candidates);
         std::vector<double> gain(tried.size(), 0.0);
         parallelFor(tried.size(), 0, [&](size_t b, size_t e) {
             for (size_t t = b; t < e; ++t)

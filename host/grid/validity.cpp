@@ -23,6 +23,17 @@ std::vector<glm::vec3> fibonacciDirections(int n) {
     return d;
 }
 
+std::vector<uint8_t> clearSites(const EmbreeScene& embree, const std::vector<glm::vec3>& points,
+                                float radius) {
+    if (!(radius > 0.0f)) return {};
+    std::vector<uint8_t> clear(points.size());
+    parallelFor(points.size(), 0, [&](size_t begin, size_t end) {
+        for (size_t k = begin; k < end; ++k)
+            clear[k] = !embree.surfaceWithin(points[k], radius);
+    });
+    return clear;
+}
+
 const char* stateName(PointState s) {
     switch (s) {
     case PointState::Valid:

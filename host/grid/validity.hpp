@@ -51,6 +51,11 @@ ValiditySample sampleValidity(const Scene& scene, const EmbreeScene& embree, con
 /// checked: the answer is Valid or one of the other four states.
 PointState pointState(const Scene& scene, const EmbreeScene& embree, const glm::vec3& p);
 
+/// Per point: 1 where no surface lies within radius metres (EmbreeScene::surfaceWithin), 0 else;
+/// empty when radius is 0. The sites where place may stand a probe (--probe-clearance).
+std::vector<uint8_t> clearSites(const EmbreeScene& embree, const std::vector<glm::vec3>& points,
+                                float radius);
+
 /// "inside_geometry" etc., for messages and JSON.
 const char* stateName(PointState s);
 

@@ -664,6 +664,7 @@ std::map<std::string, std::string> parameterEcho(const Scene& scene, float spaci
             {"coarse_spacing", std::to_string(o.adaptiveSettings.coarseSpacing)},
             {"refine_turn_deg", std::to_string(o.adaptiveSettings.turnDegrees)},
             {"refine_threshold", std::to_string(o.refineSettings.threshold)},
+            {"probe_clearance", std::to_string(o.probeClearance)},
             {"lookup", lookupName(o.lookup)},
             {"merge_error", o.decimate ? std::to_string(o.decimateSettings.mergeError) : "off"},
             {"max_probes", scene.placement.maxProbes ? std::to_string(*scene.placement.maxProbes) : "none"}};
@@ -736,6 +737,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     for (size_t v = 0; v < nValid; ++v)
         points[v] = r.grid.position(r.validGrid[v]);
     lightField(data.features, o.advect.fieldEpsilon, r);
+    data.maps.site = clearSites(embree, points, o.probeClearance); // where automatic probes may stand
 
     // Stage 4: tracing.
     r.advect = traceParticles(*device, r.grid, r.validGrid, ag, o.advect);

@@ -37,7 +37,11 @@ struct PlaceOptions {
     Representative representative = Representative::Medoid; ///< Medoid or Mean
     bool lloyd = true;
     int lloydRounds = 10;
-    bool refine = true;   ///< add probes where the error stays high (issue 6)
+    bool refine = true; ///< add probes where the error stays high (issue 6)
+    /// Metres: automatic probes (representatives, Lloyd, refinement, an edit's region medoid) stand
+    /// only where no surface is nearer, where their points have any such (docs/decisions.md); 0 (the
+    /// default): anywhere.
+    float probeClearance = 0.0f;
     bool adaptive = true; ///< coarse to fine (grid/adaptive.hpp); false: every valid point rendered
     AdaptiveSettings adaptiveSettings;
     RefineSettings refineSettings;

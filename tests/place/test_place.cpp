@@ -6,6 +6,7 @@
 #include "output/outputs.hpp"
 #include "place/pipeline.hpp"
 #include "place_fixture.hpp"
+#include "render/embree_scene.hpp"
 #include "scene/scene_loader.hpp"
 
 using namespace pp;
@@ -200,6 +201,24 @@ TEST_CASE("the fewest probes, refinement off: one per room, one in a one-lamp ro
         }
         CHECK(r.parameters.at("lookup") == "box");
         CHECK(r.evaluation.uncoveredFraction < 0.05);
+    }
+}
+
+TEST_CASE("a probe clearance keeps automatic probes off the walls where the rooms allow", "[pipeline]") {
+    for (const char* name : {"two_rooms", "three_rooms", "room_pillar"}) {
+        const Scene s = shipped(name);
+        PlaceOptions o = quick();
+        o.refine = true;
+        o.probeClearance = 0.5f;
+        const PlacementResult r = run(s, o);
+        INFO(name << ": " << describe(r));
+        CHECK(r.parameters.at("probe_clearance") == std::to_string(0.5f));
+        REQUIRE(!r.probes.empty());
+        // Every automatic probe, refinement's included: these rooms have clear points near every
+        // region (each room is at least 5 m across and 3 m high).
+        const EmbreeScene embree(s);
+        for (const PlacedProbe& p : r.probes)
+            CHECK_FALSE(embree.surfaceWithin(p.position, 0.5f));
     }
 }
 
