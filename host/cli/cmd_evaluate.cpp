@@ -83,11 +83,7 @@ ProbeFile readProbeFile(const std::string& file) {
 // evaluation maps of every point it renders (the adaptive grid: 0 up front, as place). The
 // estimate counts place's features too, about 5 % of a point's bytes, which evaluate does not keep.
 ResourceInputs evaluateResources(const Scene& scene, const EmbreeScene& embree, const EvaluateCommand& c) {
-    ResourceInputs in;
-    in.triangles = embree.triangleCount();
-    in.width = scene.render.width;
-    in.height = scene.render.height;
-    in.batch = c.render.batchProbes();
+    ResourceInputs in = sceneResources(scene, embree, c.render.batchProbes(), FeatureSettings{});
     if (!c.adaptive.noAdaptive) in.renderedPoints = 0;
     return in;
 }

@@ -66,12 +66,7 @@ void run(const RenderCacheCommand& c) {
     // points' overhead, not every point's features (renderedPoints 0): what it refuses is a grid
     // box mostly outside the level, or a lattice too large to hold at all.
     job.beforeGrid = [&](const EmbreeScene& embree, const GridOptions& options) {
-        ResourceInputs in;
-        in.triangles = embree.triangleCount();
-        in.width = scene.render.width;
-        in.height = scene.render.height;
-        in.batch = job.batch;
-        in.features = job.features;
+        ResourceInputs in = sceneResources(scene, embree, job.batch, job.features);
         in.renderedPoints = 0;
         checkGridBox(scene, embree, options, in, 0);
     };

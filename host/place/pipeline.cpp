@@ -70,14 +70,9 @@ std::vector<uint32_t> validIndices(const Grid& grid) {
 // The sizes the resource estimate of place/resources.hpp is made from.
 ResourceInputs resourceInputs(const Scene& scene, const PlaceOptions& o, const EmbreeScene& embree,
                               size_t gridPoints, size_t validPoints, bool cache = false) {
-    ResourceInputs in;
+    ResourceInputs in = sceneResources(scene, embree, o.batchProbes, o.features);
     in.gridPoints = gridPoints;
     in.validPoints = validPoints;
-    in.triangles = embree.triangleCount();
-    in.width = scene.render.width;
-    in.height = scene.render.height;
-    in.batch = o.batchProbes;
-    in.features = o.features;
     in.cache = cache;
     return in;
 }

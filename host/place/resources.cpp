@@ -58,6 +58,17 @@ ResourceEstimate estimateResources(const ResourceInputs& in) {
     return e;
 }
 
+ResourceInputs sceneResources(const Scene& scene, const EmbreeScene& embree, size_t batch,
+                              const FeatureSettings& features) {
+    ResourceInputs in;
+    in.triangles = embree.triangleCount();
+    in.width = scene.render.width;
+    in.height = scene.render.height;
+    in.batch = batch;
+    in.features = features;
+    return in;
+}
+
 size_t machineMemoryBytes() {
     std::ifstream f("/proc/meminfo");
     std::string key;

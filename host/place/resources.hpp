@@ -36,6 +36,11 @@ struct ResourceInputs {
 
 ResourceEstimate estimateResources(const ResourceInputs& in);
 
+/// The inputs a scene and the settings give: its triangles, probe size, batch and features (the
+/// point counts are the caller's).
+ResourceInputs sceneResources(const Scene& scene, const EmbreeScene& embree, size_t batch,
+                              const FeatureSettings& features);
+
 /// What this machine can give: MemAvailable of /proc/meminfo, else the physical memory.
 size_t machineMemoryBytes();
 
