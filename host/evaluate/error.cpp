@@ -32,15 +32,12 @@ typedef float Lanes __attribute__((vector_size(32)));
 constexpr int LaneCount = 8, RowVectors = 4;
 static_assert(EvalWidth == LaneCount * RowVectors, "a row is four vectors of 8 floats");
 
-__attribute__((always_inline)) inline Lanes loadLanes(const float* p) {
-    Lanes v;
-    std::memcpy(&v, p, sizeof v);
-    return v;
-}
-
-__attribute__((always_inline)) inline Lanes broadcast(float x) {
-    return Lanes{} + x;
-}
+// Eight floats from p (any alignment) and one float in every lane, as expressions, not
+// functions: clang rejects a call that returns a 32-byte vector in the baseline clone even when
+// it is inlined (the libFuzzer build of tools/fuzz compiles this file with clang).
+typedef float UnalignedLanes __attribute__((vector_size(32), aligned(4), may_alias));
+#define PP_LOAD_LANES(p) (*reinterpret_cast<const UnalignedLanes*>(p))
+#define PP_BROADCAST(x) (Lanes{} + (x))
 
 double solidAngle(int j, int w, int h) {
     const double t0 = std::numbers::pi * j / h, t1 = std::numbers::pi * (j + 1) / h;
@@ -184,11 +181,11 @@ void prefilterMap(const float* in, float* out) {
         Lanes acc[3][RowVectors] = {};
         for (uint32_t t = l.start[jo]; t < l.start[jo + 1]; ++t) {
             const Lobe::Tap tap = l.taps[t];
-            const Lanes w = broadcast(tap.w);
+            const Lanes w = PP_BROADCAST(tap.w);
             for (int c = 0; c < 3; ++c) {
                 const float* src = twice[c][tap.j] + tap.delta;
                 for (int q = 0; q < RowVectors; ++q)
-                    acc[c][q] += w * loadLanes(src + LaneCount * q);
+                    acc[c][q] += w * PP_LOAD_LANES(src + LaneCount * q);
             }
         }
         for (int c = 0; c < 3; ++c)
@@ -218,12 +215,12 @@ __attribute__((always_inline)) inline void squaredDistancesTo(const float* const
     for (int r = 0; r < 3 * EvalHeight; ++r) {
         const float wr = w[r % EvalHeight];
         const float* br = b + r * EvalWidth;
-        const Lanes b0 = loadLanes(br), b1 = loadLanes(br + 8), b2 = loadLanes(br + 16),
-                    b3 = loadLanes(br + 24);
+        const Lanes b0 = PP_LOAD_LANES(br), b1 = PP_LOAD_LANES(br + 8), b2 = PP_LOAD_LANES(br + 16),
+                    b3 = PP_LOAD_LANES(br + 24);
         for (int n = 0; n < N; ++n) {
             const float* ar = a[n] + r * EvalWidth;
-            const Lanes d0 = loadLanes(ar) - b0, d1 = loadLanes(ar + 8) - b1;
-            const Lanes d2 = loadLanes(ar + 16) - b2, d3 = loadLanes(ar + 24) - b3;
+            const Lanes d0 = PP_LOAD_LANES(ar) - b0, d1 = PP_LOAD_LANES(ar + 8) - b1;
+            const Lanes d2 = PP_LOAD_LANES(ar + 16) - b2, d3 = PP_LOAD_LANES(ar + 24) - b3;
             acc[n][0] += wr * (d0 * d0 + d2 * d2);
             acc[n][1] += wr * (d1 * d1 + d3 * d3);
         }
@@ -257,8 +254,8 @@ void squaredDistanceAndNorm(const float* a, const float* b, double& dd, double& 
         const float* ar = a + r * EvalWidth;
         const float* br = b + r * EvalWidth;
         for (int h = 0; h < 2; ++h) {
-            const Lanes bl = loadLanes(br + 8 * h), bh = loadLanes(br + 16 + 8 * h);
-            const Lanes dl = loadLanes(ar + 8 * h) - bl, dh = loadLanes(ar + 16 + 8 * h) - bh;
+            const Lanes bl = PP_LOAD_LANES(br + 8 * h), bh = PP_LOAD_LANES(br + 16 + 8 * h);
+            const Lanes dl = PP_LOAD_LANES(ar + 8 * h) - bl, dh = PP_LOAD_LANES(ar + 16 + 8 * h) - bh;
             const Lanes zl = bl - Lanes{}, zh = bh - Lanes{};
             accD[h] += wr * (dl * dl + dh * dh);
             accB[h] += wr * (zl * zl + zh * zh);

@@ -111,6 +111,13 @@ RenderOptions renderOptionsFrom(const RenderSettings& s) {
     return o;
 }
 
+/// A contiguous range of emissiveOrder_ and the bounding box of its triangles (complete before the
+/// constructor uses a vector of them: clang requires it).
+struct ProbeRenderer::EmissiveRange {
+    size_t begin, end;
+    glm::vec3 lo, hi;
+};
+
 // The set-up runs in the order the lights_ layout needs: analytic lights first (points and quads,
 // then spots and suns), the emissive groups after them, each block's arrays once it is complete.
 ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : scene_(scene), embree_(embree) {
@@ -224,12 +231,6 @@ void ProbeRenderer::buildShading() {
         shading_.push_back({m.albedo, m.emission, maxComponent(m.emission) > 0.0f,
                             maxComponent(m.albedo) > 0.0f, m.baseColor, m.emissive});
 }
-
-/// A contiguous range of emissiveOrder_ and the bounding box of its triangles.
-struct ProbeRenderer::EmissiveRange {
-    size_t begin, end;
-    glm::vec3 lo, hi;
-};
 
 // Emissive triangles in spatial groups (at most MaxEmissiveGroups, split where they spread over
 // more than a metre), so that the panel in this room is picked more often than the ones down the

@@ -31,7 +31,8 @@ if(PROBEPLACE_FUZZ)
     ${CMAKE_SOURCE_DIR}/host/render/path_tracer.cpp ${CMAKE_SOURCE_DIR}/host/grid/validity.cpp
     ${CMAKE_SOURCE_DIR}/host/core/progress.cpp ${CMAKE_SOURCE_DIR}/host/core/parallel.cpp
     ${CMAKE_SOURCE_DIR}/host/scene/mesh_import.cpp ${CMAKE_SOURCE_DIR}/host/scene/shapes.cpp
-    ${CMAKE_SOURCE_DIR}/host/core/texture_io.cpp
+    ${CMAKE_SOURCE_DIR}/host/core/texture_io.cpp ${CMAKE_SOURCE_DIR}/host/core/data_dir.cpp
+    ${CMAKE_SOURCE_DIR}/host/evaluate/error.cpp
     ${PP_EMBEDDED_SCENES})
   target_include_directories(pp_fuzz_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/host)
   target_compile_definitions(pp_fuzz_lib PUBLIC GLM_FORCE_XYZW_ONLY PROBEPLACE_VERSION="${PROJECT_VERSION}"
