@@ -15,6 +15,21 @@
 
 using namespace pp;
 
+namespace {
+
+// The message of the InputError that f throws; the case fails when f throws none.
+template <class F> std::string inputErrorOf(F&& f) {
+    try {
+        f();
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    FAIL("expected an InputError");
+    return {};
+}
+
+} // namespace
+
 TEST_CASE("the resource estimate counts features, maps, pixels and the cache per point", "[resources]") {
     ResourceInputs in;
     in.gridPoints = 1000;
@@ -54,15 +69,10 @@ TEST_CASE("a placement estimated beyond --max-memory is refused with the estimat
     o.device = "reference";
     // The runtime's 128 MiB and the bare grid fit; the maps of its valid points do not.
     o.maxMemory = size_t(129) << 20;
-    try {
-        place(s, o);
-        FAIL("expected an InputError");
-    } catch (const InputError& e) {
-        const std::string m = e.what();
-        CHECK_THAT(m, Catch::Contains("two_rooms: grid: the run needs an estimated"));
-        CHECK_THAT(m, Catch::Contains("valid points x"));
-        CHECK_THAT(m, Catch::Contains("--max-memory is 129.0 MiB"));
-    }
+    const std::string m = inputErrorOf([&] { place(s, o); });
+    CHECK_THAT(m, Catch::Contains("two_rooms: grid: the run needs an estimated"));
+    CHECK_THAT(m, Catch::Contains("valid points x"));
+    CHECK_THAT(m, Catch::Contains("--max-memory is 129.0 MiB"));
 }
 
 TEST_CASE("the adaptive grid is held to the memory of what it renders, round by round",
@@ -87,14 +97,9 @@ TEST_CASE("the adaptive grid is held to the memory of what it renders, round by 
     // A limit the coarse lattice fits but the refined rounds do not: refused before the round
     // that would not fit is rendered, naming the adaptive grid and its rendered points.
     o.maxMemory = free.estimatedMemoryBytes - 1;
-    try {
-        place(s, o);
-        FAIL("expected an InputError");
-    } catch (const InputError& e) {
-        const std::string m = e.what();
-        CHECK_THAT(m, Catch::Contains("two_rooms: adaptive grid: the run needs an estimated"));
-        CHECK_THAT(m, Catch::Contains("rendered points x"));
-    }
+    const std::string m = inputErrorOf([&] { place(s, o); });
+    CHECK_THAT(m, Catch::Contains("two_rooms: adaptive grid: the run needs an estimated"));
+    CHECK_THAT(m, Catch::Contains("rendered points x"));
 }
 
 TEST_CASE("the lattice check samples only when the lattice could not fit, and refuses on the sample's "
