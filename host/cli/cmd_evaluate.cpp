@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <span>
 #include <unistd.h>
@@ -28,6 +29,7 @@
 #include "features/features.hpp"
 #include "grid/adaptive.hpp"
 #include "grid/validity.hpp"
+#include "place/probe_data.hpp"
 #include "place/resources.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
@@ -86,20 +88,6 @@ ResourceInputs evaluateResources(const Scene& scene, const EmbreeScene& embree, 
     ResourceInputs in = sceneResources(scene, embree, c.render.batchProbes(), FeatureSettings{});
     if (!c.adaptive.noAdaptive) in.renderedPoints = 0;
     return in;
-}
-
-// Renders probes in batches and keeps only their evaluation maps.
-void renderMaps(const ProbeRenderer& renderer, const RenderOptions& ro,
-                const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& ids, size_t batch,
-                EvalMaps& maps, Progress* progress) {
-    maps.resize(positions.size());
-    renderInBatches(renderer, ro, positions, ids, batch, [&](size_t start, size_t m, const float* pixels) {
-        const size_t stride = size_t(3) * ro.width * ro.height;
-        parallelFor(m, 0, [&](size_t b, size_t e) {
-            maps.add(pixels + b * stride, e - b, ro.width, ro.height, start + b);
-        });
-        if (progress) progress->advance(m);
-    });
 }
 
 // The light vector f = Σ d Y ΔΩ and the flux Σ Y ΔΩ of a planar equirect probe (DESIGN.md §2-3).
@@ -181,7 +169,7 @@ void run(const EvaluateCommand& c) {
         known = known || n == c.baseline;
     if (!known) throw InputError("--baseline '" + c.baseline + "': expected uniform, kmeans or greedy");
     const auto lookup = parseLookup(c.lookup);
-    if (!lookup) throw InputError("--lookup '" + c.lookup + "': expected box or plain");
+    if (!lookup) throw InputError("--lookup '" + c.lookup + "': expected box, box-fixed or plain");
     c.render.validate();
     c.grid.validate();
     c.adaptive.validate();
@@ -215,47 +203,57 @@ void run(const EvaluateCommand& c) {
     renderPoints(grid, renderer, ro, embree, c, points, validGrid, pointMaps, progress);
     const double renderSeconds = since(t);
 
-    // Step 4: the probes: the file's, each rendered at its position, or the baseline's at the same count.
+    // Step 4: the probes: the file's, or the baseline's at the same count (greedy searches with the
+    // lookup it is judged by), each rendered at its position with its map at the rendered
+    // resolution kept, which the exact box order reads.
     t = Clock::now();
+    BoxFitter fitter(points, &embree);
+    fitter.lookup = *lookup == LookupModel::Plain ? LookupModel::Box : *lookup;
+    // An existing probe whose projection box the scene gives is read through it, as in place.
+    for (size_t e = 0; e < scene.existingProjections.size(); ++e)
+        if (const auto& b = scene.existingProjections[e])
+            fitter.fix(scene.existingProbes[e], {b->min, b->max});
     std::vector<glm::vec3> probes;
-    EvalMaps probeMaps;
-    std::optional<BoxFitter> fitter;
+    std::vector<uint64_t> ids;
     if (c.baseline.empty()) {
         probes = file.positions;
-        std::vector<uint64_t> ids(probes.size());
         for (size_t k = 0; k < probes.size(); ++k)
-            ids[k] = grid.pointAt(probes[k]).value_or(uint64_t(grid.size()) + k);
-        renderMaps(renderer, ro, probes, ids, c.render.batchProbes(), probeMaps, nullptr);
+            ids.push_back(grid.pointAt(probes[k]).value_or(uint64_t(grid.size()) + k));
     } else {
-        // Greedy searches with the lookup it is judged by.
-        if (*lookup == LookupModel::Box) fitter.emplace(points, &embree);
-        const std::vector<uint32_t> pick = runBaseline(c.baseline, points, grid.spacing, pointMaps, validGrid,
-                                                       file.positions.size(), fitter ? &*fitter : nullptr);
-        probeMaps.resize(pick.size());
-        for (size_t k = 0; k < pick.size(); ++k) {
-            probes.push_back(points[pick[k]]);
-            probeMaps.copyFrom(k, pointMaps, pick[k]); // maps and their norms
-        }
+        const std::vector<uint32_t> pick =
+            runBaseline(c.baseline, points, grid.spacing, pointMaps, validGrid, file.positions.size(),
+                        *lookup == LookupModel::Plain ? nullptr : &fitter);
+        for (uint32_t p : pick)
+            probes.push_back(points[p]), ids.push_back(validGrid[p]);
         if (pick.size() < file.positions.size())
             std::fprintf(stderr,
                          "probeplace: warning: %zu probes asked, the scene has only %zu valid points\n",
                          file.positions.size(), pick.size());
     }
+    EvalMaps probeMaps;
+    probeMaps.keepFine = true, probeMaps.fineWidth = ro.width, probeMaps.fineHeight = ro.height;
+    renderMaps(renderer, ro, probes, ids, c.render.batchProbes(), probeMaps, nullptr);
     const double probeSeconds = since(t);
 
-    // Step 5: the error, with line of sight, boxes fitted to the geometry for every probe set.
+    // Step 5: the error under every lookup model (line of sight, boxes fitted to the geometry), so
+    // that an artist sees what Godot or Unity show (box-fixed) beside what the placement optimises.
     t = Clock::now();
-    if (*lookup == LookupModel::Box && !fitter) fitter.emplace(points, &embree);
-    // An existing probe whose projection box the scene gives is read through it, as in place.
-    for (size_t e = 0; fitter && e < scene.existingProjections.size(); ++e)
-        if (const auto& b = scene.existingProjections[e])
-            fitter->fix(scene.existingProbes[e], {b->min, b->max});
-    const Evaluation ev = evaluatePlacement(points, pointMaps, probes, probeMaps, &embree, 0, RawErrors::Yes,
-                                            fitter ? &*fitter : nullptr);
+    std::map<LookupModel, Evaluation> evs;
+    for (LookupModel m : {LookupModel::Box, LookupModel::BoxFixed, LookupModel::Plain}) {
+        if (m != LookupModel::Plain) fitter.lookup = m;
+        evs[m] = evaluatePlacement(points, pointMaps, probes, probeMaps, &embree, 0, RawErrors::Yes,
+                                   m == LookupModel::Plain ? nullptr : &fitter);
+    }
+    const Evaluation& ev = evs[*lookup];
     const double evalSeconds = since(t);
     const double total = since(t0);
 
     if (c.json) {
+        nlohmann::json models = nlohmann::json::object();
+        for (const auto& [m, e] : evs)
+            models[lookupName(m)] = {{"error", statsJson(e.stats)},
+                                     {"raw", statsJson(e.statsRaw)},
+                                     {"uncovered_fraction", e.uncoveredFraction}};
         nlohmann::json j = {{"probes", probes.size()},
                             {"valid", grid.validCount()},
                             {"rendered", points.size()},
@@ -263,6 +261,7 @@ void run(const EvaluateCommand& c) {
                             {"error", statsJson(ev.stats)},
                             {"raw", statsJson(ev.statsRaw)},
                             {"lookup", lookupName(*lookup)},
+                            {"lookups", models},
                             {"uncovered_fraction", ev.uncoveredFraction},
                             {"seconds", total}};
         if (!c.baseline.empty()) j["baseline"] = c.baseline;
@@ -284,11 +283,13 @@ void run(const EvaluateCommand& c) {
     else
         std::printf("  baseline %s: %zu probes (the count of %s)\n", c.baseline.c_str(), probes.size(),
                     c.probes.c_str());
-    std::printf("  error (%s lookup, %.1f %% of points in no box)     mean     p95      max\n",
-                lookupName(*lookup), 100.0 * ev.uncoveredFraction);
-    std::printf("    prefiltered (cos^8)  %7.4f  %7.4f  %7.4f\n", ev.stats.mean, ev.stats.p95, ev.stats.max);
-    std::printf("    raw maps             %7.4f  %7.4f  %7.4f\n", ev.statsRaw.mean, ev.statsRaw.p95,
-                ev.statsRaw.max);
+    std::printf("  error (%.1f %% of points in no box)              mean     p95      max\n",
+                100.0 * ev.uncoveredFraction);
+    for (const auto& [m, e] : evs)
+        std::printf("    %-9s prefiltered (cos^8)  %7.4f  %7.4f  %7.4f%s\n", lookupName(m), e.stats.mean,
+                    e.stats.p95, e.stats.max, m == *lookup ? "   <- --lookup" : "");
+    std::printf("    %-9s raw maps             %7.4f  %7.4f  %7.4f\n", lookupName(*lookup), ev.statsRaw.mean,
+                ev.statsRaw.p95, ev.statsRaw.max);
     std::printf("  seconds: grid %.2f, render %.2f, %s %.2f, evaluation %.2f, total %.2f (CPU; no OpenCL "
                 "device used)\n",
                 gridSeconds, renderSeconds, c.baseline.empty() ? "probes" : "baseline", probeSeconds,
@@ -305,14 +306,18 @@ void addEvaluateCommand(CLI::App& app) {
     cmd->add_option("--probes", c->probes, "probes.json of probeplace place (probes[].position)")->required();
     cmd->add_option("--baseline", c->baseline,
                     "evaluate uniform, kmeans or greedy at the same probe count instead");
-    cmd->add_option("--lookup", c->lookup, "how the error reads a probe: box (parallax-corrected) or plain")
+    cmd->add_option(
+           "--lookup", c->lookup,
+           "the lookup reported first and that greedy searches with: box (parallax-corrected, lobe at "
+           "the shading point), box-fixed (lobe at the probe: Godot, Unity, EEVEE) or plain; all three "
+           "are reported")
         ->capture_default_str();
     c->grid.add(*cmd);
     c->render.add(*cmd);
     c->adaptive.add(*cmd);
     cmd->add_flag("--json", c->json,
-                  "print {probes, valid, rendered, adaptive, error, raw, lookup, uncovered_fraction, "
-                  "seconds[, baseline]} as JSON");
+                  "print {probes, valid, rendered, adaptive, error, raw, lookup, lookups: {box, box-fixed, "
+                  "plain}, uncovered_fraction, seconds[, baseline]} as JSON");
     cmd->callback([c] { run(*c); });
 }
 

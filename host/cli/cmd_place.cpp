@@ -66,7 +66,8 @@ void validate(const PlaceCommand& c) {
     parseResolution(c.bake, "--bake-resolution", true);
     if (c.representative != "medoid" && c.representative != "mean")
         throw InputError("--representative '" + c.representative + "': expected medoid or mean");
-    if (!parseLookup(c.lookup)) throw InputError("--lookup '" + c.lookup + "': expected box or plain");
+    if (!parseLookup(c.lookup))
+        throw InputError("--lookup '" + c.lookup + "': expected box, box-fixed or plain");
     mergeErrorOf(c.mergeError);
 }
 
@@ -235,7 +236,10 @@ void addPlaceCommand(CLI::App& app) {
     cmd->add_option("--representative", c->representative, "medoid (region medoid) or mean (the paper's)")
         ->capture_default_str();
     cmd->add_flag("--no-lloyd", c->noLloyd, "skip the Lloyd refinement");
-    cmd->add_option("--lookup", c->lookup, "how the error reads a probe: box (parallax-corrected) or plain")
+    cmd->add_option(
+           "--lookup", c->lookup,
+           "the lookup the placement optimises: box (parallax-corrected, lobe at the shading point), "
+           "box-fixed (lobe at the probe: Godot, Unity, EEVEE) or plain")
         ->capture_default_str();
     cmd->add_option("--merge-error", c->mergeError,
                     "remove probes while the mean error rises by less than this in all (default " +

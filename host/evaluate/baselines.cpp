@@ -235,7 +235,7 @@ std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const
     // Point i's error from probe c: plain, or read through c's box (fitted around the points it
     // takes) where the box holds i, as the box rule's fallback does elsewhere.
     // `lookup` is c's map laid out once for the many points read through it.
-    auto errorFrom = [&](uint32_t i, uint32_t c, const ProjectionBox* box, const LookupMap* lookup) {
+    auto errorFrom = [&](uint32_t i, uint32_t c, const ProjectionBox* box, const ProbeLookup* lookup) {
         if (box && box->contains(points[i])) return boxError(maps, i, points[i], *lookup, points[c], *box);
         return mapError(maps.filteredOf(i), maps.filteredOf(c));
     };
@@ -244,7 +244,8 @@ std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const
         const std::vector<uint32_t> taken = switchers(c, all);
         ProjectionBox box;
         if (boxes) box = boxes->fit(taken, points[c]);
-        const LookupMap lookup(maps.filteredOf(c));
+        const ProbeLookup lookup =
+            prepareLookup(maps, c, boxes ? boxes->lookup : LookupModel::BoxFixed, false);
         chosen[c] = 1;
         out.push_back(c);
         parallelFor(taken.size(), threads, [&](size_t b, size_t e) {
@@ -257,7 +258,7 @@ std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const
         });
     };
     if (boxes)
-        add(boxMedoid(maps, all, key, points, boxes->fit(all, points[0])));
+        add(boxMedoid(maps, all, key, points, boxes->fit(all, points[0]), boxes->lookup));
     else
         add(medoid(maps, all, key));
     // With boxes the gains are measured on a stride sample of the points (each costs a lookup).
@@ -302,7 +303,8 @@ std::vector<uint32_t> greedyBaseline(const std::vector<glm::vec3>& points, const
                 const std::vector<uint32_t> taken = switchers(c, ref);
                 ProjectionBox box;
                 if (boxes) box = boxes->fit(taken, points[c]);
-                const LookupMap lookup(maps.filteredOf(c));
+                const ProbeLookup lookup =
+                    prepareLookup(maps, c, boxes ? boxes->lookup : LookupModel::BoxFixed, false);
                 double g = 0;
                 for (uint32_t i : taken)
                     g += cur[i] - errorFrom(i, c, boxes ? &box : nullptr, &lookup);

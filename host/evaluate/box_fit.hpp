@@ -26,6 +26,11 @@ class BoxFitter {
     BoxFitter(const std::vector<glm::vec3>& points, const EmbreeScene* embree, int threads = 0,
               float openReach = 1000.0f);
 
+    /// Which box order every lookup through these boxes uses: Box (the lobe at the shading point,
+    /// the default) or BoxFixed (DESIGN.md §8). A fitter is what turns an evaluation, decimation,
+    /// Lloyd, refinement or a baseline from the plain lookup to a box one.
+    LookupModel lookup = LookupModel::Box;
+
     /// The box of a probe at `probe` serving `served` (indices into the points). With no served
     /// point, the probe's own axis rays give it. A probe at a position given to `fix` gets that box.
     ProjectionBox fit(const std::vector<uint32_t>& served, const glm::vec3& probe) const;

@@ -20,6 +20,14 @@ namespace pp {
 namespace {
 
 constexpr size_t Near = 16;
+// A group of sample points only one probe's box holds counts as a room of its own from this many
+// (a 3×3×3 m room is about 80 of the station's 4,096).
+constexpr size_t GroupPoints = 16;
+
+struct Removal {
+    double rise = 0;      // of the sample's mean
+    double groupRise = 0; // of the mean over the points only this probe's box holds
+};
 
 struct State {
     std::vector<uint8_t> active;               // per probe
@@ -69,12 +77,12 @@ struct Decimator {
     const EvalMaps& probeMaps;
     const EmbreeScene* embree;
     const BoxFitter* fitter;
-    std::vector<LookupMap> lookup; // per probe, when boxes are fitted
-    std::vector<uint32_t> sample;  // point indices
-    std::vector<double> w;         // per sample point: its weight over the sample's size
-    std::vector<uint32_t> near;    // Near per sample point (probe indices, by distance)
-    std::vector<uint8_t> seen;     // Near per sample point
-    std::vector<uint8_t> count;    // valid entries of near per sample point
+    std::vector<ProbeLookup> lookup; // per probe, when boxes are fitted
+    std::vector<uint32_t> sample;    // point indices
+    std::vector<double> w;           // per sample point: its weight over the sample's size
+    std::vector<uint32_t> near;      // Near per sample point (probe indices, by distance)
+    std::vector<uint8_t> seen;       // Near per sample point
+    std::vector<uint8_t> count;      // valid entries of near per sample point
     State st;
     std::unique_ptr<ErrorMemo> memo;
 
@@ -160,7 +168,18 @@ struct Decimator {
     }
 
     // The rise of the sample's mean error when probe k goes; with `apply`, the state takes it.
-    double removal(uint32_t k, bool apply) {
+    // Whether sample point s is held by k's box and by no other active probe's.
+    bool onlyIn(size_t s, uint32_t k) const {
+        if (!fitter || st.owner[s] != int64_t(k)) return false;
+        const glm::vec3 x = points[sample[s]];
+        for (size_t g = 0; g < probes.size(); ++g)
+            if (g != k && st.active[g] && st.boxes[g].contains(x)) return false;
+        return true;
+    }
+
+    // The rise of the mean if probe k goes, and the rise on the points only k's box holds (their
+    // own mean; 0 when they are fewer than GroupPoints): the room guard of decimate().
+    Removal removal(uint32_t k, bool apply) {
         const size_t S = sample.size();
         std::vector<uint8_t> active = st.active;
         active[k] = 0;
@@ -184,7 +203,8 @@ struct Decimator {
             if (boxes[g] != st.boxes[g]) changed.push_back(uint32_t(g));
         }
         // Step 2: the points whose probe or box may change, read again.
-        double rise = 0;
+        double rise = 0, groupRise = 0, groupWeight = 0;
+        size_t groupPoints = 0;
         std::vector<std::pair<uint32_t, double>> newErr;
         std::vector<int64_t> newOwner;
         for (size_t s = 0; s < S; ++s) {
@@ -199,6 +219,11 @@ struct Decimator {
             if (o != st.owner[s] || boxMoved || (o < 0 && plain[s] != st.plain[s]))
                 e = errorOf(s, o, plain[s], boxes);
             rise += w[s] * (e - st.err[s]);
+            if (onlyIn(s, k)) {
+                groupRise += w[s] * (e - st.err[s]);
+                groupWeight += w[s];
+                ++groupPoints;
+            }
             if (apply) {
                 st.owner[s] = o;
                 st.err[s] = e;
@@ -212,7 +237,7 @@ struct Decimator {
                 st.served[g].insert(st.served[g].end(), gained[g].begin(), gained[g].end());
             st.served[k].clear();
         }
-        return rise;
+        return {rise, groupPoints >= GroupPoints && groupWeight > 0 ? groupRise / groupWeight : 0.0};
     }
 
     double mean() const {
@@ -232,7 +257,7 @@ DecimateResult decimate(const std::vector<glm::vec3>& points, const EvalMaps& po
     DecimateResult out;
     if (probes.size() <= 1 || removable == 0 || points.empty()) return out;
     Decimator d{points, pointMaps, probes, probeMaps, embree, fitter, {}, {}, {}, {}, {}, {}, {}, {}};
-    if (fitter) d.lookup = lookupMaps(probeMaps);
+    if (fitter) d.lookup = lookupMaps(probeMaps, fitter->lookup);
     // A sample in key order, so that the answer does not depend on how points are numbered, drawn
     // by the volume each point stands for (the adaptive grid's weights, in pointMaps.weight), so
     // that the sample's mean estimates the full grid's: without it a corner of a coarse cell, which
@@ -250,34 +275,44 @@ DecimateResult decimate(const std::vector<glm::vec3>& points, const EvalMaps& po
     // smallest after that is taken. Removing a probe rarely lowers its neighbours' rises, so the
     // stale values are lower bounds in practice, and a full pass per removal cost 50 s on the
     // station.
+    // The room guard: a probe whose removal raises the error of the points only its box holds by
+    // mergeError or more (a small room is a small share of the mean; it is judged by its own
+    // points too) is not removed by the threshold, and a budget removes it after all others.
     std::vector<double> rise(removable, 0.0);
-    std::vector<uint8_t> fresh(removable, 1);
+    std::vector<uint8_t> fresh(removable, 1), guarded(removable, 0);
+    auto measure = [&](uint32_t k) {
+        const Removal m = d.removal(k, false);
+        rise[k] = m.rise;
+        guarded[k] = m.groupRise >= settings.mergeError && settings.mergeError >= 0;
+        fresh[k] = 1;
+    };
     parallelFor(removable, 0, [&](size_t b, size_t e) {
         for (size_t k = b; k < e; ++k)
-            rise[k] = d.removal(uint32_t(k), false);
+            measure(uint32_t(k));
     });
     size_t alive = probes.size(), left = removable;
     while (alive > 1 && left > 0) {
         std::vector<uint32_t> order;
         for (uint32_t k = 0; k < removable; ++k)
             if (d.st.active[k]) order.push_back(k);
-        std::sort(order.begin(), order.end(),
-                  [&](uint32_t a, uint32_t b) { return rise[a] != rise[b] ? rise[a] < rise[b] : a < b; });
+        std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+            if (guarded[a] != guarded[b]) return guarded[a] < guarded[b];
+            return rise[a] != rise[b] ? rise[a] < rise[b] : a < b;
+        });
         if (!fresh[order[0]]) {
             const size_t m = std::min<size_t>(2, order.size());
             parallelFor(m, 0, [&](size_t b, size_t e) {
                 for (size_t t = b; t < e; ++t)
-                    if (!fresh[order[t]]) rise[order[t]] = d.removal(order[t], false);
+                    if (!fresh[order[t]]) measure(order[t]);
             });
-            for (size_t t = 0; t < m; ++t)
-                fresh[order[t]] = 1;
             continue;
         }
         const uint32_t best = order[0];
         // The threshold bounds the total rise since the first removal, not each step's: in a
         // level of 36 rooms one room's probe is under 1/36 of the mean, and a per-step bound let
         // decimation take the rooms one at a time down to a single probe.
-        if (alive <= budget && !(d.mean() + rise[best] - out.meanBefore < settings.mergeError)) break;
+        const bool over = !(d.mean() + rise[best] - out.meanBefore < settings.mergeError);
+        if (alive <= budget && (guarded[best] || over)) break;
         d.removal(best, true);
         out.removed.push_back(best);
         out.rise.push_back(rise[best]);

@@ -4,7 +4,10 @@
 // the box-projected mean error least, while the total rise since the first
 // removal stays below `mergeError` (a bound per step would let a level of many
 // rooms lose them one at a time). A budget (max_probes) takes the same order
-// past the threshold.
+// past the threshold. The room guard: a probe whose box alone holds a group of
+// points (a side room behind a doorway) is kept unless its removal raises the
+// mean error of those points, on their own, by less than `mergeError`; a budget
+// removes such probes last.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -20,7 +23,7 @@ class EmbreeScene;
 class BoxFitter;
 
 struct DecimateSettings {
-    double mergeError = 0.01; ///< decimation may raise the mean error by less than this in all
+    double mergeError = 0.02; ///< decimation may raise the mean error by less than this in all
     size_t sample = 4096;     ///< points the rises are measured on (stride sample in key order)
 };
 

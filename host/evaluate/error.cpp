@@ -310,6 +310,8 @@ void EvalMaps::add(const float* images, size_t n, int width, int height, size_t 
         prefilterMap(r, f);
         rawNorm[first + k] = mapNorm(r);
         filteredNorm[first + k] = mapNorm(f);
+        if (keepFine && width == fineWidth && height == fineHeight)
+            std::copy_n(images + k * stride, stride, fine.begin() + (first + k) * stride);
     }
 }
 
@@ -325,6 +327,8 @@ void EvalMaps::copyFrom(size_t k, const EvalMaps& other, size_t j) {
     std::copy_n(other.filteredOf(j), EvalFloats, filtered.begin() + k * EvalFloats);
     rawNorm[k] = other.rawNorm[j];
     filteredNorm[k] = other.filteredNorm[j];
+    if (keepFine && other.hasFine() && other.fineFloats() == fineFloats())
+        std::copy_n(other.fineOf(j), fineFloats(), fine.begin() + k * fineFloats());
 }
 
 ErrorStats summarize(std::vector<double> e) {
@@ -444,7 +448,22 @@ MedoidSamples medoidSamples(const EvalMaps& maps, const std::vector<uint32_t>& m
                             const std::vector<uint32_t>& key, size_t candidates, size_t reference) {
     std::vector<uint32_t> sorted = members;
     sortByKey(sorted, key); // once for both samples
-    return {strideOfSorted(sitesOf(maps, sorted), candidates), strideOfSorted(sorted, reference)};
+    MedoidSamples out{strideOfSorted(sitesOf(maps, sorted), candidates), strideOfSorted(sorted, reference)};
+    // The clearest members are always tried, so that the tie-break of pickMedoid can reach the
+    // middle of a room the stride passed over.
+    if (!maps.clearance.empty() && sorted.size() > out.tried.size()) {
+        std::vector<uint32_t> clearest = sorted;
+        const size_t n = std::min<size_t>(ClearestTried, clearest.size());
+        std::partial_sort(
+            clearest.begin(), clearest.begin() + n, clearest.end(), [&](uint32_t a, uint32_t b) {
+                return maps.clearance[a] != maps.clearance[b] ? maps.clearance[a] > maps.clearance[b]
+                                                              : key[a] < key[b];
+            });
+        for (size_t k = 0; k < n; ++k)
+            if (std::find(out.tried.begin(), out.tried.end(), clearest[k]) == out.tried.end())
+                out.tried.push_back(clearest[k]);
+    }
+    return out;
 }
 
 uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, const std::vector<uint32_t>& key,
@@ -469,14 +488,23 @@ uint32_t medoid(const EvalMaps& maps, const std::vector<uint32_t>& members, cons
                     w * errorOfSums(dd[k], maps.filteredNorm[tried[t0 + k]], maps.filteredNorm[m]);
         }
     }
-    uint32_t best = tried[0];
-    double bestCost = std::numeric_limits<double>::infinity();
-    for (size_t t = 0; t < tried.size(); ++t)
-        if (cost[t] < bestCost) {
-            bestCost = cost[t];
-            best = tried[t];
-        }
-    return best;
+    return pickMedoid(maps, tried, cost);
+}
+
+uint32_t pickMedoid(const EvalMaps& maps, const std::vector<uint32_t>& tried,
+                    const std::vector<double>& cost) {
+    size_t best = 0;
+    for (size_t t = 1; t < tried.size(); ++t)
+        if (cost[t] < cost[best]) best = t;
+    if (maps.clearance.empty()) return tried[best];
+    const double within = cost[best] * (1 + MedoidTolerance);
+    size_t pick = best;
+    for (size_t t = 0; t < tried.size(); ++t) {
+        if (cost[t] > within) continue;
+        const float ct = maps.clearance[tried[t]], cp = maps.clearance[tried[pick]];
+        if (ct > cp || (ct == cp && cost[t] < cost[pick])) pick = t;
+    }
+    return tried[pick];
 }
 
 } // namespace pp

@@ -52,6 +52,17 @@ struct EvalMaps {
     /// point. The medoid searches try only such members where a set has any (medoidSamples), and
     /// refinement adds probes only there where any badly served point is one.
     std::vector<uint8_t> site;
+    /// Per map of a grid point: metres to the nearest surface (capped); empty: unknown. Among
+    /// medoid candidates whose cost is within MedoidTolerance of the best, the clearest wins, so
+    /// that a room whose sites serve it alike gets its probe off the walls, whatever the noise.
+    std::vector<float> clearance;
+    /// Optional, per map: the probe's map at its rendered resolution (planar RGB, fineWidth ×
+    /// fineHeight), which the exact `box` order reads (evaluate/lookup_map.hpp). add() keeps it
+    /// where keepFine is set, with fineWidth × fineHeight the size rendered (set both before
+    /// resize): for the final probes, never for every grid point (24 KB a map at 64×32).
+    bool keepFine = false;
+    int fineWidth = 0, fineHeight = 0;
+    std::vector<float> fine;
 
     void resize(size_t n) {
         count = n;
@@ -59,9 +70,13 @@ struct EvalMaps {
         filtered.resize(n * EvalFloats);
         rawNorm.resize(n);
         filteredNorm.resize(n);
+        if (keepFine) fine.resize(n * fineFloats());
     }
     const float* rawOf(size_t k) const { return raw.data() + k * EvalFloats; }
     const float* filteredOf(size_t k) const { return filtered.data() + k * EvalFloats; }
+    size_t fineFloats() const { return size_t(3) * fineWidth * fineHeight; }
+    bool hasFine() const { return fineWidth > 0 && fine.size() == count * fineFloats(); }
+    const float* fineOf(size_t k) const { return fine.data() + k * fineFloats(); }
     /// Reduces and prefilters n probes (planar, probe k at images + k*3*W*H) into maps [first, first+n).
     void add(const float* images, size_t n, int width, int height, size_t first);
     /// Copies map j of other into slot k.
@@ -81,6 +96,16 @@ ErrorStats summarize(std::vector<double> errors);
 /// The same with a weight per error (the volume each point stands for; empty: unweighted): the
 /// weighted mean, and the p95 and max of the weighted distribution.
 ErrorStats summarize(const std::vector<double>& errors, const std::vector<float>& weights);
+
+/// Relative: medoid candidates this close to the least cost count as equally good.
+constexpr double MedoidTolerance = 0.05;
+/// The clearest members every medoid search tries besides its stride sample.
+constexpr size_t ClearestTried = 4;
+
+/// The candidate a medoid search takes: the clearest (EvalMaps::clearance) of those within
+/// MedoidTolerance of the least cost, ties to the lower cost, then the earlier candidate.
+uint32_t pickMedoid(const EvalMaps& maps, const std::vector<uint32_t>& tried,
+                    const std::vector<double>& cost);
 
 /// The medoid of a set of maps under e: the member whose mean error to the members is least.
 /// Members are ordered by key (their grid index, so that the answer does not depend on how

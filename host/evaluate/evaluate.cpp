@@ -101,32 +101,31 @@ int64_t boxOwner(const glm::vec3& x, const std::vector<glm::vec3>& probes,
     return ties[0];
 }
 
-double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const LookupMap& probeMap,
-                const glm::vec3& P, const ProjectionBox& b, bool raw) {
-    return raw ? boxLookupError(pointMaps.rawOf(p), pointMaps.rawNorm[p], probeMap, P, b, x)
-               : boxLookupError(pointMaps.filteredOf(p), pointMaps.filteredNorm[p], probeMap, P, b, x);
+double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const ProbeLookup& probe,
+                const glm::vec3& P, const ProjectionBox& b) {
+    return probe.raw ? boxLookupError(pointMaps.rawOf(p), pointMaps.rawNorm[p], probe, P, b, x)
+                     : boxLookupError(pointMaps.filteredOf(p), pointMaps.filteredNorm[p], probe, P, b, x);
 }
 
 double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const EvalMaps& probeMaps, size_t k,
-                const glm::vec3& P, const ProjectionBox& b, bool raw) {
-    return boxError(pointMaps, p, x, LookupMap(raw ? probeMaps.rawOf(k) : probeMaps.filteredOf(k)), P, b,
-                    raw);
+                const glm::vec3& P, const ProjectionBox& b, LookupModel model, bool raw) {
+    return boxError(pointMaps, p, x, prepareLookup(probeMaps, k, model, raw), P, b);
 }
 
-std::vector<LookupMap> lookupMaps(const EvalMaps& probeMaps, bool raw) {
-    std::vector<LookupMap> out;
+std::vector<ProbeLookup> lookupMaps(const EvalMaps& probeMaps, LookupModel model, bool raw) {
+    std::vector<ProbeLookup> out;
     out.reserve(probeMaps.count);
     for (size_t k = 0; k < probeMaps.count; ++k)
-        out.emplace_back(raw ? probeMaps.rawOf(k) : probeMaps.filteredOf(k));
+        out.push_back(prepareLookup(probeMaps, k, model, raw));
     return out;
 }
 
 double pointError(const Evaluation& ev, const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
                   const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
-                  const std::vector<LookupMap>& prepared, size_t p, bool raw) {
+                  const std::vector<ProbeLookup>& prepared, size_t p, bool raw) {
     const uint32_t k = ev.assigned[p];
-    if (ev.lookup == LookupModel::Box && ev.covered[p])
-        return boxError(pointMaps, p, points[p], prepared[k], probes[k], ev.boxes[k], raw);
+    if (ev.lookup != LookupModel::Plain && ev.covered[p])
+        return boxError(pointMaps, p, points[p], prepared[k], probes[k], ev.boxes[k]);
     return mapError(pointMaps, p, probeMaps, k, raw);
 }
 
@@ -161,17 +160,18 @@ Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMap
                              const EmbreeScene* embree, int threads, RawErrors raw, const BoxFitter* fitter) {
     Evaluation ev;
     const size_t n = points.size();
-    ev.lookup = fitter ? LookupModel::Box : LookupModel::Plain;
+    ev.lookup = fitter ? fitter->lookup : LookupModel::Plain;
     ev.assigned.assign(n, 0);
     ev.error.assign(n, 0.0);
     if (raw == RawErrors::Yes) ev.errorRaw.assign(n, 0.0);
     if (probes.empty()) return ev;
     assignProbes(ev, points, probes, embree, fitter, threads); // steps 1–2
     // Step 3: the errors.
-    const bool box = ev.lookup == LookupModel::Box;
-    const std::vector<LookupMap> filtered = box ? lookupMaps(probeMaps, false) : std::vector<LookupMap>{};
-    const std::vector<LookupMap> rawMaps =
-        box && raw == RawErrors::Yes ? lookupMaps(probeMaps, true) : std::vector<LookupMap>{};
+    const bool box = ev.lookup != LookupModel::Plain;
+    const std::vector<ProbeLookup> filtered =
+        box ? lookupMaps(probeMaps, ev.lookup, false) : std::vector<ProbeLookup>{};
+    const std::vector<ProbeLookup> rawMaps =
+        box && raw == RawErrors::Yes ? lookupMaps(probeMaps, ev.lookup, true) : std::vector<ProbeLookup>{};
     parallelFor(n, threads, [&](size_t begin, size_t end) {
         for (size_t p = begin; p < end; ++p) {
             ev.error[p] = pointError(ev, points, pointMaps, probes, probeMaps, filtered, p, false);
@@ -188,8 +188,8 @@ void addRawErrors(Evaluation& ev, const std::vector<glm::vec3>& points, const Ev
                   const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps, int threads) {
     ev.errorRaw.assign(ev.assigned.size(), 0.0);
     if (probeMaps.count == 0) return;
-    const std::vector<LookupMap> rawMaps =
-        ev.lookup == LookupModel::Box ? lookupMaps(probeMaps, true) : std::vector<LookupMap>{};
+    const std::vector<ProbeLookup> rawMaps =
+        ev.lookup != LookupModel::Plain ? lookupMaps(probeMaps, ev.lookup, true) : std::vector<ProbeLookup>{};
     parallelFor(ev.assigned.size(), threads, [&](size_t begin, size_t end) {
         for (size_t p = begin; p < end; ++p)
             ev.errorRaw[p] = pointError(ev, points, pointMaps, probes, probeMaps, rawMaps, p, true);
@@ -199,19 +199,17 @@ void addRawErrors(Evaluation& ev, const std::vector<glm::vec3>& points, const Ev
 
 uint32_t boxMedoid(const EvalMaps& maps, const std::vector<uint32_t>& members,
                    const std::vector<uint32_t>& key, const std::vector<glm::vec3>& positions,
-                   const ProjectionBox& box, size_t candidates, size_t reference) {
+                   const ProjectionBox& box, LookupModel model, size_t candidates, size_t reference) {
     if (members.size() <= 1) return members.empty() ? 0 : members[0];
     const auto [tried, against] = medoidSamples(maps, members, key, candidates, reference);
-    uint32_t best = tried[0];
-    double bestCost = std::numeric_limits<double>::infinity();
-    for (uint32_t c : tried) {
-        const LookupMap candidate(maps.filteredOf(c));
-        double cost = 0;
+    std::vector<double> cost(tried.size(), 0.0);
+    for (size_t t = 0; t < tried.size(); ++t) {
+        const uint32_t c = tried[t];
+        const ProbeLookup candidate = prepareLookup(maps, c, model, false);
         for (uint32_t m : against)
-            cost += boxError(maps, m, positions[m], candidate, positions[c], box);
-        if (cost < bestCost) bestCost = cost, best = c;
+            cost[t] += boxError(maps, m, positions[m], candidate, positions[c], box);
     }
-    return best;
+    return pickMedoid(maps, tried, cost);
 }
 
 } // namespace pp

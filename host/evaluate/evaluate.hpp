@@ -38,7 +38,8 @@ enum class RawErrors { Yes, No };
 
 /// points: positions of the valid points and their maps; probes: positions and maps (probe k at
 /// probeMaps index k). embree may be null: then the nearest probe, with no occlusion test.
-/// boxes: the box lookup with boxes fitted by it; null: the plain lookup.
+/// boxes: the box lookup (boxes->lookup) with boxes fitted by it; null: the plain lookup. Probes
+/// whose maps hold their rendered resolution (EvalMaps::fine) are read by the exact box order.
 Evaluation evaluatePlacement(const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
                              const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
                              const EmbreeScene* embree, int threads = 0, RawErrors raw = RawErrors::Yes,
@@ -74,30 +75,31 @@ int64_t boxOwner(const glm::vec3& x, const std::vector<glm::vec3>& probes,
                  const std::vector<uint8_t>& active = {});
 
 /// e of point p (at x, map p of pointMaps) read from probe k (at P, map k of probeMaps) through
-/// box b; prefiltered maps, or raw ones.
+/// box b under model (Box or BoxFixed); prefiltered maps, or raw ones.
 double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const EvalMaps& probeMaps, size_t k,
-                const glm::vec3& P, const ProjectionBox& b, bool raw = false);
+                const glm::vec3& P, const ProjectionBox& b, LookupModel model, bool raw = false);
 
-/// The same with probe k's map already laid out for the lookup: what a loop over many points of
-/// one probe calls, with the maps of lookupMaps.
-double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const LookupMap& probeMap,
-                const glm::vec3& P, const ProjectionBox& b, bool raw = false);
+/// The same with probe k's map already prepared for its model: what a loop over many points of
+/// one probe calls, with the maps of lookupMaps (raw or prefiltered as the probe was prepared).
+double boxError(const EvalMaps& pointMaps, size_t p, const glm::vec3& x, const ProbeLookup& probe,
+                const glm::vec3& P, const ProjectionBox& b);
 
-/// Every probe's map laid out for the box lookup, once (prefiltered, or raw): 9 KB a probe.
-std::vector<LookupMap> lookupMaps(const EvalMaps& probeMaps, bool raw = false);
+/// Every probe's map prepared for the box lookup of that model, once (prefiltered, or raw).
+std::vector<ProbeLookup> lookupMaps(const EvalMaps& probeMaps, LookupModel model, bool raw = false);
 
 /// The error of point p under ev's assignment: through its probe's box when ev uses the box
 /// lookup and a box holds p, else plainly. `prepared` holds the probes' lookup maps of the same
 /// kind (lookupMaps with the same raw; may be empty with the plain lookup).
 double pointError(const Evaluation& ev, const std::vector<glm::vec3>& points, const EvalMaps& pointMaps,
                   const std::vector<glm::vec3>& probes, const EvalMaps& probeMaps,
-                  const std::vector<LookupMap>& prepared, size_t p, bool raw);
+                  const std::vector<ProbeLookup>& prepared, size_t p, bool raw);
 
 /// The medoid under the box lookup: the member whose map, read through `box` at each reference
 /// member's position, is closest to that member's own map on average. Stride samples in key order
 /// as pp::medoid, smaller by default (each pair costs a lookup). Ties: the lowest key.
 uint32_t boxMedoid(const EvalMaps& maps, const std::vector<uint32_t>& members,
                    const std::vector<uint32_t>& key, const std::vector<glm::vec3>& positions,
-                   const ProjectionBox& box, size_t candidates = 16, size_t reference = 64);
+                   const ProjectionBox& box, LookupModel model, size_t candidates = 16,
+                   size_t reference = 64);
 
 } // namespace pp

@@ -1,8 +1,11 @@
 // The lookup models of DESIGN.md §8: how an engine reads a probe's map at a
-// shaded point x. `plain` reads the map as rendered at the probe; `box`
-// (parallax correction: Godot box_projection, Unity Box Projection, Unreal box
-// captures, EEVEE's custom parallax) intersects the reflection ray x + tω with
-// the probe's projection box and reads the map towards that hit point.
+// shaded point x. `plain` reads the map as rendered at the probe. The two box
+// models intersect the reflection ray x + tω with the probe's projection box
+// and read the map towards that hit point (parallax correction): `box` reads
+// the probe's unfiltered map and prefilters the result at x (the glossy lobe
+// sized at the shading point, what the placement optimises); `box-fixed` reads
+// the map prefiltered at the probe (Godot box_projection, Unity Box
+// Projection, EEVEE's parallax on rough surfaces).
 #pragma once
 #include <optional>
 #include <string>
@@ -13,9 +16,9 @@
 
 namespace pp {
 
-enum class LookupModel { Box, Plain };
+enum class LookupModel { Box, BoxFixed, Plain };
 
-/// "box" or "plain".
+/// "box", "box-fixed" or "plain".
 const char* lookupName(LookupModel m);
 /// The model named s; nullopt for another name.
 std::optional<LookupModel> parseLookup(const std::string& s);
@@ -40,5 +43,13 @@ void boxLookup(const float* probeMap, const glm::vec3& probe, const ProjectionBo
 /// The float64 twin of boxLookup, written plainly (std::atan2, std::acos), for the tests.
 void boxLookupReference(const float* probeMap, const glm::dvec3& probe, const glm::dvec3& boxMin,
                         const glm::dvec3& boxMax, const glm::dvec3& x, double* out);
+
+/// The float64 twin of the `box` order read from a probe's map at its rendered resolution (planar
+/// RGB, width×height): for each of the width×height directions ω at x, the map read bilinearly
+/// at ω' (as boxLookupReference does on 32×16), then reduced to 32×16 (ΔΩ-weighted box filter)
+/// and, when prefilter is set, prefiltered with the cos^8 lobe; written plainly for the tests.
+void boxExactReference(const float* probeMap, int width, int height, const glm::dvec3& probe,
+                       const glm::dvec3& boxMin, const glm::dvec3& boxMax, const glm::dvec3& x,
+                       bool prefilter, double* out);
 
 } // namespace pp

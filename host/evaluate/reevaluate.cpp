@@ -17,7 +17,7 @@ std::optional<Evaluation> reevaluate(const Evaluation& before, const std::vector
                                      int threads) {
     Evaluation ev;
     const size_t n = points.size();
-    ev.lookup = fitter ? LookupModel::Box : LookupModel::Plain;
+    ev.lookup = fitter ? fitter->lookup : LookupModel::Plain;
     ev.assigned.assign(n, 0);
     ev.error.assign(n, 0.0);
     if (probes.empty()) return ev;
@@ -35,7 +35,8 @@ std::optional<Evaluation> reevaluate(const Evaluation& before, const std::vector
         if (ev.covered[p] != before.covered[p]) return false;
         return !ev.covered[p] || (k < before.boxes.size() && ev.boxes[k] == before.boxes[k]);
     };
-    const std::vector<LookupMap> lookup = fitter ? lookupMaps(probeMaps) : std::vector<LookupMap>{};
+    const std::vector<ProbeLookup> lookup =
+        fitter ? lookupMaps(probeMaps, fitter->lookup) : std::vector<ProbeLookup>{};
     std::vector<uint8_t> done(n, 0);
     auto read = [&](const std::vector<uint32_t>& which) {
         parallelFor(which.size(), threads, [&](size_t b, size_t e) {

@@ -37,7 +37,7 @@ double estimatedGain(uint32_t c, const std::vector<glm::vec3>& points, const Eva
     for (uint32_t p : reference)
         if (nearer(p)) served.push_back(p);
     const ProjectionBox box = boxes->fit(served, points[c]);
-    const LookupMap lookup(maps.filteredOf(c));
+    const ProbeLookup lookup = prepareLookup(maps, c, boxes->lookup, false);
     const float volume = box.volume();
     for (uint32_t p : reference) {
         const bool covered = ev.covered[p] != 0;

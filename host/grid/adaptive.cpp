@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/parallel.hpp"
 
@@ -278,6 +279,40 @@ struct Refiner {
         }
     }
 
+    // Each leaf without a rendered site among its corners or inside renders its valid site nearest
+    // its middle (ties: the lowest grid index), where it holds one.
+    void renderLeafSites() {
+        if (!hooks.site) return;
+        std::vector<uint32_t> fresh;
+        for (const AdaptiveCell& c : out.leaves) {
+            const glm::vec3 mid = 0.5f * glm::vec3(c.lo + c.hi);
+            bool has = false;
+            int64_t best = -1;
+            float bestD = std::numeric_limits<float>::infinity();
+            for (int z = c.lo.z; z <= c.hi.z && !has; ++z)
+                for (int y = c.lo.y; y <= c.hi.y && !has; ++y)
+                    for (int x = c.lo.x; x <= c.hi.x && !has; ++x) {
+                        const uint32_t g = at({x, y, z});
+                        if (!grid.valid(g) || !hooks.site(g)) continue;
+                        if (out.slotOf[g] != -1) has = true;
+                        const float d = glm::length(glm::vec3(x, y, z) - mid);
+                        if (d < bestD) bestD = d, best = g;
+                    }
+            if (!has && best >= 0) {
+                out.slotOf[best] = -2;
+                fresh.push_back(uint32_t(best));
+            }
+        }
+        if (fresh.empty()) return;
+        std::sort(fresh.begin(), fresh.end());
+        for (uint32_t g : fresh) {
+            out.slotOf[g] = int32_t(out.rendered.size());
+            out.rendered.push_back(g);
+        }
+        out.leafSites += fresh.size();
+        hooks.render(fresh);
+    }
+
     // Leaves in which a particle ended are split towards that point; false when none.
     bool refineParticleEnds(const std::vector<uint32_t>& ends) {
         target.assign(grid.size(), 0);
@@ -336,12 +371,14 @@ AdaptiveGrid refineAdaptive(const Grid& grid, const AdaptiveSettings& settings, 
             out.leaves.push_back(coarse[i]);
     }
     r.split(std::move(cells));
+    r.renderLeafSites();
     r.interpolate();
 
     // Step 3: particles that end in a coarse cell refine it, and the field is traced again.
     for (int round = 0; hooks.trace && round < settings.particleRounds; ++round) {
         if (!r.refineParticleEnds(hooks.trace(out.light))) break;
         ++out.particleRounds;
+        r.renderLeafSites();
         r.interpolate();
     }
     return out;

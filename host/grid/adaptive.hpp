@@ -61,6 +61,10 @@ struct AdaptiveHooks {
     /// One particle per slot through the fine field (4 floats per grid point); returns the grid
     /// point each ends at (null: no particle rounds).
     std::function<std::vector<uint32_t>(const std::vector<float>& light)> trace;
+    /// Whether a probe may stand at a valid grid point (place's --probe-clearance; null: every
+    /// point may). A leaf with no such point among its rendered ones renders the one nearest its
+    /// middle, so that a room the grid leaves coarse still offers sites off its walls.
+    std::function<bool(uint32_t gridPoint)> site;
 };
 
 struct AdaptiveGrid {
@@ -74,6 +78,7 @@ struct AdaptiveGrid {
     std::array<size_t, RefineReasonCount> refined{}; ///< cells refined, per RefineReason
     int particleRounds = 0;                          ///< rounds that refined something
     size_t interpolated = 0;                         ///< valid points not rendered
+    size_t leafSites = 0;                            ///< points rendered as a leaf's site
 
     /// The rendered point that stands for a valid grid point: itself, or the corner of its leaf
     /// with the largest trilinear weight (ties: the lowest grid index).

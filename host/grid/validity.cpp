@@ -34,6 +34,16 @@ std::vector<uint8_t> clearSites(const EmbreeScene& embree, const std::vector<glm
     return clear;
 }
 
+std::vector<float> surfaceDistances(const EmbreeScene& embree, const std::vector<glm::vec3>& points,
+                                    float cap) {
+    std::vector<float> out(points.size());
+    parallelFor(points.size(), 0, [&](size_t begin, size_t end) {
+        for (size_t k = begin; k < end; ++k)
+            out[k] = std::min(cap, embree.closestSurfaceDistance(points[k], cap));
+    });
+    return out;
+}
+
 const char* stateName(PointState s) {
     switch (s) {
     case PointState::Valid:

@@ -56,6 +56,10 @@ PointState pointState(const Scene& scene, const EmbreeScene& embree, const glm::
 std::vector<uint8_t> clearSites(const EmbreeScene& embree, const std::vector<glm::vec3>& points,
                                 float radius);
 
+/// Per point: metres to the nearest surface, capped at cap (EmbreeScene::closestSurfaceDistance).
+std::vector<float> surfaceDistances(const EmbreeScene& embree, const std::vector<glm::vec3>& points,
+                                    float cap);
+
 /// "inside_geometry" etc., for messages and JSON.
 const char* stateName(PointState s);
 

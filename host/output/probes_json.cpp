@@ -63,9 +63,25 @@ nlohmann::json probesJson(const PlacementResult& r, const std::string& sceneHash
                           {"basin_size", p.basinSize},
                           {"influence", {{"min", vec(p.influenceMin)}, {"max", vec(p.influenceMax)}}},
                           {"projection", {{"min", vec(p.projection.min)}, {"max", vec(p.projection.max)}}},
+                          {"room", p.room >= 0 ? json(p.room) : json(nullptr)},
+                          {"clearance", p.clearance},
                           {"baked", r.baked.empty() ? json(nullptr) : json(report::bakedName(k))}});
     }
     j["probes"] = probes;
+    json rooms = json::array();
+    for (size_t id = 0; id < r.rooms.rooms.size(); ++id) {
+        const Room& room = r.rooms.rooms[id];
+        size_t count = 0;
+        for (const PlacedProbe& p : r.probes)
+            count += p.room == int32_t(id);
+        rooms.push_back({{"id", id},
+                         {"min", vec(room.min)},
+                         {"max", vec(room.max)},
+                         {"centre", vec(room.centre)},
+                         {"points", room.points},
+                         {"probes", count}});
+    }
+    j["rooms"] = rooms;
     json cands = json::array();
     for (size_t c = 0; c < r.candidates.point.size(); ++c) {
         const uint32_t g = r.validGrid[r.candidates.point[c]];

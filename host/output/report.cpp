@@ -450,6 +450,7 @@ svg.plan .floor{fill:#f7f7f2}svg.plan .geometry{fill-rule:nonzero}svg.plan .impo
 svg.plan .exclude{fill:#c82828;fill-opacity:.25;stroke:#c82828}svg.plan .pbox{fill:none;stroke:var(--c);stroke-width:2}
 svg.plan .pbox-hi{fill:none;stroke:none;pointer-events:none}svg.plan g.probe:hover .pbox-hi{stroke:var(--c);stroke-width:4}
 svg.plan .probe-mark{fill:var(--c);stroke:#000;stroke-width:1.5;cursor:help}svg.plan .existing .probe-mark{stroke:#7b3294;stroke-width:3;stroke-dasharray:3 2}
+svg.plan .near-surface{fill:none;stroke:#d00;stroke-width:3;stroke-dasharray:4 2}svg.plan .room-count{font-size:13px;fill:#333;font-style:italic}
 svg.plan .refine .probe-mark{stroke:#2a7a2a;stroke-width:3}svg.plan .elsewhere .probe-mark{fill:#fff;stroke-dasharray:2 2}
 svg.plan .probe-key{fill:#1f77b4;stroke:#000}svg.plan .bar{stroke:#222;stroke-width:2}svg.plan text.id{font-size:13px}
 </style>)";

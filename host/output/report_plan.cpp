@@ -225,6 +225,20 @@ std::vector<Polygon> GeometryCut::at(float y, float wall) const {
     return out;
 }
 
+namespace {
+
+// Each room's probe count, labelled at the middle of its clear sites.
+std::vector<PlanRoom> roomLabels(const PlacementResult& r) {
+    std::vector<PlanRoom> out;
+    for (const Room& room : r.rooms.rooms)
+        out.push_back({{room.centre.x, room.centre.z}, 0});
+    for (const PlacedProbe& p : r.probes)
+        if (p.room >= 0 && size_t(p.room) < out.size()) ++out[p.room].probes;
+    return out;
+}
+
+} // namespace
+
 std::vector<PlanView> planViews(const PlacementResult& r, const ProbesFile& probes, const Scene* scene,
                                 const std::vector<int>& levels) {
     const Grid& g = r.grid;
@@ -275,8 +289,10 @@ std::vector<PlanView> planViews(const PlacementResult& r, const ProbesFile& prob
         for (size_t k = 0; k < probes.probes.size(); ++k) {
             const ProbeRecord& p = probes.probes[k];
             const bool here = level < 0 || std::lround((p.position.y - g.min.y) / g.spacing) == level;
-            if (here || spans(p.projection)) v.probes.push_back({p, here, tooltip(k)});
+            const bool near = k < r.probes.size() && r.probes[k].clearance < r.probeClearance;
+            if (here || spans(p.projection)) v.probes.push_back({p, here, tooltip(k), near});
         }
+        if (level < 0) v.rooms = roomLabels(r);
         views.push_back(std::move(v));
     }
     // All levels: every slice's walls overlaid, each slice cut once.
@@ -330,6 +346,9 @@ std::string planSvg(const PlanView& v, const std::string& id) {
         const std::string kind = p.probe.source == "existing" ? " existing"
                                  : p.probe.source == "refine" ? " refine"
                                                               : "";
+        if (p.nearSurface)
+            o += "<circle class=\"near-surface\" cx=\"" + px(cx) + "\" cy=\"" + px(cz) +
+                 "\" r=\"11\"><title>closer to a surface than the probe clearance</title></circle>\n";
         o += "<g class=\"probe" + kind + (p.here ? "" : " elsewhere") +
              "\" style=\"--c:" + probeColourHex(p.probe.id) + "\" data-id=\"" + std::to_string(p.probe.id) +
              "\"><title>" + esc(p.tooltip) + "</title>" + boxRect(k, "pbox-hi") +
@@ -337,6 +356,10 @@ std::string planSvg(const PlanView& v, const std::string& id) {
              "\" r=\"7\"/><text class=\"id halo\" x=\"" + px(cx + 8) + "\" y=\"" + px(cz - 7) + "\">" +
              std::to_string(p.probe.id) + "</text></g>\n";
     }
+    for (const PlanRoom& room : v.rooms)
+        o += "<text class=\"room-count halo\" x=\"" + px(f.x(room.at.x)) + "\" y=\"" + px(f.z(room.at.y)) +
+             "\" text-anchor=\"middle\">" + std::to_string(room.probes) +
+             (room.probes == 1 ? " probe" : " probes") + "</text>\n";
     o += "<rect class=\"frame\" x=\"" + px(kLeft) + "\" y=\"" + px(kTop) + "\" width=\"" + px(f.w) +
          "\" height=\"" + px(f.h) + "\"/>\n";
     // Axes in metres and a scale bar: an artist reads distances off the plan.

@@ -33,8 +33,15 @@ class GeometryCut {
 
 struct PlanProbe {
     ProbeRecord probe;
-    bool here = true;    ///< at this slice (all probes are, on the all-levels view)
-    std::string tooltip; ///< plain text: the probe's numbers
+    bool here = true;         ///< at this slice (all probes are, on the all-levels view)
+    std::string tooltip;      ///< plain text: the probe's numbers
+    bool nearSurface = false; ///< closer to a surface than the run's probe clearance
+};
+
+/// A room of the level (grid/rooms.hpp) as the top view labels it: where, and its probe count.
+struct PlanRoom {
+    glm::vec2 at{0.0f}; ///< world (x, z) of its label
+    int probes = 0;
 };
 
 struct PlanView {
@@ -44,6 +51,7 @@ struct PlanView {
     std::vector<Polygon> geometry; ///< filled walls
     std::vector<Box> importance, exclude;
     std::vector<PlanProbe> probes;
+    std::vector<PlanRoom> rooms; ///< on the all-levels view only
 };
 
 /// The views: all levels first (every cut overlaid, every probe), then one per level in `levels`.

@@ -2,6 +2,7 @@
 #include "place/lloyd.hpp"
 
 #include "core/parallel.hpp"
+#include "evaluate/box_fit.hpp"
 #include "evaluate/reevaluate.hpp"
 
 namespace pp {
@@ -27,9 +28,11 @@ int lloyd(const std::vector<glm::vec3>& points, const EvalMaps& maps, const std:
         bool moved = false;
         parallelFor(movable, 0, [&](size_t begin, size_t end) {
             for (size_t k = begin; k < end; ++k)
-                nextPoint[k] = served[k].empty() ? list.probes[k].point
-                               : boxes ? int32_t(boxMedoid(maps, served[k], validGrid, points, ev.boxes[k]))
-                                       : int32_t(medoid(maps, served[k], validGrid));
+                nextPoint[k] =
+                    served[k].empty() ? list.probes[k].point
+                    : boxes
+                        ? int32_t(boxMedoid(maps, served[k], validGrid, points, ev.boxes[k], boxes->lookup))
+                        : int32_t(medoid(maps, served[k], validGrid));
         });
         for (size_t k = 0; k < movable; ++k)
             if (nextPoint[k] != list.probes[k].point) {

@@ -1,6 +1,7 @@
 // The pipeline: place() orders the stages and times them; each stage lives in its own file
-// (grid/, render/probe_batches, place/probe_data, trace/, cluster/, place/representatives,
-// cluster/control, place/lloyd, evaluate/refine, place/edits, output/bake). The helpers here
+// (grid/, place/grid_probes, place/probe_data, trace/, cluster/, place/representatives,
+// cluster/control, evaluate/decimate, place/lloyd, evaluate/refine, place/edits,
+// place/final_probes, output/bake). The helpers here
 // are the bookkeeping between stages: index lists, counts, weights and what is skipped.
 #include "place/pipeline.hpp"
 
@@ -18,6 +19,8 @@
 #include "grid/validity.hpp"
 #include "output/bake.hpp"
 #include "place/engine_probes.hpp"
+#include "place/final_probes.hpp"
+#include "place/grid_probes.hpp"
 #include "place/lloyd.hpp"
 #include "place/probe_data.hpp"
 #include "place/representatives.hpp"
@@ -140,174 +143,47 @@ std::optional<FeatureCache> gridOrCache(const Scene& scene, const EmbreeScene& e
     return cache;
 }
 
-// Probe j of src into slot k of dst (the cache and the shuffle hook reorder probes).
-void copyProbe(ProbeData& dst, size_t k, const ProbeData& src, size_t j) {
-    const FeatureSettings& f = src.features.settings;
-    std::copy_n(&src.features.light[4 * j], 4, &dst.features.light[4 * k]);
-    std::copy_n(src.features.lumOf(j), f.lumBins, &dst.features.lum[k * f.lumBins]);
-    std::copy_n(src.features.hueOf(j), f.hueBins, &dst.features.hue[k * f.hueBins]);
-    std::copy_n(src.features.fftOf(j), f.fftCount(), &dst.features.fft[k * f.fftCount()]);
-    dst.maps.copyFrom(k, src.maps, j);
-}
-
-// The test hook's seeded reordering of the points with a probe (and of their probes).
-void shuffleProbes(std::vector<uint32_t>& grid, ProbeData& data, uint64_t seed) {
-    const size_t n = grid.size();
-    std::vector<uint32_t> perm(n);
-    std::iota(perm.begin(), perm.end(), 0u);
-    std::shuffle(perm.begin(), perm.end(), std::mt19937_64(seed));
-    ProbeData out(data.features.settings, n);
-    std::vector<uint32_t> g(n);
-    for (size_t k = 0; k < n; ++k) {
-        copyProbe(out, k, data, perm[k]);
-        if (!data.maps.weight.empty()) out.maps.weight.push_back(data.maps.weight[perm[k]]);
-        g[k] = grid[perm[k]];
-    }
-    grid = std::move(g);
-    data = std::move(out);
-}
-
-// Stages 2–3 (issue 13): which valid points get a probe of their own, and the light of the rest.
-// Adaptive: coarse to fine (grid/adaptive.hpp); else every valid point. Probes come from the
-// feature cache where it holds them (cached), else from the renderer; renderedNow counts the
-// rendered ones. Corners are compared with the default thresholds: the rendered set depends on
-// the render settings only, so a re-run with other thresholds finds every probe in the cache.
-AdaptiveGrid renderProbes(const Grid& grid, const PlaceOptions& o, const DevicePtr& device,
-                          const ProbeRenderer& renderer, const RenderOptions& ro, bool useHue,
-                          const EmbreeScene& embree, const ProbeData* cached,
-                          const std::vector<uint32_t>& cachedGrid, ProbeData& data, StageTimer& timer,
-                          size_t& renderedNow, size_t& pixelBytes,
-                          const std::function<void(size_t probes)>& checkMemoryFor) {
-    std::vector<int32_t> cachedSlot;
-    if (cached) {
-        cachedSlot.assign(grid.size(), -1);
-        for (size_t v = 0; v < cachedGrid.size(); ++v)
-            cachedSlot[cachedGrid[v]] = int32_t(v);
-    }
-    std::vector<uint32_t> order; // grid index per slot, as handed out
-    Progress progress("probes", grid.validCount(), o.progress && !cached);
-    AdaptiveHooks h;
-    h.render = [&](const std::vector<uint32_t>& pts) {
-        timer.lap("adaptive");
-        const size_t first = data.features.count;
-        checkMemoryFor(first + pts.size()); // before this round's probes are allocated
-        data.resize(first + pts.size());
-        std::vector<glm::vec3> pos;
-        std::vector<uint64_t> ids;
-        std::vector<size_t> to;
-        for (size_t k = 0; k < pts.size(); ++k) {
-            const int32_t c = cached ? cachedSlot[pts[k]] : -1;
-            if (c >= 0) {
-                copyProbe(data, first + k, *cached, size_t(c));
-            } else {
-                pos.push_back(grid.position(pts[k]));
-                ids.push_back(pts[k]);
-                to.push_back(first + k);
-            }
+// Bounded resources: a run that would not fit is refused before any rendering; a cache that
+// would not fit the disk is not written (reset, with a note). The adaptive grid renders a share of
+// the valid points that it finds as it refines: up front only what every valid point costs is
+// checked, then each round's probes before they are rendered (checkRound).
+class ResourceGuard {
+  public:
+    ResourceGuard(const Scene& scene, const PlaceOptions& o, const EmbreeScene& embree,
+                  std::optional<FeatureCache>& cache, PlacementResult& r)
+        : where_(scene.name), maxMemory_(o.maxMemory), adaptive_(o.adaptive && o.probesDir.empty()),
+          inputs_(
+              resourceInputs(scene, o, embree, r.grid.size(), r.validGrid.size(), cache && !r.fromCache)) {
+        if (adaptive_) inputs_.renderedPoints = 0;
+        const ResourceEstimate estimate = estimateResources(inputs_);
+        checkMemory(estimate, maxMemory_, where_ + ": grid");
+        r.estimatedMemoryBytes = estimate.memoryBytes;
+        // The cache's disk check still counts every valid point rendered: the adaptive grid's
+        // share is not known yet, and a cache that runs out of disk half-way is worth less than none.
+        ResourceInputs allRendered = inputs_;
+        allRendered.renderedPoints = SIZE_MAX;
+        if (std::string why;
+            cache && !r.fromCache && !cacheFits(estimateResources(allRendered), o.cacheDir, &why)) {
+            cache.reset();
+            r.cacheFolder.clear();
+            r.skipped.push_back({"feature cache", "not written: " + why});
         }
-        order.insert(order.end(), pts.begin(), pts.end());
-        if (cached) timer.lap("feature cache");
-        if (pos.empty()) return;
-        renderedNow += pos.size();
-        ProbeData fresh(data.features.settings, pos.size());
-        pixelBytes = std::max(pixelBytes, renderInBatches(renderer, ro, pos, ids, o.batchProbes,
-                                                          featuresAndMaps(*device, ro.width, ro.height, fresh,
-                                                                          timer, "render", &progress)));
-        for (size_t k = 0; k < pos.size(); ++k)
-            copyProbe(data, to[k], fresh, k);
-    };
-    h.light = [&](uint32_t s) { return &data.features.light[4 * size_t(s)]; };
-    if (!o.adaptive) return fullGrid(grid, h);
-    MatchSettings refineMatch;
-    refineMatch.useHue = useHue;
-    std::optional<DistanceEngine> engine;
-    size_t engineCount = 0;
-    h.distance = [&](const std::vector<IndexPair>& pairs) {
-        if (!engine || engineCount != data.features.count) {
-            engine.reset();
-            engine.emplace(device, data.features, refineMatch);
-            engineCount = data.features.count;
-        }
-        const PairDistances d = engine->compute(pairs, refineMatch.useHue);
-        std::vector<float> D(pairs.size());
-        for (size_t k = 0; k < pairs.size(); ++k)
-            D[k] = d.normalized(k, refineMatch);
-        return D;
-    };
-    h.blocked = [&](glm::vec3 a, glm::vec3 b) { return !embree.sees(a, b); };
-    FieldGrid fg;
-    fg.nx = grid.dims.x, fg.ny = grid.dims.y, fg.nz = grid.dims.z;
-    fg.valid.resize(grid.size());
-    for (size_t k = 0; k < grid.size(); ++k)
-        fg.valid[k] = grid.valid(k);
-    h.trace = [&](const std::vector<float>& light) {
-        timer.lap("adaptive");
-        std::vector<uint32_t> ends = advect(*device, fg, light, order, o.advect).endCell;
-        timer.lap("adaptive (tracing)");
-        return ends;
-    };
-    AdaptiveGrid ag = refineAdaptive(grid, o.adaptiveSettings, h);
-    timer.lap("adaptive");
-    return ag;
-}
+    }
+    void checkRound(size_t probes, PlacementResult& r) const {
+        if (!adaptive_) return;
+        ResourceInputs in = inputs_;
+        in.renderedPoints = probes;
+        const ResourceEstimate e = estimateResources(in);
+        checkMemory(e, maxMemory_, where_ + ": adaptive grid");
+        r.estimatedMemoryBytes = std::max(r.estimatedMemoryBytes, e.memoryBytes);
+    }
 
-// Stages 2–3 as the pipeline sees them: the engine's probes (--probes-dir: every valid point),
-// else renderProbes from the renderer and the cache. Leaves r.validGrid the points with a probe,
-// data their probes, and counts and skipped what was done; returns the adaptive grid.
-AdaptiveGrid gridProbes(const PlaceOptions& o, const DevicePtr& device, const ProbeRenderer& renderer,
-                        const RenderOptions& ro, bool useHue, const EmbreeScene& embree, PlacementResult& r,
-                        ProbeData& data, StageTimer& timer, size_t& pixelBytes,
-                        const std::function<void(size_t probes)>& checkMemoryFor) {
-    AdaptiveGrid ag;
-    AdaptiveHooks read;
-    read.render = [](const std::vector<uint32_t>&) {}; // read below, in grid order
-    read.light = [&](uint32_t s) { return &data.features.light[4 * size_t(s)]; };
-    if (!o.probesDir.empty()) {
-        const size_t n = r.validGrid.size();
-        data.resize(n);
-        Progress progress("probes", n, o.progress);
-        int W = 0, H = 0;
-        probeSize(o.probesDir, r.validGrid[0], W, H);
-        pixelBytes = inBatches(
-            n, W, H, o.batchProbes,
-            [&](size_t start, size_t m, float* out) {
-                readProbes(o.probesDir, r.validGrid.data() + start, m, W, H, out);
-            },
-            featuresAndMaps(*device, W, H, data, timer, "read probes", &progress));
-        r.skipped.push_back({"rendering", "probes read from " + o.probesDir});
-        ag = fullGrid(r.grid, read);
-    } else {
-        std::optional<ProbeData> cached;
-        if (r.fromCache) cached.emplace(std::move(data));
-        data = ProbeData(o.features);
-        size_t renderedNow = 0;
-        ag = renderProbes(r.grid, o, device, renderer, ro, useHue, embree, cached ? &*cached : nullptr,
-                          r.validGrid, data, timer, renderedNow, pixelBytes, checkMemoryFor);
-        r.counts.rendered = renderedNow;
-        if (r.fromCache && renderedNow == 0)
-            r.skipped.push_back({"rendering " + std::to_string(ag.rendered.size()) + " probes",
-                                 "feature cache hit: " + r.cacheFolder});
-        r.fromCache = r.fromCache && renderedNow == 0;
-    }
-    if (o.adaptive && o.probesDir.empty()) {
-        data.maps.weight = ag.weight;
-        r.counts.adaptiveLevels = size_t(ag.levels);
-        r.counts.interpolated = ag.interpolated;
-        r.counts.adaptiveParticleRounds = size_t(ag.particleRounds);
-        r.counts.refinedParticle = ag.refined[int(RefineReason::Particle)];
-        r.counts.refinedGeometry = ag.refined[int(RefineReason::Geometry)];
-        r.counts.refinedTurn = ag.refined[int(RefineReason::Turn)];
-        r.counts.refinedMismatch = ag.refined[int(RefineReason::Mismatch)];
-        if (ag.interpolated)
-            r.skipped.push_back({std::to_string(ag.interpolated) + " valid points not rendered",
-                                 "adaptive grid: their cells' corners match (light vector interpolated)"});
-    } else if (!o.adaptive) {
-        r.skipped.push_back({"adaptive grid", "--no-adaptive"});
-    }
-    r.validGrid = ag.rendered;
-    r.counts.probePoints = ag.rendered.size();
-    return ag;
-}
+  private:
+    std::string where_;
+    size_t maxMemory_;
+    bool adaptive_;
+    ResourceInputs inputs_;
+};
 
 // The light field the report draws: per valid point the flux and the unit direction g.
 void lightField(const FeatureSet& f, float fieldEpsilon, PlacementResult& r) {
@@ -540,75 +416,52 @@ size_t addRefinementProbes(const ValidPoints& at, const EmbreeScene& embree, std
     return rr.added.size();
 }
 
-// Basins and influence boxes follow the evaluation's assignment (nearest probe in sight).
-// basinSize counts valid points: each point with a probe by the volume it stands for.
-void assignBasins(std::vector<PlacedProbe>& probes, const Evaluation& ev,
-                  const std::vector<glm::vec3>& points, const std::vector<float>& weight) {
-    for (auto& p : probes)
-        p.influenceMin = glm::vec3(std::numeric_limits<float>::infinity()), p.influenceMax = -p.influenceMin;
-    std::vector<double> basin(probes.size(), 0.0);
-    for (size_t v = 0; v < points.size(); ++v) {
-        PlacedProbe& p = probes[ev.assigned[v]];
-        basin[ev.assigned[v]] += weight.empty() ? 1.0 : weight[v];
-        p.influenceMin = glm::min(p.influenceMin, points[v]);
-        p.influenceMax = glm::max(p.influenceMax, points[v]);
+// What stages 9–11 need of the probes rendered off the grid: their maps and each edit's probe.
+struct OffGridProbes {
+    const EvalMaps& maps;
+    const std::vector<size_t>& editOff;
+};
+
+// Stages 9–11 on the probe list after decimation: Lloyd moves the automatic probes (the first
+// `movable`), refinement adds probes where the error stays high, and the artist's edits apply
+// last, so that the probes they name are the ones the artist saw and nothing moves after them.
+// Returns the evaluation of the probes as they end (loops' order, no raw-map error).
+Evaluation improveProbes(const ValidPoints& at, const EmbreeScene& embree, const BoxFitter* boxes,
+                         const PlaceOptions& o, const Scene& scene, size_t movable, const OffGridProbes& off,
+                         ProbeList& list, PlacementResult& r, StageTimer& timer) {
+    auto evaluate = [&] {
+        return evaluatePlacement(at.points, at.maps, list.positions, list.maps, &embree, 0, RawErrors::No,
+                                 boxes);
+    };
+    Evaluation ev = evaluate();
+    if (o.lloyd && movable) {
+        r.errorBeforeLloyd = ev.stats.mean;
+        r.lloydRounds =
+            lloyd(at.points, at.maps, at.validGrid, embree, movable, o.lloydRounds, list, ev, boxes);
+    } else if (!o.lloyd) {
+        r.skipped.push_back({"Lloyd refinement", "--no-lloyd"});
     }
-    for (size_t k = 0; k < probes.size(); ++k) {
-        probes[k].basinSize = size_t(std::llround(basin[k]));
-        if (probes[k].basinSize == 0) probes[k].influenceMin = probes[k].influenceMax = probes[k].position;
+    timer.lap("lloyd");
+    r.counts.lloydRounds = size_t(r.lloydRounds);
+    if (o.refine) {
+        r.errorBeforeRefine = ev.stats.mean;
+        r.counts.refineProbes = addRefinementProbes(at, embree, scene.placement.maxProbes, o.refineSettings,
+                                                    list, ev, r.skipped, boxes);
+    } else {
+        r.skipped.push_back({"refinement", "--no-refine"});
     }
-}
-
-// The existing probes whose projection box the scene file gives keep it (BoxFitter::fix).
-BoxFitter& fixExistingBoxes(const Scene& scene, BoxFitter& fitter) {
-    for (size_t e = 0; e < scene.existingProbes.size() && e < scene.existingProjections.size(); ++e)
-        if (const auto& b = scene.existingProjections[e])
-            fitter.fix(scene.existingProbes[e], {b->min, b->max});
-    return fitter;
-}
-
-// The projection boxes: the evaluation's, or with the plain lookup fitted the same way around
-// the points each probe serves.
-void fitProjections(std::vector<PlacedProbe>& probes, const Evaluation& ev,
-                    const std::vector<glm::vec3>& points, const EmbreeScene& embree, const Scene& scene) {
-    if (ev.boxes.size() == probes.size()) {
-        for (size_t k = 0; k < probes.size(); ++k)
-            probes[k].projection = ev.boxes[k];
-        return;
+    timer.lap("refine");
+    if (o.edits) {
+        r.counts.editsIgnored = applyEdits(
+            *o.edits, {at.points, at.maps, at.validGrid, r.grid.spacing, off.maps, off.editOff}, list);
+        r.counts.edits = o.edits->edits.size();
+        r.counts.existingProbes =
+            size_t(std::count_if(list.probes.begin(), list.probes.end(),
+                                 [](const PlacedProbe& p) { return p.source == ProbeSource::Existing; }));
+        ev = evaluate();
+        timer.lap("edits");
     }
-    BoxFitter fit(points, &embree);
-    fixExistingBoxes(scene, fit);
-    std::vector<std::vector<uint32_t>> served(probes.size());
-    for (size_t v = 0; v < points.size(); ++v)
-        served[ev.assigned[v]].push_back(uint32_t(v));
-    for (size_t k = 0; k < probes.size(); ++k)
-        probes[k].projection = fit.fit(served[k], probes[k].position);
-}
-
-// The final cluster of each candidate: the cluster of the automatic probe that kept it, else -1.
-std::vector<int> candidateClusters(const std::vector<PlacedProbe>& probes, const ClusterResult& clusters,
-                                   size_t candidates) {
-    std::vector<int> of(candidates, -1);
-    for (const auto& p : probes)
-        if (p.source == ProbeSource::Auto && p.cluster >= 0 && size_t(p.cluster) < clusters.clusters.size())
-            for (uint32_t c : clusters.clusters[p.cluster].candidates)
-                of[c] = p.cluster;
-    return of;
-}
-
-// The luminance distance around the probe with the largest basin (the paper's figure 11).
-void lumDistancePicture(const DistanceEngine& engine, PlacementResult& r) {
-    size_t best = SIZE_MAX;
-    for (size_t k = 0; k < r.probes.size(); ++k)
-        if (r.probes[k].point >= 0 && (best == SIZE_MAX || r.probes[k].basinSize > r.probes[best].basinSize))
-            best = k;
-    if (best == SIZE_MAX) return;
-    r.lumDistanceProbe = int(best);
-    std::vector<IndexPair> pairs;
-    const uint32_t a = uint32_t(r.probes[best].point);
-    for (uint32_t v = 0; v < r.validGrid.size(); ++v)
-        pairs.push_back({std::min(a, v), std::max(a, v)});
-    r.lumDistance = engine.compute(pairs, false).lum;
+    return ev;
 }
 
 // The bake of every final probe at resolution (0x0: none), from the cache's bake folder where it
@@ -688,34 +541,8 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     timer.lap("grid");
     countGrid(r);
     if (o.edits) checkEdits(*o.edits, r.grid, scene.name); // before any rendering
-    // Bounded resources: a run that would not fit is refused before any rendering; a cache that
-    // would not fit the disk is not written. The adaptive grid renders a share of the valid
-    // points that it finds as it refines: up front only what every valid point costs is checked,
-    // then each round's probes before they are rendered.
-    const bool adaptive = o.adaptive && o.probesDir.empty();
-    ResourceInputs inputs =
-        resourceInputs(scene, o, embree, r.grid.size(), r.validGrid.size(), cache && !r.fromCache);
-    if (adaptive) inputs.renderedPoints = 0;
-    const ResourceEstimate estimate = estimateResources(inputs);
-    checkMemory(estimate, o.maxMemory, scene.name + ": grid");
-    r.estimatedMemoryBytes = estimate.memoryBytes;
-    auto checkMemoryFor = [&](size_t probes) {
-        if (!adaptive) return;
-        inputs.renderedPoints = probes;
-        const ResourceEstimate e = estimateResources(inputs);
-        checkMemory(e, o.maxMemory, scene.name + ": adaptive grid");
-        r.estimatedMemoryBytes = std::max(r.estimatedMemoryBytes, e.memoryBytes);
-    };
-    // The cache's disk check still counts every valid point rendered: the adaptive grid's share is
-    // not known yet, and a cache that runs out of disk half-way is worth less than none.
-    ResourceInputs allRendered = inputs;
-    allRendered.renderedPoints = SIZE_MAX;
-    if (std::string why;
-        cache && !r.fromCache && !cacheFits(estimateResources(allRendered), o.cacheDir, &why)) {
-        cache.reset();
-        r.cacheFolder.clear();
-        r.skipped.push_back({"feature cache", "not written: " + why});
-    }
+    const ResourceGuard guard(scene, o, embree, cache, r);
+    auto checkMemoryFor = [&](size_t probes) { guard.checkRound(probes, r); };
 
     // Stages 2–3: which points get a probe (the adaptive grid), their probes, features and
     // evaluation maps, batch by batch.
@@ -733,6 +560,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
         points[v] = r.grid.position(r.validGrid[v]);
     lightField(data.features, o.advect.fieldEpsilon, r);
     data.maps.site = clearSites(embree, points, o.probeClearance); // where automatic probes may stand
+    data.maps.clearance = surfaceDistances(embree, points, 4.0f);  // the medoids' tie-break
 
     // Stage 4: tracing.
     r.advect = traceParticles(*device, r.grid, r.validGrid, ag, o.advect);
@@ -785,55 +613,27 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
 
     // Stage 8b: the fewest probes under the error's lookup.
     std::optional<BoxFitter> fitter;
-    if (o.lookup == LookupModel::Box) fixExistingBoxes(scene, fitter.emplace(points, &embree));
+    if (o.lookup != LookupModel::Plain) {
+        fixExistingBoxes(scene, fitter.emplace(points, &embree));
+        fitter->lookup = o.lookup;
+    }
     const BoxFitter* boxes = fitter ? &*fitter : nullptr;
     timer.lap("box fit rays");
     decimateProbes(at, embree, boxes, o, scene.placement.maxProbes, w.weight, reps, list, r);
     timer.lap("decimation");
 
-    // Stage 9: Lloyd refinement of the automatic probes.
+    // Stages 9–11: Lloyd, refinement where the error stays high, the artist's edits.
     Evaluation ev =
-        evaluatePlacement(points, data.maps, list.positions, list.maps, &embree, 0, RawErrors::No, boxes);
-    if (o.lloyd && !reps.empty()) {
-        r.errorBeforeLloyd = ev.stats.mean;
-        r.lloydRounds =
-            lloyd(points, data.maps, r.validGrid, embree, reps.size(), o.lloydRounds, list, ev, boxes);
-    } else if (!o.lloyd) {
-        r.skipped.push_back({"Lloyd refinement", "--no-lloyd"});
-    }
-    timer.lap("lloyd");
-    r.counts.lloydRounds = size_t(r.lloydRounds);
+        improveProbes(at, embree, boxes, o, scene, reps.size(), {off.maps, editOff}, list, r, timer);
 
-    // Stage 10: refinement where the error stays high.
-    if (o.refine) {
-        r.errorBeforeRefine = ev.stats.mean;
-        r.counts.refineProbes = addRefinementProbes(at, embree, scene.placement.maxProbes, o.refineSettings,
-                                                    list, ev, r.skipped, boxes);
-    } else {
-        r.skipped.push_back({"refinement", "--no-refine"});
-    }
-    timer.lap("refine");
-
-    // Stage 11: the artist's edits, applied in order to the final probes. They come last, so that
-    // the probes they name are the ones the artist saw, and nothing moves after them.
-    if (o.edits) {
-        r.counts.editsIgnored =
-            applyEdits(*o.edits, {points, data.maps, r.validGrid, r.grid.spacing, off.maps, editOff}, list);
-        r.counts.edits = o.edits->edits.size();
-        r.counts.existingProbes =
-            size_t(std::count_if(list.probes.begin(), list.probes.end(),
-                                 [](const PlacedProbe& p) { return p.source == ProbeSource::Existing; }));
-        ev =
-            evaluatePlacement(points, data.maps, list.positions, list.maps, &embree, 0, RawErrors::No, boxes);
-        timer.lap("edits");
-    }
-
-    // Evaluation: the raw-map error is reported, not optimised, so it is computed once here.
-    addRawErrors(ev, points, data.maps, list.positions, list.maps);
+    // Evaluation: the exact order of the box lookup, and the raw-map error, which is reported, not
+    // optimised, so both are computed once here.
+    ev = finalEvaluation(renderer, ro, o, at, embree, boxes, list, r.grid.size(), std::move(ev));
     timer.lap("evaluation");
     r.probes = std::move(list.probes);
     assignBasins(r.probes, ev, points, data.maps.weight);
     fitProjections(r.probes, ev, points, embree, scene);
+    locateProbes(r, embree, o.probeClearance);
     r.evaluation = std::move(ev);
     r.counts.finalProbes = r.probes.size();
     r.candidateCluster = candidateClusters(r.probes, clusters, r.candidates.point.size());

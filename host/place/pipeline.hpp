@@ -39,9 +39,8 @@ struct PlaceOptions {
     int lloydRounds = 10;
     bool refine = true; ///< add probes where the error stays high (issue 6)
     /// Metres: automatic probes (representatives, Lloyd, refinement, an edit's region medoid) stand
-    /// only where no surface is nearer, where their points have any such (docs/decisions.md); 0 (the
-    /// default): anywhere.
-    float probeClearance = 0.0f;
+    /// only where no surface is nearer, where their points have any such (DESIGN.md §6); 0: anywhere.
+    float probeClearance = 0.5f;
     bool adaptive = true; ///< coarse to fine (grid/adaptive.hpp); false: every valid point rendered
     AdaptiveSettings adaptiveSettings;
     RefineSettings refineSettings;

@@ -23,6 +23,19 @@ BatchUse featuresAndMaps(Device& device, int width, int height, ProbeData& data,
     };
 }
 
+void renderMaps(const ProbeRenderer& renderer, const RenderOptions& ro,
+                const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& ids, size_t batch,
+                EvalMaps& maps, Progress* progress) {
+    maps.resize(positions.size());
+    renderInBatches(renderer, ro, positions, ids, batch, [&](size_t start, size_t m, const float* pixels) {
+        const size_t stride = size_t(3) * ro.width * ro.height;
+        parallelFor(m, 0, [&](size_t b, size_t e) {
+            maps.add(pixels + b * stride, e - b, ro.width, ro.height, start + b);
+        });
+        if (progress) progress->advance(m);
+    });
+}
+
 FeatureSet concatenated(const FeatureSet& a, const FeatureSet& b) {
     const FeatureSettings& s = a.settings;
     const size_t n = a.count;

@@ -13,6 +13,7 @@
 #include "evaluate/error.hpp"
 #include "features/feature_cache.hpp"
 #include "features/features.hpp"
+#include "render/path_tracer.hpp"
 #include "render/probe_batches.hpp"
 
 namespace pp {
@@ -35,6 +36,12 @@ struct ProbeData {
 /// it goes to fillStage, then to "features" and "evaluation maps".
 BatchUse featuresAndMaps(Device& device, int width, int height, ProbeData& data, StageTimer& timer,
                          const std::string& fillStage, Progress* progress);
+
+/// Renders probes in batches and keeps only their evaluation maps (with maps.keepFine, their maps
+/// at the rendered resolution too: set fineWidth and fineHeight to the render's size first).
+void renderMaps(const ProbeRenderer& renderer, const RenderOptions& ro,
+                const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& ids, size_t batch,
+                EvalMaps& maps, Progress* progress);
 
 /// The feature set of a's probes followed by b's, for comparisons across the two.
 FeatureSet concatenated(const FeatureSet& a, const FeatureSet& b);

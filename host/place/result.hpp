@@ -19,6 +19,7 @@
 #include "core/stage_timer.hpp"
 #include "evaluate/evaluate.hpp"
 #include "grid/grid.hpp"
+#include "grid/rooms.hpp"
 #include "trace/advect.hpp"
 
 namespace pp {
@@ -107,6 +108,8 @@ struct PlacedProbe {
     size_t basinSize = 0;          ///< valid points the probe serves (after Lloyd)
     glm::vec3 influenceMin{0.0f}, influenceMax{0.0f};
     ProjectionBox projection; ///< fitted to the walls around the points it serves (DESIGN.md §11)
+    int32_t room = -1;        ///< the room it stands in (grid/rooms.hpp), -1 outside every room
+    float clearance = 0;      ///< metres to the nearest surface (capped at 4 m)
 };
 
 struct Skipped {
@@ -136,6 +139,8 @@ struct PlacementResult {
     std::vector<float> flux;           ///< per valid point: Σ Y ΔΩ
     AdvectResult advect;
     Evaluation evaluation;         ///< of the final probes
+    Rooms rooms;                   ///< the level's rooms on the grid (grid/rooms.hpp)
+    float probeClearance = 0;      ///< the clearance automatic probes kept (metres)
     double errorBeforeLloyd = -1;  ///< mean error before Lloyd (-1 when it did not run)
     double errorBeforeRefine = -1; ///< mean error before refinement (-1 when it did not run)
     int lloydRounds = 0;

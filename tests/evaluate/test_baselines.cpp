@@ -172,7 +172,7 @@ TEST_CASE("greedy baseline with boxes: the box medoid first, runs nest, better u
         all[i] = i;
     const auto four = pp::greedyBaseline(points, maps, 4, keys(), 64, 1, 0, &fitter);
     requireDistinctInRange(four, 4);
-    CHECK(four[0] == pp::boxMedoid(maps, all, keys(), points, fitter.fit(all, points[0])));
+    CHECK(four[0] == pp::boxMedoid(maps, all, keys(), points, fitter.fit(all, points[0]), fitter.lookup));
     for (size_t n = 1; n < 4; ++n) {
         const auto pick = pp::greedyBaseline(points, maps, n, keys(), 64, 1, 0, &fitter);
         CHECK(std::equal(pick.begin(), pick.end(), four.begin()));

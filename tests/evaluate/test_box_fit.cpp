@@ -41,7 +41,9 @@ std::vector<glm::vec3> gridPoints(const Scene& s) {
     return p;
 }
 
-EvalMaps render(const Scene& s, const EmbreeScene& embree, const std::vector<glm::vec3>& at) {
+// With fine, the maps at the rendered resolution are kept too (the exact box order reads them).
+EvalMaps render(const Scene& s, const EmbreeScene& embree, const std::vector<glm::vec3>& at,
+                bool fine = false) {
     const ProbeRenderer renderer(s, embree);
     const RenderOptions ro = renderOptionsFrom(s.render);
     std::vector<float> pixels(at.size() * 3 * ro.width * ro.height);
@@ -50,6 +52,7 @@ EvalMaps render(const Scene& s, const EmbreeScene& embree, const std::vector<glm
         ids[k] = k;
     renderer.render(at, ids, ro, pixels.data());
     EvalMaps maps;
+    maps.keepFine = fine, maps.fineWidth = ro.width, maps.fineHeight = ro.height;
     maps.resize(at.size());
     maps.add(pixels.data(), at.size(), ro.width, ro.height, 0);
     return maps;
@@ -103,13 +106,11 @@ TEST_CASE("a doorway does not pull a room's box into the next room", "[evaluate]
     }
 }
 
-// Issue 10 asks for box mean e <= 0.12 here. The contract's order (prefilter, then look up,
-// docs/design.md#error) gives 0.44 (plain 0.82), and an independent numpy evaluation of the
-// same `probeplace render` maps gives the same to 5e-5 per point (docs/evaluation.md,
-// tools/box_lookup_check.py): P's prefiltered lobe around the lamp's hot spot on the ceiling
-// is seen from far points as a few degrees, not a lobe. The case asserts what holds: the box
-// lookup at most 0.6 times the plain one, the plain one >= 0.5, and the measured cause: P's
-// raw map read through the box and prefiltered afterwards (0.15) is below half the contract's.
+// DESIGN.md §8's measurement: one probe at the centre of an empty 8×3×12 m room with a ceiling
+// lamp, the room as its box. The box order (P's unfiltered 64×32 map read through the box, then
+// prefiltered at x) serves the room (mean e <= 0.16); the lobe kept at P (box-fixed, what Godot
+// and Unity show) is far worse, and the plain lookup worse still (>= 0.5). From P's 32×16
+// reduction the box order reads a coarser map and lies between the two.
 TEST_CASE("a box-projected centre probe serves a one-lamp room far better than the plain lookup",
           "[evaluate][boxfit]") {
     const Scene s = loadSceneText(BoxRoom, ".", "box_room_lamp");
@@ -117,26 +118,27 @@ TEST_CASE("a box-projected centre probe serves a one-lamp room far better than t
     const std::vector<glm::vec3> points = gridPoints(s);
     const EvalMaps maps = render(s, embree, points);
     const std::vector<glm::vec3> probe = {{4, 1.5f, 6}};
-    const EvalMaps probeMaps = render(s, embree, probe);
-    const BoxFitter fitter(points, &embree);
-    const Evaluation box =
-        evaluatePlacement(points, maps, probe, probeMaps, &embree, 0, RawErrors::Yes, &fitter);
-    const Evaluation plain = evaluatePlacement(points, maps, probe, probeMaps, &embree);
-    double rawThenFilter = 0;
-    for (size_t p = 0; p < points.size(); ++p) {
-        float looked[EvalFloats], filtered[EvalFloats];
-        boxLookup(probeMaps.rawOf(0), probe[0], box.boxes[0], points[p], looked);
-        prefilterMap(looked, filtered);
-        rawThenFilter += mapError(maps.filteredOf(p), filtered) / double(points.size());
-    }
-    INFO("box mean " << box.stats.mean << ", plain mean " << plain.stats.mean << ", raw map looked up, then "
-                     << "prefiltered " << rawThenFilter);
-    CHECK(box.stats.mean <= 0.6 * plain.stats.mean);
-    CHECK(rawThenFilter < 0.5 * box.stats.mean);
+    const EvalMaps probeMaps = render(s, embree, probe, true), reduced = render(s, embree, probe);
+    BoxFitter fitter(points, &embree);
+    auto under = [&](LookupModel m, const EvalMaps& pm) {
+        fitter.lookup = m;
+        return evaluatePlacement(points, maps, probe, pm, &embree, 0, RawErrors::Yes,
+                                 m == LookupModel::Plain ? nullptr : &fitter);
+    };
+    const Evaluation box = under(LookupModel::Box, probeMaps),
+                     fixed = under(LookupModel::BoxFixed, probeMaps);
+    const Evaluation coarse = under(LookupModel::Box, reduced), plain = under(LookupModel::Plain, probeMaps);
+    INFO("box " << box.stats.mean << ", from the 32x16 map " << coarse.stats.mean << ", box-fixed "
+                << fixed.stats.mean << ", plain " << plain.stats.mean);
+    CHECK(box.stats.mean <= 0.16);
+    CHECK(box.stats.mean < coarse.stats.mean);
+    CHECK(coarse.stats.mean < fixed.stats.mean);
+    CHECK(fixed.stats.mean <= 0.6 * plain.stats.mean);
     CHECK(plain.stats.mean >= 0.5);
     CHECK(box.uncoveredFraction == 0.0);
     CHECK(plain.uncoveredFraction == 0.0);
     CHECK(box.lookup == LookupModel::Box);
+    CHECK(fixed.lookup == LookupModel::BoxFixed);
     REQUIRE(box.boxes.size() == 1);
     CHECK(glm::all(glm::lessThanEqual(glm::abs(box.boxes[0].max - glm::vec3(8, 3, 12)), glm::vec3(1.0f))));
 }

@@ -209,3 +209,65 @@ TEST_CASE("lookup names", "[evaluate][lookup]") {
     CHECK_FALSE(parseLookup("cube"));
     CHECK(std::string(lookupName(LookupModel::Box)) == "box");
 }
+
+TEST_CASE("box order: the exact lookup from a fine map agrees with its float64 twin", "[evaluate][lookup]") {
+    const uint64_t seed = test::freshSeed();
+    INFO("seed " << seed);
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (const auto [W, H] : {std::pair{64, 32}, std::pair{32, 16}, std::pair{48, 24}}) {
+        for (int trial = 0; trial < 40; ++trial) {
+            std::vector<float> fine(3 * W * H);
+            for (float& v : fine)
+                v = 4.0f * u(rng);
+            ProjectionBox b;
+            b.min = {-u(rng) * 5, -u(rng) * 2, -u(rng) * 5};
+            b.max = {u(rng) * 5 + 0.1f, u(rng) * 2 + 0.1f, u(rng) * 5 + 0.1f};
+            auto inside = [&] { return b.min + glm::vec3(u(rng), u(rng), u(rng)) * (b.max - b.min); };
+            const glm::vec3 P = inside(), x = inside();
+            for (const bool prefilter : {false, true}) {
+                std::vector<float> fast(EvalFloats);
+                std::vector<double> ref(EvalFloats);
+                boxExactLookup(FineLookupMap(fine.data(), W, H), P, b, x, prefilter, fast.data());
+                boxExactReference(fine.data(), W, H, P, b.min, b.max, x, prefilter, ref.data());
+                INFO(W << "x" << H << " prefilter " << prefilter);
+                CHECK(maxRelativeDifference(fast.data(), ref.data()) < 2e-3);
+            }
+        }
+    }
+}
+
+TEST_CASE("box order: a probe read at its own position is its own map, prefiltered", "[evaluate][lookup]") {
+    // x = P: every corrected direction is the direction itself, so the exact order gives P's
+    // map reduced and prefiltered, whatever the box; and through prepareLookup e to that map is 0.
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<float> u(0.0f, 3.0f);
+    const int W = 64, H = 32;
+    std::vector<float> fine(3 * W * H);
+    for (float& v : fine)
+        v = u(rng);
+    EvalMaps maps;
+    maps.keepFine = true, maps.fineWidth = W, maps.fineHeight = H;
+    maps.resize(1);
+    maps.add(fine.data(), 1, W, H, 0);
+    const ProjectionBox b{{-2, -1, -3}, {4, 2, 5}};
+    const glm::vec3 P(0.5f, 0.2f, -0.4f);
+    const ProbeLookup probe = prepareLookup(maps, 0, LookupModel::Box, false);
+    REQUIRE_FALSE(probe.fine.empty());
+    CHECK(boxLookupError(maps.filteredOf(0), maps.filteredNorm[0], probe, P, b, P) < 1e-4);
+    // Degenerate boxes and points stay finite: a flat box, x outside it, P on a face.
+    for (const ProjectionBox& d :
+         {ProjectionBox{{0, 0, 0}, {0, 0, 0}}, ProjectionBox{{0, 0, 0}, {1, 0, 1}}}) {
+        const double e =
+            boxLookupError(maps.filteredOf(0), maps.filteredNorm[0], probe, {0, 0, 0}, d, {3, 3, 3});
+        CHECK(std::isfinite(e));
+        CHECK(e >= 0.0);
+        CHECK(e <= 1.0);
+    }
+}
+
+TEST_CASE("lookup names: box, box-fixed, plain", "[evaluate][lookup]") {
+    for (LookupModel m : {LookupModel::Box, LookupModel::BoxFixed, LookupModel::Plain})
+        CHECK(parseLookup(lookupName(m)) == m);
+    CHECK(std::string(lookupName(LookupModel::BoxFixed)) == "box-fixed");
+}

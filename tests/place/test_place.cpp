@@ -166,41 +166,52 @@ const char* BoxRoomLamp = R"({"name": "box_room_lamp", "materials": {"wall": {"a
   "sky": {"radiance": [0, 0, 0]}, "grid": {"min": [0.25, 0.25, 0.25], "max": [7.75, 2.75, 11.75], "spacing": 0.5},
   "render": {"resolution": [32, 16], "spp": 8, "bounces": 1, "seed": 1}})";
 
-TEST_CASE("the fewest probes, refinement off: one per room, one in a one-lamp room or a ring",
+// The default placement (box lookup with the lobe at the shading point, the probe clearance,
+// decimation with the room guard, Lloyd and refinement) at 4 spp: one probe per room, off the
+// walls. Rooms are split along x at the given walls; `far` rooms must hold their probe at least
+// 1 m from every wall of the room (DESIGN.md §6: a one-lamp room's probe stands near its middle).
+TEST_CASE("the default placement: one probe per room, off the walls, a side room keeps its own",
           "[pipeline][decimate]") {
-    for (const auto& [name, rooms] : std::vector<std::pair<std::string, std::vector<float>>>{
-             {"room_single_light", {0.0f, 10.0f}},
-             {"box_room_lamp", {0.0f, 8.0f}},
-             {"ring_room", {-1e9f, 1e9f}},
-             {"two_rooms", {0.0f, 5.0f, 10.0f}},
-             {"three_rooms", {0.0f, 6.0f, 12.0f, 18.0f}}}) {
-        // The default settings but refinement and 4 spp (quickOptions; refinement has its own cases): the
-        // adaptive grid, box lookup and decimation (which weighs each rendered point by the volume
-        // it stands for; unweighted, three_rooms lost a room's probe). With refinement on, as
-        // `probeplace place` runs, room_single_light gets a second probe: under design.md's order
-        // (prefilter, then look up) one probe leaves enough points above refinement's threshold, and
-        // the second lowers the mean by 0.04 (docs/evaluation.md, "What the placement does under
-        // each order").
+    struct Level {
+        std::string name;
+        std::vector<float> walls; // along x
+        glm::vec2 zRange;         // the rooms' extent along z
+        bool far;                 // each probe at least 1 m from its room's walls
+    };
+    for (const Level& l : std::vector<Level>{{"room_single_light", {0.0f, 10.0f}, {0, 6}, true},
+                                             {"box_room_lamp", {0.0f, 8.0f}, {0, 12}, true},
+                                             {"ring_room", {-1e9f, 1e9f}, {-1e9f, 1e9f}, false},
+                                             {"two_rooms", {0.0f, 5.0f, 10.0f}, {0, 6}, false},
+                                             {"three_rooms", {0.0f, 6.0f, 12.0f, 18.0f}, {0, 6}, true},
+                                             {"side_room", {0.0f, 10.1f, 13.2f}, {0, 8}, false}}) {
+        PlaceOptions o = quick();
+        o.refine = true;
         const PlacementResult r =
-            run(name == "box_room_lamp" ? loadSceneText(BoxRoomLamp, ".", name) : shipped(name));
+            run(l.name == "box_room_lamp" ? loadSceneText(BoxRoomLamp, ".", l.name) : shipped(l.name), o);
         REQUIRE(r.parameters.at("adaptive") == "on");
-        INFO(name << ": " << describe(r));
-        REQUIRE(r.probes.size() == rooms.size() - 1);
-        // One probe in each room (rooms split along x at the given walls), each box inside its room.
-        for (size_t k = 0; k + 1 < rooms.size(); ++k) {
+        INFO(l.name << ": " << describe(r));
+        REQUIRE(r.probes.size() == l.walls.size() - 1);
+        for (size_t k = 0; k + 1 < l.walls.size(); ++k) {
             size_t in = 0;
-            for (const auto& p : r.probes)
-                if (p.position.x > rooms[k] && p.position.x < rooms[k + 1]) {
-                    ++in;
-                    if (rooms.size() > 2) {
-                        CHECK(p.projection.min.x >= rooms[k] - 0.25f * r.grid.spacing);
-                        CHECK(p.projection.max.x <= rooms[k + 1] + 0.25f * r.grid.spacing);
-                    }
+            for (const auto& p : r.probes) {
+                if (!(p.position.x > l.walls[k] && p.position.x < l.walls[k + 1])) continue;
+                ++in;
+                if (l.walls.size() > 2) {
+                    CHECK(p.projection.min.x >= l.walls[k] - 0.25f * r.grid.spacing);
+                    CHECK(p.projection.max.x <= l.walls[k + 1] + 0.25f * r.grid.spacing);
                 }
+                if (l.far) {
+                    const float toWall = std::min({p.position.x - l.walls[k], l.walls[k + 1] - p.position.x,
+                                                   p.position.z - l.zRange.x, l.zRange.y - p.position.z});
+                    CHECK(toWall >= 1.0f - 0.1f * r.grid.spacing);
+                }
+                CHECK(p.clearance >= 0.5f);
+            }
             CHECK(in == 1);
         }
         CHECK(r.parameters.at("lookup") == "box");
         CHECK(r.evaluation.uncoveredFraction < 0.05);
+        CHECK(r.rooms.rooms.size() >= l.walls.size() - 1);
     }
 }
 
@@ -239,10 +250,13 @@ TEST_CASE("the plain lookup and --merge-error off keep today's behaviour", "[pip
 
 TEST_CASE("an existing probe suppresses the automatic probe that matches it", "[pipeline]") {
     Scene s = shipped("room_single_light");
-    const PlacementResult plain = run(s);
+    // Next to the cluster's own probe (before Lloyd moves it, which may be beyond the merge radius).
+    PlaceOptions o = quick();
+    o.lloyd = false;
+    const PlacementResult plain = run(s, o);
     REQUIRE(plain.probes.size() == 1);
     s.existingProbes.push_back(plain.probes[0].position + glm::vec3(0.3f, 0.0f, 0.2f));
-    const PlacementResult r = run(s);
+    const PlacementResult r = run(s, o);
     INFO(describe(r));
     REQUIRE(r.probes.size() == 1);
     CHECK(r.probes[0].source == ProbeSource::Existing);
@@ -342,6 +356,12 @@ TEST_CASE("refinement puts a probe in the pillar's shadow and lowers the error",
     // On the full grid: with the adaptive grid's points refinement adds no probe here (issue 13's
     // report, an open item).
     o.adaptive = false;
+    // Under the box order one probe serves this room to within refinement's minimum gain (mean e
+    // 0.22, the shadow a few per cent of the points); the lobe kept at the probe (box-fixed) leaves
+    // the shadow badly served, which is the case refinement exists for. The shadow lies within
+    // 0.5 m of the pillar on this grid, so the clearance is off.
+    o.lookup = LookupModel::BoxFixed;
+    o.probeClearance = 0.0f;
     const PlacementResult plain = run(s, o);
     o.refine = true;
     const PlacementResult r = run(s, o);
