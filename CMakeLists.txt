@@ -146,6 +146,102 @@ catch_discover_tests(probeplace_tests TEST_SUFFIX " (cpu)"
 catch_discover_tests(probeplace_tests TEST_SPEC "[device]" TEST_SUFFIX " (reference)"
   PROPERTIES ENVIRONMENT "PROBEPLACE_DEVICE=reference")
 
+# Every further OpenCL platform (docs/opencl.md): scripts/setup puts Intel's CPU runtime in
+# build/intel-opencl and an ICD folder naming it and the system's platforms in
+# build/opencl-vendors. The [device] cases run once more on each platform found there besides
+# the first CPU one (" (intel)", " (gpu)"), and the features cases once more on each with the
+# work-group path forced (" (cpu, workgroup)", ...). Found at configure time; scripts/setup
+# configures on every run.
+set(PP_VENDORS ${CMAKE_BINARY_DIR}/opencl-vendors)
+set(PP_PLATFORMS "cpu|cpu|")
+if(EXISTS ${PP_VENDORS}/intel-cpu.icd)
+  list(APPEND PP_PLATFORMS "intel|intel(r) opencl|OCL_ICD_VENDORS=${PP_VENDORS}")
+else()
+  add_test(NAME "intel opencl runtime: not installed"
+           COMMAND sh -c "echo 'Intel OpenCL CPU runtime not in build/intel-opencl (scripts/setup could not install it): its cases do not run'; exit 77")
+  set_tests_properties("intel opencl runtime: not installed" PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+find_program(PP_CLINFO clinfo)
+if(PP_CLINFO)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env OCL_ICD_VENDORS=${PP_VENDORS} ${PP_CLINFO} --raw
+                  OUTPUT_VARIABLE PP_CLINFO_OUT ERROR_QUIET TIMEOUT 60)
+  if(PP_CLINFO_OUT MATCHES "CL_DEVICE_TYPE_GPU")
+    list(APPEND PP_PLATFORMS "gpu|gpu|OCL_ICD_VENDORS=${PP_VENDORS}")
+  endif()
+endif()
+foreach(platform ${PP_PLATFORMS})
+  string(REPLACE "|" ";" fields "${platform}")
+  list(GET fields 0 suffix)
+  list(GET fields 1 selector)
+  list(GET fields 2 extra)
+  set(env "PROBEPLACE_DEVICE=${selector}")
+  if(extra)
+    list(APPEND env "${extra}")
+    catch_discover_tests(probeplace_tests TEST_SPEC "[device]" TEST_SUFFIX " (${suffix})"
+      PROPERTIES ENVIRONMENT "${env}")
+  endif()
+  catch_discover_tests(probeplace_tests TEST_SPEC "[features][device]" TEST_SUFFIX " (${suffix}, workgroup)"
+    PROPERTIES ENVIRONMENT "${env};PROBEPLACE_FEATURES_KERNEL=workgroup")
+endforeach()
+
+# The same probes on every platform of build/opencl-vendors and the reference (one process sees
+# them all): tests/place/test_platforms.cpp.
+set(PP_EVERY_PLATFORM_ENV "PROBEPLACE_DEVICE=cpu")
+if(EXISTS ${PP_VENDORS})
+  list(APPEND PP_EVERY_PLATFORM_ENV "OCL_ICD_VENDORS=${PP_VENDORS}")
+endif()
+catch_discover_tests(probeplace_tests TEST_SPEC "[platforms]" TEST_SUFFIX " (every platform)"
+  PROPERTIES ENVIRONMENT "${PP_EVERY_PLATFORM_ENV}")
+
+# Oclgrind (Debian's oclgrind, scripts/setup): each kernel on small inputs under the simulator's
+# checks (tests/oclgrind/test_oclgrind.cpp; tests/oclgrind/run.sh fails on any report), and the
+# minimal kernels that show the simulator's two defects we met (tests/oclgrind/minimal.cc).
+add_executable(oclgrind_minimal ${CMAKE_SOURCE_DIR}/tests/oclgrind/minimal.cc)
+target_link_libraries(oclgrind_minimal PRIVATE OpenCL::OpenCL)
+add_dependencies(probeplace_tests oclgrind_minimal)
+# On PoCL and on Intel's runtime the negated comparison is what OpenCL C says.
+add_test(NAME "minimal kernel: a negated vector comparison is 1 per true lane (pocl)"
+         COMMAND oclgrind_minimal negated-compare "Portable Computing Language")
+if(EXISTS ${PP_VENDORS}/intel-cpu.icd)
+  add_test(NAME "minimal kernel: a negated vector comparison is 1 per true lane (intel)"
+           COMMAND oclgrind_minimal negated-compare "Intel(R) OpenCL")
+  set_tests_properties("minimal kernel: a negated vector comparison is 1 per true lane (intel)"
+    PROPERTIES ENVIRONMENT "OCL_ICD_VENDORS=${PP_VENDORS}")
+endif()
+find_program(PP_OCLGRIND oclgrind)
+if(PP_OCLGRIND)
+  # The per-item features kernel and advection carry vector values round loops, on which
+  # Oclgrind's uninitialised-value check crashes (minimal.cc vector-loop): they run with the
+  # other checks.
+  foreach(entry "clean-but-uninitialized|features per-item path" "clean|features work-group path"
+                "clean-but-uninitialized|advection" "clean|the three distances")
+    string(REPLACE "|" ";" fields "${entry}")
+    list(GET fields 0 mode)
+    list(GET fields 1 case)
+    add_test(NAME "oclgrind: ${case}" COMMAND ${CMAKE_SOURCE_DIR}/tests/oclgrind/run.sh ${mode} ${PP_OCLGRIND}
+             $<TARGET_FILE:probeplace_tests> "oclgrind: ${case}" --warn NoTests)
+    set_tests_properties("oclgrind: ${case}" PROPERTIES TIMEOUT 120)
+  endforeach()
+  # Oclgrind's defects, each shown by a minimal kernel: if one of these fails, the simulator has
+  # changed and docs/opencl.md should say so.
+  add_test(NAME "oclgrind: minimal kernel, the simulator gives 255 for a negated vector comparison"
+           COMMAND ${PP_OCLGRIND} $<TARGET_FILE:oclgrind_minimal> negated-compare)
+  set_tests_properties("oclgrind: minimal kernel, the simulator gives 255 for a negated vector comparison"
+    PROPERTIES PASS_REGULAR_EXPRESSION "Oclgrind: -\\(v > 1.5f\\)[^\n]*: 0 255 0 255 0 255 0 255")
+  add_test(NAME "oclgrind: minimal kernel, the simulator reports a stored vector literal as uninitialised"
+           COMMAND ${CMAKE_SOURCE_DIR}/tests/oclgrind/run.sh report-only-in from_literal from_vstore4
+                   ${PP_OCLGRIND} $<TARGET_FILE:oclgrind_minimal> vector-literal)
+  add_test(NAME "oclgrind: minimal kernel, the uninitialised-value check crashes on a vector loop"
+           COMMAND sh -c "\"$0\" \"$1\" vector-loop | grep -q 'vector_loop 48 ' || exit 1; \"$0\" --uninitialized \"$1\" vector-loop >/dev/null 2>&1; test $? -eq 139"
+                   ${PP_OCLGRIND} $<TARGET_FILE:oclgrind_minimal>)
+  add_test(NAME "oclgrind: minimal kernel, the simulator reports USE_HOST_PTR memory as uninitialised"
+           COMMAND ${CMAKE_SOURCE_DIR}/tests/oclgrind/run.sh report-only-in from_use_host_ptr from_copy_host_ptr
+                   ${PP_OCLGRIND} $<TARGET_FILE:oclgrind_minimal> use-host-ptr)
+else()
+  add_test(NAME "oclgrind: not installed" COMMAND sh -c "echo 'oclgrind not found (apt-get install oclgrind): the Oclgrind cases do not run'; exit 77")
+  set_tests_properties("oclgrind: not installed" PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+
 # The hostile corpus (tests/hostile/cases.txt): each line one ctest case that runs probeplace on
 # a hand-made bad input and checks its exit code and what the message names.
 file(STRINGS ${CMAKE_SOURCE_DIR}/tests/hostile/cases.txt PP_HOSTILE_LINES)

@@ -20,13 +20,18 @@
 /* log2 of positive finite floats (y >= FLT_MIN), to about 1e-7 absolute like the library's:
  * the exponent plus log2(m) for m in [sqrt(1/2), sqrt(2)) from the series
  * 2/ln 2 (t + t^3/3 + t^5/5 + t^7/7 + t^9/9), t = (m - 1)/(m + 1), |t| < 0.172, whose next
- * term is below 1e-9. The library's log2 handles every input and costs a quarter of the kernel. */
+ * term is below 1e-9. The library's log2 handles every input and costs a quarter of the kernel.
+ * The reduction is integer arithmetic alone (as musl's log2f): adding 1 - sqrt(1/2) in the
+ * bits carries into the exponent exactly when the mantissa is at least sqrt(2)'s. It used to
+ * compare the mantissa with sqrt(2) and subtract the comparison (-1 per true lane, OpenCL C
+ * 6.3.d); clang folds that into a zero extension of the <8 x i1> compare, which Oclgrind 21.10
+ * evaluates as 255 instead of 1, so every value with such a mantissa came back 254 too large
+ * there (tests/oclgrind: "Oclgrind's zext of a vector compare"). PoCL and Intel were right
+ * either way; this form has no comparison to mis-simulate and no select. */
 static float8 log2Positive(float8 y) {
-    const int8 bits = as_int8(y);
-    const float8 m1 = as_float8((bits & 0x007fffff) | 0x3f800000); /* [1, 2) */
-    const int8 big = m1 > 1.41421356f;                             /* -1 where true */
-    const float8 m = select(m1, m1 * 0.5f, big);
-    const float8 e = convert_float8(((bits >> 23) & 0xff) - 127 - big);
+    const int8 bits = as_int8(y) + (0x3f800000 - 0x3f3504f3);
+    const float8 e = convert_float8((bits >> 23) - 127);
+    const float8 m = as_float8((bits & 0x007fffff) + 0x3f3504f3); /* [sqrt(1/2), sqrt(2)) */
     const float8 t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
     const float8 p = 0.32059889797532520f;
     return e + t * (2.88539008177792680f +
@@ -175,7 +180,7 @@ __kernel void features(__global const float* images, __global const float* colTa
     __global float* fo = fftMag + (size_t)probe * FFT_COUNT;
     const float invY = sumY > 0.0f ? 1.0f / sumY : 0.0f;
     for (int c = 0; c < FFT_COUNT; ++c) fo[c] = hypot(coef[c].x, coef[c].y) * invY;
-    light[probe] = (float4)(fx, fy, fz, flux);
+    vstore4((float4)(fx, fy, fz, flux), probe, (__global float*)light); /* not a vector literal stored: Oclgrind */
     const int4 b4 = bad.lo + bad.hi; /* each lane counted -1 per pixel with a bad channel */
     nonFinite[probe] = (uint)(-(b4.x + b4.y + b4.z + b4.w));
 }
@@ -317,7 +322,7 @@ features_wg(__global const float* images, __global const float* colTable, __glob
         if (lid == 0) fo[c] = hypot(re, im) * invY;
     }
     if (lid == 0) {
-        light[probe] = (float4)(fx, fy, fz, flux);
+        vstore4((float4)(fx, fy, fz, flux), probe, (__global float*)light); /* not a vector literal stored: Oclgrind */
         nonFinite[probe] = (uint)badAll;
     }
 }

@@ -111,6 +111,7 @@ std::vector<Found> enumerate() {
             i.maxWorkGroupSize = d.getInfo<CL_DEVICE_MAX_WORK_GROUP_SIZE>();
             i.localMemory = d.getInfo<CL_DEVICE_LOCAL_MEM_SIZE>();
             i.fp64 = d.getInfo<CL_DEVICE_EXTENSIONS>().find("cl_khr_fp64") != std::string::npos;
+            i.hostUnifiedMemory = d.getInfo<CL_DEVICE_HOST_UNIFIED_MEMORY>();
             // Trim the NUL that some drivers leave in strings.
             for (auto* s : {&i.platform, &i.name, &i.vendor, &i.version, &i.driver})
                 s->erase(std::find(s->begin(), s->end(), '\0'), s->end());
@@ -368,6 +369,26 @@ std::shared_ptr<detail::KernelHandle> Device::kernel(const std::string& file, co
     });
 }
 
+std::shared_ptr<detail::KernelHandle>
+Device::kernelFromSource(const std::string& source, const std::string& name, const std::string& options) {
+    if (reference_) throw std::logic_error("kernelFromSource() called on the reference device");
+    const std::string fullOptions = "-cl-std=CL1.2 " + options;
+    return guarded("building a kernel from source with \"" + fullOptions + "\"", [&] {
+        cl::Program built(impl_->context, source);
+        try {
+            built.build(std::vector<cl::Device>{impl_->device}, fullOptions.c_str());
+        } catch (const cl::Error&) {
+            throw DeviceError("a kernel from source does not build on " + info_.name + "; build log:\n" +
+                              built.getBuildInfo<CL_PROGRAM_BUILD_LOG>(impl_->device));
+        }
+        auto h = std::make_shared<detail::KernelHandle>();
+        h->kernel = namedKernel(built, "(source)", name);
+        h->queue = impl_->queue;
+        h->label = "source: " + name;
+        return h;
+    });
+}
+
 std::shared_ptr<detail::BufferHandle> Device::uploadBytes(const void* data, size_t bytes) {
     // A zero-sized buffer is invalid in OpenCL; callers may have nothing to upload.
     return guarded("uploading " + std::to_string(bytes) + " bytes to " + info_.name, [&] {
@@ -380,6 +401,10 @@ std::shared_ptr<detail::BufferHandle> Device::uploadBytes(const void* data, size
 
 std::shared_ptr<detail::BufferHandle> Device::wrapBytes(const void* data, size_t bytes) {
     if (bytes == 0) return allocateBytes(4);
+    // CL_MEM_USE_HOST_PTR lets a driver keep its own copy and decide when to fill it, and a GPU
+    // driver copies anyway (often through a staging buffer when the pointer is not aligned to its
+    // liking): there, an explicit copy now is the same work with no driver rule to rely on.
+    if (!info_.hostUnifiedMemory) return uploadBytes(data, bytes);
     return guarded("wrapping " + std::to_string(bytes) + " bytes of host memory for " + info_.name, [&] {
         auto h = std::make_shared<detail::BufferHandle>();
         h->buffer = cl::Buffer(impl_->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, bytes,

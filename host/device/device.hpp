@@ -25,6 +25,8 @@ struct DeviceInfo {
     size_t maxWorkGroupSize = 0;
     unsigned long long localMemory = 0; ///< bytes of __local per work-group
     bool fp64 = false;
+    /// CL_DEVICE_HOST_UNIFIED_MEMORY: the device reads host memory as it is (a CPU device).
+    bool hostUnifiedMemory = false;
 };
 
 /// Every platform and device; an empty list when there is no ICD or no device.
@@ -131,8 +133,10 @@ class Device {
     }
     template <class T> Buffer<T> upload(const std::vector<T>& v) { return upload(v.data(), v.size()); }
     template <class T> Buffer<T> allocate(size_t count) { return {allocateBytes(count * sizeof(T)), count}; }
-    /// A read-only buffer over host memory that must outlive the kernels using it: a CPU
-    /// device reads it in place, a GPU driver copies it.
+    /// A read-only buffer of host data that must stay unchanged while kernels use it: a device
+    /// that shares host memory (hostUnifiedMemory, a CPU device) reads it in place
+    /// (CL_MEM_USE_HOST_PTR); any other gets a copy written now, as upload() does, so that
+    /// no driver's cache of the host memory nor its alignment rules can matter.
     template <class T> Buffer<T> wrap(const T* data, size_t count) {
         return {wrapBytes(data, count * sizeof(T)), count};
     }
@@ -140,6 +144,11 @@ class Device {
     template <class T> void download(const Buffer<T>& b, T* data, size_t count) {
         downloadBytes(b.handle(), b.size() * sizeof(T), data, count * sizeof(T));
     }
+
+    /// A kernel built from OpenCL C source given here rather than kernels/ (not cached): for the
+    /// tests' minimal kernels that show a driver's or simulator's behaviour.
+    std::shared_ptr<detail::KernelHandle> kernelFromSource(const std::string& source, const std::string& name,
+                                                           const std::string& options = "");
 
     /// Programs built so far (for tests of the cache).
     size_t cachedPrograms() const;
