@@ -155,7 +155,8 @@ catch_discover_tests(probeplace_tests TEST_SPEC "[device]" TEST_SUFFIX " (refere
 set(PP_VENDORS ${CMAKE_BINARY_DIR}/opencl-vendors)
 set(PP_PLATFORMS "cpu|cpu|")
 if(EXISTS ${PP_VENDORS}/intel-cpu.icd)
-  list(APPEND PP_PLATFORMS "intel|intel(r) opencl|OCL_ICD_VENDORS=${PP_VENDORS}")
+  # LD_LIBRARY_PATH: the wheel's oneTBB in place of Debian's older one (scripts/setup).
+  list(APPEND PP_PLATFORMS "intel|intel(r) opencl|OCL_ICD_VENDORS=${PP_VENDORS}|LD_LIBRARY_PATH=${PP_VENDORS}/lib")
 else()
   add_test(NAME "intel opencl runtime: not installed"
            COMMAND sh -c "echo 'Intel OpenCL CPU runtime not in build/intel-opencl (scripts/setup could not install it): its cases do not run'; exit 77")
@@ -169,29 +170,41 @@ if(PP_CLINFO)
     list(APPEND PP_PLATFORMS "gpu|gpu|OCL_ICD_VENDORS=${PP_VENDORS}")
   endif()
 endif()
+# catch_discover_tests names its generated file after the test spec alone (not the suffix), so
+# each registration repeats the [device] tag once more: the same cases, a file of their own. It
+# also splits a property's list, so the environment (several variables) is set by a file of ours
+# that ctest reads after the discovered list (pp_env_*.cmake).
+function(pp_discover_with_env key spec suffix env)
+  catch_discover_tests(probeplace_tests TEST_SPEC "${spec}" TEST_SUFFIX "${suffix}" TEST_LIST pp_list_${key})
+  set(file ${CMAKE_BINARY_DIR}/pp_env_${key}.cmake)
+  file(WRITE ${file} "foreach(t IN LISTS pp_list_${key})\n"
+                     "  set_tests_properties(\"\${t}\" PROPERTIES ENVIRONMENT \"${env}\")\n"
+                     "endforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${file})
+endfunction()
+set(PP_SPEC "[device]")
 foreach(platform ${PP_PLATFORMS})
   string(REPLACE "|" ";" fields "${platform}")
   list(GET fields 0 suffix)
   list(GET fields 1 selector)
-  list(GET fields 2 extra)
-  set(env "PROBEPLACE_DEVICE=${selector}")
+  list(SUBLIST fields 2 -1 extra)
+  set(env "PROBEPLACE_DEVICE=${selector}" ${extra})
+  list(REMOVE_ITEM env "")
+  string(APPEND PP_SPEC "[device]")
   if(extra)
-    list(APPEND env "${extra}")
-    catch_discover_tests(probeplace_tests TEST_SPEC "[device]" TEST_SUFFIX " (${suffix})"
-      PROPERTIES ENVIRONMENT "${env}")
+    pp_discover_with_env(${suffix} "${PP_SPEC}" " (${suffix})" "${env}")
   endif()
-  catch_discover_tests(probeplace_tests TEST_SPEC "[features][device]" TEST_SUFFIX " (${suffix}, workgroup)"
-    PROPERTIES ENVIRONMENT "${env};PROBEPLACE_FEATURES_KERNEL=workgroup")
+  pp_discover_with_env(${suffix}_workgroup "[features]${PP_SPEC}" " (${suffix}, workgroup)"
+                       "${env};PROBEPLACE_FEATURES_KERNEL=workgroup")
 endforeach()
 
 # The same probes on every platform of build/opencl-vendors and the reference (one process sees
 # them all): tests/place/test_platforms.cpp.
 set(PP_EVERY_PLATFORM_ENV "PROBEPLACE_DEVICE=cpu")
 if(EXISTS ${PP_VENDORS})
-  list(APPEND PP_EVERY_PLATFORM_ENV "OCL_ICD_VENDORS=${PP_VENDORS}")
+  list(APPEND PP_EVERY_PLATFORM_ENV "OCL_ICD_VENDORS=${PP_VENDORS}" "LD_LIBRARY_PATH=${PP_VENDORS}/lib")
 endif()
-catch_discover_tests(probeplace_tests TEST_SPEC "[platforms]" TEST_SUFFIX " (every platform)"
-  PROPERTIES ENVIRONMENT "${PP_EVERY_PLATFORM_ENV}")
+pp_discover_with_env(every_platform "[platforms]" " (every platform)" "${PP_EVERY_PLATFORM_ENV}")
 
 # Oclgrind (Debian's oclgrind, scripts/setup): each kernel on small inputs under the simulator's
 # checks (tests/oclgrind/test_oclgrind.cpp; tests/oclgrind/run.sh fails on any report), and the
@@ -206,7 +219,7 @@ if(EXISTS ${PP_VENDORS}/intel-cpu.icd)
   add_test(NAME "minimal kernel: a negated vector comparison is 1 per true lane (intel)"
            COMMAND oclgrind_minimal negated-compare "Intel(R) OpenCL")
   set_tests_properties("minimal kernel: a negated vector comparison is 1 per true lane (intel)"
-    PROPERTIES ENVIRONMENT "OCL_ICD_VENDORS=${PP_VENDORS}")
+    PROPERTIES ENVIRONMENT "OCL_ICD_VENDORS=${PP_VENDORS};LD_LIBRARY_PATH=${PP_VENDORS}/lib")
 endif()
 find_program(PP_OCLGRIND oclgrind)
 if(PP_OCLGRIND)
