@@ -1,11 +1,15 @@
 // Throughput of the engine-core kernels against their single-threaded float64
 // twins, in one run (issue "engine core", item 7). Prints a table with the
 // conditions; never fails for being slow.
-//   build/bench_kernels [--device SEL] [--repeats N]
+//   build/bench_kernels [--device SEL|all] [--repeats N] [--only features|advection]
+// --device all: one table per OpenCL device found, the twins' times with the first (for Intel's CPU
+// runtime beside PoCL, run it with OCL_ICD_VENDORS=build/opencl-vendors and
+// LD_LIBRARY_PATH=build/opencl-vendors/lib, docs/opencl.md).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <random>
@@ -46,28 +50,24 @@ void fillProbe(std::mt19937_64& rng, float* px, int w, int h) {
         }
 }
 
-} // namespace
+const char* pathName(const DeviceInfo& d) {
+    if (featurePath(d) == FeaturePath::WorkGroup) return "work-group";
+    return d.isCpu && d.platform.find("Intel(R) OpenCL") != std::string::npos ? "lanes" : "per item";
+}
 
-int main(int argc, char** argv) {
-    std::string selector;
-    std::string only;
-    int repeats = 5;
-    for (int a = 1; a + 1 < argc; a += 2) {
-        if (!std::strcmp(argv[a], "--device")) selector = argv[a + 1];
-        if (!std::strcmp(argv[a], "--only")) only = argv[a + 1];
-        if (!std::strcmp(argv[a], "--repeats")) repeats = std::max(1, std::atoi(argv[a + 1]));
-    }
-    auto dev = Device::open(selector.empty() ? "cpu" : selector);
-    auto ref = Device::open("reference");
+// One device's table; the twins' columns only where twins is set (they do not depend on the device).
+void benchDevice(const DevicePtr& dev, const DevicePtr& ref, const std::string& only, int repeats,
+                 bool twins) {
     const int W = 128, H = 64;
     // The paper's AlphalabsHD grid size: 67,980 = 103 x 11 x 60 points, all valid.
     const int nx = 103, ny = 11, nz = 60;
     std::mt19937_64 rng(7);
 
     std::printf("# probeplace kernel benchmark\n");
-    std::printf("device: %s; twin: single-threaded float64 C++; %d repeats, median; probes %dx%d; grid "
+    std::printf("device: %s (features path by default: %s); twin: single-threaded float64 C++; %d repeats, "
+                "median; probes %dx%d; grid "
                 "%dx%dx%d = %d points\n\n",
-                dev->description().c_str(), repeats, W, H, nx, ny, nz, nx * ny * nz);
+                dev->description().c_str(), pathName(dev->info()), repeats, W, H, nx, ny, nz, nx * ny * nz);
     std::printf("| kernel | items | OpenCL | float64 twin | speed-up |\n|---|---|---|---|---|\n");
 
     if (only != "advection") {
@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
         computeFeatures(*dev, images.data(), 64, W, H, fs); // warm-up: builds the program
         const double tf =
             medianSeconds(repeats, [&] { computeFeatures(*dev, images.data(), nProbe, W, H, fs); });
-        const double tft = only == "features" ? 0.0 : medianSeconds(std::max(1, repeats / 2), [&] {
+        const double tft = only == "features" || !twins ? 0.0 : medianSeconds(std::max(1, repeats / 2), [&] {
             computeFeatures(*ref, images.data(), nTwin, W, H, ft);
         });
         std::printf("| features, streaming from memory | %d probes | %.1f us/probe (%.2f s for 67,980) | "
@@ -101,7 +101,19 @@ int main(int argc, char** argv) {
             "| features, batch of %d in cache | %d probes | %.1f us/probe (%.2f s for 67,980) | | |\n", hot,
             32 * hot, 1e6 * th, th * 67980);
 
-        if (only == "features") return 0;
+        // Each path forced, on fewer probes (the work-group path is slow on a CPU).
+        const int nPath = 256;
+        for (const char* path : {"item", "lanes", "workgroup"}) {
+            ::setenv("PROBEPLACE_FEATURES_KERNEL", path, 1);
+            computeFeatures(*dev, images.data(), 16, W, H, fs);
+            const double tp =
+                medianSeconds(repeats, [&] { computeFeatures(*dev, images.data() + 0, nPath, W, H, fs); });
+            std::printf("| features, %s path forced | %d probes | %.1f us/probe | | |\n", path, nPath,
+                        1e6 * tp / nPath);
+        }
+        ::unsetenv("PROBEPLACE_FEATURES_KERNEL");
+
+        if (only == "features") return;
     }
     // Advection on a field with a few attracting lights and two walls with doors.
     FieldGrid g;
@@ -131,10 +143,10 @@ int main(int argc, char** argv) {
     for (auto s : ar.steps)
         totalSteps += s;
     const double ta = medianSeconds(repeats, [&] { advect(*dev, g, light, starts); });
-    const double tat = medianSeconds(1, [&] { advect(*ref, g, light, starts); });
+    const double tat = twins ? medianSeconds(1, [&] { advect(*ref, g, light, starts); }) : 0.0;
     std::printf("| advection | %zu particles, %zu steps | %.1f ms (%.1f M steps/s) | %.1f ms | %.0fx |\n",
                 starts.size(), totalSteps, 1e3 * ta, totalSteps / ta / 1e6, 1e3 * tat, tat / ta);
-    if (only == "advection") return 0;
+    if (only == "advection") return;
     // Distances over random pairs of random unit-mass-ish histograms.
     std::mt19937_64 rngD(3);
     std::uniform_real_distribution<float> uD(0, 1);
@@ -158,7 +170,7 @@ int main(int argc, char** argv) {
     DistanceEngine de(dev, fs, ms), dr(ref, fs, ms);
     de.compute(twinPairs, true);
     const double td = medianSeconds(repeats, [&] { de.compute(pairs, true); });
-    const double tdt = medianSeconds(1, [&] { dr.compute(twinPairs, true); });
+    const double tdt = twins ? medianSeconds(1, [&] { dr.compute(twinPairs, true); }) : 0.0;
     std::printf(
         "| linear + circular EMD + FFT distance | %zu pairs | %.1f ns/pair | %.1f ns/pair | %.0fx |\n",
         pairs.size(), 1e9 * td / pairs.size(), 1e9 * tdt / twinPairs.size(),
@@ -168,5 +180,28 @@ int main(int argc, char** argv) {
                 1e9 * tNoHue / pairs.size());
     std::printf("| circular EMD alone (difference of the two rows above) | | %.1f ns/pair | | |\n",
                 1e9 * (td - tNoHue) / pairs.size());
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    std::string selector;
+    std::string only;
+    int repeats = 5;
+    for (int a = 1; a + 1 < argc; a += 2) {
+        if (!std::strcmp(argv[a], "--device")) selector = argv[a + 1];
+        if (!std::strcmp(argv[a], "--only")) only = argv[a + 1];
+        if (!std::strcmp(argv[a], "--repeats")) repeats = std::max(1, std::atoi(argv[a + 1]));
+    }
+    auto ref = Device::open("reference");
+    if (selector != "all") {
+        benchDevice(Device::open(selector.empty() ? "cpu" : selector), ref, only, repeats, true);
+        return 0;
+    }
+    // Every device; the twins (the same on each) with the first.
+    for (const DeviceInfo& d : listDevices()) {
+        benchDevice(Device::open(std::to_string(d.index)), ref, only, repeats, d.index == 0);
+        std::printf("\n");
+    }
     return 0;
 }

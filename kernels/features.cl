@@ -326,3 +326,147 @@ features_wg(__global const float* images, __global const float* colTable, __glob
         nonFinite[probe] = (uint)badAll;
     }
 }
+
+/* ---- The lanes path, for a CPU runtime that vectorises across work-items (Intel's): one
+ * work-group of LANES work-items per probe (NDRange: probes * LANES items, local size LANES).
+ * Work-item l takes the pixels l, l + LANES, ... of each row, so that the compiler's SIMD lanes
+ * are consecutive pixels (contiguous loads), and keeps its own histograms, row sums and DFT in
+ * private memory; no barrier until the end, where local memory adds the LANES partial results
+ * up in a fixed order (the same bits every run). features() walks one probe per work-item in
+ * float8, which Intel's compiler runs about 2-3x slower than PoCL does (docs/benchmarks.md).
+ * Same definitions and outputs as features(). */
+#ifndef LANES
+#define LANES 16
+#endif
+
+/* log2Positive() for one value, the same operations in the same order (the same bits). */
+static float log2Positive1(float y) {
+    const int bits = as_int(y) + (0x3f800000 - 0x3f3504f3);
+    const float e = (float)((bits >> 23) - 127);
+    const float m = as_float((bits & 0x007fffff) + 0x3f3504f3);
+    const float t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
+    const float p = 0.32059889797532520f;
+    return e + t * (2.88539008177792680f +
+                    t2 * (0.96179669392597560f + t2 * (0.57707801635558540f + t2 * (0.41219858311113244f + t2 * p))));
+}
+
+/* The sum of v over the LANES work-items, in a fixed order; every work-item gets it. */
+static float lanesSum(__local float* red, float v) {
+    const int lid = get_local_id(0);
+    barrier(CLK_LOCAL_MEM_FENCE);
+    red[lid] = v;
+    barrier(CLK_LOCAL_MEM_FENCE);
+    float s = 0.0f;
+    for (int e = 0; e < LANES; ++e) s += red[e];
+    return s;
+}
+
+__kernel __attribute__((reqd_work_group_size(LANES, 1, 1))) void
+features_lanes(__global const float* images, __global const float* colTable, __global const float* rowTable,
+               const PpFeatureParams p, __global float4* light, __global float* lumHist, __global float* hueHist,
+               __global float* fftMag, __global uint* nonFinite) {
+    const uint probe = get_group_id(0);
+    const int lid = get_local_id(0);
+    if (probe >= p.probeCount) return; /* the whole group leaves together */
+    const int W = p.width, H = p.height, PW = p.paddedWidth;
+    __global const float* R = images + (size_t)probe * p.imageStride;
+    __global const float* G = R + W * H;
+    __global const float* B = G + W * H;
+    __global const float* phiCos = colTable + 2 * (FFT_ORDER + 1) * PW;
+    __global const float* phiSin = phiCos + PW;
+
+    __local float red[LANES];
+    __local float binsAll[LANES * (LUM_BINS > HUE_BINS ? LUM_BINS : HUE_BINS)];
+    float lum[LUM_BINS], hue[HUE_BINS];
+    for (int b = 0; b < LUM_BINS; ++b) lum[b] = 0.0f;
+    for (int b = 0; b < HUE_BINS; ++b) hue[b] = 0.0f;
+    float2 coef[FFT_COUNT];
+    for (int c = 0; c < FFT_COUNT; ++c) coef[c] = (float2)(0.0f, 0.0f);
+    float fx = 0.0f, fy = 0.0f, fz = 0.0f, flux = 0.0f, sumY = 0.0f, greyMass = 0.0f;
+    uint bad = 0;
+
+    for (int j = 0; j < H; ++j) {
+        __global const float* row = rowTable + j * ROW_STRIDE;
+        const float sinT = row[0], cosT = row[1], dOmega = row[2];
+        float rc[FFT_ORDER + 1], rs[FFT_ORDER + 1];
+        for (int k = 0; k <= FFT_ORDER; ++k) rc[k] = rs[k] = 0.0f;
+        float pc = 0.0f, ps = 0.0f, rowMin = 0.0f;
+        for (int i = lid; i < W; i += LANES) {
+            const int o = j * W + i;
+            const float r = R[o], g = G[o], b = B[o];
+            bad += (uint)(isnan(r) | isinf(r) | isnan(g) | isinf(g) | isnan(b) | isinf(b));
+            const float y = 0.2126f * r + 0.7152f * g + 0.0722f * b;
+            pc += y * phiCos[i];
+            ps += y * phiSin[i];
+            for (int k = 0; k <= FFT_ORDER; ++k) {
+                rc[k] += y * colTable[(2 * k) * PW + i];
+                rs[k] += y * colTable[(2 * k + 1) * PW + i];
+            }
+            const float l2 = log2Positive1(fmax(y, FLT_MIN));
+            const float lbf = clamp(floor((l2 - p.lumMinLog2) * p.lumInvBinWidth), 0.0f, (float)(LUM_BINS - 1));
+            const float mx = fmax(r, fmax(g, b)), mn = fmin(r, fmin(g, b)), chroma = mx - mn;
+            const float inv = chroma > FLT_MIN ? 1.0f / chroma : 0.0f;
+            float h = mx == r ? (g - b) * inv : mx == g ? (b - r) * inv + 2.0f : (r - g) * inv + 4.0f;
+            if (h < 0.0f) h += 6.0f;
+            rowMin += mn;
+            lum[y <= 0.0f ? 0 : (int)lbf] += dOmega;
+            hue[(int)clamp(floor(h * p.hueBinsPerUnit), 0.0f, (float)(HUE_BINS - 1))] += chroma * dOmega;
+        }
+        fx += dOmega * sinT * pc;
+        fy += dOmega * cosT * rc[0];
+        fz += dOmega * sinT * ps;
+        flux += dOmega * rc[0];
+        sumY += rc[0];
+        greyMass += dOmega * rowMin;
+        addRowToDft(coef, row, rc, rs);
+    }
+
+    fx = lanesSum(red, fx);
+    fy = lanesSum(red, fy);
+    fz = lanesSum(red, fz);
+    flux = lanesSum(red, flux);
+    sumY = lanesSum(red, sumY);
+    greyMass = lanesSum(red, greyMass);
+    const float badAll = lanesSum(red, (float)bad);
+    /* Histograms: every work-item posts its bins, then each adds the bins it owns in lane order. */
+    barrier(CLK_LOCAL_MEM_FENCE);
+    for (int b = 0; b < LUM_BINS; ++b) binsAll[b * LANES + lid] = lum[b];
+    barrier(CLK_LOCAL_MEM_FENCE);
+    float owned[(LUM_BINS + LANES - 1) / LANES];
+    float ownedMass = 0.0f;
+    for (int q = 0, b = lid; b < LUM_BINS; ++q, b += LANES) {
+        float s = 0.0f;
+        for (int e = 0; e < LANES; ++e) s += binsAll[b * LANES + e];
+        owned[q] = s;
+        ownedMass += s;
+    }
+    const float lumMass = lanesSum(red, ownedMass);
+    __global float* lo = lumHist + (size_t)probe * LUM_BINS;
+    for (int q = 0, b = lid; b < LUM_BINS; ++q, b += LANES) lo[b] = owned[q] / lumMass;
+    barrier(CLK_LOCAL_MEM_FENCE);
+    for (int b = 0; b < HUE_BINS; ++b) binsAll[b * LANES + lid] = hue[b];
+    barrier(CLK_LOCAL_MEM_FENCE);
+    float ownedHue[(HUE_BINS + LANES - 1) / LANES];
+    float ownedHueMass = 0.0f;
+    for (int q = 0, b = lid; b < HUE_BINS; ++q, b += LANES) {
+        float s = 0.0f;
+        for (int e = 0; e < LANES; ++e) s += binsAll[b * LANES + e];
+        ownedHue[q] = s;
+        ownedHueMass += s;
+    }
+    const float hueMass = greyMass + lanesSum(red, ownedHueMass);
+    __global float* ho = hueHist + (size_t)probe * HUE_BINS;
+    const float grey = greyMass / HUE_BINS;
+    for (int q = 0, b = lid; b < HUE_BINS; ++q, b += LANES)
+        ho[b] = hueMass > 0.0f ? (ownedHue[q] + grey) / hueMass : 1.0f / HUE_BINS;
+    __global float* fo = fftMag + (size_t)probe * FFT_COUNT;
+    const float invY = sumY > 0.0f ? 1.0f / sumY : 0.0f;
+    for (int c = 0; c < FFT_COUNT; ++c) {
+        const float re = lanesSum(red, coef[c].x), im = lanesSum(red, coef[c].y);
+        if (lid == 0) fo[c] = hypot(re, im) * invY;
+    }
+    if (lid == 0) {
+        vstore4((float4)(fx, fy, fz, flux), probe, (__global float*)light); /* not a vector literal stored: Oclgrind */
+        nonFinite[probe] = (uint)badAll;
+    }
+}
