@@ -150,8 +150,7 @@ catch_discover_tests(probeplace_tests TEST_SPEC "[device]" TEST_SUFFIX " (refere
 # build/intel-opencl and an ICD folder naming it and the system's platforms in
 # build/opencl-vendors. The [device] cases run once more on each platform found there besides
 # the first CPU one (" (intel)", " (gpu)"), and the features cases once more on each with the
-# work-group path forced (" (cpu, workgroup)", ...), and on Intel's the per-item path (" (intel,
-# item)"). Found at configure time; scripts/setup
+# work-group path forced (" (cpu, workgroup)", ...). Found at configure time; scripts/setup
 # configures on every run.
 set(PP_VENDORS ${CMAKE_BINARY_DIR}/opencl-vendors)
 set(PP_PLATFORMS "cpu|cpu|")
@@ -197,14 +196,6 @@ foreach(platform ${PP_PLATFORMS})
   endif()
   pp_discover_with_env(${suffix}_workgroup "[features]${PP_SPEC}" " (${suffix}, workgroup)"
                        "${env};PROBEPLACE_FEATURES_KERNEL=workgroup")
-  # Intel's runtime takes the lanes path (host/features/features.cpp): its per-item path too.
-  # (PoCL does not get the lanes path forced: it compiles features_lanes for over a minute on a
-  # loaded 2-core machine, and Oclgrind checks that kernel.)
-  if(suffix STREQUAL "intel")
-    string(APPEND PP_SPEC "[device]")
-    pp_discover_with_env(intel_item "[features]${PP_SPEC}" " (intel, item)"
-                         "${env};PROBEPLACE_FEATURES_KERNEL=item")
-  endif()
 endforeach()
 
 # The same probes on every platform of build/opencl-vendors and the reference (one process sees
@@ -236,7 +227,6 @@ if(PP_OCLGRIND)
   # Oclgrind's uninitialised-value check crashes (minimal.cc vector-loop): they run with the
   # other checks.
   foreach(entry "clean-but-uninitialized|features per-item path" "clean|features work-group path"
-                "clean|features lanes path"
                 "clean-but-uninitialized|advection" "clean|the three distances")
     string(REPLACE "|" ";" fields "${entry}")
     list(GET fields 0 mode)

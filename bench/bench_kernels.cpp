@@ -51,8 +51,7 @@ void fillProbe(std::mt19937_64& rng, float* px, int w, int h) {
 }
 
 const char* pathName(const DeviceInfo& d) {
-    if (featurePath(d) == FeaturePath::WorkGroup) return "work-group";
-    return d.isCpu && d.platform.find("Intel(R) OpenCL") != std::string::npos ? "lanes" : "per item";
+    return featurePath(d) == FeaturePath::WorkGroup ? "work-group" : "per item";
 }
 
 // One device's table; the twins' columns only where twins is set (they do not depend on the device).
@@ -103,7 +102,7 @@ void benchDevice(const DevicePtr& dev, const DevicePtr& ref, const std::string& 
 
         // Each path forced, on fewer probes (the work-group path is slow on a CPU).
         const int nPath = 256;
-        for (const char* path : {"item", "lanes", "workgroup"}) {
+        for (const char* path : {"item", "workgroup"}) {
             ::setenv("PROBEPLACE_FEATURES_KERNEL", path, 1);
             computeFeatures(*dev, images.data(), 16, W, H, fs);
             const double tp =

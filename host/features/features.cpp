@@ -117,38 +117,13 @@ FeatureTwin featuresTwin(const float* image, int W, int H, const FeatureSettings
     return t;
 }
 
-namespace {
-
-// The kernel of kernels/features.cl that computes features on a device. featurePath() (the
-// header's) names the GPU/CPU split; on a CPU it is one work-item per probe (features) or, on
-// Intel's runtime, a work-group of kLanes work-items per probe on consecutive pixels with private
-// histograms (features_lanes: measured faster there and slower on PoCL, docs/benchmarks.md).
-enum class FeatureKernel { PerItem, WorkGroup, Lanes };
-constexpr size_t kLanes = 16;
-
-FeatureKernel chooseKernel(const DeviceInfo& info, const FeatureSettings& s) {
-    const char* forced = std::getenv("PROBEPLACE_FEATURES_KERNEL");
-    if (forced && std::string(forced) == "lanes") return FeatureKernel::Lanes;
-    if (featurePath(info) == FeaturePath::WorkGroup) return FeatureKernel::WorkGroup;
-    if (forced && *forced) return FeatureKernel::PerItem; // "item"
-    // features_lanes posts every work-item's histogram bins to local memory at the end.
-    const size_t lanesLocal = kLanes * (size_t(std::max(s.lumBins, s.hueBins)) + 1) * sizeof(float);
-    if (info.isCpu && info.platform.find("Intel(R) OpenCL") != std::string::npos &&
-        info.maxWorkGroupSize >= kLanes && info.localMemory >= lanesLocal)
-        return FeatureKernel::Lanes;
-    return FeatureKernel::PerItem;
-}
-
-} // namespace
-
 FeaturePath featurePath(const DeviceInfo& info) {
     const char* forced = std::getenv("PROBEPLACE_FEATURES_KERNEL");
     const std::string f = forced ? forced : "";
     if (f == "workgroup") return FeaturePath::WorkGroup;
-    if (f == "item" || f == "lanes") return FeaturePath::PerItem; // lanes: a CPU path (chooseKernel)
+    if (f == "item") return FeaturePath::PerItem;
     if (!f.empty())
-        throw InputError("PROBEPLACE_FEATURES_KERNEL '" + f +
-                         "': expected item, workgroup or lanes (or unset)");
+        throw InputError("PROBEPLACE_FEATURES_KERNEL '" + f + "': expected item or workgroup (or unset)");
     return info.isGpu && info.maxWorkGroupSize >= kFeatureGroupSize ? FeaturePath::WorkGroup
                                                                     : FeaturePath::PerItem;
 }
@@ -220,17 +195,13 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
             r[4 + 2 * k] = float(std::sin(a));
         }
     }
-    const FeatureKernel path = chooseKernel(device.info(), s);
+    const FeaturePath path = featurePath(device.info());
     const std::string options =
         "-DLUM_BINS=" + std::to_string(s.lumBins) + " -DHUE_BINS=" + std::to_string(s.hueBins) +
-        " -DFFT_ORDER=" + std::to_string(K) + " -DWG_SIZE=" + std::to_string(kFeatureGroupSize) +
-        " -DLANES=" + std::to_string(kLanes);
-    const char* kernelName = path == FeatureKernel::WorkGroup ? "features_wg"
-                             : path == FeatureKernel::Lanes   ? "features_lanes"
-                                                              : "features";
+        " -DFFT_ORDER=" + std::to_string(K) + " -DWG_SIZE=" + std::to_string(kFeatureGroupSize);
     Kernel<Buffer<float>, Buffer<float>, Buffer<float>, PpFeatureParams, Buffer<float>, Buffer<float>,
            Buffer<float>, Buffer<float>, Buffer<pp_uint>>
-        kernel(device, "features.cl", kernelName, options);
+        kernel(device, "features.cl", path == FeaturePath::WorkGroup ? "features_wg" : "features", options);
     const Buffer<float> colBuf = device.upload(col), rowBuf = device.upload(rows);
 
     // Batches bound the device memory: about 64 MiB of pixels at a time. The pixels are used
@@ -255,10 +226,9 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
         // Per item: one work-item per work-group on a CPU device, so PoCL keeps one probe's private
         // histograms and DFT sums in L1 instead of a work-group's worth of them (bench_kernels:
         // 86-101 -> 30-36 us a 128x64 probe). Per group: a work-group per probe.
-        const Launch launch = path == FeatureKernel::WorkGroup
+        const Launch launch = path == FeaturePath::WorkGroup
                                   ? Launch{m * kFeatureGroupSize, kFeatureGroupSize}
-                              : path == FeatureKernel::Lanes ? Launch{m * kLanes, kLanes}
-                                                             : Launch{m, device.info().isCpu ? 1u : 0u};
+                                  : Launch{m, device.info().isCpu ? 1u : 0u};
         kernel.run(launch, img, colBuf, rowBuf, p, light, lum, hue, fft, badBuf);
         badPerProbe.resize(m);
         device.download(badBuf, badPerProbe.data(), m);

@@ -40,7 +40,7 @@ std::vector<float> randomProbes(std::mt19937_64& rng, int n, int w, int h) {
     return px;
 }
 
-// Each path of the features kernel against the twin: rows that are not a multiple of the
+// Both paths of the features kernel against the twin: rows that are not a multiple of the
 // vector width (the per-item kernel's tail) and rows longer than a work-group, then NaN counting.
 // The device under test (Oclgrind's, under tests/oclgrind/run.sh), for this case only.
 DevicePtr openDevice() {
@@ -94,10 +94,6 @@ TEST_CASE("oclgrind: features per-item path", "[.][oclgrind]") {
 
 TEST_CASE("oclgrind: features work-group path", "[.][oclgrind]") {
     featuresAgainstTwin("workgroup");
-}
-
-TEST_CASE("oclgrind: features lanes path", "[.][oclgrind]") {
-    featuresAgainstTwin("lanes");
 }
 
 TEST_CASE("oclgrind: advection", "[.][oclgrind]") {
