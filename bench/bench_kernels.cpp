@@ -50,6 +50,13 @@ void fillProbe(std::mt19937_64& rng, float* px, int w, int h) {
         }
 }
 
+// The twin's two cells: its time and the speed-up ("" twice where the twins were not timed).
+std::string twinCells(double value, const char* unit, double speedUp) {
+    char b[96];
+    std::snprintf(b, sizeof b, "%.1f %s | %.0fx", value, unit, speedUp);
+    return b;
+}
+
 const char* pathName(const DeviceInfo& d) {
     return featurePath(d) == FeaturePath::WorkGroup ? "work-group" : "per item";
 }
@@ -84,10 +91,10 @@ void benchDevice(const DevicePtr& dev, const DevicePtr& ref, const std::string& 
         const double tft = only == "features" || !twins ? 0.0 : medianSeconds(std::max(1, repeats / 2), [&] {
             computeFeatures(*ref, images.data(), nTwin, W, H, ft);
         });
-        std::printf("| features, streaming from memory | %d probes | %.1f us/probe (%.2f s for 67,980) | "
-                    "%.1f us/probe | %.0fx |\n",
-                    nProbe, 1e6 * tf / nProbe, tf / nProbe * 67980, 1e6 * tft / nTwin,
-                    (tft / nTwin) / (tf / nProbe));
+        std::printf(
+            "| features, streaming from memory | %d probes | %.1f us/probe (%.2f s for 67,980) | %s |\n",
+            nProbe, 1e6 * tf / nProbe, tf / nProbe * 67980,
+            tft > 0 ? twinCells(1e6 * tft / nTwin, "us/probe", (tft / nTwin) / (tf / nProbe)).c_str() : " |");
         // The pipeline computes features right after each render batch, while its pixels are in cache.
         const int hot = 32;
         const double th = medianSeconds(repeats,
@@ -143,8 +150,9 @@ void benchDevice(const DevicePtr& dev, const DevicePtr& ref, const std::string& 
         totalSteps += s;
     const double ta = medianSeconds(repeats, [&] { advect(*dev, g, light, starts); });
     const double tat = twins ? medianSeconds(1, [&] { advect(*ref, g, light, starts); }) : 0.0;
-    std::printf("| advection | %zu particles, %zu steps | %.1f ms (%.1f M steps/s) | %.1f ms | %.0fx |\n",
-                starts.size(), totalSteps, 1e3 * ta, totalSteps / ta / 1e6, 1e3 * tat, tat / ta);
+    std::printf("| advection | %zu particles, %zu steps | %.1f ms (%.1f M steps/s) | %s |\n", starts.size(),
+                totalSteps, 1e3 * ta, totalSteps / ta / 1e6,
+                twins ? twinCells(1e3 * tat, "ms", tat / ta).c_str() : " |");
     if (only == "advection") return;
     // Distances over random pairs of random unit-mass-ish histograms.
     std::mt19937_64 rngD(3);
@@ -170,10 +178,12 @@ void benchDevice(const DevicePtr& dev, const DevicePtr& ref, const std::string& 
     de.compute(twinPairs, true);
     const double td = medianSeconds(repeats, [&] { de.compute(pairs, true); });
     const double tdt = twins ? medianSeconds(1, [&] { dr.compute(twinPairs, true); }) : 0.0;
-    std::printf(
-        "| linear + circular EMD + FFT distance | %zu pairs | %.1f ns/pair | %.1f ns/pair | %.0fx |\n",
-        pairs.size(), 1e9 * td / pairs.size(), 1e9 * tdt / twinPairs.size(),
-        (tdt / twinPairs.size()) / (td / pairs.size()));
+    std::printf("| linear + circular EMD + FFT distance | %zu pairs | %.1f ns/pair | %s |\n", pairs.size(),
+                1e9 * td / pairs.size(),
+                twins ? twinCells(1e9 * tdt / twinPairs.size(), "ns/pair",
+                                  (tdt / twinPairs.size()) / (td / pairs.size()))
+                            .c_str()
+                      : " |");
     const double tNoHue = medianSeconds(repeats, [&] { de.compute(pairs, false); });
     std::printf("| linear EMD + FFT distance (no hue) | %zu pairs | %.1f ns/pair | | |\n", pairs.size(),
                 1e9 * tNoHue / pairs.size());

@@ -109,3 +109,16 @@ TEST_CASE("place gives the same probes on every OpenCL platform and on the refer
         sameEverywhere("generated textured level", loadScene(dir.path / "level.json"), o);
     }
 }
+
+// The station's default placement (`probeplace place` with no scene: scenes/station.json, every
+// default) on every platform: too slow for the suite (80-85 s a device on the loaded 2-core
+// development machine, about 17 s on an idle one), so it is not registered with ctest. Run it as
+//   OCL_ICD_VENDORS=build/opencl-vendors LD_LIBRARY_PATH=build/opencl-vendors/lib \
+//     build/probeplace_tests "[station-platforms]"
+TEST_CASE("the station's default placement is the same on every OpenCL platform and on the reference",
+          "[.][station-platforms]") {
+    REQUIRE(everyDevice().size() >= 2);
+    PlaceOptions o;
+    o.bakeResolution = {0, 0}; // the bake does not move probes, and costs a minute a device
+    sameEverywhere("station", test::shipped("station"), o);
+}
