@@ -620,8 +620,41 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
     return radiance;
 }
 
+void ProbeRenderer::firstHitAux(const glm::vec3& dir, const Hit& hit, float spread, glm::vec3& albedo,
+                                glm::vec3& normal) const {
+    // A light's or the sky's colour, scaled to a largest component of 1: what OIDN asks of the
+    // albedo where the first hit emits and does not reflect.
+    auto hue = [](const glm::vec3& c) {
+        const float m = maxComponent(c);
+        return m > 0.0f ? c / m : glm::vec3(0.0f);
+    };
+    if (!hit.valid()) {
+        albedo = hue(scene_.sky);
+        normal = glm::vec3(0.0f);
+        return;
+    }
+    if (hit.quadLight) {
+        const LightEntry& e = lights_[quadEntry_[hit.prim]];
+        albedo = hue(e.color);
+        normal = glm::dot(e.normal, dir) < 0.0f ? e.normal : -e.normal;
+        return;
+    }
+    const glm::vec3 ng = embree_.normal(hit.prim);
+    normal = glm::dot(dir, ng) < 0.0f ? ng : -ng;
+    const Shading& m = shading_[embree_.material(hit.prim)];
+    if (!m.reflects) {
+        albedo = hue(m.emission);
+        return;
+    }
+    albedo = m.albedo;
+    if (m.baseColor.used()) {
+        const float footprint = spread * hit.t / std::max(std::fabs(glm::dot(dir, ng)), 0.05f);
+        albedo *= glm::vec3(embree_.sample(m.baseColor, hit.prim, hit.u, hit.v, footprint, true));
+    }
+}
+
 void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1,
-                               float* out, Counters& c) const {
+                               float* out, float* albedoOut, float* normalOut, Counters& c) const {
     const int W = o.width, H = o.height;
     const size_t plane = size_t(W) * H;
     Selection sel;
@@ -636,9 +669,9 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
         const float spread = std::sqrt(2.0f * Pi / float(W) * (c0 - c1) / float(o.spp));
         for (int i0 = 0; i0 < W; i0 += 16) {
             const int n = std::min(16, W - i0);
-            glm::vec3 sum[16];
+            glm::vec3 sum[16], albedoSum[16], normalSum[16];
             for (int k = 0; k < 16; ++k)
-                sum[k] = glm::vec3(0.0f);
+                sum[k] = albedoSum[k] = normalSum[k] = glm::vec3(0.0f);
             for (int s = 0; s < o.spp; ++s) {
                 // Step 1: a packet of camera rays, jittered uniformly in solid angle inside each pixel.
                 for (int k = 0; k < 16; ++k) {
@@ -664,6 +697,12 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
                 // Step 2: each path on its own from its first hit.
                 for (int k = 0; k < n; ++k) {
                     const uint64_t key = pathKey(seed, uint64_t(j) * W + (i0 + k), uint64_t(s));
+                    if (albedoOut) {
+                        glm::vec3 a, nrm;
+                        firstHitAux(dirs[k], hits[k], spread, a, nrm);
+                        albedoSum[k] += a;
+                        normalSum[k] += nrm;
+                    }
                     const glm::vec3 v = tracePath(p, dirs[k], hits[k], key, spread, o, sel, c);
                     ++c.samples;
                     if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z))
@@ -678,6 +717,13 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
                 out[px] = sum[k].x * inv;
                 out[plane + px] = sum[k].y * inv;
                 out[2 * plane + px] = sum[k].z * inv;
+                if (!albedoOut) continue;
+                const float len = glm::length(normalSum[k]);
+                const glm::vec3 nrm = len > 0.0f ? normalSum[k] / len : glm::vec3(0.0f);
+                for (int ch = 0; ch < 3; ++ch) {
+                    albedoOut[ch * plane + px] = albedoSum[k][ch] * inv;
+                    normalOut[ch * plane + px] = nrm[ch];
+                }
             }
         }
     }
@@ -696,6 +742,12 @@ void validate(const RenderOptions& o) {
 
 void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
                            const RenderOptions& o, float* out, RenderStats* stats) const {
+    renderBatch(positions, probeIds, o, out, nullptr, nullptr, stats);
+}
+
+void ProbeRenderer::renderBatch(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
+                                const RenderOptions& o, float* out, float* albedo, float* normal,
+                                RenderStats* stats) const {
     validate(o);
     if (positions.size() != probeIds.size())
         throw std::invalid_argument("ProbeRenderer::render: " + std::to_string(positions.size()) +
@@ -721,7 +773,8 @@ void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const
             const size_t k = item / itemsPerProbe;
             const int row0 = int(item % itemsPerProbe) * rowsPerItem;
             renderRows(positions[k], seeds[k], o, row0, std::min(o.height, row0 + rowsPerItem),
-                       out + k * probeSize, c);
+                       out + k * probeSize, albedo ? albedo + k * probeSize : nullptr,
+                       normal ? normal + k * probeSize : nullptr, c);
             if (bandsDone[k].fetch_add(1) + 1 == itemsPerProbe) progress.advance(1);
         }
         rays += c.rays;
@@ -743,6 +796,18 @@ PlanarImage ProbeRenderer::renderOne(glm::vec3 position, uint64_t probeId, const
     PlanarImage img{o.width, o.height, std::vector<float>(size_t(3) * o.width * o.height)};
     render(std::span<const glm::vec3>(&position, 1), std::span<const uint64_t>(&probeId, 1), o,
            img.pixels.data(), stats);
+    return img;
+}
+
+PlanarImage ProbeRenderer::renderWithAux(glm::vec3 position, uint64_t probeId, const RenderOptions& o,
+                                         Aux& aux, RenderStats* stats) const {
+    validate(o);
+    const size_t n = size_t(3) * o.width * o.height;
+    PlanarImage img{o.width, o.height, std::vector<float>(n)};
+    aux.albedo = {o.width, o.height, std::vector<float>(n)};
+    aux.normal = {o.width, o.height, std::vector<float>(n)};
+    renderBatch(std::span<const glm::vec3>(&position, 1), std::span<const uint64_t>(&probeId, 1), o,
+                img.pixels.data(), aux.albedo.pixels.data(), aux.normal.pixels.data(), stats);
     return img;
 }
 

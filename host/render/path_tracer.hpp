@@ -58,6 +58,16 @@ class ProbeRenderer {
     PlanarImage renderOne(glm::vec3 position, uint64_t probeId, const RenderOptions& options,
                           RenderStats* stats = nullptr) const;
 
+    /// What a denoiser takes beside the colour (core/denoiser.hpp), from the camera ray's first
+    /// hit, averaged over each pixel's samples: the albedo (a light or the sky: its colour scaled
+    /// to a largest component of 1) and the unit normal facing the probe (0 where the ray escapes).
+    struct Aux {
+        PlanarImage albedo, normal;
+    };
+    /// One probe and its auxiliary images, in the same pass; the colour has the bits of renderOne.
+    PlanarImage renderWithAux(glm::vec3 position, uint64_t probeId, const RenderOptions& options, Aux& aux,
+                              RenderStats* stats = nullptr) const;
+
   private:
     enum class Kind : uint8_t { Point, Spot, Sun, Quad, Emissive };
     struct LightEntry {
@@ -98,8 +108,13 @@ class ProbeRenderer {
     void addEmissiveGroups(const std::vector<EmissiveRange>& ranges);
     void buildGroupArrays();
 
+    void renderBatch(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
+                     const RenderOptions& options, float* out, float* albedo, float* normal,
+                     RenderStats* stats) const;
     void renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1, float* out,
-                    Counters& c) const;
+                    float* albedo, float* normal, Counters& c) const;
+    void firstHitAux(const glm::vec3& dir, const Hit& hit, float spread, glm::vec3& albedo,
+                     glm::vec3& normal) const;
     glm::vec3 tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key, float spread,
                         const RenderOptions& o, Selection& sel, Counters& c) const;
     void selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights, Selection& sel) const;
