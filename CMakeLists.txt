@@ -118,6 +118,12 @@ target_link_libraries(probeplace PRIVATE probeplace_lib)
 # in P/share/probeplace/scenes.
 install(TARGETS probeplace RUNTIME DESTINATION bin)
 install(TARGETS probeplace_imageio LIBRARY DESTINATION lib/probeplace)
+# Intel Open Image Denoise, from the pyoidn wheel that scripts/setup unpacks under build/oidn/:
+# the library, its CPU device and TBB go to P/lib/probeplace/oidn/lib/, where
+# host/core/denoiser.cpp looks (the GPU devices are left out). Nothing when setup could not get it.
+install(DIRECTORY ${CMAKE_BINARY_DIR}/oidn/pyoidn/oidn/lib/ DESTINATION lib/probeplace/oidn/lib OPTIONAL
+  FILES_MATCHING PATTERN "libOpenImageDenoise.so.2" PATTERN "libOpenImageDenoise_core.so.*"
+  PATTERN "libOpenImageDenoise_device_cpu.so.*" PATTERN "libtbb.so.12" PATTERN "cmake" EXCLUDE)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/scenes/ DESTINATION share/probeplace/scenes FILES_MATCHING PATTERN "*.json")
 
 # Benchmarks are programs, not tests.

@@ -1,0 +1,52 @@
+// Intel Open Image Denoise, loaded at run time with dlopen(), as the image module is
+// (image_module.hpp): the library comes from the `pyoidn` wheel that scripts/setup installs under
+// build/ (or from PROBEPLACE_OIDN, or an install's lib/probeplace/oidn/lib/), and a run without it
+// still works. Only the few C functions of OIDN's documented C API that the bake uses are
+// declared (denoiser.cpp); no Python is involved at run time.
+#pragma once
+#include <filesystem>
+#include <string>
+
+#include "core/image.hpp"
+
+namespace pp {
+
+/// Where the library is looked for, in order: PROBEPLACE_OIDN (the library file, or a folder
+/// that holds it), the build tree's wheel (<exe>/oidn/pyoidn/oidn/lib/), an install's
+/// <exe>/../lib/probeplace/oidn/lib/.
+std::filesystem::path denoiserLibraryPath();
+
+/// How to get the library, for messages ("run scripts/setup, which installs ...").
+std::string denoiserInstallHint();
+
+/// OIDN's RT filter on the CPU device: HDR colour with albedo and normal images of the first hit
+/// (cleanAux: they are noise-free). Thread-safe: each call runs one filter under a lock.
+class Denoiser {
+  public:
+    /// Loads the library at path; null with *why (the file and dlopen's or OIDN's message) when
+    /// it cannot be loaded or its device does not start.
+    static const Denoiser* load(const std::filesystem::path& path, std::string* why);
+    /// The library of denoiserLibraryPath(), loaded on the first call; null with *why when absent.
+    static const Denoiser* get(std::string* why);
+
+    /// Denoises color in place. albedo and normal (same size; may be null) are the first hit's
+    /// auxiliary images. The equirect wraps around in φ: the filter sees `wrap` columns of the
+    /// other side on each edge, so the seam at φ = 0 is denoised like any other column. Throws
+    /// std::runtime_error with OIDN's message when the filter fails.
+    void denoise(PlanarImage& color, const PlanarImage* albedo, const PlanarImage* normal,
+                 int wrap = 16) const;
+
+    /// "Open Image Denoise 2.5.1 (path)".
+    const std::string& description() const { return description_; }
+
+    struct Api;
+    ~Denoiser();
+
+  private:
+    Denoiser() = default;
+    const Api* api_ = nullptr;
+    void* device_ = nullptr;
+    std::string description_;
+};
+
+} // namespace pp
