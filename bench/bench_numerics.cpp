@@ -311,7 +311,6 @@ void scenes(const std::string& selector, const std::vector<std::string>& only) {
         }
         Scene scene = loadScene(file);
         PlaceOptions o;
-        o.bakeResolution = {0, 0};
         bool reduced = false;
         if (scene.render.width * scene.render.height > 32 * 16) {
             o.resolution = glm::ivec2(32, 16);

@@ -82,7 +82,6 @@ int main(int argc, char** argv) {
         o.resolution = glm::ivec2(32, 16);
         o.spp = 1;
         o.bounces = 1;
-        o.bakeResolution = {0, 0};
         o.adaptive = adaptive;
         o.cacheDir = cache;
         const double cpu0 = cpuSeconds();

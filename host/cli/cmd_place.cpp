@@ -15,6 +15,7 @@
 #include "core/data_dir.hpp"
 #include "core/embedded.hpp"
 #include "features/cache_key.hpp"
+#include "output/bake.hpp"
 #include "output/export.hpp"
 #include "output/output_set.hpp"
 #include "output/outputs.hpp"
@@ -27,8 +28,9 @@ namespace {
 
 struct PlaceCommand {
     std::string scene, out, bake = "512x256", representative = "medoid", edits, probesDir, lookup = "box",
-                            mergeError, maxMemory, exports;
+                            mergeError, maxMemory, exports, denoise = "auto";
     bool json = false, noLloyd = false, noRefine = false;
+    std::optional<int64_t> bakeSpp, bakeBounces; ///< override render.bake_spp, render.bake_bounces
     DeviceGroup device;
     RenderGroup render;
     GridGroup grid;
@@ -64,6 +66,10 @@ void validate(const PlaceCommand& c) {
     checkOption("--refine-threshold", o.refineSettings.threshold, ranges::refineThreshold);
     checkOption("--probe-clearance", o.probeClearance, ranges::probeClearance);
     parseResolution(c.bake, "--bake-resolution", true);
+    if (c.bakeSpp) checkOption("--bake-spp", *c.bakeSpp, ranges::spp);
+    if (c.bakeBounces) checkOption("--bake-bounces", *c.bakeBounces, ranges::bounces);
+    if (!denoiseModeFrom(c.denoise))
+        throw InputError("--denoise '" + c.denoise + "': expected auto, on or off");
     if (c.representative != "medoid" && c.representative != "mean")
         throw InputError("--representative '" + c.representative + "': expected medoid or mean");
     if (!parseLookup(c.lookup)) throw InputError("--lookup '" + c.lookup + "': expected box or plain");
@@ -119,7 +125,6 @@ PlaceOptions placeOptions(const PlaceCommand& c, const LoadedScene& l) {
     o.match = c.match.settings();
     if (c.match.aggressiveness) o.aggressiveness = float(*c.match.aggressiveness);
     if (c.maxProbes) o.maxProbes = int(*c.maxProbes);
-    o.bakeResolution = parseResolution(c.bake, "--bake-resolution", true);
     o.representative = *representativeFrom(c.representative);
     o.lloyd = !c.noLloyd;
     o.lookup = *parseLookup(c.lookup);
@@ -140,6 +145,19 @@ PlaceOptions placeOptions(const PlaceCommand& c, const LoadedScene& l) {
     return o;
 }
 
+// The bake's settings: the scene's (after --bounces and --seed), then the bake's own flags.
+BakeSettings bakeSettings(const PlaceCommand& c, const LoadedScene& l) {
+    RenderSettings rs = l.scene.render;
+    c.render.apply(rs);
+    BakeSettings b = bakeSettingsFrom(rs);
+    b.resolution = parseResolution(c.bake, "--bake-resolution", true);
+    if (c.bakeSpp) b.spp = int(*c.bakeSpp);
+    if (c.bakeBounces) b.bounces = int(*c.bakeBounces);
+    b.denoise = *denoiseModeFrom(c.denoise);
+    b.progress = true;
+    return b;
+}
+
 void printSummary(const std::string& label, const PlacementResult& r, const std::filesystem::path& dir,
                   double writeSeconds) {
     const StageCounts& n = r.counts;
@@ -157,6 +175,10 @@ void printSummary(const std::string& label, const PlacementResult& r, const std:
         n.splitClusters, n.mergedClusters);
     std::printf("  final probes %zu (%zu existing, %zu from refinement), Lloyd rounds %zu\n", n.finalProbes,
                 n.existingProbes, n.refineProbes, n.lloydRounds);
+    if (const auto it = r.parameters.find("bake_spp"); it != r.parameters.end() && !r.baked.empty())
+        std::printf("  bake: %zu probes at %s, %s spp, %s bounces, denoiser: %s\n", r.baked.size(),
+                    r.parameters.at("bake_resolution").c_str(), it->second.c_str(),
+                    r.parameters.at("bake_bounces").c_str(), r.parameters.at("denoiser").c_str());
     std::printf("  error (docs/design.md): mean %.4f, p95 %.4f, max %.4f", r.evaluation.stats.mean,
                 r.evaluation.stats.p95, r.evaluation.stats.max);
     if (r.errorBeforeLloyd >= 0) std::printf(" (mean %.4f before Lloyd)", r.errorBeforeLloyd);
@@ -191,7 +213,13 @@ void run(PlaceCommand& c) {
     const std::filesystem::path& dir = out.target();
     const std::vector<ExportFormat> formats =
         c.exports.empty() ? std::vector<ExportFormat>{} : parseExportFormats(c.exports, "--export");
-    const PlacementResult r = place(l.scene, o);
+    const BakeSettings bake = bakeSettings(c, l);
+    if (bake.denoise == DenoiseMode::On && bake.resolution.x > 0) {
+        std::vector<Skipped> unused;
+        bakeDenoiser(bake.denoise, unused); // a missing library is refused before any work
+    }
+    PlacementResult r = place(l.scene, o);
+    bakeStage(l.scene, bake, r); // the bake is an output stage: place() hands over its probes
     const std::string hash = textHash(l.text);
     const auto written0 = std::chrono::steady_clock::now();
     writeOutputs(out.staging(), r, hash, &l.scene);
@@ -254,6 +282,16 @@ void addPlaceCommand(CLI::App& app) {
            "metres: automatic probes stand no nearer a surface where their points allow (0: anywhere)")
         ->capture_default_str();
     cmd->add_option("--bake-resolution", c->bake, "WxH of the baked probes, 0x0 for none")
+        ->capture_default_str();
+    cmd->add_option("--bake-spp", c->bakeSpp,
+                    "samples per pixel of the baked probes (overrides render.bake_spp, default " +
+                        std::to_string(RenderSettings::kDefaultBakeSpp) + ")");
+    cmd->add_option("--bake-bounces", c->bakeBounces,
+                    "diffuse bounces of the baked probes (overrides render.bake_bounces, default "
+                    "render.bounces)");
+    cmd->add_option("--denoise", c->denoise,
+                    "denoise the baked probes with Intel Open Image Denoise: auto (where it loads), on "
+                    "(required) or off")
         ->capture_default_str();
     cmd->add_option("--step", o.advect.step, "RK2 step h in grid cells")->capture_default_str();
     cmd->add_option("--min-particles", o.cluster.minParticles, "particles that make an end cell a candidate")

@@ -2,6 +2,7 @@
 #include "output/bake.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
@@ -11,10 +12,16 @@
 #include <xxhash.h>
 
 #include "core/atomic_file.hpp"
+#include "core/denoiser.hpp"
+#include "core/errors.hpp"
 #include "core/hash.hpp"
+#include "core/stage_timer.hpp"
+#include "render/embree_scene.hpp"
 
 namespace pp {
 namespace {
+
+constexpr double Pi = 3.14159265358979323846;
 
 uint64_t positionHash(glm::vec3 p) {
     return fnv1a(std::string_view(reinterpret_cast<const char*>(&p), sizeof p));
@@ -56,13 +63,15 @@ bool readBake(const std::filesystem::path& cached, std::ostream* out, std::strin
 } // namespace
 
 std::filesystem::path bakeCacheFile(const std::filesystem::path& cacheFolder, const std::string& sceneName,
-                                    glm::vec3 p, int width, int height) {
+                                    glm::vec3 p, const RenderOptions& o, bool denoised) {
     const uint64_t named =
-        fnv1a(sceneName + "|renderer " + std::to_string(RendererRevision) + "|" PROBEPLACE_VERSION,
+        fnv1a(sceneName + "|renderer " + std::to_string(RendererRevision) + "|spp " + std::to_string(o.spp) +
+                  "|bounces " + std::to_string(o.bounces) + "|seed " + std::to_string(o.seed) +
+                  (denoised ? "|oidn 2" : "") + "|" PROBEPLACE_VERSION,
               positionHash(p));
     // ".exr.sum": an EXR with the checksum after it (earlier versions kept bare ".exr" files).
     return cacheFolder / "bake" /
-           (std::to_string(width) + "x" + std::to_string(height) + "-" + hex16(named) + ".exr.sum");
+           (std::to_string(o.width) + "x" + std::to_string(o.height) + "-" + hex16(named) + ".exr.sum");
 }
 
 bool bakeCacheSound(const std::filesystem::path& cached, std::string* why) {
@@ -99,17 +108,110 @@ void restoreBake(const std::filesystem::path& cached, const std::filesystem::pat
     file.commit();
 }
 
+std::array<glm::dvec3, 6> cubeFaceMeans(const PlanarImage& image) {
+    const int W = image.width, H = image.height;
+    std::array<glm::dvec3, 6> sum{};
+    std::array<double, 6> area{};
+    for (int j = 0; j < H; ++j) {
+        const double t0 = Pi * j / H, t1 = Pi * (j + 1) / H, theta = Pi * (j + 0.5) / H;
+        const double dOmega = 2.0 * Pi / W * (std::cos(t0) - std::cos(t1));
+        for (int i = 0; i < W; ++i) {
+            const double phi = 2.0 * Pi * (i + 0.5) / W;
+            const glm::dvec3 d(std::sin(theta) * std::cos(phi), std::cos(theta),
+                               std::sin(theta) * std::sin(phi));
+            const glm::dvec3 a = glm::abs(d);
+            const int axis = a.x >= a.y && a.x >= a.z ? 0 : a.y >= a.z ? 1 : 2;
+            const int face = 2 * axis + (d[axis] < 0 ? 1 : 0);
+            const size_t px = size_t(j) * W + i;
+            sum[face] += dOmega * glm::dvec3(image.plane(0)[px], image.plane(1)[px], image.plane(2)[px]);
+            area[face] += dOmega;
+        }
+    }
+    for (int f = 0; f < 6; ++f)
+        if (area[f] > 0) sum[f] /= area[f];
+    return sum;
+}
+
+double relativeL2(const float* a, const float* reference, int width, int height) {
+    const size_t plane = size_t(width) * height;
+    double diff = 0, norm = 0;
+    for (int j = 0; j < height; ++j) {
+        const double dOmega =
+            2.0 * Pi / width * (std::cos(Pi * j / height) - std::cos(Pi * (j + 1) / height));
+        for (int c = 0; c < 3; ++c)
+            for (int i = 0; i < width; ++i) {
+                const size_t px = c * plane + size_t(j) * width + i;
+                const double d = double(a[px]) - reference[px];
+                diff += dOmega * d * d;
+                norm += dOmega * double(reference[px]) * reference[px];
+            }
+    }
+    return norm > 0 ? std::sqrt(diff / norm) : (diff > 0 ? INFINITY : 0.0);
+}
+
+const char* toString(DenoiseMode m) {
+    switch (m) {
+    case DenoiseMode::Auto:
+        return "auto";
+    case DenoiseMode::On:
+        return "on";
+    case DenoiseMode::Off:
+        return "off";
+    }
+    return "auto";
+}
+
+std::optional<DenoiseMode> denoiseModeFrom(std::string_view name) {
+    for (DenoiseMode m : {DenoiseMode::Auto, DenoiseMode::On, DenoiseMode::Off})
+        if (name == toString(m)) return m;
+    return std::nullopt;
+}
+
+BakeSettings bakeSettingsFrom(const RenderSettings& render) {
+    BakeSettings b;
+    b.spp = render.bakeSpp;
+    b.bounces = render.bakeBounces.value_or(render.bounces);
+    b.seed = render.seed;
+    return b;
+}
+
+const Denoiser* bakeDenoiser(DenoiseMode mode, std::vector<Skipped>& skipped) {
+    if (mode == DenoiseMode::Off) {
+        skipped.push_back({"denoising", "--denoise off"});
+        return nullptr;
+    }
+    std::string why;
+    const Denoiser* d = Denoiser::get(&why);
+    if (d) return d;
+    if (mode == DenoiseMode::On)
+        throw InputError("--denoise on: " + why + "; " + denoiserInstallHint() + " (or use --denoise auto)");
+    skipped.push_back(
+        {"denoising", why + "; the probes are baked without it (" + denoiserInstallHint() + ")"});
+    return nullptr;
+}
+
+PlanarImage bakeOne(const ProbeRenderer& renderer, const RenderOptions& options, const Denoiser* denoiser,
+                    glm::vec3 p, RenderStats* stats) {
+    const uint64_t h = positionHash(p);
+    const uint64_t id = uint64_t(1) << 40 | (h & ((uint64_t(1) << 40) - 1));
+    if (!denoiser) return renderer.renderOne(p, id, options, stats);
+    ProbeRenderer::Aux aux;
+    PlanarImage image = renderer.renderWithAux(p, id, options, aux, stats);
+    denoiser->denoise(image, &aux.albedo, &aux.normal);
+    return image;
+}
+
 std::vector<BakedProbe> bakeProbes(const ProbeRenderer& renderer, const RenderOptions& options,
-                                   const std::vector<glm::vec3>& positions, const std::string& sceneName,
-                                   const std::filesystem::path& cacheFolder, size_t& fromCache,
-                                   std::vector<Skipped>& skipped) {
+                                   const Denoiser* denoiser, const std::vector<glm::vec3>& positions,
+                                   const std::string& sceneName, const std::filesystem::path& cacheFolder,
+                                   size_t& fromCache, std::vector<Skipped>& skipped) {
     std::vector<BakedProbe> baked;
     fromCache = 0;
     for (const glm::vec3 p : positions) {
         BakedProbe b;
         if (!cacheFolder.empty()) {
             const std::filesystem::path file =
-                bakeCacheFile(cacheFolder, sceneName, p, options.width, options.height);
+                bakeCacheFile(cacheFolder, sceneName, p, options, denoiser != nullptr);
             b.cached = file.string();
             // A hit is a whole file under its checksum (written atomically); a damaged one is
             // baked again, and the output writer then replaces it.
@@ -123,11 +225,42 @@ std::vector<BakedProbe> bakeProbes(const ProbeRenderer& renderer, const RenderOp
                 skipped.push_back(
                     {"bake cache file", file.filename().string() + ": " + why + "; baked again"});
         }
-        const uint64_t h = positionHash(p);
-        b.image = renderer.renderOne(p, uint64_t(1) << 40 | (h & ((uint64_t(1) << 40) - 1)), options);
+        b.image = bakeOne(renderer, options, denoiser, p);
         baked.push_back(std::move(b));
     }
     return baked;
+}
+
+void bakeStage(const Scene& scene, const BakeSettings& settings, PlacementResult& r) {
+    if (settings.resolution.x <= 0 || settings.resolution.y <= 0) {
+        r.skipped.push_back({"bake", "--bake-resolution 0"});
+        return;
+    }
+    StageTimer timer(r.times);
+    const Denoiser* denoiser = bakeDenoiser(settings.denoise, r.skipped);
+    RenderOptions o;
+    o.width = settings.resolution.x;
+    o.height = settings.resolution.y;
+    o.spp = settings.spp;
+    o.bounces = settings.bounces;
+    o.seed = settings.seed;
+    o.progress = settings.progress;
+    r.parameters["bake_resolution"] = std::to_string(o.width) + "x" + std::to_string(o.height);
+    r.parameters["bake_spp"] = std::to_string(o.spp);
+    r.parameters["bake_bounces"] = std::to_string(o.bounces);
+    r.parameters["denoise"] = toString(settings.denoise);
+    r.parameters["denoiser"] = denoiser ? denoiser->description() : "none";
+    std::vector<glm::vec3> positions;
+    for (const auto& p : r.probes)
+        positions.push_back(p.position);
+    if (positions.empty()) return;
+    const EmbreeScene embree(scene);
+    const ProbeRenderer renderer(scene, embree);
+    size_t fromCache = 0;
+    r.baked = bakeProbes(renderer, o, denoiser, positions, scene.name, r.cacheFolder, fromCache, r.skipped);
+    r.counts.bakedFromCache = fromCache;
+    r.counts.bakedRendered = r.probes.size() - fromCache;
+    timer.lap("bake");
 }
 
 } // namespace pp

@@ -1,33 +1,87 @@
-// The bake: every final probe rendered at the engine's resolution. Its seed and its file in the
-// feature cache's bake folder follow the position, not the probe's index, so a probe that stays
-// where it was bakes to the same bits and, with the cache, is not rendered again.
+// The bake, an output stage: every final probe that place() hands over, rendered at the engine's
+// resolution with settings of its own (`--bake-spp`, `--bake-bounces`; the features' small maps
+// keep theirs) and denoised with Intel Open Image Denoise where it loads (core/denoiser.hpp),
+// with albedo and normal images of the first hit from the same pass. Its seed and its file in
+// the feature cache's bake folder follow the position and the settings, not the probe's index,
+// so a probe that stays where it was bakes to the same bits and, with the cache, is not rendered
+// again.
 //
 // A cache file holds the probe's EXR bytes followed by the XXH3-64 of them, like every other
 // cache file (features/feature_cache.hpp): a file that fails the check is a miss (the probe is
 // baked again and the file rewritten) with a note under `skipped`, never a wrong output.
 #pragma once
+#include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <glm/glm.hpp>
 
 #include "place/result.hpp"
 #include "render/path_tracer.hpp"
+#include "scene/scene.hpp"
 
 namespace pp {
 
-/// The cache's file of a probe at position p of that scene, baked at width×height.
+class Denoiser;
+
+/// `--denoise`: auto denoises where the library loads (else bakes without it and says why under
+/// `skipped`), on requires it, off never denoises.
+enum class DenoiseMode { Auto, On, Off };
+const char* toString(DenoiseMode m);
+std::optional<DenoiseMode> denoiseModeFrom(std::string_view name);
+
+struct BakeSettings {
+    glm::ivec2 resolution{512, 256}; ///< {0,0}: no bake
+    int spp = RenderSettings::kDefaultBakeSpp;
+    int bounces = 1;
+    uint64_t seed = 1;
+    DenoiseMode denoise = DenoiseMode::Auto;
+    bool progress = false;
+};
+
+/// The scene's bake settings (render.bake_spp, render.bake_bounces, else render.bounces; its seed).
+BakeSettings bakeSettingsFrom(const RenderSettings& render);
+
+/// The denoiser the mode asks for: null for off, and for auto without the library (the reason
+/// goes to skipped). `on` without the library throws InputError naming the library's path, what
+/// dlopen said and how to install it.
+const Denoiser* bakeDenoiser(DenoiseMode mode, std::vector<Skipped>& skipped);
+
+/// One probe baked: rendered with its first hit's albedo and normal, then denoised when
+/// denoiser is not null. options carry the bake's resolution, spp, bounces and seed.
+PlanarImage bakeOne(const ProbeRenderer& renderer, const RenderOptions& options, const Denoiser* denoiser,
+                    glm::vec3 p, RenderStats* stats = nullptr);
+
+/// The output stage: every probe of r baked (r.baked, r.counts.baked*, r.times "bake",
+/// r.skipped, r.parameters bake_*), from the bake folder of r.cacheFolder where it holds them.
+/// Builds the scene's rays itself: place() has returned and holds none. Nothing with a
+/// resolution of 0x0 (noted under skipped).
+void bakeStage(const Scene& scene, const BakeSettings& settings, PlacementResult& r);
+
+/// The bake's checks on an image (tests, bench/bench_bake.cpp). Mean radiance per face of the
+/// cube: the directions whose largest |component| is +X, −X, +Y, −Y, +Z, −Z, in that order,
+/// ΔΩ-weighted per channel (the pixel's centre direction picks its face).
+std::array<glm::dvec3, 6> cubeFaceMeans(const PlanarImage& image);
+
+/// ‖a − reference‖ / ‖reference‖ of two planar equirects of width × height, ΔΩ-weighted over RGB
+/// (0 for a reference that is black everywhere and a equal to it).
+double relativeL2(const float* a, const float* reference, int width, int height);
+
+/// The cache's file of a probe at position p of that scene, baked with options (resolution,
+/// spp, bounces, seed) and denoised or not.
 std::filesystem::path bakeCacheFile(const std::filesystem::path& cacheFolder, const std::string& sceneName,
-                                    glm::vec3 p, int width, int height);
+                                    glm::vec3 p, const RenderOptions& options, bool denoised);
 
 /// One BakedProbe per position: found in cacheFolder's bake folder (when cacheFolder is not
-/// empty and holds it whole) or rendered with options. fromCache counts the first kind; a cache
+/// empty and holds it whole) or baked with bakeOne. fromCache counts the first kind; a cache
 /// file that fails its checksum is rendered again and noted in skipped.
 std::vector<BakedProbe> bakeProbes(const ProbeRenderer& renderer, const RenderOptions& options,
-                                   const std::vector<glm::vec3>& positions, const std::string& sceneName,
-                                   const std::filesystem::path& cacheFolder, size_t& fromCache,
-                                   std::vector<Skipped>& skipped);
+                                   const Denoiser* denoiser, const std::vector<glm::vec3>& positions,
+                                   const std::string& sceneName, const std::filesystem::path& cacheFolder,
+                                   size_t& fromCache, std::vector<Skipped>& skipped);
 
 /// Whether the cache file holds an EXR under a sound checksum; false with *why when it is
 /// present but damaged ("" when it is absent).

@@ -1,6 +1,7 @@
 // The pipeline: place() orders the stages and times them; each stage lives in its own file
 // (grid/, render/probe_batches, place/probe_data, trace/, cluster/, place/representatives,
-// cluster/control, place/lloyd, evaluate/refine, place/edits, output/bake). The helpers here
+// cluster/control, place/lloyd, evaluate/refine, place/edits). The bake is an output stage that
+// runs after place() returns (output/bake.hpp). The helpers here
 // are the bookkeeping between stages: index lists, counts, weights and what is skipped.
 #include "place/pipeline.hpp"
 
@@ -16,7 +17,6 @@
 #include "evaluate/box_fit.hpp"
 #include "features/cache_key.hpp"
 #include "grid/validity.hpp"
-#include "output/bake.hpp"
 #include "place/engine_probes.hpp"
 #include "place/lloyd.hpp"
 #include "place/probe_data.hpp"
@@ -611,26 +611,6 @@ void lumDistancePicture(const DistanceEngine& engine, PlacementResult& r) {
     r.lumDistance = engine.compute(pairs, false).lum;
 }
 
-// The bake of every final probe at resolution (0x0: none), from the cache's bake folder where it
-// holds them. False when there is no bake.
-bool bakeStage(const ProbeRenderer& renderer, RenderOptions options, glm::ivec2 resolution,
-               const std::string& sceneName, const std::filesystem::path& cacheFolder, PlacementResult& r) {
-    if (resolution.x <= 0 || resolution.y <= 0) {
-        r.skipped.push_back({"bake", "--bake-resolution 0"});
-        return false;
-    }
-    options.width = resolution.x;
-    options.height = resolution.y;
-    std::vector<glm::vec3> positions;
-    for (const auto& p : r.probes)
-        positions.push_back(p.position);
-    size_t fromCache = 0;
-    r.baked = bakeProbes(renderer, options, positions, sceneName, cacheFolder, fromCache, r.skipped);
-    r.counts.bakedFromCache = fromCache;
-    r.counts.bakedRendered = r.probes.size() - fromCache;
-    return true;
-}
-
 // The parameters as used, for probes.json.
 std::map<std::string, std::string> parameterEcho(const Scene& scene, float spacing, const PlaceOptions& o,
                                                  const MatchSettings& match) {
@@ -840,10 +820,6 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     timer.lap("evaluation");
     lumDistancePicture(engine, r);
 
-    // The bake: every final probe at the engine's resolution.
-    if (bakeStage(renderer, ro, o.bakeResolution, scene.name,
-                  cache ? cache->folder() : std::filesystem::path(), r))
-        timer.lap("bake");
     if (cacheWriter.wait()) timer.lap("feature cache (writing)");
     if (!cacheWriter.error.empty())
         r.skipped.push_back({"feature cache", "not written: " + cacheWriter.error});

@@ -1,8 +1,8 @@
 // The whole method, stage by stage: grid and validity, probes rendered in bounded
 // batches, features, tracing, candidates and clusters, representatives, cluster
-// control, Lloyd, refinement, the artist's edits, evaluation and the bake. It
-// returns everything the outputs (probes.json, report.html, baked EXRs) need
-// (place/result.hpp).
+// control, Lloyd, refinement, the artist's edits and evaluation. It returns
+// everything the outputs need (place/result.hpp); the bake of the final probes
+// is an output stage that runs on the result (output/bake.hpp).
 #pragma once
 #include <cstdint>
 #include <optional>
@@ -55,12 +55,11 @@ struct PlaceOptions {
     size_t batchProbes = 0; ///< probes rendered at once (bounds the pixel memory); 0: 64 MiB, at most 1,024
     size_t maxMemory = 0;   ///< bytes a run may hold (place/resources.hpp); 0: what the machine has
     bool progress = false;
-    glm::ivec2 bakeResolution{512, 256}; ///< final probes for the engine; {0,0}: no bake
-    std::optional<Edits> edits;          ///< an artist's edits (docs/edits.md)
-    std::string probesDir; ///< probes rendered by an engine (place/engine_probes.hpp); "" = render
-    std::string cacheDir;  ///< feature cache folder; "" = none (host/features/feature_cache.hpp)
-    std::string sceneKey;  ///< hash of what in the scene affects rendering (the CLI's textHash)
-    bool shuffle = false;  ///< test hook: feed candidates to clustering in a seeded random order
+    std::optional<Edits> edits; ///< an artist's edits (docs/edits.md)
+    std::string probesDir;      ///< probes rendered by an engine (place/engine_probes.hpp); "" = render
+    std::string cacheDir;       ///< feature cache folder; "" = none (host/features/feature_cache.hpp)
+    std::string sceneKey;       ///< hash of what in the scene affects rendering (the CLI's textHash)
+    bool shuffle = false;       ///< test hook: feed candidates to clustering in a seeded random order
     uint64_t shuffleSeed = 0;
 };
 

@@ -101,6 +101,12 @@ struct RenderSettings {
     int spp = 16;
     int bounces = 3; ///< diffuse bounces after the first hit (Cycles' counting): 0 = direct only
     uint64_t seed = 1;
+    /// The bake of the final probes (output/bake.hpp): its samples per pixel, and its bounces
+    /// (unset: `bounces`). Separate from the features' settings, which the method needs unbiased
+    /// and small; the bake is what a player sees.
+    int bakeSpp = kDefaultBakeSpp;
+    std::optional<int> bakeBounces;
+    static constexpr int kDefaultBakeSpp = 4; // docs/benchmarks.md, "The bake"
 };
 
 struct PlacementSettings {

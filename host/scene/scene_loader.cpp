@@ -607,7 +607,7 @@ Scene readScene(const Ctx& base, const json& root) {
 
     // Step 3: render and placement settings.
     if (auto* r = find(root, "render")) {
-        checkObject(c, *r, "render", {"resolution", "spp", "bounces", "seed"});
+        checkObject(c, *r, "render", {"resolution", "spp", "bounces", "seed", "bake_spp", "bake_bounces"});
         if (auto* res = find(*r, "resolution")) {
             if (!res->is_array() || res->size() != 2)
                 c.fail("render.resolution",
@@ -618,6 +618,10 @@ Scene readScene(const Ctx& base, const json& root) {
         if (auto* s = find(*r, "spp")) scene.render.spp = int(integer(c, *s, "render.spp", ranges::spp));
         if (auto* b = find(*r, "bounces"))
             scene.render.bounces = int(integer(c, *b, "render.bounces", ranges::bounces));
+        if (auto* s = find(*r, "bake_spp"))
+            scene.render.bakeSpp = int(integer(c, *s, "render.bake_spp", ranges::spp));
+        if (auto* b = find(*r, "bake_bounces"))
+            scene.render.bakeBounces = int(integer(c, *b, "render.bake_bounces", ranges::bounces));
         if (auto* s = find(*r, "seed")) {
             if (!s->is_number_integer() ||
                 (s->is_number_integer() && !s->is_number_unsigned() && s->get<int64_t>() < 0))

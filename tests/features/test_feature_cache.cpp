@@ -29,7 +29,6 @@ namespace {
 PlaceOptions cachedTwoRooms(const fs::path& cacheDir) {
     PlaceOptions o;
     o.device = test::deviceSelector();
-    o.bakeResolution = {0, 0};
     o.spp = 2;
     o.refine = false;
     o.cacheDir = cacheDir.string();
@@ -38,6 +37,17 @@ PlaceOptions cachedTwoRooms(const fs::path& cacheDir) {
 }
 
 const fs::path kTwoRooms = fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "two_rooms.json";
+
+// place() and then the bake stage, at 16x8 without the denoiser (its own tests are in
+// tests/output/test_bake.cpp): what the CLI's place command does.
+PlacementResult placeBaked(const Scene& s, const PlaceOptions& o) {
+    PlacementResult r = place(s, o);
+    BakeSettings b = bakeSettingsFrom(s.render);
+    b.resolution = {16, 8};
+    b.denoise = DenoiseMode::Off;
+    bakeStage(s, b, r);
+    return r;
+}
 
 // two_rooms placed once with 16x8 bakes into a fresh folder (name + pid under the temp folder),
 // the outputs written to dir/a: where the bake-cache tests start.
@@ -50,9 +60,8 @@ struct BakedTwoRooms {
         : dir(fs::temp_directory_path() / (name + std::to_string(::getpid()))) {
         fs::remove_all(dir);
         o = cachedTwoRooms(dir / "cache");
-        o.bakeResolution = {16, 8};
         o.lloyd = false;
-        first = place(s, o);
+        first = placeBaked(s, o);
         REQUIRE(first.probes.size() >= 2);
         writeOutputs(dir / "a", first, "h");
     }
@@ -198,7 +207,7 @@ TEST_CASE("a re-run bakes only the probes at new positions, to the same bits", "
     const BakedTwoRooms t("probeplace-bake-");
     const auto& [dir, s, o, first] = t;
     CHECK(first.counts.bakedRendered.value() == first.probes.size());
-    const PlacementResult again = place(s, o);
+    const PlacementResult again = placeBaked(s, o);
     CHECK(again.counts.bakedRendered.value() == 0);
     CHECK(again.counts.bakedFromCache.value() == first.probes.size());
     writeOutputs(dir / "b", again, "h");
@@ -211,7 +220,7 @@ TEST_CASE("a re-run bakes only the probes at new positions, to the same bits", "
     PlaceOptions edited = o;
     edited.edits =
         Edits{"edits.json", s.name, {Edit{Edit::Op::Add, first.grid.position(first.validGrid[0])}}};
-    const PlacementResult third = place(s, edited);
+    const PlacementResult third = placeBaked(s, edited);
     CHECK(third.probes.size() == first.probes.size() + 1);
     CHECK(third.counts.bakedRendered.value() == 1);
 }
@@ -254,7 +263,7 @@ TEST_CASE("a damaged baked probe in the cache is baked again, never copied", "[f
 
     // place bakes the damaged probe again, says so, and the outputs hold the clean run's pixels
     // (the EXR's capture date differs).
-    const PlacementResult again = place(s, o);
+    const PlacementResult again = placeBaked(s, o);
     CHECK(again.counts.bakedRendered.value() == 1);
     CHECK(again.counts.bakedFromCache.value() == first.probes.size() - 1);
     CHECK(std::any_of(again.skipped.begin(), again.skipped.end(), [&](const auto& k) {
@@ -269,7 +278,7 @@ TEST_CASE("a damaged baked probe in the cache is baked again, never copied", "[f
     CHECK(bakeCacheSound(files[0]));
     const std::string rewritten = test::readText(files[0]);
     CHECK(rewritten.substr(0, rewritten.size() - 8) == test::readText(dir / "b" / report::bakedName(0)));
-    CHECK(place(s, o).counts.bakedFromCache.value() == first.probes.size());
+    CHECK(placeBaked(s, o).counts.bakedFromCache.value() == first.probes.size());
 }
 
 namespace {

@@ -18,7 +18,6 @@ inline Scene shipped(const std::string& name) {
 inline PlaceOptions quickOptions(int spp) {
     PlaceOptions o;
     o.device = deviceSelector();
-    o.bakeResolution = {0, 0};
     o.spp = spp;
     o.refine = false;
     return o;

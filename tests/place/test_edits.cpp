@@ -37,7 +37,6 @@ TEST_CASE("edits delete, move, add and lock probes, and hold on a re-run", "[pip
     const Scene s = loadScene(fs::path(PROBEPLACE_SOURCE_DIR) / "scenes" / "two_rooms.json");
     PlaceOptions o;
     o.device = test::deviceSelector();
-    o.bakeResolution = {0, 0};
     o.spp = 2;
     o.aggressiveness = 0.3f; // several probes to edit
     o.decimate = false;      // and none removed for the error (issue 10's decimation)

@@ -50,7 +50,6 @@ TEST_CASE("probes from an engine's folder place exactly what rendering them plac
     exportProbes(s, dir, grid);
     PlaceOptions o;
     o.device = test::deviceSelector();
-    o.bakeResolution = {0, 0};
     o.adaptive = false; // an engine's folder holds every valid point: compare with the full grid
     const PlacementResult rendered = place(s, o);
     o.probesDir = dir.string();

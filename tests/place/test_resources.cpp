@@ -80,7 +80,6 @@ TEST_CASE("the adaptive grid is held to the memory of what it renders, round by 
     const Scene s = loadScene(PROBEPLACE_SOURCE_DIR "/scenes/two_rooms.json");
     PlaceOptions o;
     o.device = "reference";
-    o.bakeResolution = {0, 0};
     o.spp = 1;
     const PlacementResult free = place(s, o);
     const size_t rendered = free.counts.rendered, valid = free.counts.valid;
