@@ -12,6 +12,7 @@
 #include "core/image.hpp"
 #include "core/parallel.hpp"
 #include "output/outputs.hpp"
+#include "output/report_bake.hpp"
 #include "output/report_plan.hpp"
 
 #include <algorithm>
@@ -416,8 +417,7 @@ std::string probeList(const PlacementResult& r, const ProbesFile& records) {
     std::vector<std::vector<std::string>> rows;
     for (size_t k = 0; k < r.probes.size(); ++k) {
         const PlacedProbe& p = r.probes[k];
-        const std::string baked =
-            k < r.baked.size() ? "<a href=\"" + esc(bakedName(k)) + "\">" + esc(bakedName(k)) + "</a>" : "–";
+        const std::string baked = bakedCell(r, k);
         std::string projection = "–";
         if (k < records.probes.size()) {
             const ProbeRecord& q = records.probes[k];
@@ -603,6 +603,7 @@ void write(const std::filesystem::path& dir, const PlacementResult& r, const Sce
             writeRgb8(dir / pngName(i), w, h, rgb);
         }
     });
+    writeBakedPictures(dir, r);
     writeFileAtomic(dir / "report.html", page(r, records, plans));
 }
 
