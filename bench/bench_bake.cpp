@@ -1,0 +1,199 @@
+// bench_bake PROBES.json REFDIR [--spp 2,4,8,16,32] [--resolution 512x256] [--csv FILE]:
+// the bake of docs/benchmarks.md, "The bake". For every probe of a probes.json (a run of the
+// scene it names; the embedded station when it names that) whose 1024-spp reference
+// REFDIR/ref_<id>.exr exists, bakes the probe as `place` does (seed from the position, the
+// scene's bake bounces) at each spp, with and without Open Image Denoise, and prints per spp and
+// mode: the relative L2 to the reference, ΔΩ-weighted over RGB, of the raw map and after the
+// evaluation's 32x16 reduction and cos^8 prefilter (mean and max over the probes), the largest
+// deviation of a cube face's mean radiance from the undenoised bake's and from the reference's,
+// and the seconds per probe, wall and CPU (CPU/2 is what 2 idle cores would take; the machine
+// may be shared). The references are rendered apart (`probeplace render --spp 1024 --seed 7`,
+// another seed than any bake's), see docs/benchmarks.md.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/denoiser.hpp"
+#include "core/image.hpp"
+#include "evaluate/error.hpp"
+#include "output/bake.hpp"
+#include "render/embree_scene.hpp"
+#include "render/path_tracer.hpp"
+#include "scene/scene_loader.hpp"
+
+using namespace pp;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double cpuSeconds() {
+    timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+struct Timer {
+    Clock::time_point wall0 = Clock::now();
+    double cpu0 = cpuSeconds();
+    double wall() const { return std::chrono::duration<double>(Clock::now() - wall0).count(); }
+    double cpu() const { return cpuSeconds() - cpu0; }
+};
+
+std::vector<float> prefiltered(const PlanarImage& img) {
+    std::vector<float> reduced(EvalFloats), out(EvalFloats);
+    reduceProbe(img.pixels.data(), img.width, img.height, reduced.data());
+    prefilterMap(reduced.data(), out.data());
+    return out;
+}
+
+// The largest relative deviation of a face's mean (luminance) of a from b's.
+double faceDeviation(const PlanarImage& a, const PlanarImage& b) {
+    const auto fa = cubeFaceMeans(a), fb = cubeFaceMeans(b);
+    double worst = 0;
+    for (size_t f = 0; f < 6; ++f) {
+        const double ya = 0.2126 * fa[f].x + 0.7152 * fa[f].y + 0.0722 * fa[f].z;
+        const double yb = 0.2126 * fb[f].x + 0.7152 * fb[f].y + 0.0722 * fb[f].z;
+        if (yb > 0) worst = std::max(worst, std::fabs(ya - yb) / yb);
+    }
+    return worst;
+}
+
+struct Row {
+    std::vector<double> raw, pre, faceVsUndenoised, faceVsReference, wall, cpu;
+};
+
+double mean(const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v)
+        s += x;
+    return v.empty() ? 0 : s / double(v.size());
+}
+double maxOf(const std::vector<double>& v) {
+    return v.empty() ? 0 : *std::max_element(v.begin(), v.end());
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    if (argc < 3) {
+        std::fprintf(stderr,
+                     "usage: bench_bake PROBES.json REFDIR [--spp 2,4,8,16,32] [--resolution 512x256] "
+                     "[--csv FILE]\n");
+        return 2;
+    }
+    const std::filesystem::path probesFile = argv[1], refDir = argv[2];
+    std::vector<int> spps{2, 4, 8, 16, 32};
+    int W = 512, H = 256;
+    std::string csv;
+    for (int a = 3; a + 1 < argc; a += 2) {
+        const std::string k = argv[a], v = argv[a + 1];
+        if (k == "--spp") {
+            spps.clear();
+            std::stringstream ss(v);
+            for (std::string t; std::getline(ss, t, ',');)
+                spps.push_back(std::stoi(t));
+        } else if (k == "--resolution") {
+            std::sscanf(v.c_str(), "%dx%d", &W, &H);
+        } else if (k == "--csv") {
+            csv = v;
+        }
+    }
+    const nlohmann::json j = nlohmann::json::parse(std::ifstream(probesFile));
+    const std::string sceneName = j["scene"]["name"];
+    const Scene scene = j["scene"].contains("file")
+                            ? loadScene(probesFile.parent_path() / j["scene"]["file"].get<std::string>())
+                            : loadEmbeddedScene(sceneName);
+    const EmbreeScene embree(scene);
+    const ProbeRenderer renderer(scene, embree);
+    std::string why;
+    const Denoiser* denoiser = Denoiser::get(&why);
+    if (!denoiser) std::fprintf(stderr, "bench_bake: no denoiser (%s); only raw rows\n", why.c_str());
+
+    const BakeSettings bake = bakeSettingsFrom(scene.render);
+    std::vector<Row> rows(spps.size() * 2); // [spp][0 raw, 1 denoised]
+    size_t probes = 0;
+    for (const auto& p : j["probes"]) {
+        const int id = p["id"];
+        const std::filesystem::path refFile = refDir / ("ref_" + std::to_string(id) + ".exr");
+        if (!std::filesystem::exists(refFile)) continue;
+        const PlanarImage ref = readImage(refFile);
+        if (ref.width != W || ref.height != H) {
+            std::fprintf(stderr, "bench_bake: %s is %dx%d, expected %dx%d\n", refFile.c_str(), ref.width,
+                         ref.height, W, H);
+            return 2;
+        }
+        const std::vector<float> refPre = prefiltered(ref);
+        const glm::vec3 pos(p["position"][0].get<float>(), p["position"][1].get<float>(),
+                            p["position"][2].get<float>());
+        ++probes;
+        for (size_t s = 0; s < spps.size(); ++s) {
+            RenderOptions o;
+            o.width = W;
+            o.height = H;
+            o.spp = spps[s];
+            o.bounces = bake.bounces;
+            o.seed = bake.seed;
+            const Timer render;
+            const PlanarImage raw = bakeOne(renderer, o, nullptr, pos);
+            const double rawWall = render.wall(), rawCpu = render.cpu();
+            auto record = [&](Row& r, const PlanarImage& img, double wall, double cpu) {
+                r.raw.push_back(relativeL2(img.pixels.data(), ref.pixels.data(), W, H));
+                const std::vector<float> pre = prefiltered(img);
+                r.pre.push_back(relativeL2(pre.data(), refPre.data(), EvalWidth, EvalHeight));
+                r.faceVsUndenoised.push_back(faceDeviation(img, raw));
+                r.faceVsReference.push_back(faceDeviation(img, ref));
+                r.wall.push_back(wall);
+                r.cpu.push_back(cpu);
+            };
+            record(rows[2 * s], raw, rawWall, rawCpu);
+            if (!denoiser) continue;
+            const Timer t;
+            const PlanarImage den = bakeOne(renderer, o, denoiser, pos); // render with aux + denoise
+            size_t bad = 0;
+            for (float v : den.pixels)
+                bad += !std::isfinite(v) || v < 0;
+            if (bad)
+                std::fprintf(stderr, "bench_bake: probe %d at %d spp: %zu NaN or negative\n", id, spps[s],
+                             bad);
+            record(rows[2 * s + 1], den, t.wall(), t.cpu());
+        }
+        std::fprintf(stderr, "bench_bake: probe %d done\n", id);
+    }
+    std::printf("bench_bake: %s, %zu probes with a reference in %s, %dx%d, %d bounce(s), denoiser %s\n",
+                sceneName.c_str(), probes, refDir.c_str(), W, H, bake.bounces,
+                denoiser ? denoiser->description().c_str() : "none");
+    std::printf(
+        "| spp | denoised | rel. L2 raw: mean, max | rel. L2 cos^8: mean, max | face mean vs undenoised: "
+        "max | face mean vs reference: max | s per probe: wall, CPU/2 |\n|---|---|---|---|---|---|---|\n");
+    std::ofstream out;
+    if (!csv.empty()) {
+        out.open(csv);
+        out << "spp,denoised,probe_index,rel_l2_raw,rel_l2_prefiltered,face_vs_undenoised,face_vs_reference,"
+               "wall_s,"
+               "cpu_s\n";
+    }
+    for (size_t s = 0; s < spps.size(); ++s)
+        for (int d = 0; d < 2; ++d) {
+            const Row& r = rows[2 * s + size_t(d)];
+            if (r.raw.empty()) continue;
+            std::printf("| %d | %s | %.3f, %.3f | %.4f, %.4f | %.2f %% | %.2f %% | %.2f, %.2f |\n", spps[s],
+                        d ? "yes" : "no", mean(r.raw), maxOf(r.raw), mean(r.pre), maxOf(r.pre),
+                        100 * maxOf(r.faceVsUndenoised), 100 * maxOf(r.faceVsReference), mean(r.wall),
+                        mean(r.cpu) / 2);
+            if (out)
+                for (size_t k = 0; k < r.raw.size(); ++k)
+                    out << spps[s] << "," << d << "," << k << "," << r.raw[k] << "," << r.pre[k] << ","
+                        << r.faceVsUndenoised[k] << "," << r.faceVsReference[k] << "," << r.wall[k] << ","
+                        << r.cpu[k] << "\n";
+        }
+    return 0;
+}
