@@ -67,6 +67,10 @@ double faceDeviation(const PlanarImage& a, const PlanarImage& b) {
     return worst;
 }
 
+// raw; OIDN alone; OIDN with the low frequencies given back (what the bake writes)
+constexpr size_t kModes = 3;
+const char* kModeNames[kModes] = {"no", "OIDN only", "yes (bake)"};
+
 struct Row {
     std::vector<double> raw, pre, faceVsUndenoised, faceVsReference, wall, cpu;
 };
@@ -119,7 +123,7 @@ int main(int argc, char** argv) {
     if (!denoiser) std::fprintf(stderr, "bench_bake: no denoiser (%s); only raw rows\n", why.c_str());
 
     const BakeSettings bake = bakeSettingsFrom(scene.render);
-    std::vector<Row> rows(spps.size() * 2); // [spp][0 raw, 1 denoised]
+    std::vector<Row> rows(spps.size() * kModes); // [spp][mode]
     size_t probes = 0;
     for (const auto& p : j["probes"]) {
         const int id = p["id"];
@@ -142,8 +146,13 @@ int main(int argc, char** argv) {
             o.spp = spps[s];
             o.bounces = bake.bounces;
             o.seed = bake.seed;
+            // One render with the auxiliary images (the colour has renderOne's bits): the raw
+            // row; then the filter alone, and the filter with the low frequencies given back (the
+            // bake, bakeOne). Seconds: the render for the raw row, render + filter + fix else.
             const Timer render;
-            const PlanarImage raw = bakeOne(renderer, o, nullptr, pos);
+            ProbeRenderer::Aux aux;
+            const uint64_t probeId = bakeProbeId(pos);
+            const PlanarImage raw = renderer.renderWithAux(pos, probeId, o, aux);
             const double rawWall = render.wall(), rawCpu = render.cpu();
             auto record = [&](Row& r, const PlanarImage& img, double wall, double cpu) {
                 r.raw.push_back(relativeL2(img.pixels.data(), ref.pixels.data(), W, H));
@@ -153,18 +162,22 @@ int main(int argc, char** argv) {
                 r.faceVsReference.push_back(faceDeviation(img, ref));
                 r.wall.push_back(wall);
                 r.cpu.push_back(cpu);
+                size_t bad = 0;
+                for (float v : img.pixels)
+                    bad += !std::isfinite(v) || v < 0;
+                if (bad)
+                    std::fprintf(stderr, "bench_bake: probe %d at %d spp: %zu NaN or negative\n", id, o.spp,
+                                 bad);
             };
-            record(rows[2 * s], raw, rawWall, rawCpu);
+            record(rows[kModes * s], raw, rawWall, rawCpu);
             if (!denoiser) continue;
             const Timer t;
-            const PlanarImage den = bakeOne(renderer, o, denoiser, pos); // render with aux + denoise
-            size_t bad = 0;
-            for (float v : den.pixels)
-                bad += !std::isfinite(v) || v < 0;
-            if (bad)
-                std::fprintf(stderr, "bench_bake: probe %d at %d spp: %zu NaN or negative\n", id, spps[s],
-                             bad);
-            record(rows[2 * s + 1], den, t.wall(), t.cpu());
+            PlanarImage den = raw;
+            denoiser->denoise(den, &aux.albedo, &aux.normal);
+            const double filterWall = t.wall(), filterCpu = t.cpu();
+            record(rows[kModes * s + 1], den, rawWall + filterWall, rawCpu + filterCpu);
+            keepLowFrequencies(den, raw, kLowFrequencyRows);
+            record(rows[kModes * s + 2], den, rawWall + t.wall(), rawCpu + t.cpu());
         }
         std::fprintf(stderr, "bench_bake: probe %d done\n", id);
     }
@@ -182,11 +195,11 @@ int main(int argc, char** argv) {
                "cpu_s\n";
     }
     for (size_t s = 0; s < spps.size(); ++s)
-        for (int d = 0; d < 2; ++d) {
-            const Row& r = rows[2 * s + size_t(d)];
+        for (size_t d = 0; d < kModes; ++d) {
+            const Row& r = rows[kModes * s + d];
             if (r.raw.empty()) continue;
             std::printf("| %d | %s | %.3f, %.3f | %.4f, %.4f | %.2f %% | %.2f %% | %.2f, %.2f |\n", spps[s],
-                        d ? "yes" : "no", mean(r.raw), maxOf(r.raw), mean(r.pre), maxOf(r.pre),
+                        kModeNames[d], mean(r.raw), maxOf(r.raw), mean(r.pre), maxOf(r.pre),
                         100 * maxOf(r.faceVsUndenoised), 100 * maxOf(r.faceVsReference), mean(r.wall),
                         mean(r.cpu) / 2);
             if (out)

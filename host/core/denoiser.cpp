@@ -41,7 +41,17 @@ struct Denoiser::Api {
     void (*commitFilter)(Handle filter);
     void (*executeFilter)(Handle filter);
     void (*releaseFilter)(Handle filter);
-    mutable std::mutex lock; // one filter at a time: OIDN's CPU device already uses every core
+};
+
+/// The filter of the last image size, kept with its buffers: committing a filter sets up its
+/// network (weights, scratch memory), which costs more than filtering one probe, and the images
+/// of one bake all have one size. Shared images are read at execution, so only the pixels change.
+struct Denoiser::Filter {
+    void* handle = nullptr;
+    int width = 0, height = 0;
+    bool aux = false;
+    std::vector<float> color, albedo, normal, output;
+    std::mutex lock; // one filter at a time: OIDN's CPU device already uses every core
 };
 
 std::filesystem::path denoiserLibraryPath() {
@@ -106,6 +116,7 @@ const Denoiser* Denoiser::load(const std::filesystem::path& path, std::string* w
                       std::to_string(version / 100 % 100) + "." + std::to_string(version % 100) + " (" +
                       path.string() + ")";
     d->api_ = api.release();
+    d->filter_ = new Filter;
     return d.release();
 }
 
@@ -125,6 +136,8 @@ const Denoiser* Denoiser::get(std::string* why) {
 }
 
 Denoiser::~Denoiser() {
+    if (filter_ && filter_->handle) api_->releaseFilter(filter_->handle);
+    delete filter_;
     if (api_ && device_) api_->releaseDevice(device_);
     delete api_;
 }
@@ -136,54 +149,58 @@ void Denoiser::denoise(PlanarImage& color, const PlanarImage* albedo, const Plan
         if (aux && (aux->width != W || aux->height != H))
             throw std::invalid_argument("Denoiser::denoise: auxiliary image of another size");
     if (W <= 0 || H <= 0) return;
-    // Step 1: interleave with `wrap` columns of the other side on each edge (the equirect is
-    // periodic in φ); OIDN reads FLOAT3 pixels.
+    const bool aux = albedo && normal; // OIDN takes a normal only beside an albedo
     wrap = std::clamp(wrap, 0, W);
     const int P = W + 2 * wrap;
     const size_t plane = size_t(W) * H;
-    auto interleave = [&](const PlanarImage& img) {
-        std::vector<float> v(size_t(P) * H * 3);
+    Filter& f = *filter_;
+    std::lock_guard<std::mutex> guard(f.lock);
+
+    // Step 1: the filter for this size, made once.
+    if (!f.handle || f.width != P || f.height != H || f.aux != aux) {
+        if (f.handle) api_->releaseFilter(f.handle);
+        f.width = P, f.height = H, f.aux = aux;
+        for (auto* v : {&f.color, &f.albedo, &f.normal, &f.output})
+            v->assign(size_t(P) * H * 3, 0.0f);
+        f.handle = api_->newFilter(device_, "RT");
+        auto image = [&](const char* name, std::vector<float>& v) {
+            api_->setSharedFilterImage(f.handle, name, v.data(), kFormatFloat3, size_t(P), size_t(H), 0, 0,
+                                       0);
+        };
+        image("color", f.color);
+        if (aux) image("albedo", f.albedo), image("normal", f.normal);
+        image("output", f.output);
+        api_->setFilterBool(f.handle, "hdr", true);
+        api_->setFilterBool(f.handle, "cleanAux", aux); // noise-free: the first hit, averaged
+        api_->commitFilter(f.handle);
+    }
+
+    // Step 2: interleave with `wrap` columns of the other side on each edge (the equirect is
+    // periodic in φ), and filter.
+    auto interleave = [&](const PlanarImage& img, std::vector<float>& v) {
         for (int j = 0; j < H; ++j)
             for (int i = 0; i < P; ++i) {
                 const int src = ((i - wrap) % W + W) % W;
                 for (int c = 0; c < 3; ++c)
                     v[(size_t(j) * P + i) * 3 + c] = img.pixels[c * plane + size_t(j) * W + src];
             }
-        return v;
     };
-    std::vector<float> in = interleave(color), out(in.size());
-    std::vector<float> alb = albedo ? interleave(*albedo) : std::vector<float>{};
-    std::vector<float> nrm = normal ? interleave(*normal) : std::vector<float>{};
-
-    // Step 2: the RT filter.
-    {
-        std::lock_guard<std::mutex> guard(api_->lock);
-        void* f = api_->newFilter(device_, "RT");
-        auto image = [&](const char* name, std::vector<float>& v) {
-            api_->setSharedFilterImage(f, name, v.data(), kFormatFloat3, size_t(P), size_t(H), 0, 0, 0);
-        };
-        image("color", in);
-        if (albedo) image("albedo", alb);
-        if (normal && albedo) image("normal", nrm); // OIDN takes a normal only beside an albedo
-        image("output", out);
-        api_->setFilterBool(f, "hdr", true);
-        api_->setFilterBool(f, "cleanAux", albedo != nullptr);
-        api_->commitFilter(f);
-        api_->executeFilter(f);
-        const char* message = nullptr;
-        const int err = api_->getDeviceError(device_, &message);
-        api_->releaseFilter(f);
-        if (err != 0)
-            throw std::runtime_error(std::string("Open Image Denoise: ") +
-                                     (message ? message : "filter failed"));
+    interleave(color, f.color);
+    if (aux) interleave(*albedo, f.albedo), interleave(*normal, f.normal);
+    api_->executeFilter(f.handle);
+    const char* message = nullptr;
+    if (api_->getDeviceError(device_, &message) != 0) {
+        api_->releaseFilter(f.handle);
+        f.handle = nullptr;
+        throw std::runtime_error(std::string("Open Image Denoise: ") + (message ? message : "filter failed"));
     }
 
-    // Step 3: back to planar, without the wrapped columns; the filter's output is non-negative
-    // in HDR mode, and anything that is not finite would be a bug: keep the input pixel there.
+    // Step 3: back to planar, without the wrapped columns. The output is non-negative in HDR
+    // mode; a pixel that is not finite would be OIDN's bug, so the input's stays there.
     for (int j = 0; j < H; ++j)
         for (int i = 0; i < W; ++i)
             for (int c = 0; c < 3; ++c) {
-                const float v = out[(size_t(j) * P + i + wrap) * 3 + c];
+                const float v = f.output[(size_t(j) * P + i + wrap) * 3 + c];
                 float& dst = color.pixels[c * plane + size_t(j) * W + i];
                 if (std::isfinite(v)) dst = std::max(v, 0.0f);
             }

@@ -20,7 +20,7 @@ std::filesystem::path denoiserLibraryPath();
 std::string denoiserInstallHint();
 
 /// OIDN's RT filter on the CPU device: HDR colour with albedo and normal images of the first hit
-/// (cleanAux: they are noise-free). Thread-safe: each call runs one filter under a lock.
+/// (cleanAux: they are noise-free). Thread-safe: calls take turns on one filter.
 class Denoiser {
   public:
     /// Loads the library at path; null with *why (the file and dlopen's or OIDN's message) when
@@ -40,11 +40,13 @@ class Denoiser {
     const std::string& description() const { return description_; }
 
     struct Api;
+    struct Filter;
     ~Denoiser();
 
   private:
     Denoiser() = default;
     const Api* api_ = nullptr;
+    Filter* filter_ = nullptr; ///< kept between calls (denoiser.cpp says why)
     void* device_ = nullptr;
     std::string description_;
 };

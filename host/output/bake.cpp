@@ -190,14 +190,65 @@ const Denoiser* bakeDenoiser(DenoiseMode mode, std::vector<Skipped>& skipped) {
     return nullptr;
 }
 
+uint64_t bakeProbeId(glm::vec3 p) {
+    const uint64_t h = positionHash(p);
+    return uint64_t(1) << 40 | (h & ((uint64_t(1) << 40) - 1)); // above every grid index
+}
+
+void keepLowFrequencies(PlanarImage& denoised, const PlanarImage& noisy, int rows) {
+    const int W = denoised.width, H = denoised.height;
+    rows = std::clamp(rows, 1, H);
+    const int cols = std::max(1, rows * W / H);
+    const size_t plane = size_t(W) * H;
+    // Step 1: per cell and channel, the ΔΩ-weighted sums of both (cell (ci, cj) holds the pixels
+    // whose centres fall in it).
+    std::vector<double> sumNoisy(size_t(3) * rows * cols, 0.0), sumDenoised(sumNoisy.size(), 0.0);
+    for (int j = 0; j < H; ++j) {
+        const double dOmega = std::cos(Pi * j / H) - std::cos(Pi * (j + 1) / H);
+        const int cj = j * rows / H;
+        for (int i = 0; i < W; ++i) {
+            const size_t cell = size_t(cj) * cols + size_t(i) * cols / W;
+            for (int c = 0; c < 3; ++c) {
+                const size_t px = c * plane + size_t(j) * W + i;
+                sumNoisy[c * rows * cols + cell] += dOmega * noisy.pixels[px];
+                sumDenoised[c * rows * cols + cell] += dOmega * denoised.pixels[px];
+            }
+        }
+    }
+    // Step 2: the ratio per cell, bounded so that a cell the filter made black, or one firefly in
+    // a dark cell, cannot scale a whole region by orders of magnitude.
+    std::vector<float> ratio(sumNoisy.size(), 1.0f);
+    for (size_t k = 0; k < ratio.size(); ++k)
+        if (sumDenoised[k] > 0) ratio[k] = float(std::clamp(sumNoisy[k] / sumDenoised[k], 0.25, 4.0));
+    // Step 3: the ratio read bilinearly between cell centres (wrapping in φ, clamped at the poles).
+    for (int j = 0; j < H; ++j) {
+        const float y = std::clamp((j + 0.5f) * rows / H - 0.5f, 0.0f, float(rows - 1));
+        const int y0 = int(y), y1 = std::min(rows - 1, y0 + 1);
+        const float fy = y - float(y0);
+        for (int i = 0; i < W; ++i) {
+            const float x = (i + 0.5f) * cols / W - 0.5f;
+            const int xf = int(std::floor(x));
+            const float fx = x - float(xf);
+            const int x0 = (xf % cols + cols) % cols, x1 = (x0 + 1) % cols;
+            for (int c = 0; c < 3; ++c) {
+                const float* r = ratio.data() + size_t(c) * rows * cols;
+                const float top = r[y0 * cols + x0] * (1 - fx) + r[y0 * cols + x1] * fx;
+                const float bottom = r[y1 * cols + x0] * (1 - fx) + r[y1 * cols + x1] * fx;
+                denoised.pixels[c * plane + size_t(j) * W + i] *= top * (1 - fy) + bottom * fy;
+            }
+        }
+    }
+}
+
 PlanarImage bakeOne(const ProbeRenderer& renderer, const RenderOptions& options, const Denoiser* denoiser,
                     glm::vec3 p, RenderStats* stats) {
-    const uint64_t h = positionHash(p);
-    const uint64_t id = uint64_t(1) << 40 | (h & ((uint64_t(1) << 40) - 1));
+    const uint64_t id = bakeProbeId(p);
     if (!denoiser) return renderer.renderOne(p, id, options, stats);
     ProbeRenderer::Aux aux;
-    PlanarImage image = renderer.renderWithAux(p, id, options, aux, stats);
+    const PlanarImage noisy = renderer.renderWithAux(p, id, options, aux, stats);
+    PlanarImage image = noisy;
     denoiser->denoise(image, &aux.albedo, &aux.normal);
+    keepLowFrequencies(image, noisy, kLowFrequencyRows);
     return image;
 }
 

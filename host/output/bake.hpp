@@ -50,8 +50,22 @@ BakeSettings bakeSettingsFrom(const RenderSettings& render);
 /// dlopen said and how to install it.
 const Denoiser* bakeDenoiser(DenoiseMode mode, std::vector<Skipped>& skipped);
 
-/// One probe baked: rendered with its first hit's albedo and normal, then denoised when
-/// denoiser is not null. options carry the bake's resolution, spp, bounces and seed.
+/// The probe id a baked probe at p renders under (its seed is probeSeed(seed, id)): from the
+/// position, so that a probe that stays where it was bakes to the same bits.
+uint64_t bakeProbeId(glm::vec3 p);
+
+/// The denoiser's bias kept out of the low frequencies: the filter treats a bright sample of a
+/// few-spp render as noise and takes its energy away (on the station at 4 spp a cube face's mean
+/// fell by up to 4.6 %), while the render itself is unbiased. So the denoised image is scaled, per
+/// channel, by the ratio of the noisy to the denoised ΔΩ-weighted sums over cells of a
+/// rows × (2·rows) grid (bounded to [1/4, 4]), read bilinearly between the cells' centres: the
+/// filter keeps what it does well, the detail, and the render keeps the means.
+void keepLowFrequencies(PlanarImage& denoised, const PlanarImage& noisy, int rows);
+inline constexpr int kLowFrequencyRows = 8; // cells of 32x32 pixels at 512x256
+
+/// One probe baked: rendered with its first hit's albedo and normal, then, when denoiser is not
+/// null, denoised and its low frequencies given back (keepLowFrequencies). options carry the
+/// bake's resolution, spp, bounces and seed.
 PlanarImage bakeOne(const ProbeRenderer& renderer, const RenderOptions& options, const Denoiser* denoiser,
                     glm::vec3 p, RenderStats* stats = nullptr);
 

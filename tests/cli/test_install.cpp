@@ -31,10 +31,10 @@ TEST_CASE("an installed probeplace runs place from any folder on the station and
     // names no module or data folder, and the working folder holds nothing of ours.
     const std::string small = " --resolution 8x4 --spp 1 --no-refine --no-lloyd --no-cache";
     auto place = [&](const std::string& scene, const std::string& out, const std::string& extra) {
-        return runCommand(
-            "cd '" + elsewhere.string() +
-            "' && env -u PROBEPLACE_IMAGEIO_MODULE -u PROBEPLACE_DATA_DIR PROBEPLACE_KERNEL_CACHE=off '" +
-            exe.string() + "' place " + scene + small + extra + " -o " + out);
+        return runCommand("cd '" + elsewhere.string() +
+                          "' && env -u PROBEPLACE_IMAGEIO_MODULE -u PROBEPLACE_DATA_DIR -u PROBEPLACE_OIDN "
+                          "PROBEPLACE_KERNEL_CACHE=off '" +
+                          exe.string() + "' place " + scene + small + extra + " -o " + out);
     };
     {
         const pp::test::CliResult r = place("", "station", " --spacing 1.5 --bake-resolution 8x4");
@@ -44,6 +44,11 @@ TEST_CASE("an installed probeplace runs place from any folder on the station and
         CHECK(j["scene"]["name"] == "station");
         CHECK(j["probes"].size() >= 1);
         CHECK(fs::exists(elsewhere / "station" / "probes" / "000.exr")); // the image module was found
+        // The denoiser that scripts/setup put in the build tree is installed beside the module.
+        if (fs::exists(fs::path(PROBEPLACE_BUILD_DIR) / "oidn" / "pyoidn" / "oidn" / "lib" /
+                       "libOpenImageDenoise.so.2"))
+            CHECK(j["parameters"]["denoiser"].get<std::string>().find(
+                      (prefix / "lib" / "probeplace" / "oidn" / "lib").string()) != std::string::npos);
     }
     size_t placed = 0;
     for (const auto& entry : fs::directory_iterator(prefix / "share" / "probeplace" / "scenes")) {
