@@ -13,6 +13,7 @@
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
 #include "core/data_dir.hpp"
+#include "core/denoiser.hpp"
 #include "core/embedded.hpp"
 #include "features/cache_key.hpp"
 #include "output/bake.hpp"
@@ -175,10 +176,14 @@ void printSummary(const std::string& label, const PlacementResult& r, const std:
         n.splitClusters, n.mergedClusters);
     std::printf("  final probes %zu (%zu existing, %zu from refinement), Lloyd rounds %zu\n", n.finalProbes,
                 n.existingProbes, n.refineProbes, n.lloydRounds);
-    if (const auto it = r.parameters.find("bake_spp"); it != r.parameters.end() && !r.baked.empty())
+    if (const auto it = r.parameters.find("bake_spp"); it != r.parameters.end() && !r.baked.empty()) {
+        std::string denoiser = r.parameters.at("denoiser"); // probes.json: the name; here also the file
+        if (const Denoiser* d = denoiser == "none" ? nullptr : Denoiser::get(nullptr))
+            denoiser = d->description();
         std::printf("  bake: %zu probes at %s, %s spp, %s bounces, denoiser: %s\n", r.baked.size(),
                     r.parameters.at("bake_resolution").c_str(), it->second.c_str(),
-                    r.parameters.at("bake_bounces").c_str(), r.parameters.at("denoiser").c_str());
+                    r.parameters.at("bake_bounces").c_str(), denoiser.c_str());
+    }
     std::printf("  error (docs/design.md): mean %.4f, p95 %.4f, max %.4f", r.evaluation.stats.mean,
                 r.evaluation.stats.p95, r.evaluation.stats.max);
     if (r.errorBeforeLloyd >= 0) std::printf(" (mean %.4f before Lloyd)", r.errorBeforeLloyd);

@@ -112,9 +112,9 @@ const Denoiser* Denoiser::load(const std::filesystem::path& path, std::string* w
     const int version = api->getDeviceInt(device, "version"); // e.g. 20501
     std::unique_ptr<Denoiser> d(new Denoiser);
     d->device_ = device;
-    d->description_ = "Open Image Denoise " + std::to_string(version / 10000) + "." +
-                      std::to_string(version / 100 % 100) + "." + std::to_string(version % 100) + " (" +
-                      path.string() + ")";
+    d->name_ = "Open Image Denoise " + std::to_string(version / 10000) + "." +
+               std::to_string(version / 100 % 100) + "." + std::to_string(version % 100);
+    d->path_ = path;
     d->api_ = api.release();
     d->filter_ = new Filter;
     return d.release();

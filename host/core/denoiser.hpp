@@ -36,8 +36,11 @@ class Denoiser {
     void denoise(PlanarImage& color, const PlanarImage* albedo, const PlanarImage* normal,
                  int wrap = 16) const;
 
-    /// "Open Image Denoise 2.5.1 (path)".
-    const std::string& description() const { return description_; }
+    /// "Open Image Denoise 2.5.1": what probes.json records (no path, so that it compares
+    /// between machines).
+    const std::string& name() const { return name_; }
+    /// "Open Image Denoise 2.5.1 (path)", for the summary.
+    std::string description() const { return name_ + " (" + path_.string() + ")"; }
 
     struct Api;
     struct Filter;
@@ -48,7 +51,8 @@ class Denoiser {
     const Api* api_ = nullptr;
     Filter* filter_ = nullptr; ///< kept between calls (denoiser.cpp says why)
     void* device_ = nullptr;
-    std::string description_;
+    std::string name_;
+    std::filesystem::path path_;
 };
 
 } // namespace pp

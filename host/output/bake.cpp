@@ -300,7 +300,7 @@ void bakeStage(const Scene& scene, const BakeSettings& settings, PlacementResult
     r.parameters["bake_spp"] = std::to_string(o.spp);
     r.parameters["bake_bounces"] = std::to_string(o.bounces);
     r.parameters["denoise"] = toString(settings.denoise);
-    r.parameters["denoiser"] = denoiser ? denoiser->description() : "none";
+    r.parameters["denoiser"] = denoiser ? denoiser->name() : "none";
     std::vector<glm::vec3> positions;
     for (const auto& p : r.probes)
         positions.push_back(p.position);

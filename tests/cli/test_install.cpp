@@ -47,8 +47,9 @@ TEST_CASE("an installed probeplace runs place from any folder on the station and
         // The denoiser that scripts/setup put in the build tree is installed beside the module.
         if (fs::exists(fs::path(PROBEPLACE_BUILD_DIR) / "oidn" / "pyoidn" / "oidn" / "lib" /
                        "libOpenImageDenoise.so.2"))
-            CHECK(j["parameters"]["denoiser"].get<std::string>().find(
-                      (prefix / "lib" / "probeplace" / "oidn" / "lib").string()) != std::string::npos);
+            CHECK(r.output.find("denoiser: Open Image Denoise 2.5.1 (" +
+                                (prefix / "lib" / "probeplace" / "oidn" / "lib").string()) !=
+                  std::string::npos);
     }
     size_t placed = 0;
     for (const auto& entry : fs::directory_iterator(prefix / "share" / "probeplace" / "scenes")) {

@@ -70,7 +70,8 @@ size_t badPixels(const PlanarImage& img) {
 
 } // namespace
 
-TEST_CASE("the first hit's albedo and normal come with the colour, which keeps its bits", "[output][bake]") {
+TEST_CASE("the first hit's albedo and normal come with the colour and leave its bits alone",
+          "[output][bake]") {
     const Room room;
     const RenderOptions o = room.options(2);
     ProbeRenderer::Aux aux;
@@ -178,7 +179,7 @@ TEST_CASE("the denoiser's loader names the file it could not load", "[output][ba
     CHECK_FALSE(denoiseModeFrom("yes"));
 }
 
-TEST_CASE("render.bake_spp and render.bake_bounces set the bake, and are checked", "[output][bake]") {
+TEST_CASE("render.bake_spp and render.bake_bounces set the bake and are checked", "[output][bake]") {
     std::string text = kRoom;
     const std::string at = R"("seed": 1})";
     REQUIRE(text.find(at) != std::string::npos);
@@ -204,7 +205,7 @@ TEST_CASE("render.bake_spp and render.bake_bounces set the bake, and are checked
     CHECK_THROWS_AS(with(R"("bake_bounces": -1)"), InputError);
 }
 
-TEST_CASE("place without the denoiser bakes and says why; --denoise on refuses to start", "[cli][bake]") {
+TEST_CASE("place without the denoiser bakes and says why and --denoise on refuses to start", "[cli][bake]") {
     const test::TempDir dir("pp_bake_cli_");
     const std::string scene = "'" PROBEPLACE_SOURCE_DIR "/scenes/two_rooms.json'";
     const std::string small =
@@ -247,7 +248,7 @@ TEST_CASE("place without the denoiser bakes and says why; --denoise on refuses t
     INFO(on.output);
     REQUIRE(on.exitCode == 0);
     const auto k = nlohmann::json::parse(test::readText(dir.path / "with" / "probes.json"));
-    CHECK(k["parameters"]["denoiser"].get<std::string>().rfind("Open Image Denoise 2.", 0) == 0);
+    CHECK(k["parameters"]["denoiser"] == "Open Image Denoise 2.5.1"); // the wheel scripts/setup pins
     for (const auto& s : k["skipped"])
         CHECK(s["what"] != "denoising");
 }

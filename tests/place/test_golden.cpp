@@ -108,9 +108,10 @@ TEST_CASE("place gives the golden probes.json on three small shipped scenes", "[
                                            " --max-probes 4 --edits '" +
                                            goldenDir.string() + "/two_rooms.edits.json'");
     }
+    // The bake without the denoiser, which a machine may or may not have (tests/output/test_bake.cpp).
     SECTION("wall_two_lights_door_open: no refinement, a small bake") {
-        compareWithGolden("wall_two_lights_door_open", "place '" + scenes +
-                                                           "wall_two_lights_door_open.json'" + small +
-                                                           " --no-refine --bake-resolution 16x8");
+        compareWithGolden("wall_two_lights_door_open",
+                          "place '" + scenes + "wall_two_lights_door_open.json'" + small +
+                              " --no-refine --bake-resolution 16x8 --denoise off");
     }
 }
