@@ -66,7 +66,6 @@ PlaceOptions goldenOptions() {
     o.resolution = glm::ivec2(32, 16);
     o.spp = 4;
     o.adaptive = false;
-    o.bakeResolution = {0, 0};
     return o;
 }
 
@@ -105,7 +104,6 @@ TEST_CASE("place gives the same probes on every OpenCL platform and on the refer
         PlaceOptions o;
         o.resolution = glm::ivec2(32, 16);
         o.spp = 2;
-        o.bakeResolution = {0, 0};
         sameEverywhere("generated textured level", loadScene(dir.path / "level.json"), o);
     }
 }
@@ -119,6 +117,5 @@ TEST_CASE("the station's default placement is the same on every OpenCL platform 
           "[.][station-platforms]") {
     REQUIRE(everyDevice().size() >= 2);
     PlaceOptions o;
-    o.bakeResolution = {0, 0}; // the bake does not move probes, and costs a minute a device
     sameEverywhere("station", test::shipped("station"), o);
 }
