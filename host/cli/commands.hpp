@@ -18,5 +18,6 @@ void addRenderCacheCommand(CLI::App& app);
 void addEvaluateCommand(CLI::App&);
 void addBenchCommand(CLI::App&);
 void addExportCommand(CLI::App&);
+void addPreviewCommand(CLI::App&);
 
 } // namespace pp::cli

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
     pp::cli::addDistanceCommand(app);
     pp::cli::addGenerateCommand(app);
     pp::cli::addExportCommand(app);
+    pp::cli::addPreviewCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

@@ -620,6 +620,14 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
     return radiance;
 }
 
+glm::vec3 ProbeRenderer::radiance(const glm::vec3& origin, const glm::vec3& dir, uint64_t key, float spread,
+                                  const RenderOptions& o) const {
+    thread_local Selection sel;
+    Counters c;
+    const Hit hit = embree_.intersect(origin, dir);
+    return tracePath(origin, dir, hit, mix64(key), spread, o, sel, c);
+}
+
 void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1,
                                float* out, Counters& c) const {
     const int W = o.width, H = o.height;

@@ -58,6 +58,15 @@ class ProbeRenderer {
     PlanarImage renderOne(glm::vec3 position, uint64_t probeId, const RenderOptions& options,
                           RenderStats* stats = nullptr) const;
 
+    /// The radiance arriving at origin from unit direction dir, path traced exactly as one
+    /// sample of a probe pixel is (the sky and the sun's disc where the ray escapes, emitters at
+    /// full weight, options.bounces diffuse bounces after the first hit). key: the sample's random
+    /// stream (distinct keys: independent samples); spread: the angular width of the sample's
+    /// cone, for texture footprints. For rays that do not start at a probe: camera views and
+    /// glossy reflections (host/preview/). Thread-safe.
+    glm::vec3 radiance(const glm::vec3& origin, const glm::vec3& dir, uint64_t key, float spread,
+                       const RenderOptions& options) const;
+
   private:
     enum class Kind : uint8_t { Point, Spot, Sun, Quad, Emissive };
     struct LightEntry {

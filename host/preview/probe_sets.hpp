@@ -1,0 +1,46 @@
+// The probe sets a preview reads: the placement's (probes.json and its baked maps) and a
+// uniform placement of the same count (evaluate/baselines.hpp, boxes fitted as for every
+// baseline), each turned into an EngineLookup with its maps at the bake's resolution and their
+// box-fixed prefilters.
+#pragma once
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "output/probes_file.hpp"
+#include "preview/lookup.hpp"
+#include "render/path_tracer.hpp"
+
+namespace pp {
+
+/// Where the probes of a set stand and what the engine gets for each.
+struct ProbeSetSpec {
+    std::string name; ///< "auto", "uniform"
+    std::vector<glm::vec3> positions;
+    std::vector<ProjectionBox> boxes;
+    std::vector<float> blendDistances;
+    std::vector<std::filesystem::path> baked; ///< per probe: its EXR, or "" to render it
+};
+
+/// The placement of a probes.json: positions, projection boxes, Godot's blend distances
+/// (output/export.hpp) and the baked EXRs beside it.
+ProbeSetSpec placementSet(const ProbesFile& file);
+
+/// A uniform sub-grid of the scene's valid grid points with `count` probes; each valid point is
+/// served by its nearest probe and each box fitted around the points it serves (BoxFitter).
+ProbeSetSpec uniformSet(const Scene& scene, const EmbreeScene& embree, size_t count);
+
+/// How the maps of a set are made.
+struct MapSettings {
+    RenderOptions bake; ///< resolution, spp, bounces, seed of a probe rendered for want of its EXR
+    std::vector<float> roughness;
+    int prefilterSamples = 32; ///< lobe samples per texel of the box-fixed maps
+    int threads = 0;
+};
+
+/// Reads (or renders) every map of the set and prefilters it per roughness. rendered counts the
+/// probes that had no EXR and were rendered.
+EngineLookup buildLookup(const ProbeSetSpec& set, const ProbeRenderer& renderer, const EmbreeScene& embree,
+                         const MapSettings& settings, size_t* rendered = nullptr);
+
+} // namespace pp
