@@ -103,8 +103,20 @@ void run(const PreviewCommand& c) {
     if (!(c.fov > 1.0 && c.fov < 179.0))
         throw InputError("--fov " + std::to_string(c.fov) + ": expected 1 to 179 degrees");
     if (c.views < 0) throw InputError("--views " + std::to_string(c.views) + ": expected 0 (all) or more");
-    if (!c.baseline.empty() && c.baseline != "uniform")
-        throw InputError("--baseline '" + c.baseline + "': expected uniform");
+    std::vector<PreviewBaseline> baselines;
+    {
+        std::stringstream in(c.baseline);
+        std::string item;
+        while (std::getline(in, item, ',')) {
+            if (item == "uniform")
+                baselines.push_back(PreviewBaseline::Uniform);
+            else if (item == "kmeans")
+                baselines.push_back(PreviewBaseline::Kmeans);
+            else
+                throw InputError("--baseline '" + c.baseline +
+                                 "': expected uniform, kmeans or both (uniform,kmeans)");
+        }
+    }
     const std::vector<float> roughness = parseRoughness(c.roughness);
     std::vector<Camera> cameras;
     for (size_t k = 0; k < c.cameras.size(); ++k)
@@ -132,7 +144,8 @@ void run(const PreviewCommand& c) {
     // Step 2: the probe sets, the views and the files.
     const ProbeRenderer renderer(scene, embree);
     std::vector<ProbeSetSpec> sets{placementSet(probes)};
-    if (c.baseline == "uniform") sets.push_back(uniformSet(scene, embree, probes.probes.size()));
+    for (PreviewBaseline b : baselines)
+        sets.push_back(baselineSet(scene, embree, b, probes.probes.size()));
     PreviewSettings s;
     s.view.width = res.x;
     s.view.height = res.y;
@@ -197,7 +210,8 @@ void addPreviewCommand(CLI::App& app) {
     cmd->add_option("--coat", c->coat, "weight of the glossy coat over the diffuse material")
         ->capture_default_str();
     cmd->add_option("--fov", c->fov, "horizontal field of view, degrees")->capture_default_str();
-    cmd->add_option("--baseline", c->baseline, "uniform: also a uniform placement of the same count");
+    cmd->add_option("--baseline", c->baseline,
+                    "uniform, kmeans or uniform,kmeans: also these placements of the same count");
     cmd->add_option("--bake-resolution", c->bake, "WxH of probes rendered for want of a baked EXR")
         ->capture_default_str();
     cmd->add_flag("--json", c->json, "print preview.json (with the total seconds) on stdout");

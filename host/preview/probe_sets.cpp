@@ -25,13 +25,20 @@ ProbeSetSpec placementSet(const ProbesFile& file) {
     return s;
 }
 
-ProbeSetSpec uniformSet(const Scene& scene, const EmbreeScene& embree, size_t count) {
+const char* baselineName(PreviewBaseline b) {
+    return b == PreviewBaseline::Uniform ? "uniform" : "kmeans";
+}
+
+ProbeSetSpec baselineSet(const Scene& scene, const EmbreeScene& embree, PreviewBaseline baseline,
+                         size_t count) {
     const Grid grid = buildGrid(scene, embree);
     std::vector<glm::vec3> points;
     for (size_t i = 0; i < grid.size(); ++i)
         if (grid.valid(i)) points.push_back(grid.position(i));
     if (points.empty()) throw InputError(scene.name + ": grid: no valid grid point for the uniform baseline");
-    const std::vector<uint32_t> pick = uniformBaseline(points, grid.spacing, count);
+    const std::vector<uint32_t> pick = baseline == PreviewBaseline::Uniform
+                                           ? uniformBaseline(points, grid.spacing, count)
+                                           : kmeansBaseline(points, count);
     // Each valid point to its nearest probe, then the boxes around what each serves.
     std::vector<std::vector<uint32_t>> served(pick.size());
     for (uint32_t q = 0; q < points.size(); ++q) {
@@ -45,7 +52,7 @@ ProbeSetSpec uniformSet(const Scene& scene, const EmbreeScene& embree, size_t co
     }
     const BoxFitter fitter(points, &embree);
     ProbeSetSpec s;
-    s.name = "uniform";
+    s.name = baselineName(baseline);
     for (size_t k = 0; k < pick.size(); ++k) {
         ProbeRecord r;
         r.position = points[pick[k]];

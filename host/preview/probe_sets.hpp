@@ -26,9 +26,16 @@ struct ProbeSetSpec {
 /// (output/export.hpp) and the baked EXRs beside it.
 ProbeSetSpec placementSet(const ProbesFile& file);
 
-/// A uniform sub-grid of the scene's valid grid points with `count` probes; each valid point is
-/// served by its nearest probe and each box fitted around the points it serves (BoxFitter).
-ProbeSetSpec uniformSet(const Scene& scene, const EmbreeScene& embree, size_t count);
+/// The baselines a preview can show beside the placement.
+enum class PreviewBaseline : uint8_t { Uniform, Kmeans };
+/// "uniform" or "kmeans".
+const char* baselineName(PreviewBaseline b);
+
+/// A baseline of `count` probes among the scene's valid grid points (evaluate/baselines.hpp: a
+/// uniform sub-grid, or k-means on positions); each valid point is served by its nearest probe
+/// and each box fitted around the points it serves (BoxFitter), as for every baseline.
+ProbeSetSpec baselineSet(const Scene& scene, const EmbreeScene& embree, PreviewBaseline baseline,
+                         size_t count);
 
 /// How the maps of a set are made.
 struct MapSettings {

@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""The evidence of docs/RESULTS.md, "What a player sees": for each scene, place it, preview
+its default views with the uniform and k-means baselines at the same count, measure each probe
+image against the truth (relative L2 of the reflection from preview.json, and FLIP from the PyPI
+package flip-evaluator on the PNGs), take the grid-point box error of each placement from
+`probeplace evaluate`, and the rank correlation between the two over the placements, per view.
+
+Usage: scripts/preview_evidence.py BUILD_DIR OUT_DIR SCENE.json [SCENE.json ...]
+       (FLIP needs `pip install flip-evaluator`; without it that column is left out)
+"""
+import json
+import os
+import subprocess
+import sys
+
+SETS = ["auto", "uniform", "kmeans"]
+MODELS = ["box", "box-fixed"]
+
+
+def run(cmd):
+    print("+", " ".join(cmd), file=sys.stderr, flush=True)
+    return subprocess.run(cmd, check=True, stdout=subprocess.PIPE, text=True).stdout
+
+
+def flip_mean(ref_png, test_png):
+    try:
+        import flip_evaluator as flip
+    except ImportError:
+        return None
+    _, mean, _ = flip.evaluate(ref_png, test_png, "LDR")
+    return float(mean)
+
+
+def ranks(values):
+    order = sorted(range(len(values)), key=lambda k: values[k])
+    r = [0.0] * len(values)
+    k = 0
+    while k < len(order):  # average ranks over ties
+        j = k
+        while j + 1 < len(order) and values[order[j + 1]] == values[order[k]]:
+            j += 1
+        for q in range(k, j + 1):
+            r[order[q]] = (k + j) / 2.0
+        k = j + 1
+    return r
+
+
+def spearman(a, b):
+    ra, rb = ranks(a), ranks(b)
+    n = len(a)
+    ma, mb = sum(ra) / n, sum(rb) / n
+    cov = sum((x - ma) * (y - mb) for x, y in zip(ra, rb))
+    va = sum((x - ma) ** 2 for x in ra) ** 0.5
+    vb = sum((y - mb) ** 2 for y in rb) ** 0.5
+    return cov / (va * vb) if va > 0 and vb > 0 else 0.0
+
+
+def scene_evidence(build, out, scene):
+    exe = os.path.join(build, "probeplace")
+    name = os.path.splitext(os.path.basename(scene))[0]
+    d = os.path.join(out, name)
+    if not os.path.exists(os.path.join(d, "probes.json")):
+        run([exe, "place", scene, "--no-cache", "-o", d])
+    pv = json.loads(run([exe, "preview", scene, "--probes", os.path.join(d, "probes.json"),
+                         "--baseline", "uniform,kmeans", "--json"]))
+    grid = {}
+    for s in SETS:
+        args = [exe, "evaluate", scene, "--probes", os.path.join(d, "probes.json"), "--json"]
+        if s != "auto":
+            args += ["--baseline", s]
+        grid[s] = json.loads(run(args))["error"]["mean"]
+    rows = {}  # (set, model) -> lists of per-view-and-roughness errors
+    rho = {m: [] for m in MODELS}
+    for v in pv["views"]:
+        for im in v["images"]:
+            for m in MODELS:
+                per_set = []
+                for s in SETS:
+                    e = im["sets"][s][m]
+                    f = flip_mean(os.path.join(d, im["truth"]), os.path.join(d, e["image"]))
+                    rows.setdefault((s, m), {"l2": [], "flip": [], "noise": []})
+                    rows[(s, m)]["l2"].append(e["reflection_rel_l2"])
+                    rows[(s, m)]["noise"].append(im["noise_floor"])
+                    if f is not None:
+                        rows[(s, m)]["flip"].append(f)
+                    per_set.append(e["reflection_rel_l2"])
+                rho[m].append(spearman([grid[s] for s in SETS], per_set))
+    return {"scene": name, "probes": pv["set_sizes"][0], "views": len(pv["views"]), "grid": grid,
+            "rows": {f"{s}/{m}": r for (s, m), r in rows.items()}, "rho": rho,
+            "seconds": pv["seconds"]}
+
+
+def mean(x):
+    return sum(x) / len(x) if x else float("nan")
+
+
+def main():
+    build, out, scenes = sys.argv[1], sys.argv[2], sys.argv[3:]
+    results = [scene_evidence(build, out, s) for s in scenes if os.path.exists(s)]
+    json.dump(results, open(os.path.join(out, "preview_evidence.json"), "w"), indent=2)
+    print("| scene | probes | views | placement | grid-point e (box) | L2 box | L2 box-fixed | FLIP box | FLIP box-fixed | truth noise |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for r in results:
+        for s in SETS:
+            b, f = r["rows"][f"{s}/box"], r["rows"][f"{s}/box-fixed"]
+            print(f"| {r['scene']} | {r['probes']} | {r['views']} | {s} | {r['grid'][s]:.4f} | {mean(b['l2']):.3f} | "
+                  f"{mean(f['l2']):.3f} | {mean(b['flip']):.3f} | {mean(f['flip']):.3f} | {mean(b['noise']):.3f} |")
+    print()
+    print("| scene | mean Spearman rho (grid-point e vs view L2, over placements, per view and roughness): box | box-fixed |")
+    print("|---|---|---|")
+    for r in results:
+        print(f"| {r['scene']} | {mean(r['rho']['box']):.2f} | {mean(r['rho']['box-fixed']):.2f} |")
+
+
+if __name__ == "__main__":
+    main()
