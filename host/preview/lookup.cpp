@@ -28,6 +28,12 @@ glm::vec3 boxCorrected(const glm::vec3& probe, const ProjectionBox& box, const g
     return len > 1e-6f ? d / len : w;
 }
 
+std::optional<glm::vec3> intoBox(const ProjectionBox& box, const glm::vec3& x) {
+    const glm::vec3 c = glm::clamp(x, box.min, box.max);
+    if (glm::any(glm::greaterThan(glm::abs(c - x), glm::vec3(BoxSlack)))) return std::nullopt;
+    return c;
+}
+
 float godotBlendWeight(const ProjectionBox& box, float blendDistance, const glm::vec3& x) {
     if (!box.contains(x)) return 0.0f;
     if (blendDistance <= 0.0f) return 1.0f;
@@ -55,8 +61,9 @@ int EngineLookup::serve(const glm::vec3& x, Serving out[MaxServing]) const {
     float total = 0.0f;
     for (uint32_t p : bySize_) {
         if (n == MaxServing || total >= 1.0f) break;
-        const float w = godotBlendWeight(probes_[p].box, probes_[p].blendDistance, x);
-        if (w <= 0.0f && !probes_[p].box.contains(x)) continue;
+        const std::optional<glm::vec3> inside = intoBox(probes_[p].box, x);
+        if (!inside) continue;
+        const float w = godotBlendWeight(probes_[p].box, probes_[p].blendDistance, *inside);
         const float share = std::min(std::max(w, n == 0 ? 1e-6f : 0.0f), 1.0f - total);
         if (share <= 0.0f) continue;
         out[n++] = {p, share, true};
@@ -86,13 +93,14 @@ int EngineLookup::serve(const glm::vec3& x, Serving out[MaxServing]) const {
 
 glm::vec3 EngineLookup::readBox(const Serving& s, const glm::vec3& x, const glm::vec3& w) const {
     const EngineProbe& p = probes_[s.probe];
-    return p.map.sample(s.boxed ? boxCorrected(p.position, p.box, x, w) : w);
+    return p.map.sample(s.boxed ? boxCorrected(p.position, p.box, intoBox(p.box, x).value_or(x), w) : w);
 }
 
 glm::vec3 EngineLookup::readFixed(const Serving& s, size_t roughness, const glm::vec3& x,
                                   const glm::vec3& r) const {
     const EngineProbe& p = probes_[s.probe];
-    return p.prefiltered[roughness].sample(s.boxed ? boxCorrected(p.position, p.box, x, r) : r);
+    return p.prefiltered[roughness].sample(
+        s.boxed ? boxCorrected(p.position, p.box, intoBox(p.box, x).value_or(x), r) : r);
 }
 
 } // namespace pp

@@ -7,6 +7,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,14 @@ struct EngineProbe {
 /// h is at the probe. x outside the box gives t = 0 (evaluate/lookup.hpp's conventions).
 glm::vec3 boxCorrected(const glm::vec3& probe, const ProjectionBox& box, const glm::vec3& x,
                        const glm::vec3& w);
+
+/// Points this close to a box (metres) count as inside it, clamped onto its face: a wall on the
+/// face of a fitted box is inside it, whatever float rounding did to the face (a fitted floor
+/// at y = 1.5e-8 must still hold the floor at y = 0).
+inline constexpr float BoxSlack = 0.01f;
+
+/// x moved into the box when it lies within BoxSlack of it; nullopt when it lies farther out.
+std::optional<glm::vec3> intoBox(const ProjectionBox& box, const glm::vec3& x);
 
 /// Godot 4's weight of a probe at x inside its box: 1 deeper than blendDistance from every face,
 /// falling to 0 at the faces (the product over axes, squared).

@@ -112,6 +112,10 @@ TEST_CASE("the engine lookup: the smallest box serves, Godot's blend shares sum 
     CHECK(s[0].weight < 0.5f);
     REQUIRE(lookup.serve({5, 1, 1}, s) == 1);
     CHECK(s[0].probe == 1);
+    // A floor a float step below a fitted box's face is still in the box.
+    REQUIRE(lookup.serve({1, -1e-6f, 1}, s) == 1);
+    CHECK(s[0].probe == 0);
+    CHECK(s[0].boxed);
     REQUIRE(lookup.serve({9, 1, 1}, s) == 1); // in no box: the nearest, plainly
     CHECK(s[0].probe == 1);
     CHECK_FALSE(s[0].boxed);
