@@ -42,7 +42,8 @@ std::string previewSection(const PreviewReport& r) {
          ") over its own diffuse material. <em>Truth</em>: the coat reflects the scene, path traced. "
          "The probe images read the coat's reflection from the probes as the exported engines do "
          "(<code>box-fixed</code>: the probe's map prefiltered at the probe, read along the box-corrected "
-         "mirror direction: Godot, Unity, EEVEE); the heat map is |ΔY| / mean Y of the truth, white at 50 %. "
+         "mirror direction: Godot, Unity, EEVEE); the heat map is |ΔY| / mean Y of the truth over blocks of "
+         "6×6 pixels, white at 100 %. "
          "The diffuse part is the same image in all, so they differ only in the reflection. " +
          std::to_string(r.view.width) + "×" + std::to_string(r.view.height) + ", " +
          std::to_string(r.view.spp) +

@@ -16,7 +16,7 @@ namespace pp {
 struct PreviewSettings {
     ViewSettings view;
     float coat = 0.5f;      ///< weight of the glossy coat over the diffuse material
-    float heatScale = 0.5f; ///< the heat map's white: |ΔY| at this fraction of the truth's mean Y
+    float heatScale = 1.0f; ///< the heat map's white: |ΔY| equal to the truth's mean Y
     int block = 6;          ///< errors compare means of block×block pixels (image_diff.hpp)
     MapSettings maps;
 };
