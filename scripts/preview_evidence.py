@@ -5,8 +5,10 @@ image against the truth (relative L2 of the reflection from preview.json, and FL
 package flip-evaluator on the PNGs), take the grid-point box error of each placement from
 `probeplace evaluate`, and the rank correlation between the two over the placements, per view.
 
-Usage: scripts/preview_evidence.py BUILD_DIR OUT_DIR SCENE.json [SCENE.json ...]
-       (FLIP needs `pip install flip-evaluator`; without it that column is left out)
+Usage: scripts/preview_evidence.py [--no-grid] BUILD_DIR OUT_DIR SCENE.json [SCENE.json ...]
+       (FLIP needs `pip install flip-evaluator`; without it that column is left out; --no-grid
+       skips `evaluate`, the grid-point errors and the correlation; a scene whose OUT_DIR/NAME
+       holds a preview.json with the baselines is not previewed again)
 """
 import json
 import os
@@ -55,16 +57,19 @@ def spearman(a, b):
     return cov / (va * vb) if va > 0 and vb > 0 else 0.0
 
 
-def scene_evidence(build, out, scene):
+def scene_evidence(build, out, scene, with_grid=True):
     exe = os.path.join(build, "probeplace")
     name = os.path.splitext(os.path.basename(scene))[0]
     d = os.path.join(out, name)
     if not os.path.exists(os.path.join(d, "probes.json")):
         run([exe, "place", scene, "--no-cache", "-o", d])
-    pv = json.loads(run([exe, "preview", scene, "--probes", os.path.join(d, "probes.json"),
-                         "--baseline", "uniform,kmeans", "--json"]))
-    grid = {}
-    for s in SETS:
+    done = os.path.join(d, "preview.json")
+    pv = json.load(open(done)) if os.path.exists(done) else None
+    if pv is None or pv["sets"] != SETS:
+        pv = json.loads(run([exe, "preview", scene, "--probes", os.path.join(d, "probes.json"),
+                             "--baseline", "uniform,kmeans", "--views", "8", "--json"]))
+    grid = {s: float("nan") for s in SETS}
+    for s in (SETS if with_grid else []):
         args = [exe, "evaluate", scene, "--probes", os.path.join(d, "probes.json"), "--json"]
         if s != "auto":
             args += ["--baseline", s]
@@ -84,7 +89,8 @@ def scene_evidence(build, out, scene):
                     if f is not None:
                         rows[(s, m)]["flip"].append(f)
                     per_set.append(e["reflection_rel_l2"])
-                rho[m].append(spearman([grid[s] for s in SETS], per_set))
+                if with_grid:
+                    rho[m].append(spearman([grid[s] for s in SETS], per_set))
     return {"scene": name, "probes": pv["set_sizes"][0], "views": len(pv["views"]), "grid": grid,
             "rows": {f"{s}/{m}": r for (s, m), r in rows.items()}, "rho": rho,
             "seconds": pv["seconds"]}
@@ -95,8 +101,11 @@ def mean(x):
 
 
 def main():
-    build, out, scenes = sys.argv[1], sys.argv[2], sys.argv[3:]
-    results = [scene_evidence(build, out, s) for s in scenes if os.path.exists(s)]
+    args = sys.argv[1:]
+    with_grid = "--no-grid" not in args
+    args = [a for a in args if a != "--no-grid"]
+    build, out, scenes = args[0], args[1], args[2:]
+    results = [scene_evidence(build, out, s, with_grid) for s in scenes if os.path.exists(s)]
     json.dump(results, open(os.path.join(out, "preview_evidence.json"), "w"), indent=2)
     print("| scene | probes | views | placement | grid-point e (box) | L2 box | L2 box-fixed | FLIP box | FLIP box-fixed | truth noise |")
     print("|---|---|---|---|---|---|---|---|---|---|")

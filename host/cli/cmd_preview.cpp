@@ -129,6 +129,13 @@ void run(const PreviewCommand& c) {
         checkCamera(cam, scene, embree);
     if (cameras.empty()) cameras = defaultViews(sceneRooms(scene), scene, embree, size_t(c.views));
     if (cameras.empty()) {
+        // A level without room shapes: the placement's projection boxes stand for its rooms.
+        std::vector<Box> boxes;
+        for (const ProbeRecord& p : probes.probes)
+            boxes.push_back(p.projection);
+        cameras = defaultViews(roomsFromBoxes(boxes), scene, embree, size_t(c.views));
+    }
+    if (cameras.empty()) {
         // A mesh-only level: the valid grid's bounding box stands for its one room.
         Box box{glm::vec3(INFINITY), glm::vec3(-INFINITY)};
         const Grid grid = buildGrid(scene, embree);

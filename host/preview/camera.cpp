@@ -111,6 +111,18 @@ std::vector<Box> sceneRooms(const Scene& scene, float minSide) {
     return rooms;
 }
 
+std::vector<Box> roomsFromBoxes(const std::vector<Box>& boxes, float minSide) {
+    std::vector<Box> rooms;
+    for (const Box& b : boxes) {
+        if (b.max.x - b.min.x < minSide || b.max.z - b.min.z < minSide) continue;
+        bool seen = false;
+        for (const Box& r : rooms)
+            seen = seen || (r.min == b.min && r.max == b.max);
+        if (!seen) rooms.push_back(b);
+    }
+    return rooms;
+}
+
 std::vector<Camera> defaultViews(const std::vector<Box>& rooms, const Scene& scene, const EmbreeScene& embree,
                                  size_t maxViews) {
     std::vector<Camera> views;

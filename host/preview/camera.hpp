@@ -46,6 +46,10 @@ void checkCamera(const Camera& c, const Scene& scene, const EmbreeScene& embree)
 /// replace it.
 std::vector<Box> sceneRooms(const Scene& scene, float minSide = 1.5f);
 
+/// Rooms for a level without `room` shapes: the distinct boxes given (the placement's projection
+/// boxes, which are fitted to the walls around each probe), each horizontal side at least minSide.
+std::vector<Box> roomsFromBoxes(const std::vector<Box>& boxes, float minSide = 1.5f);
+
 /// One view per room (at most maxViews, 0: all): from near one corner at eye height (1.6 m above
 /// the floor under it; from a player start that lies in the room when the scene has one) towards
 /// the opposite corner of the room's floor diagonal, a little below eye height so that the floor
