@@ -169,4 +169,13 @@ foreach(line ${PP_HOSTILE_LINES})
   set_tests_properties("hostile: ${name}" PROPERTIES ENVIRONMENT "PROBEPLACE_DEVICE=reference" TIMEOUT 120)
 endforeach()
 
+# scripts/results --quick: every section of docs/RESULTS.md is produced, on a tiny level and
+# settings, placements on the float64 reference (no OpenCL program to build); the page goes to
+# build/results-quick/, the committed one is untouched.
+add_test(NAME "results --quick"
+         COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/results --quick --device reference
+                 --probeplace $<TARGET_FILE:probeplace> --bench-numerics ${CMAKE_BINARY_DIR}/bench_numerics
+                 --work ${CMAKE_BINARY_DIR}/results-work-quick --out ${CMAKE_BINARY_DIR}/results-quick/RESULTS.md)
+set_tests_properties("results --quick" PROPERTIES TIMEOUT 300)
+
 include(${CMAKE_SOURCE_DIR}/tools/fuzz/fuzz.cmake)
