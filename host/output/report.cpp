@@ -1,11 +1,11 @@
-// report.html (docs/report.md): the level seen from above first (report_plan.cpp:
-// walls cut from the scene, probes, boxes, volumes), one tab per view (all levels
-// and up to kMaxLevels slices) with four SVG pictures each: gradient glyphs,
-// candidates and probes, the luminance distance of figure 11, the error
-// (docs/design.md#error); the tables last. Every picture draws at most kMaxCells
-// blocks of grid columns and groups its cells by colour step into one <path>
-// each, so the page stays a few MB even for dense grids. One inline script
-// switches the tabs; no external reference: it opens from the folder.
+// report.html (docs/report.md), in the order an artist reads it: the level seen from above
+// (report_plan.cpp: walls cut from the scene, probes, boxes, volumes; one view per level button),
+// the table of probes (where, box, error served, why), then per view four SVG pictures of the grid
+// (gradient glyphs, candidates and probes, the luminance distance of figure 11, the error of
+// docs/design.md#error), the run's numbers last. Each section is one function, called in order by
+// page(). Every picture draws at most kMaxCells blocks of grid columns and groups its cells by
+// colour step into one <path> each, so the page stays a few MB even for dense grids. One inline
+// script switches the views; no external reference: it opens from the folder.
 #include "output/report.hpp"
 
 #include "core/atomic_file.hpp"
@@ -411,28 +411,6 @@ std::string errors(const PlacementResult& r) {
            num(r.evaluation.stats.mean, 4) + " after, " + std::to_string(r.lloydRounds) + " rounds.</p>\n";
 }
 
-/// `records`: probes.json read back, for the projection box an export writes.
-std::string probeList(const PlacementResult& r, const ProbesFile& records) {
-    std::vector<std::vector<std::string>> rows;
-    for (size_t k = 0; k < r.probes.size(); ++k) {
-        const PlacedProbe& p = r.probes[k];
-        const std::string baked =
-            k < r.baked.size() ? "<a href=\"" + esc(bakedName(k)) + "\">" + esc(bakedName(k)) + "</a>" : "–";
-        std::string projection = "–";
-        if (k < records.probes.size()) {
-            const ProbeRecord& q = records.probes[k];
-            projection = vec3(q.projection.min) + " – " + vec3(q.projection.max) +
-                         (q.fittedProjection ? "" : " (the influence box)");
-        }
-        rows.push_back({std::to_string(k), vec3(p.position), toString(p.source), toString(p.representative),
-                        std::to_string(p.cluster), std::to_string(p.basinSize),
-                        vec3(p.influenceMin) + " – " + vec3(p.influenceMax), projection, baked});
-    }
-    return table({"id", "position (m)", "source", "representative", "cluster", "basin size",
-                  "influence box (m)", "projection box (m)", "baked"},
-                 rows);
-}
-
 const char* kStyle = R"(<style>
 body{font:14px/1.4 system-ui,sans-serif;margin:1.5em;color:#222}
 table{border-collapse:collapse;margin:.5em 0 1em}th,td{border:1px solid #ccc;padding:2px 8px;text-align:left}
@@ -445,7 +423,7 @@ figcaption{max-width:440px;font-size:12px}svg text{font:11px sans-serif;fill:#22
 svg text.id{font-weight:bold}.halo{paint-order:stroke;stroke:#fff;stroke-width:3}
 details{margin:.5em 0}summary{font-weight:bold;cursor:pointer}
 .tabs{display:flex;flex-wrap:wrap;gap:4px;margin:.5em 0}.tabs button{font:inherit;padding:3px 10px;border:1px solid #bbb;background:#f4f4f4;cursor:pointer;border-radius:3px}
-.tabs button.on{background:#2f4b7c;color:#fff;border-color:#2f4b7c}.view>h2{margin:.3em 0}
+.tabs button.on{background:#2f4b7c;color:#fff;border-color:#2f4b7c}.view>h2,.view-pics>h3{margin:.3em 0}
 svg.plan .floor{fill:#f7f7f2}svg.plan .geometry{fill-rule:nonzero}svg.plan .importance{fill:#59a14f;fill-opacity:.25;stroke:#59a14f}
 svg.plan .exclude{fill:#c82828;fill-opacity:.25;stroke:#c82828}svg.plan .pbox{fill:none;stroke:var(--c);stroke-width:2}
 svg.plan .pbox-hi{fill:none;stroke:none;pointer-events:none}svg.plan g.probe:hover .pbox-hi{stroke:var(--c);stroke-width:4}
@@ -462,7 +440,7 @@ document.documentElement.setAttribute('data-errors',window.ppErrors.join(' | '))
 window.addEventListener('error',function(e){ppError(e.message);});
 var ppConsoleError=console.error;console.error=function(){ppError(Array.prototype.join.call(arguments,' '));
 ppConsoleError.apply(console,arguments);};
-function ppShow(i){document.querySelectorAll('.view').forEach(function(v,k){v.hidden=k!==i;});
+function ppShow(i){['.view','.view-pics'].forEach(function(c){document.querySelectorAll(c).forEach(function(v,k){v.hidden=k!==i;});});
 document.querySelectorAll('.tabs button').forEach(function(b,k){b.classList.toggle('on',k===i);});}
 document.addEventListener('DOMContentLoaded',function(){document.querySelectorAll('.tabs button').forEach(function(b,k){
 b.addEventListener('click',function(){ppShow(k);});});ppShow(0);document.documentElement.setAttribute('data-ready','1');});
@@ -492,49 +470,121 @@ ProbesFile probeRecords(const PlacementResult& r) {
     return parseProbesFile(probesJson(r, ""), "probes.json");
 }
 
-std::string tables(const PlacementResult& r, const ProbesFile& records) {
-    std::string o = "<h2>Probes</h2>\n" + probeList(r, records) + "<p>Device: " + esc(r.device) + ".";
-    if (r.peakRssBytes > 0)
-        o += " Peak memory " + num(double(r.peakRssBytes) / (1 << 20), 1) + " MiB, probe pixels at most " +
-             num(double(r.peakPixelBytes) / (1 << 20), 1) + " MiB at once.";
-    o += "</p>\n";
-    o += "<h2>Summary</h2>\n" + summary(r);
-    std::vector<std::vector<std::string>> counts;
-    const nlohmann::json countsJson = toJson(r.counts);
-    for (const auto& [k, v] : countsJson.items())
-        counts.push_back({esc(k), std::to_string(v.get<size_t>())});
-    o += "<h2>Counts</h2>\n" + table({"what", "count"}, counts);
-    o += "<h2>Timings</h2>\n" + timings(r);
-    o += "<h2>Error</h2>\n" + errors(r);
-    std::vector<std::vector<std::string>> skipped;
-    for (const auto& s : r.skipped)
-        skipped.push_back({esc(s.what), esc(s.why)});
-    o += "<h2>Skipped</h2>\n" +
-         (skipped.empty() ? "<p>Nothing was skipped.</p>\n" : table({"what", "why"}, skipped));
-    std::vector<std::vector<std::string>> params;
-    for (const auto& [k, v] : r.parameters)
-        params.push_back({esc(k), esc(v)});
-    return o + "<h2>Parameters</h2>\n" + table({"parameter", "value"}, params);
-}
+// --- The page, section by section (docs/report.md): page() calls them in this order ---------------
 
-std::string page(const PlacementResult& r, const ProbesFile& records, const std::vector<PlanView>& plans) {
-    const std::string name = esc(r.sceneName);
-    std::string o =
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>probeplace: " + name +
-        "</title>\n" + kStyle + kScript + "</head><body>\n";
-
-    // Step 1: one line of what came out, then the picture.
-    o += "<h1>Probe placement: " + name + "</h1>\n<p>" + std::to_string(r.probes.size()) +
-         " probes; error e (0: the probe shows what the point sees, 1: nothing alike): mean " +
-         num(r.evaluation.stats.mean, 3) + ", p95 " + num(r.evaluation.stats.p95, 3) +
-         ". Seen from above: x to the right, z down. Hover a probe for its numbers; the buttons switch "
-         "levels.";
+/// The heading and one line of what came out, then the level buttons.
+std::string headSection(const PlacementResult& r, const std::vector<PlanView>& plans) {
+    std::string o = "<h1>Probe placement: " + esc(r.sceneName) + "</h1>\n<p>" +
+                    std::to_string(r.probes.size()) +
+                    " probes; error e (0: the probe shows what the point sees, 1: nothing alike): mean " +
+                    num(r.evaluation.stats.mean, 3) + ", p95 " + num(r.evaluation.stats.p95, 3) +
+                    ". Seen from above: x to the right, z down. Hover a probe for its numbers; the buttons "
+                    "switch levels.";
     o += " See docs/report.md.</p>\n<nav class=\"tabs\">";
     for (const PlanView& v : plans)
         o += "<button type=\"button\">" + esc(v.title) + "</button>";
-    o += "</nav>\n";
+    return o + "</nav>\n";
+}
 
-    // Step 2: the scales, shared by every view so that slices compare.
+/// The level seen from above, one view per button (class "view"; the script shows one).
+std::string topViewSection(const PlacementResult& r, const std::vector<PlanView>& plans) {
+    std::string o;
+    const int ny = r.grid.dims.y;
+    for (size_t i = 0; i < plans.size(); ++i) {
+        o += "<section class=\"view\" id=\"view-" + std::to_string(i) + "\"><h2>" + esc(plans[i].title) +
+             "</h2>\n" + planSvg(plans[i], i == 0 ? "plan-all" : "plan-" + std::to_string(i)) +
+             "<p>Walls: the scene cut at " +
+             (plans[i].level < 0 ? std::string("every level shown") : "this height") +
+             ". Each probe's projection box (the box an engine projects onto) is a thin line in the probe's "
+             "colour, drawn just inside the box so that it runs beside the walls. Also as " +
+             pngName(i) + ".";
+        if (i == 0 && int(plans.size()) - 1 < ny)
+            o += " The grid has " + std::to_string(ny) + " levels; " + std::to_string(plans.size() - 1) +
+                 ", evenly spaced, are shown.";
+        o += "</p>\n</section>\n";
+    }
+    return o;
+}
+
+/// The room shape that holds p (the smallest), "room shapes[3]" or "room 3", or "".
+std::string roomOf(const Scene* scene, glm::vec3 p) {
+    if (!scene) return "";
+    std::string best;
+    float bestVolume = INFINITY;
+    for (const TriangleMesh& m : scene->meshes) {
+        // "shapes[3] (room)" from a scene file, "room 3" from shapes::addBox.
+        const size_t tag = m.source.find(" (room)");
+        if (m.positions.empty() || (tag == std::string::npos && m.source.rfind("room ", 0) != 0)) continue;
+        glm::vec3 lo = m.positions[0], hi = m.positions[0];
+        for (const glm::vec3& q : m.positions)
+            lo = glm::min(lo, q), hi = glm::max(hi, q);
+        const glm::vec3 d = hi - lo;
+        const float volume = d.x * d.y * d.z;
+        if (glm::all(glm::greaterThanEqual(p, lo)) && glm::all(glm::lessThanEqual(p, hi)) &&
+            volume < bestVolume)
+            best = tag == std::string::npos ? m.source : "room " + m.source.substr(0, tag),
+            bestVolume = volume;
+    }
+    return best;
+}
+
+/// Why probe p stands where it does, in an artist's words.
+std::string whyPlaced(const PlacedProbe& p) {
+    const std::string cluster = "cluster " + std::to_string(p.cluster);
+    switch (p.representative) {
+    case Representative::Medoid:
+        return cluster +
+               ": the point whose view best matches its region (the points whose light flows there)";
+    case Representative::Mean:
+        return cluster + ": the mean position of the region's sinks";
+    case Representative::Lloyd:
+        return cluster + ", moved to the point that best matches the points it serves";
+    case Representative::Refine:
+        return "added where the error stayed above the refinement threshold";
+    case Representative::Existing:
+        return "your existing probe (scene file)";
+    case Representative::Artist:
+        return "your edit (edits file)";
+    }
+    return toString(p.source);
+}
+
+/// What an artist needs of each probe: where, its box, how well it serves, why it is there.
+/// `records`: probes.json read back, for the projection box an export writes.
+std::string probeTableSection(const PlacementResult& r, const ProbesFile& records, const Scene* scene) {
+    std::vector<double> errSum(r.probes.size(), 0);
+    std::vector<size_t> errN(r.probes.size(), 0);
+    for (size_t i = 0; i < r.evaluation.assigned.size() && i < r.evaluation.error.size(); ++i) {
+        const uint32_t a = r.evaluation.assigned[i];
+        if (a < errSum.size()) errSum[a] += r.evaluation.error[i], ++errN[a];
+    }
+    std::vector<std::vector<std::string>> rows;
+    for (size_t k = 0; k < r.probes.size(); ++k) {
+        const PlacedProbe& p = r.probes[k];
+        const std::string room = roomOf(scene, p.position);
+        std::string box = "–";
+        if (k < records.probes.size()) {
+            const ProbeRecord& q = records.probes[k];
+            box = vec3(q.projection.min) + " – " + vec3(q.projection.max) +
+                  (q.fittedProjection ? "" : " (the influence box)");
+        }
+        const std::string served =
+            errN[k] ? num(errSum[k] / double(errN[k]), 3) + " over " + std::to_string(errN[k]) + " points"
+                    : "–";
+        const std::string baked =
+            k < r.baked.size() ? "<a href=\"" + esc(bakedName(k)) + "\">" + esc(bakedName(k)) + "</a>" : "–";
+        rows.push_back({std::to_string(k), (room.empty() ? "" : esc(room) + ", ") + vec3(p.position), box,
+                        served, esc(whyPlaced(p)), baked});
+    }
+    return "<h2>Probes</h2>\n" + table({"id", "room, position (m)", "projection box (m)",
+                                        "error served (mean e)", "why it is here", "baked"},
+                                       rows);
+}
+
+/// Under the table, per view, the four pictures of the grid (class "view-pics", switched with the
+/// views above).
+std::string picturesSection(const PlacementResult& r, const std::vector<PlanView>& plans) {
+    // The scales, shared by every view so that slices compare.
     std::vector<double> logFlux, lum(r.lumDistance.begin(), r.lumDistance.end());
     for (float f : r.flux)
         logFlux.push_back(f > 0 ? std::log2(double(f)) : NAN);
@@ -546,44 +596,69 @@ std::string page(const PlacementResult& r, const ProbesFile& records, const std:
     const std::string dlCaption = "(c) luminance distance to probe " +
                                   (mark >= 0 ? std::to_string(mark) : "–") +
                                   " (figure 11 of the paper), block mean";
-
-    // Step 3: per view, the plan and the four pictures of the grid.
-    const int ny = r.grid.dims.y;
+    std::string o = "<h2>The grid: light, candidates, distance, error</h2>\n";
     for (size_t i = 0; i < plans.size(); ++i) {
         const View v = makeView(r, plans[i].level);
-        o += "<section class=\"view\" id=\"view-" + std::to_string(i) + "\"><h2>" + esc(plans[i].title) +
-             "</h2>\n" + planSvg(plans[i], i == 0 ? "plan-all" : "plan-" + std::to_string(i)) +
-             "<p>Walls: the scene cut at " +
-             (plans[i].level < 0 ? std::string("every level shown") : "this height") +
-             ". Each probe's projection box (the box an engine projects onto) is a thin line in the probe's "
-             "colour, "
-             "drawn just inside the box so that it runs beside the walls. Also as report/" +
-             std::string(3 - std::min<size_t>(3, std::to_string(i).size()), '0') + std::to_string(i) +
-             ".png.";
-        if (i == 0 && int(plans.size()) - 1 < ny)
-            o += " The grid has " + std::to_string(ny) + " levels; " + std::to_string(plans.size() - 1) +
-                 ", evenly spaced, are shown.";
+        o += "<section class=\"view-pics\"><h3>" + esc(plans[i].title) + "</h3>\n";
         if (v.stride > 1)
-            o += " The pictures below draw blocks of " + std::to_string(v.stride) + "×" +
-                 std::to_string(v.stride) + " grid columns.";
-        o += "</p>\n<div class=\"pics\">\n" + glyphPicture(r, v, flux) + probePicture(r, v);
+            o += "<p>The pictures draw blocks of " + std::to_string(v.stride) + "×" +
+                 std::to_string(v.stride) + " grid columns.</p>\n";
+        o += "<div class=\"pics\">\n" + glyphPicture(r, v, flux) + probePicture(r, v);
         o += fieldPicture(r, v, lum, dl, false, mark, dlCaption);
         o += fieldPicture(r, v, r.evaluation.error, err, true, -1,
                           "(d) error e(x), block max; circles: probes");
         o += "</div>\n</section>\n";
     }
-    o += "<p>All levels: per column the brightest point for (a), all points of the column for (b), the mean "
-         "d<i>L</i> for (c), the largest e for (d).</p>\n";
+    return o + "<p>All levels: per column the brightest point for (a), all points of the column for (b), the "
+               "mean d<i>L</i> for (c), the largest e for (d).</p>\n";
+}
 
-    // Step 4: the tables.
-    return o + tables(r, records) + "</body></html>\n";
+/// Last: the run's device, the paper's Table 1, counts, timings, the error, what was skipped, the
+/// parameters.
+std::string runSection(const PlacementResult& r) {
+    std::string o = "<h2>The run</h2>\n<p>Device: " + esc(r.device) + ".";
+    if (r.peakRssBytes > 0)
+        o += " Peak memory " + num(double(r.peakRssBytes) / (1 << 20), 1) + " MiB, probe pixels at most " +
+             num(double(r.peakPixelBytes) / (1 << 20), 1) + " MiB at once.";
+    o += "</p>\n";
+    o += "<h2>Error</h2>\n" + errors(r);
+    o += "<h2>Summary</h2>\n" + summary(r);
+    o += "<h2>Timings</h2>\n" + timings(r);
+    std::vector<std::vector<std::string>> counts;
+    const nlohmann::json countsJson = toJson(r.counts);
+    for (const auto& [k, v] : countsJson.items())
+        counts.push_back({esc(k), std::to_string(v.get<size_t>())});
+    o += "<h2>Counts</h2>\n" + table({"what", "count"}, counts);
+    std::vector<std::vector<std::string>> skipped;
+    for (const auto& s : r.skipped)
+        skipped.push_back({esc(s.what), esc(s.why)});
+    o += "<h2>Skipped</h2>\n" +
+         (skipped.empty() ? "<p>Nothing was skipped.</p>\n" : table({"what", "why"}, skipped));
+    std::vector<std::vector<std::string>> params;
+    for (const auto& [k, v] : r.parameters)
+        params.push_back({esc(k), esc(v)});
+    return o + "<h2>Parameters</h2>\n" + table({"parameter", "value"}, params);
+}
+
+/// The page: what an artist needs first (the top view, the probes), the pictures of the grid, the
+/// run's numbers last.
+std::string page(const PlacementResult& r, const ProbesFile& records, const std::vector<PlanView>& plans,
+                 const Scene* scene) {
+    std::string o = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>probeplace: " +
+                    esc(r.sceneName) + "</title>\n" + kStyle + kScript + "</head><body>\n";
+    o += headSection(r, plans);
+    o += topViewSection(r, plans);
+    o += probeTableSection(r, records, scene);
+    o += picturesSection(r, plans);
+    o += runSection(r);
+    return o + "</body></html>\n";
 }
 
 } // namespace
 
 std::string html(const PlacementResult& r, const Scene* scene) {
     const ProbesFile records = probeRecords(r);
-    return page(r, records, planViews(r, records, scene, shownLevels(r)));
+    return page(r, records, planViews(r, records, scene, shownLevels(r)), scene);
 }
 
 std::string pngName(size_t view) {
@@ -603,7 +678,7 @@ void write(const std::filesystem::path& dir, const PlacementResult& r, const Sce
             writeRgb8(dir / pngName(i), w, h, rgb);
         }
     });
-    writeFileAtomic(dir / "report.html", page(r, records, plans));
+    writeFileAtomic(dir / "report.html", page(r, records, plans, scene));
 }
 
 } // namespace pp::report

@@ -288,3 +288,38 @@ TEST_CASE("report::write leaves report.html and one PNG per view that an image r
     CHECK_FALSE(std::filesystem::exists(dir / report::pngName(4)));
     std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("the report leads with the top view, then the probe table, the pictures, the run last",
+          "[output]") {
+    const PlacementResult r = synthetic({6, 3, 5});
+    const Scene scene = roomWithPillar();
+    const std::string page = report::html(r, &scene);
+    const size_t plan = page.find("id=\"plan-all\""), probes = page.find("<h2>Probes</h2>"),
+                 pictures = page.find("<section class=\"view-pics\""), run = page.find("<h2>The run</h2>"),
+                 timings = page.find("<h2>Timings</h2>"), counts = page.find("<h2>Counts</h2>");
+    REQUIRE(plan != std::string::npos);
+    REQUIRE(probes != std::string::npos);
+    REQUIRE(pictures != std::string::npos);
+    REQUIRE(run != std::string::npos);
+    CHECK(plan < probes);
+    CHECK(probes < pictures);
+    CHECK(pictures < run);
+    CHECK(run < timings);
+    CHECK(run < counts);
+    // One picture block per view, switched with the plans.
+    CHECK(occurrences(page, "<section class=\"view-pics\"") == occurrences(page, "<section class=\"view\""));
+    // The table: the room that holds each probe, the error over the points it serves, why it is there.
+    const std::string table = page.substr(probes, pictures - probes);
+    CHECK(occurrences(table, "<td>room 0, (") == 2);
+    CHECK(table.find("your existing probe") != std::string::npos);
+    CHECK(table.find("cluster 0: ") != std::string::npos);
+    double sum[2] = {0, 0};
+    size_t n[2] = {0, 0};
+    for (size_t i = 0; i < r.evaluation.assigned.size(); ++i)
+        sum[r.evaluation.assigned[i]] += r.evaluation.error[i], ++n[r.evaluation.assigned[i]];
+    for (int k = 0; k < 2; ++k) {
+        char served[64];
+        std::snprintf(served, sizeof served, "<td>%.3f over %zu points</td>", sum[k] / double(n[k]), n[k]);
+        CHECK(table.find(served) != std::string::npos);
+    }
+}
