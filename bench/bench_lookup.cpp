@@ -7,6 +7,8 @@
 // in process CPU seconds (all threads; on a loaded machine the CPU time is the
 // steadier figure). Never fails for being slow.
 //   build/bench_lookup [--probes N] [--repeat R] [--threads T]
+// Each lookup model in turn: box from the 32×16 maps (the loops), box exact from 64×32 maps,
+// box-fixed and plain.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -91,29 +93,45 @@ int main(int argc, char** argv) {
         probes.push_back(points[pick[k]]);
         probeMaps.copyFrom(k, maps, pick[k]);
     }
+    // The same probes with maps at 64×32 (the station's render size): the exact box order.
+    EvalMaps fineMaps = probeMaps;
+    fineMaps.keepFine = true, fineMaps.fineWidth = 64, fineMaps.fineHeight = 32;
+    fineMaps.fine.resize(fineMaps.count * fineMaps.fineFloats());
+    for (float& v : fineMaps.fine)
+        v = uniform2(rng);
     std::optional<BoxFitter> fitter;
     const double rays = seconds([&] { fitter.emplace(points, &embree, threads); }).wall;
-    std::vector<double> box, plain, boxCpu, plainCpu;
-    double uncovered = 0;
-    for (int r = 0; r < repeat; ++r) {
-        const Time b = seconds([&] {
-            uncovered =
-                evaluatePlacement(points, maps, probes, probeMaps, &embree, threads, RawErrors::No, &*fitter)
-                    .uncoveredFraction;
-        });
-        const Time p = seconds(
-            [&] { evaluatePlacement(points, maps, probes, probeMaps, &embree, threads, RawErrors::No); });
-        box.push_back(b.wall), boxCpu.push_back(b.cpu), plain.push_back(p.wall), plainCpu.push_back(p.cpu);
-    }
+    struct Row {
+        const char* name;
+        LookupModel model;
+        const EvalMaps* maps;
+        std::vector<double> wall, cpu;
+        double uncovered = 0;
+    };
+    std::vector<Row> rows = {
+        {"box, from 32x16 maps (the loops)", LookupModel::Box, &probeMaps, {}, {}},
+        {"box, exact from 64x32 maps (evaluate, probes.json)", LookupModel::Box, &fineMaps, {}, {}},
+        {"box-fixed", LookupModel::BoxFixed, &probeMaps, {}, {}},
+        {"plain", LookupModel::Plain, &probeMaps, {}, {}}};
+    for (int r = 0; r < repeat; ++r)
+        for (Row& row : rows) {
+            fitter->lookup = row.model == LookupModel::Plain ? LookupModel::Box : row.model;
+            const BoxFitter* f = row.model == LookupModel::Plain ? nullptr : &*fitter;
+            const Time t = seconds([&] {
+                row.uncovered =
+                    evaluatePlacement(points, maps, probes, *row.maps, &embree, threads, RawErrors::No, f)
+                        .uncoveredFraction;
+            });
+            row.wall.push_back(t.wall), row.cpu.push_back(t.cpu);
+        }
     std::printf("# box-projected evaluation\n");
-    std::printf("station at density 2; maps of random content; probes from the uniform baseline; %u hardware "
-                "threads, %d used (0: all); median of %d\n\n",
-                std::thread::hardware_concurrency(), threads, repeat);
     std::printf(
-        "| valid points | probes | box fit rays s | box evaluation s (CPU s) | plain evaluation s (CPU "
-        "s) | uncovered |\n"
-        "|---|---|---|---|---|---|\n");
-    std::printf("| %zu | %zu | %.3f | %.3f (%.3f) | %.3f (%.3f) | %.3f |\n", points.size(), probes.size(),
-                rays, median(box), median(boxCpu), median(plain), median(plainCpu), uncovered);
+        "station at density 2: %zu valid points, %zu probes from the uniform baseline; maps of random "
+        "content; box fit rays %.3f s; %u hardware threads, %d used (0: all); median of %d\n\n",
+        points.size(), probes.size(), rays, std::thread::hardware_concurrency(), threads, repeat);
+    std::printf("| lookup | evaluation s (CPU s) | uncovered |\n|---|---|---|\n");
+    for (const Row& row : rows)
+        std::printf("| %s | %.3f (%.3f) | %.3f |\n", row.name, median(row.wall), median(row.cpu),
+                    row.uncovered);
     return 0;
 }

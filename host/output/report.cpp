@@ -543,7 +543,8 @@ std::string probeTableSection(const PlacementResult& r, const ProbesFile& record
         const PlacedProbe& p = r.probes[k];
         std::string room = p.room >= 0 ? "room " + std::to_string(p.room) : "";
         if (p.clearance < r.probeClearance)
-            room += (room.empty() ? "" : ", ") + num(p.clearance, 2) + " m from a surface (nearer than the clearance)";
+            room += (room.empty() ? "" : ", ") + num(p.clearance, 2) +
+                    " m from a surface (nearer than the clearance)";
         std::string box = "–";
         if (k < records.probes.size()) {
             const ProbeRecord& q = records.probes[k];
