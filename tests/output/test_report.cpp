@@ -57,6 +57,9 @@ PlacementResult synthetic(glm::ivec3 dims, std::string name = "two probes") {
     b.source = ProbeSource::Existing;
     b.representative = Representative::Existing;
     b.point = 0;
+    a.room = b.room = 0;
+    a.clearance = 1.0f, b.clearance = 0.2f; // b nearer a surface than the clearance
+    r.probeClearance = 0.5f;
     r.evaluation.stats = {0.1, 0.3, 0.5};
     r.evaluation.statsRaw = {0.2, 0.4, 0.6};
     for (uint32_t v = 0; v < n; ++v) {
@@ -310,7 +313,8 @@ TEST_CASE("the report leads with the top view, then the probe table, the picture
     CHECK(occurrences(page, "<section class=\"view-pics\"") == occurrences(page, "<section class=\"view\""));
     // The table: the room that holds each probe, the error over the points it serves, why it is there.
     const std::string table = page.substr(probes, pictures - probes);
-    CHECK(occurrences(table, "<td>room 0, (") == 2);
+    CHECK(occurrences(table, "<td>room 0, (") == 1);
+    CHECK(occurrences(table, "<td>room 0, 0.20 m from a surface (nearer than the clearance), (") == 1);
     CHECK(table.find("your existing probe") != std::string::npos);
     CHECK(table.find("cluster 0: ") != std::string::npos);
     double sum[2] = {0, 0};
