@@ -78,11 +78,14 @@ Evaluation finalEvaluation(const ProbeRenderer& renderer, const RenderOptions& r
     return evaluatePlacement(at.points, at.maps, list.positions, maps, &embree, 0, RawErrors::Yes, boxes);
 }
 
-// The level's rooms, each final probe's room and its distance to the nearest surface: what the
-// report marks and what the stability across seeds is counted by.
+Rooms levelRooms(const Grid& grid, const EmbreeScene& embree) {
+    return findRooms(grid,
+                     [&](uint32_t g) { return !embree.surfaceWithin(grid.position(g), RoomClearance); });
+}
+
+// Each final probe's room and its distance to the nearest surface: what the report marks and what
+// the stability across seeds is counted by.
 void locateProbes(PlacementResult& r, const EmbreeScene& embree, float clearance) {
-    r.rooms = findRooms(r.grid,
-                        [&](uint32_t g) { return !embree.surfaceWithin(r.grid.position(g), RoomClearance); });
     r.probeClearance = clearance;
     for (PlacedProbe& p : r.probes) {
         p.room = r.rooms.at(r.grid, p.position);

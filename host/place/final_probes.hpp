@@ -37,8 +37,12 @@ Evaluation finalEvaluation(const ProbeRenderer& renderer, const RenderOptions& r
                            const ValidPoints& at, const EmbreeScene& embree, const BoxFitter* boxes,
                            const ProbeList& list, size_t gridSize, Evaluation ev);
 
-/// The level's rooms (grid/rooms.hpp), each final probe's room and its distance to the nearest
-/// surface: what the report marks and what stability across seeds is counted by.
+/// The level's rooms (grid/rooms.hpp): where a representative without a clear site in its region
+/// goes, what the report and probes.json count probes by.
+Rooms levelRooms(const Grid& grid, const EmbreeScene& embree);
+
+/// Each final probe's room (r.rooms) and its distance to the nearest surface: what the report
+/// marks and what stability across seeds is counted by.
 void locateProbes(PlacementResult& r, const EmbreeScene& embree, float clearance);
 
 /// The final cluster of each candidate: the cluster of the automatic probe that kept it, else -1.

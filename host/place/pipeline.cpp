@@ -541,6 +541,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     lightField(data.features, o.advect.fieldEpsilon, r);
     data.maps.site = clearSites(embree, points, o.probeClearance); // where automatic probes may stand
     data.maps.clearance = surfaceDistances(embree, points, 4.0f);  // the medoids' tie-break
+    r.rooms = levelRooms(r.grid, embree); // a representative's fallback to a clear site
 
     // Stage 4: tracing.
     r.advect = traceParticles(*device, r.grid, r.validGrid, ag, o.advect);
@@ -561,7 +562,10 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     timer.lap("clustering");
 
     // Stage 7: representatives, and the probes rendered off the grid.
-    const ValidPoints at{points, data.maps, r.validGrid};
+    std::vector<int32_t> pointRooms(nValid);
+    for (size_t v = 0; v < nValid; ++v)
+        pointRooms[v] = r.rooms.of[r.validGrid[v]];
+    const ValidPoints at{points, data.maps, r.validGrid, pointRooms};
     std::vector<ClusterProbe> reps =
         clusterProbes(clusters, r.candidates, at, o.representative == Representative::Mean);
     size_t firstExisting = 0;

@@ -1,7 +1,24 @@
 // See representatives.hpp.
 #include "place/representatives.hpp"
 
+#include <limits>
+
 namespace pp {
+
+uint32_t ValidPoints::medoidOf(const std::vector<uint32_t>& region, uint32_t fallback) const {
+    const uint32_t m = medoid(maps, region.empty() ? std::vector<uint32_t>{fallback} : region, validGrid);
+    if (maps.site.empty() || maps.site[m] || room.empty() || room[m] < 0) return m;
+    uint32_t best = m;
+    float bestDistance = std::numeric_limits<float>::infinity();
+    for (uint32_t v = 0; v < points.size(); ++v) {
+        const float d = glm::distance(points[v], points[m]);
+        if (!maps.site[v] || room[v] != room[m]) continue;
+        // Ties to the lower grid index, so that the answer does not depend on how points are numbered.
+        if (d < bestDistance || (d == bestDistance && validGrid[v] < validGrid[best]))
+            best = v, bestDistance = d;
+    }
+    return best;
+}
 
 std::vector<ClusterProbe> clusterProbes(const ClusterResult& clusters, const Candidates& candidates,
                                         const ValidPoints& at, bool atMean) {

@@ -18,10 +18,11 @@ struct ValidPoints {
     const std::vector<glm::vec3>& points;
     const EvalMaps& maps;
     const std::vector<uint32_t>& validGrid;
-    /// Medoid of a region (of its own medoid when the region is empty).
-    uint32_t medoidOf(const std::vector<uint32_t>& region, uint32_t fallback) const {
-        return medoid(maps, region.empty() ? std::vector<uint32_t>{fallback} : region, validGrid);
-    }
+    const std::vector<int32_t>& room; ///< per point: its room (grid/rooms.hpp), -1 none; may be empty
+    /// Medoid of a region (of its own medoid when the region is empty), at a clear site: a region
+    /// with none (a few points under a ceiling lamp) takes the clear site of its medoid's room
+    /// nearest the medoid.
+    uint32_t medoidOf(const std::vector<uint32_t>& region, uint32_t fallback) const;
 };
 
 /// One probe per cluster, in cluster order; with atMean, at the candidates' mean position (point -1).
