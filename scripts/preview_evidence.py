@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The evidence of docs/RESULTS.md, "What a player sees": for each scene, place it, preview
-its default views with the uniform and k-means baselines at the same count, measure each probe
+its default views with the uniform, k-means and greedy baselines at the same count, measure each probe
 image against the truth (relative L2 of the reflection from preview.json, and FLIP from the PyPI
 package flip-evaluator on the PNGs), take the grid-point box error of each placement from
 `probeplace evaluate`, and the rank correlation between the two over the placements, per view.
@@ -15,7 +15,7 @@ import os
 import subprocess
 import sys
 
-SETS = ["auto", "uniform", "kmeans"]
+SETS = ["auto", "uniform", "kmeans", "greedy"]
 MODELS = ["box", "box-fixed"]
 
 
@@ -67,7 +67,7 @@ def scene_evidence(build, out, scene, with_grid=True):
     pv = json.load(open(done)) if os.path.exists(done) else None
     if pv is None or pv["sets"] != SETS:
         pv = json.loads(run([exe, "preview", scene, "--probes", os.path.join(d, "probes.json"),
-                             "--baseline", "uniform,kmeans", "--views", "8", "--json"]))
+                             "--baseline", "uniform,kmeans,greedy", "--views", "8", "--json"]))
     grid = {s: float("nan") for s in SETS}
     for s in (SETS if with_grid else []):
         args = [exe, "evaluate", scene, "--probes", os.path.join(d, "probes.json"), "--json"]

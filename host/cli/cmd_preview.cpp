@@ -112,9 +112,11 @@ void run(const PreviewCommand& c) {
                 baselines.push_back(PreviewBaseline::Uniform);
             else if (item == "kmeans")
                 baselines.push_back(PreviewBaseline::Kmeans);
+            else if (item == "greedy")
+                baselines.push_back(PreviewBaseline::Greedy);
             else
                 throw InputError("--baseline '" + c.baseline +
-                                 "': expected uniform, kmeans or both (uniform,kmeans)");
+                                 "': expected uniform, kmeans or greedy, comma-separated (uniform,kmeans)");
         }
     }
     const std::vector<float> roughness = parseRoughness(c.roughness);
@@ -152,7 +154,7 @@ void run(const PreviewCommand& c) {
     const ProbeRenderer renderer(scene, embree);
     std::vector<ProbeSetSpec> sets{placementSet(probes)};
     for (PreviewBaseline b : baselines)
-        sets.push_back(baselineSet(scene, embree, b, probes.probes.size()));
+        sets.push_back(baselineSet(scene, embree, renderer, b, probes.probes.size()));
     PreviewSettings s;
     s.view.width = res.x;
     s.view.height = res.y;
@@ -218,7 +220,7 @@ void addPreviewCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--fov", c->fov, "horizontal field of view, degrees")->capture_default_str();
     cmd->add_option("--baseline", c->baseline,
-                    "uniform, kmeans or uniform,kmeans: also these placements of the same count");
+                    "uniform, kmeans, greedy, comma-separated: also these placements of the same count");
     cmd->add_option("--bake-resolution", c->bake, "WxH of probes rendered for want of a baked EXR")
         ->capture_default_str();
     cmd->add_flag("--json", c->json, "print preview.json (with the total seconds) on stdout");

@@ -1,7 +1,7 @@
-// The probe sets a preview reads: the placement's (probes.json and its baked maps) and a
-// uniform placement of the same count (evaluate/baselines.hpp, boxes fitted as for every
-// baseline), each turned into an EngineLookup with its maps at the bake's resolution and their
-// box-fixed prefilters.
+// The probe sets a preview reads: the placement's (probes.json and its baked maps) and the
+// baselines of the same count (evaluate/baselines.hpp: uniform, k-means, greedy; boxes fitted as
+// for every baseline), each turned into an EngineLookup with its maps at the bake's resolution and
+// their box-fixed prefilters.
 #pragma once
 #include <filesystem>
 #include <string>
@@ -27,15 +27,17 @@ struct ProbeSetSpec {
 ProbeSetSpec placementSet(const ProbesFile& file);
 
 /// The baselines a preview can show beside the placement.
-enum class PreviewBaseline : uint8_t { Uniform, Kmeans };
-/// "uniform" or "kmeans".
+enum class PreviewBaseline : uint8_t { Uniform, Kmeans, Greedy };
+/// "uniform", "kmeans" or "greedy".
 const char* baselineName(PreviewBaseline b);
 
 /// A baseline of `count` probes among the scene's valid grid points (evaluate/baselines.hpp: a
-/// uniform sub-grid, or k-means on positions); each valid point is served by its nearest probe
-/// and each box fitted around the points it serves (BoxFitter), as for every baseline.
-ProbeSetSpec baselineSet(const Scene& scene, const EmbreeScene& embree, PreviewBaseline baseline,
-                         size_t count);
+/// uniform sub-grid, k-means on positions, or greedy insertion under the box error, which renders
+/// every valid point's probe at the scene's render settings first, as `evaluate --baseline greedy`
+/// does); each valid point is served by its nearest probe and each box fitted around the points
+/// it serves (BoxFitter), as for every baseline.
+ProbeSetSpec baselineSet(const Scene& scene, const EmbreeScene& embree, const ProbeRenderer& renderer,
+                         PreviewBaseline baseline, size_t count);
 
 /// How the maps of a set are made.
 struct MapSettings {

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
 #include "../cli/cli_run.hpp"
 
@@ -63,6 +64,22 @@ TEST_CASE("probeplace preview refuses bad cameras with exit 2 and renders a smal
         const CliResult r = runCli(base + " --camera 1,2:3,4,5");
         CHECK(r.exitCode == 2);
         CHECK(r.output.find("X,Y,Z:TX,TY,TZ") != std::string::npos);
+    }
+    SECTION("not a baseline") {
+        const CliResult r = runCli(base + " --camera 0.5,1.6,0.5:5.5,0.8,3.5 --baseline uniform,best");
+        CHECK(r.exitCode == 2);
+        CHECK(r.output.find("--baseline 'uniform,best'") != std::string::npos);
+    }
+    SECTION("the greedy baseline beside the placement, at its count") {
+        const CliResult r =
+            runCli(base + " --camera 0.5,1.6,0.5:5.5,0.8,3.5 --roughness 0.3 --baseline greedy,uniform");
+        INFO(r.output);
+        REQUIRE(r.exitCode == 0);
+        CHECK(fs::exists(dir / "preview" / "v0_r0.30_greedy_box_heat.png"));
+        const nlohmann::json j = nlohmann::json::parse(readText(dir / "preview.json"));
+        REQUIRE(j.at("sets") == nlohmann::json({"auto", "greedy", "uniform"}));
+        CHECK(j.at("set_sizes")[1] == j.at("set_sizes")[0]);
+        CHECK(j.at("set_sizes")[2] == j.at("set_sizes")[0]);
     }
     SECTION("a good camera and the default view") {
         CliResult r = runCli(base + " --camera 0.5,1.6,0.5:5.5,0.8,3.5 --roughness 0.3");
