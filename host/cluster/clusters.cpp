@@ -4,10 +4,28 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <unordered_map>
 
 namespace pp {
+
+namespace {
+
+// The grid index of the point with a probe nearest grid point g (ties: the lowest valid index).
+uint32_t nearestProbed(const ClusterGrid& grid, uint32_t g) {
+    const glm::ivec3 cg = grid.coords(g);
+    uint32_t best = grid.gridIndex.front();
+    long bestD = std::numeric_limits<long>::max();
+    for (uint32_t h : grid.gridIndex) {
+        const glm::ivec3 d = grid.coords(h) - cg;
+        const long d2 = long(d.x) * d.x + long(d.y) * d.y + long(d.z) * d.z;
+        if (d2 < bestD) bestD = d2, best = h;
+    }
+    return best;
+}
+
+} // namespace
 
 Candidates findCandidates(const ClusterGrid& grid, const std::vector<uint32_t>& endCellGrid,
                           int minParticles) {
@@ -15,13 +33,18 @@ Candidates findCandidates(const ClusterGrid& grid, const std::vector<uint32_t>& 
     std::unordered_map<uint32_t, uint32_t> count; // end cell grid index -> particles
     for (uint32_t e : endCellGrid)
         ++count[e];
+    // Only a point with a probe can be a candidate: on the adaptive grid a particle may end at a
+    // valid point that was interpolated, not rendered (a trap window's centre); its particles join
+    // the nearest candidate.
+    auto probed = [&](uint32_t g) { return g < grid.validIndex.size() && grid.validIndex[g] >= 0; };
     std::vector<uint32_t> cells;
     for (auto& [g, c] : count)
-        if (int(c) >= minParticles) cells.push_back(g);
+        if (int(c) >= minParticles && probed(g)) cells.push_back(g);
     if (cells.empty() && !count.empty()) {
         uint32_t best = 0, bestCount = 0;
         for (auto& [g, c] : count)
             if (c > bestCount || (c == bestCount && g < best)) best = g, bestCount = c;
+        if (!probed(best)) best = nearestProbed(grid, best);
         cells.push_back(best);
     }
     std::sort(cells.begin(), cells.end());

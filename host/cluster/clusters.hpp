@@ -36,9 +36,10 @@ struct Candidates {
     std::vector<uint32_t> basin;     ///< per valid point: the candidate its particle reached
 };
 
-/// Candidates are the end cells where at least minParticles particles end. A particle whose end
-/// cell is not a candidate joins the candidate nearest that cell (ties: lowest grid index). When
-/// no cell reaches minParticles, the cell with the most particles is the one candidate.
+/// Candidates are the end cells with a probe (validIndex >= 0) where at least minParticles
+/// particles end. A particle whose end cell is not a candidate joins the candidate nearest that
+/// cell (ties: lowest grid index). When no cell qualifies, the cell with the most particles (or
+/// the point with a probe nearest it) is the one candidate.
 Candidates findCandidates(const ClusterGrid& grid, const std::vector<uint32_t>& endCellGrid,
                           int minParticles);
 
