@@ -66,6 +66,7 @@ void validate(const PlaceCommand& c) {
     checkOption("--merge-radius", o.cluster.mergeRadius, ranges::mergeRadius);
     checkOption("--refine-threshold", o.refineSettings.threshold, ranges::refineThreshold);
     checkOption("--probe-clearance", o.probeClearance, ranges::probeClearance);
+    checkOption("--room-gain", o.roomSettings.gain, ranges::roomGain);
     parseResolution(c.bake, "--bake-resolution", true);
     if (c.bakeSpp) checkOption("--bake-spp", *c.bakeSpp, ranges::spp);
     if (c.bakeBounces) checkOption("--bake-bounces", *c.bakeBounces, ranges::bounces);
@@ -278,6 +279,10 @@ void addPlaceCommand(CLI::App& app) {
                     "remove probes while the mean error rises by less than this in all (default " +
                         std::to_string(c->options.decimateSettings.mergeError) +
                         "; off: keep every cluster)");
+    cmd->add_option("--room-gain", o.roomSettings.gain,
+                    "a room gets a second or later probe only where it lowers the room's own mean error "
+                    "by at least this")
+        ->capture_default_str();
     cmd->add_option(
         "--probes-dir", c->probesDir,
         "probes rendered by an engine: DIR/grid.json and DIR/<grid index>.exr (skips the renderer)");

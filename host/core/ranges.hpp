@@ -55,6 +55,7 @@ constexpr IntRange minParticles{1, intMax};
 constexpr RealRange mergeRadius{0, inf}; ///< grid cells
 constexpr RealRange refineThreshold{0, inf, true};
 constexpr RealRange probeClearance{0, 100}; ///< metres
+constexpr RealRange roomGain{0, 1};         ///< of a room's mean e
 constexpr IntRange threads{0, 4096};        ///< 0: all cores
 } // namespace ranges
 

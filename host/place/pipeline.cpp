@@ -25,6 +25,7 @@
 #include "place/probe_data.hpp"
 #include "place/representatives.hpp"
 #include "place/resources.hpp"
+#include "place/room_probes.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
 
@@ -335,18 +336,36 @@ void controlClusters(std::vector<ClusterProbe>& reps, const Scene& scene, size_t
     if (!scene.placement.maxProbes) r.skipped.push_back({"max_probes", "no budget set"});
 }
 
+// Stage 8b (place/room_probes.hpp): each room's probes chosen on its own, in place of the
+// clusters' probes in it, unless --merge-error is off (every cluster kept) or the paper's mean
+// positions are asked for (they keep the level-wide decimation). Returns whether it ran.
+bool selectByRoom(const PlaceOptions& o, PlacementResult& r, const ValidPoints& at, const BoxFitter* boxes,
+                  const std::vector<float>& weight, const FixedProbes& fixed,
+                  std::vector<ClusterProbe>& reps) {
+    if (!o.decimate || o.representative != Representative::Medoid || r.rooms.rooms.empty()) return false;
+    const size_t before = reps.size();
+    reps = roomProbes(reps, at, r.grid, r.rooms, boxes, weight, fixed, o.roomSettings);
+    r.counts.decimated = before > reps.size() ? before - reps.size() : 0;
+    // Lloyd would move them by the level's mean, across doorways and by the noise of one site
+    // against its neighbour, which the selection's tie-break is there to ignore.
+    if (o.lloyd) r.skipped.push_back({"Lloyd refinement", "the rooms' selection placed the probes"});
+    return true;
+}
+
 // Stage 8b: the fewest probes (evaluate/decimate.hpp): automatic probes are removed while the
 // box-projected mean error rises less than --merge-error; the budget takes the same order.
+// byRoom: the rooms have taken the threshold's part (selectByRoom), only the budget is left.
 void decimateProbes(const ValidPoints& at, const EmbreeScene& embree, const BoxFitter* boxes,
-                    const PlaceOptions& o, std::optional<int> maxProbes, const std::vector<float>& weight,
-                    std::vector<ClusterProbe>& reps, ProbeList& list, PlacementResult& r) {
+                    const PlaceOptions& o, bool byRoom, std::optional<int> maxProbes,
+                    const std::vector<float>& weight, std::vector<ClusterProbe>& reps, ProbeList& list,
+                    PlacementResult& r) {
     const size_t budget = maxProbes ? size_t(std::max(0, *maxProbes)) : SIZE_MAX;
-    if (!o.decimate && budget >= list.probes.size()) {
-        r.skipped.push_back({"decimation", "--merge-error off"});
+    if ((!o.decimate || byRoom) && budget >= list.probes.size()) {
+        if (!o.decimate) r.skipped.push_back({"decimation", "--merge-error off"});
         return;
     }
     const DecimateSettings ds =
-        o.decimate ? o.decimateSettings : DecimateSettings{-1.0, o.decimateSettings.sample};
+        o.decimate && !byRoom ? o.decimateSettings : DecimateSettings{-1.0, o.decimateSettings.sample};
     const DecimateResult dr = decimate(at.points, at.maps, list.positions, list.maps, reps.size(), &embree,
                                        boxes, at.validGrid, ds, budget, weight);
     std::vector<uint32_t> gone = dr.removed;
@@ -355,7 +374,7 @@ void decimateProbes(const ValidPoints& at, const EmbreeScene& embree, const BoxF
         reps.erase(reps.begin() + k);
         list.erase(k);
     }
-    r.counts.decimated = dr.removed.size();
+    r.counts.decimated = r.counts.decimated.value_or(0) + dr.removed.size();
     if (list.probes.size() > budget)
         r.skipped.push_back({"max_probes " + std::to_string(budget), "the existing probes alone exceed it"});
 }
@@ -495,6 +514,7 @@ std::map<std::string, std::string> parameterEcho(const Scene& scene, float spaci
             {"probe_clearance", std::to_string(o.probeClearance)},
             {"lookup", lookupName(o.lookup)},
             {"merge_error", o.decimate ? std::to_string(o.decimateSettings.mergeError) : "off"},
+            {"room_gain", std::to_string(o.roomSettings.gain)},
             {"max_probes", scene.placement.maxProbes ? std::to_string(*scene.placement.maxProbes) : "none"}};
 }
 
@@ -591,11 +611,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     // Stage 8: cluster control: existing probes suppress the clusters they match, the budget
     // merges the closest pairs.
     controlClusters(reps, scene, firstExisting, o.cluster.mergeRadius * r.grid.spacing, w, compare, at, r);
-    ProbeList list = probeList(reps, scene.existingProbes, firstExisting, data.maps, off.maps);
-    r.counts.existingProbes = scene.existingProbes.size();
     timer.lap("cluster control");
-
-    // Stage 8b: the fewest probes under the error's lookup.
     std::optional<BoxFitter> fitter;
     if (o.lookup != LookupModel::Plain) {
         fixExistingBoxes(scene, fitter.emplace(points, &embree));
@@ -603,12 +619,18 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     }
     const BoxFitter* boxes = fitter ? &*fitter : nullptr;
     timer.lap("box fit rays");
-    decimateProbes(at, embree, boxes, o, scene.placement.maxProbes, w.weight, reps, list, r);
+
+    // Stage 8b: the fewest probes under the error's lookup, room by room, then the budget.
+    const bool byRoom =
+        selectByRoom(o, r, at, boxes, w.weight, {scene.existingProbes, off.maps, firstExisting}, reps);
+    ProbeList list = probeList(reps, scene.existingProbes, firstExisting, data.maps, off.maps);
+    r.counts.existingProbes = scene.existingProbes.size();
+    decimateProbes(at, embree, boxes, o, byRoom, scene.placement.maxProbes, w.weight, reps, list, r);
     timer.lap("decimation");
 
     // Stages 9–11: Lloyd, refinement where the error stays high, the artist's edits.
-    Evaluation ev =
-        improveProbes(at, embree, boxes, o, scene, reps.size(), {off.maps, editOff}, list, r, timer);
+    Evaluation ev = improveProbes(at, embree, boxes, o, scene, byRoom ? 0 : reps.size(), {off.maps, editOff},
+                                  list, r, timer);
 
     // Evaluation: the exact order of the box lookup, and the raw-map error, which is reported, not
     // optimised, so both are computed once here.

@@ -19,6 +19,7 @@
 #include "match/distances.hpp"
 #include "place/edits.hpp"
 #include "place/result.hpp"
+#include "place/room_probes.hpp"
 #include "scene/scene.hpp"
 #include "trace/advect.hpp"
 
@@ -47,6 +48,7 @@ struct PlaceOptions {
     LookupModel lookup = LookupModel::Box; ///< the error's lookup model (DESIGN.md §8)
     bool decimate = true;                  ///< remove probes the error does not need (issue 10)
     DecimateSettings decimateSettings;
+    RoomSettings roomSettings; ///< each room's probes (place/room_probes.hpp), --room-gain
     FeatureSettings features;
     MatchSettings match;
     AdvectSettings advect;

@@ -250,9 +250,11 @@ TEST_CASE("the plain lookup and --merge-error off keep today's behaviour", "[pip
 
 TEST_CASE("an existing probe suppresses the automatic probe that matches it", "[pipeline]") {
     Scene s = shipped("room_single_light");
-    // Next to the cluster's own probe (before Lloyd moves it, which may be beyond the merge radius).
+    // Cluster control on the clusters' own probes (no room selection, no Lloyd): the existing
+    // probe next to the cluster's probe drops it.
     PlaceOptions o = quick();
     o.lloyd = false;
+    o.decimate = false;
     const PlacementResult plain = run(s, o);
     REQUIRE(plain.probes.size() == 1);
     s.existingProbes.push_back(plain.probes[0].position + glm::vec3(0.3f, 0.0f, 0.2f));
@@ -261,6 +263,16 @@ TEST_CASE("an existing probe suppresses the automatic probe that matches it", "[
     REQUIRE(r.probes.size() == 1);
     CHECK(r.probes[0].source == ProbeSource::Existing);
     CHECK(r.counts.droppedForExisting == 1);
+    // By default the room's selection starts from an existing probe next to where its own would
+    // stand, and adds none beside it.
+    Scene t = shipped("room_single_light");
+    const PlacementResult alone = run(t, quick());
+    REQUIRE(alone.probes.size() == 1);
+    t.existingProbes.push_back(alone.probes[0].position + glm::vec3(0.3f, 0.0f, 0.2f));
+    const PlacementResult byRoom = run(t, quick());
+    INFO(describe(byRoom));
+    REQUIRE(byRoom.probes.size() == 1);
+    CHECK(byRoom.probes[0].source == ProbeSource::Existing);
 }
 
 TEST_CASE("an existing probe's projection box from the scene file is used instead of the fit",
@@ -301,7 +313,10 @@ TEST_CASE("an existing probe's projection box from the scene file is used instea
 TEST_CASE("Lloyd refinement never raises the error and stops within its rounds", "[pipeline]") {
     for (const char* name : {"room_single_light", "room_pillar", "two_rooms", "wall_two_lights_door_open",
                              "lift_shaft", "ring_room"}) {
-        const PlacementResult r = run(shipped(name));
+        // On the clusters' own probes: after the rooms' selection Lloyd does not run.
+        PlaceOptions o = quick();
+        o.decimate = false;
+        const PlacementResult r = run(shipped(name), o);
         INFO(name << ": " << describe(r) << ", before " << r.errorBeforeLloyd << " after "
                   << r.evaluation.stats.mean);
         REQUIRE(r.errorBeforeLloyd >= 0);
@@ -362,6 +377,9 @@ TEST_CASE("refinement puts a probe in the pillar's shadow and lowers the error",
     // 0.5 m of the pillar on this grid, so the clearance is off.
     o.lookup = LookupModel::BoxFixed;
     o.probeClearance = 0.0f;
+    // One probe before refinement, whatever a second one would buy under box-fixed (a corner
+    // probe lowers the room's mean by more than the room gain there): refinement is under test.
+    o.roomSettings.gain = 1.0;
     const PlacementResult plain = run(s, o);
     o.refine = true;
     const PlacementResult r = run(s, o);

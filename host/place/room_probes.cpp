@@ -1,0 +1,283 @@
+// See room_probes.hpp. Per room (or part): a weighted sample of its points, a lattice of its clear sites,
+// every site's error on every sample point once (a column each), then the forward selection on
+// those columns, which costs nothing more than minima and sums.
+#include "place/room_probes.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <optional>
+
+#include "core/parallel.hpp"
+#include "evaluate/box_fit.hpp"
+#include "evaluate/evaluate.hpp"
+
+namespace pp {
+namespace {
+
+constexpr double Unserved = std::numeric_limits<double>::infinity();
+
+// The points a room's errors are measured on: a weighted sample of its valid points in grid
+// order, each with its share of the room's mean times its importance weight.
+struct RoomSample {
+    std::vector<uint32_t> points;
+    std::vector<double> w;
+};
+
+RoomSample roomSample(const std::vector<uint32_t>& members, const ValidPoints& at,
+                      const std::vector<float>& weight, size_t n) {
+    std::vector<uint32_t> key(members.size());
+    std::vector<float> volume;
+    for (size_t i = 0; i < members.size(); ++i) {
+        key[i] = at.validGrid[members[i]];
+        if (!at.maps.weight.empty()) volume.push_back(at.maps.weight[members[i]]);
+    }
+    const WeightedSample drawn = weightedSample(members.size(), key, volume, n);
+    RoomSample s;
+    for (size_t i = 0; i < drawn.items.size(); ++i) {
+        const uint32_t p = members[drawn.items[i]];
+        s.points.push_back(p);
+        s.w.push_back(drawn.share[i] * (weight.empty() ? 1.0 : double(weight[p])));
+    }
+    return s;
+}
+
+// The sites tried: the room's clear sites on every s-th grid column (x and z) counted from the
+// column of the room's middle, s doubling until at most `cap` remain. A lattice, not a stride of
+// the rendered sites, so that the sites tried do not depend on which points the adaptive grid
+// rendered around them; through the middle, so that a room's first probe can stand there.
+std::vector<uint32_t> roomSites(const std::vector<uint32_t>& members, const ValidPoints& at, const Grid& grid,
+                                size_t cap, const glm::vec3& centre) {
+    const std::vector<uint32_t> sites = sitesOf(at.maps, members);
+    const glm::ivec3 mid(glm::round((centre - grid.min) / grid.spacing));
+    auto onLattice = [](int c, int m, int s) { return ((c - m) % s + s) % s == 0; };
+    for (int s = 1;; s *= 2) {
+        std::vector<uint32_t> on;
+        for (uint32_t v : sites) {
+            const glm::ivec3 c = grid.coords(at.validGrid[v]);
+            if (onLattice(c.x, mid.x, s) && onLattice(c.z, mid.z, s)) on.push_back(v);
+        }
+        if (on.size() <= cap && !on.empty()) return on;
+        if (on.empty()) return strideSample(sites, at.validGrid, cap);
+    }
+}
+
+// What a probe shows the sample's points: through the room's box where it holds the point (the
+// run's box order), else plainly.
+struct Column {
+    const EvalMaps& maps;
+    size_t index;
+    glm::vec3 position;
+};
+
+std::vector<double> columnErrors(const Column& c, const RoomSample& s, const ValidPoints& at,
+                                 const BoxFitter* boxes, const ProjectionBox& box) {
+    std::vector<double> e(s.points.size());
+    std::optional<ProbeLookup> lookup;
+    if (boxes) lookup.emplace(prepareLookup(c.maps, c.index, boxes->lookup, false));
+    for (size_t i = 0; i < s.points.size(); ++i) {
+        const uint32_t p = s.points[i];
+        const glm::vec3 x = at.points[p];
+        e[i] = boxes && box.contains(x) ? boxError(at.maps, p, x, *lookup, c.position, box)
+                                        : mapError(at.maps, p, c.maps, c.index);
+    }
+    return e;
+}
+
+double meanOf(const std::vector<double>& best, const std::vector<double>& col, const RoomSample& s) {
+    double m = 0;
+    for (size_t i = 0; i < best.size(); ++i)
+        m += s.w[i] * std::min(best[i], col[i]);
+    return m;
+}
+
+// The least error so far at each point of a room's sample and of the whole room.
+struct Served {
+    std::vector<double> sample, all;
+    void add(const std::vector<double>& colSample, const std::vector<double>& colAll) {
+        for (size_t i = 0; i < sample.size(); ++i)
+            sample[i] = std::min(sample[i], colSample[i]);
+        for (size_t i = 0; i < all.size(); ++i)
+            all[i] = std::min(all[i], colAll[i]);
+    }
+};
+
+// One room: its fixed probes first, then the forward selection over its sites. Each step picks
+// on the sample's errors (every site against the sample) and decides on the whole room's (the
+// picked site against every point): the sample is what makes trying every site affordable, and
+// its noise must not decide whether a room gets another probe.
+std::vector<uint32_t> selectInRoom(const std::vector<uint32_t>& members, const ValidPoints& at,
+                                   const Grid& grid, const BoxFitter* boxes, const std::vector<float>& weight,
+                                   const FixedProbes& fixed, const RoomSettings& settings,
+                                   const std::vector<size_t>& fixedHere, const glm::vec3& centre) {
+    const RoomSample s = roomSample(members, at, weight, settings.sample);
+    const RoomSample all = roomSample(members, at, weight, members.size());
+    const std::vector<uint32_t> sites = roomSites(members, at, grid, settings.candidates, centre);
+    if (s.points.empty() || sites.empty()) return {};
+    const ProjectionBox box = boxes ? boxes->fit(s.points, at.points[sites[0]]) : ProjectionBox{};
+    Served served{std::vector<double>(s.points.size(), Unserved),
+                  std::vector<double>(all.points.size(), Unserved)};
+    for (size_t e : fixedHere) {
+        const ProjectionBox own = boxes ? boxes->fit(s.points, fixed.positions[e]) : ProjectionBox{};
+        const Column c{fixed.maps, fixed.first + e, fixed.positions[e]};
+        served.add(columnErrors(c, s, at, boxes, own), columnErrors(c, all, at, boxes, own));
+    }
+    std::vector<std::vector<double>> cols(sites.size());
+    parallelFor(sites.size(), 0, [&](size_t b, size_t e) {
+        for (size_t k = b; k < e; ++k)
+            cols[k] = columnErrors({at.maps, sites[k], at.points[sites[k]]}, s, at, boxes, box);
+    });
+    std::vector<glm::vec3> position(sites.size());
+    for (size_t k = 0; k < sites.size(); ++k)
+        position[k] = at.points[sites[k]];
+    std::vector<uint32_t> chosen;
+    std::vector<uint8_t> taken(sites.size(), 0);
+    double current = fixedHere.empty() ? Unserved : meanOf(served.all, served.all, all);
+    while (chosen.size() < settings.maxPerRoom && chosen.size() < sites.size()) {
+        std::vector<double> cost(sites.size(), Unserved);
+        for (size_t k = 0; k < sites.size(); ++k)
+            if (!taken[k]) cost[k] = meanOf(served.sample, cols[k], s);
+        // The first probe of a room without an artist's: of the sites within RoomTolerance of the
+        // least error, the one nearest the room's middle; a later one: of those that buy at least
+        // 1 - RoomTolerance of the best site's gain, the one nearest their middle.
+        const bool first = current == Unserved;
+        const double least = *std::min_element(cost.begin(), cost.end());
+        const double within = first
+                                  ? least + RoomTolerance * least
+                                  : least + RoomTolerance * (meanOf(served.sample, served.sample, s) - least);
+        const size_t k = pickRoomSite(cost, within, position, first ? &centre : nullptr);
+        const std::vector<double> colAll =
+            columnErrors({at.maps, sites[k], at.points[sites[k]]}, all, at, boxes, box);
+        const double next = meanOf(served.all, colAll, all);
+        // Placed where it lowers the room's mean by the gain (the first of a room always).
+        if (current != Unserved && !(current - next >= settings.gain)) break;
+        chosen.push_back(sites[k]);
+        taken[k] = 1;
+        served.add(cols[k], colAll);
+        current = next;
+    }
+    return chosen;
+}
+
+// Which cluster a probe at valid point v serves: the one whose region holds v, else the nearest
+// cluster probe in its room, else none.
+int clusterFor(uint32_t v, int32_t room, const std::vector<ClusterProbe>& reps,
+               const std::map<uint32_t, size_t>& regionOf, const ValidPoints& at,
+               const std::vector<int32_t>& repRoom) {
+    if (auto it = regionOf.find(v); it != regionOf.end()) return int(it->second);
+    int best = -1;
+    float bd = std::numeric_limits<float>::infinity();
+    for (size_t k = 0; k < reps.size(); ++k)
+        if (repRoom[k] == room && glm::distance(reps[k].position, at.points[v]) < bd)
+            bd = glm::distance(reps[k].position, at.points[v]), best = int(k);
+    return best;
+}
+
+} // namespace
+
+size_t pickRoomSite(const std::vector<double>& cost, double within, const std::vector<glm::vec3>& position,
+                    const glm::vec3* anchor) {
+    std::vector<size_t> near;
+    glm::vec3 mean(0.0f);
+    for (size_t k = 0; k < cost.size(); ++k)
+        if (cost[k] <= within) {
+            near.push_back(k);
+            mean += position[k];
+        }
+    const glm::vec3 to = anchor ? *anchor : mean / float(near.size());
+    size_t pick = near[0];
+    for (size_t k : near)
+        if (glm::distance(position[k], to) < glm::distance(position[pick], to)) pick = k;
+    return pick;
+}
+
+namespace {
+
+// A room, or one of the equal parts of a room longer than the span along its longer horizontal
+// axis (a corridor): what one selection serves.
+struct Part {
+    int32_t room = -1;
+    std::vector<uint32_t> members;
+    std::vector<size_t> fixed;
+    glm::vec3 centre{0.0f}; ///< mean position of its clear sites (of its points where none is)
+};
+
+// Parts about `span` long: a 24 m corridor in three at 8 m, an 8 × 12 m room whole.
+int partsAlong(float length, float span) {
+    return std::max(1, int(std::lround(length / span)));
+}
+
+std::vector<Part> roomParts(const ValidPoints& at, const Grid& grid, const Rooms& rooms,
+                            const FixedProbes& fixed, float span) {
+    // Along a room's longer horizontal side, in n parts; from the grid's rooms, not the rendered
+    // points, so that the parts are the same whatever was rendered.
+    auto split = [&](size_t r) {
+        const Room& room = rooms.rooms[r];
+        const glm::vec3 ext = room.max - room.min;
+        const int axis = ext.x >= ext.z ? 0 : 2;
+        return std::pair{axis, partsAlong(ext[axis], span)};
+    };
+    std::vector<size_t> first(rooms.rooms.size());
+    std::vector<Part> parts;
+    for (size_t r = 0; r < rooms.rooms.size(); ++r) {
+        first[r] = parts.size();
+        for (int k = 0; k < split(r).second; ++k)
+            parts.push_back({int32_t(r), {}, {}, glm::vec3(0.0f)});
+    }
+    auto partOf = [&](int32_t r, const glm::vec3& x) {
+        const Room& room = rooms.rooms[size_t(r)];
+        const auto [axis, n] = split(size_t(r));
+        const float ext = room.max[axis] - room.min[axis];
+        const int k = ext > 0 ? int((x[axis] - room.min[axis]) / ext * float(n)) : 0;
+        return first[size_t(r)] + size_t(std::clamp(k, 0, n - 1));
+    };
+    for (uint32_t v = 0; v < at.points.size(); ++v)
+        if (at.room[v] >= 0) parts[partOf(at.room[v], at.points[v])].members.push_back(v);
+    for (size_t e = 0; e < fixed.positions.size(); ++e)
+        if (const int32_t r = rooms.at(grid, fixed.positions[e]); r >= 0)
+            parts[partOf(r, fixed.positions[e])].fixed.push_back(e);
+    // The middle a part's first probe is drawn to: the mean of its rendered clear sites (measured
+    // on the station, seeds 1–5, the grid room's own centre matched 80 % of the probes across seeds
+    // and gave room 7 one probe or two; this, 85 % and two on every seed).
+    for (Part& p : parts) {
+        const std::vector<uint32_t> sites = sitesOf(at.maps, p.members);
+        for (uint32_t v : sites)
+            p.centre += at.points[v] / float(sites.size());
+    }
+    return parts;
+}
+
+} // namespace
+
+std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, const ValidPoints& at,
+                                     const Grid& grid, const Rooms& rooms, const BoxFitter* boxes,
+                                     const std::vector<float>& weight, const FixedProbes& fixed,
+                                     const RoomSettings& settings) {
+    std::vector<int32_t> repRoom(reps.size());
+    std::map<uint32_t, size_t> regionOf;
+    for (size_t k = 0; k < reps.size(); ++k) {
+        repRoom[k] = rooms.at(grid, reps[k].position);
+        for (uint32_t v : reps[k].region)
+            regionOf.emplace(v, k);
+    }
+    std::vector<ClusterProbe> out;
+    for (const Part& part : roomParts(at, grid, rooms, fixed, settings.span))
+        for (uint32_t v :
+             selectInRoom(part.members, at, grid, boxes, weight, fixed, settings, part.fixed, part.centre)) {
+            ClusterProbe p;
+            p.point = int32_t(v);
+            p.position = at.points[v];
+            if (const int k = clusterFor(v, part.room, reps, regionOf, at, repRoom); k >= 0) {
+                p.cluster = reps[k].cluster;
+                p.members = reps[k].members;
+                p.region = reps[k].region;
+            }
+            out.push_back(std::move(p));
+        }
+    for (size_t k = 0; k < reps.size(); ++k)
+        if (repRoom[k] < 0) out.push_back(reps[k]);
+    return out;
+}
+
+} // namespace pp

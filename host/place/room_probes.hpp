@@ -1,0 +1,64 @@
+// Stage 8b: the fewest probes, room by room (docs/design.md "Probes per room"). Clustering says
+// where the light changes; the count and the positions an artist takes come from each room on its
+// own: a forward selection over the room's clear sites under the run's lookup. A room's first
+// probe is always placed (every room is served); each further probe only where it lowers the
+// room's own mean error by at least `gain` (--room-gain); a room longer than `span` is served as
+// equal parts along its longer side (a corridor), each a room of its own here. Each pick is, of
+// the sites within RoomTolerance of the best, the one nearest the room's middle (the first probe)
+// or their middle: the error of one site against its neighbours is flat under the box lookup and
+// noisy at 2 spp, the geometry is neither, so seeds agree far more often than the least error
+// would. Rooms never share a decision, so a change in one room moves no probe in another that
+// does not see it. Lloyd does not run after it (it would move probes by the level's mean, across
+// doorways).
+#pragma once
+#include <cstddef>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "cluster/control.hpp"
+#include "grid/grid.hpp"
+#include "grid/rooms.hpp"
+#include "place/representatives.hpp"
+
+namespace pp {
+
+class BoxFitter;
+
+struct RoomSettings {
+    double gain = 0.10;     ///< a room's second and later probes lower its mean e by at least this
+    float span = 8.0f;      ///< metres: a longer room is served as equal parts about this long
+    size_t sample = 192;    ///< points of a room the errors are measured on (weighted sample)
+    size_t candidates = 64; ///< clear sites tried per room at most (every 2nd, 4th… on each axis)
+    size_t maxPerRoom = 12; ///< the most probes one room gets
+};
+
+/// Probes the artist placed: they stand first in their room's selection and are never replaced.
+struct FixedProbes {
+    const std::vector<glm::vec3>& positions;
+    const EvalMaps& maps; ///< probe e's map at index first + e
+    size_t first = 0;
+};
+
+/// The automatic probes, room by room: probes in a room are replaced by that room's selection
+/// (each takes the cluster whose region holds its site, else the room's nearest cluster probe, so
+/// the report still says which light it serves); probes in no room are kept as they are. weight:
+/// per point, the importance weight (empty: 1). boxes null: the plain lookup.
+std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, const ValidPoints& at,
+                                     const Grid& grid, const Rooms& rooms, const BoxFitter* boxes,
+                                     const std::vector<float>& weight, const FixedProbes& fixed,
+                                     const RoomSettings& settings);
+
+/// Relative: sites this close to the best count as equally good in a room's selection (for a
+/// room's first probe, of the least error; for a later one, of the best site's gain). Measured on
+/// the station, seeds 1–5: 0.10 matched 48 % of the probes across seeds within a grid spacing,
+/// 0.20 about 80 %, at about the same mean error.
+constexpr double RoomTolerance = 0.20;
+
+/// The index a room's selection takes among sites with these costs: of those whose cost is at most
+/// `within`, the one nearest `anchor` (null: nearest their mean position), ties to the earlier.
+/// Exposed for the tests.
+size_t pickRoomSite(const std::vector<double>& cost, double within, const std::vector<glm::vec3>& position,
+                    const glm::vec3* anchor = nullptr);
+
+} // namespace pp

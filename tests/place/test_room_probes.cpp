@@ -1,0 +1,115 @@
+// Each room's probes (place/room_probes.hpp): the pick among near-best sites, a corridor served
+// in parts, the same probes on every seed, and a lamp moved in one room moving no other room's.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "place/pipeline.hpp"
+#include "place/room_probes.hpp"
+#include "place_fixture.hpp"
+
+using namespace pp;
+
+namespace {
+
+PlaceOptions roomOptions(uint32_t seed) {
+    PlaceOptions o = test::quickOptions(4);
+    o.refine = true;
+    o.seed = seed;
+    return o;
+}
+
+// Probes per room, and whether every probe of a has one of b within a grid spacing.
+std::vector<size_t> perRoom(const PlacementResult& r) {
+    std::vector<size_t> n(r.rooms.rooms.size(), 0);
+    for (const PlacedProbe& p : r.probes)
+        if (p.room >= 0) ++n[size_t(p.room)];
+    return n;
+}
+
+bool sameProbes(const PlacementResult& a, const PlacementResult& b) {
+    for (const PlacedProbe& p : a.probes) {
+        bool near = false;
+        for (const PlacedProbe& q : b.probes)
+            near = near || glm::distance(p.position, q.position) <= a.grid.spacing * 1.001f;
+        if (!near) return false;
+    }
+    return true;
+}
+
+std::string describe(const PlacementResult& r) {
+    std::string s = std::to_string(r.probes.size()) + " probes:";
+    for (const auto& p : r.probes)
+        s += " (" + std::to_string(p.position.x) + "," + std::to_string(p.position.y) + "," +
+             std::to_string(p.position.z) + " room " + std::to_string(p.room) + ")";
+    return s;
+}
+
+// A 24 × 2.5 × 2 m corridor lit evenly by six ceiling lamps: one room, three times the span.
+const char* Corridor = R"({"name": "corridor", "materials": {"wall": {"albedo": [0.6, 0.6, 0.6]}},
+  "shapes": [{"type": "room", "min": [0, 0, 0], "max": [24, 2.5, 2], "material": "wall"}],
+  "lights": [
+    {"type": "quad", "corner": [1.75, 2.49, 0.75], "u": [0.5, 0, 0], "v": [0, 0, 0.5], "radiance": [20, 20, 20]},
+    {"type": "quad", "corner": [5.75, 2.49, 0.75], "u": [0.5, 0, 0], "v": [0, 0, 0.5], "radiance": [20, 20, 20]},
+    {"type": "quad", "corner": [9.75, 2.49, 0.75], "u": [0.5, 0, 0], "v": [0, 0, 0.5], "radiance": [20, 20, 20]},
+    {"type": "quad", "corner": [13.75, 2.49, 0.75], "u": [0.5, 0, 0], "v": [0, 0, 0.5], "radiance": [20, 20, 20]},
+    {"type": "quad", "corner": [17.75, 2.49, 0.75], "u": [0.5, 0, 0], "v": [0, 0, 0.5], "radiance": [20, 20, 20]},
+    {"type": "quad", "corner": [21.75, 2.49, 0.75], "u": [0.5, 0, 0], "v": [0, 0, 0.5], "radiance": [20, 20, 20]}],
+  "sky": {"radiance": [0, 0, 0]}, "grid": {"min": [0.25, 0.25, 0.25], "max": [23.75, 2.25, 1.75], "spacing": 0.5},
+  "render": {"resolution": [32, 16], "spp": 4, "bounces": 1, "seed": 1}})";
+
+} // namespace
+
+TEST_CASE("a room's pick: the near-best site nearest the anchor, else nearest their middle", "[rooms]") {
+    const std::vector<glm::vec3> at{{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}, {4, 0, 0}};
+    const std::vector<double> cost{0.30, 0.21, 0.20, 0.22, 0.50};
+    const glm::vec3 middle(2.9f, 0.0f, 0.0f), left(-5.0f, 0.0f, 0.0f);
+    // Within 0.22: sites 1, 2, 3.
+    CHECK(pickRoomSite(cost, 0.22, at, &middle) == 3);
+    CHECK(pickRoomSite(cost, 0.22, at, &left) == 1);
+    CHECK(pickRoomSite(cost, 0.22, at) == 2);          // their middle is x = 2
+    CHECK(pickRoomSite(cost, 0.20, at, &middle) == 2); // only the best is within
+    CHECK(pickRoomSite(cost, 1.00, at, &left) == 0);   // every site: the nearest to the anchor
+}
+
+TEST_CASE("a corridor three spans long gets a probe in each third", "[pipeline][rooms]") {
+    const PlacementResult r = place(loadSceneText(Corridor, ".", "corridor"), roomOptions(1));
+    INFO(describe(r));
+    REQUIRE(r.rooms.rooms.size() == 1);
+    REQUIRE(r.probes.size() == 3);
+    for (int third = 0; third < 3; ++third) {
+        size_t in = 0;
+        for (const PlacedProbe& p : r.probes)
+            in += p.position.x > 8.0f * float(third) && p.position.x < 8.0f * float(third + 1);
+        CHECK(in == 1);
+    }
+}
+
+TEST_CASE("three_rooms on three seeds: the same probes per room, each within a grid spacing",
+          "[pipeline][rooms]") {
+    const Scene s = test::shipped("three_rooms");
+    const PlacementResult one = place(s, roomOptions(1));
+    for (uint32_t seed : {2u, 3u}) {
+        const PlacementResult other = place(s, roomOptions(seed));
+        INFO("seed 1: " << describe(one) << "\nseed " << seed << ": " << describe(other));
+        CHECK(perRoom(one) == perRoom(other));
+        CHECK(sameProbes(one, other));
+        CHECK(sameProbes(other, one));
+    }
+}
+
+TEST_CASE("a lamp moved in one room moves no probe in a room it does not light", "[pipeline][rooms]") {
+    // three_rooms: the left room's lamp moves 1 m; the right room sees it through two doorways.
+    Scene s = test::shipped("three_rooms");
+    const PlacementResult before = place(s, roomOptions(1));
+    s.lights[0].corner.z += 1.0f;
+    const PlacementResult after = place(s, roomOptions(1));
+    INFO("before: " << describe(before) << "\nafter: " << describe(after));
+    for (const PlacedProbe& p : before.probes) {
+        if (p.position.x < 12.0f) continue;
+        bool kept = false;
+        for (const PlacedProbe& q : after.probes)
+            kept = kept || glm::distance(p.position, q.position) < 1e-4f;
+        CHECK(kept);
+    }
+}
