@@ -3,6 +3,7 @@
 // probes under the engine's lookup (box and box-fixed), with the difference as a heat map
 // (docs/preview.md). Writes DIR/preview/*.png, DIR/preview.json and DIR/preview.html, and
 // puts the "What a player sees" section into DIR/report.html when that exists.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include "cli/options.hpp"
 #include "core/atomic_file.hpp"
 #include "core/errors.hpp"
+#include "evaluate/baselines.hpp"
 #include "output/probes_file.hpp"
 #include "output/report_preview.hpp"
 #include "preview/preview.hpp"
@@ -103,20 +105,16 @@ void run(const PreviewCommand& c) {
     if (!(c.fov > 1.0 && c.fov < 179.0))
         throw InputError("--fov " + std::to_string(c.fov) + ": expected 1 to 179 degrees");
     if (c.views < 0) throw InputError("--views " + std::to_string(c.views) + ": expected 0 (all) or more");
-    std::vector<PreviewBaseline> baselines;
+    std::vector<std::string> baselines;
     {
         std::stringstream in(c.baseline);
         std::string item;
+        const std::vector<std::string>& known = baselineNames();
         while (std::getline(in, item, ',')) {
-            if (item == "uniform")
-                baselines.push_back(PreviewBaseline::Uniform);
-            else if (item == "kmeans")
-                baselines.push_back(PreviewBaseline::Kmeans);
-            else if (item == "greedy")
-                baselines.push_back(PreviewBaseline::Greedy);
-            else
+            if (std::find(known.begin(), known.end(), item) == known.end())
                 throw InputError("--baseline '" + c.baseline +
                                  "': expected uniform, kmeans or greedy, comma-separated (uniform,kmeans)");
+            baselines.push_back(item);
         }
     }
     const std::vector<float> roughness = parseRoughness(c.roughness);
@@ -153,7 +151,7 @@ void run(const PreviewCommand& c) {
     // Step 2: the probe sets, the views and the files.
     const ProbeRenderer renderer(scene, embree);
     std::vector<ProbeSetSpec> sets{placementSet(probes)};
-    for (PreviewBaseline b : baselines)
+    for (const std::string& b : baselines)
         sets.push_back(baselineSet(scene, embree, renderer, b, probes.probes.size()));
     PreviewSettings s;
     s.view.width = res.x;

@@ -11,8 +11,8 @@ uint32_t ValidPoints::medoidOf(const std::vector<uint32_t>& region, uint32_t fal
     uint32_t best = m;
     float bestDistance = std::numeric_limits<float>::infinity();
     for (uint32_t v = 0; v < points.size(); ++v) {
-        const float d = glm::distance(points[v], points[m]);
         if (!maps.site[v] || room[v] != room[m]) continue;
+        const float d = glm::distance(points[v], points[m]);
         // Ties to the lower grid index, so that the answer does not depend on how points are numbered.
         if (d < bestDistance || (d == bestDistance && validGrid[v] < validGrid[best]))
             best = v, bestDistance = d;

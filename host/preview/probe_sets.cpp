@@ -2,6 +2,7 @@
 #include "preview/probe_sets.hpp"
 
 #include <cmath>
+#include <optional>
 
 #include "core/errors.hpp"
 #include "evaluate/baselines.hpp"
@@ -26,50 +27,26 @@ ProbeSetSpec placementSet(const ProbesFile& file) {
     return s;
 }
 
-const char* baselineName(PreviewBaseline b) {
-    switch (b) {
-    case PreviewBaseline::Uniform:
-        return "uniform";
-    case PreviewBaseline::Kmeans:
-        return "kmeans";
-    case PreviewBaseline::Greedy:
-        return "greedy";
-    }
-    return "?";
-}
-
-namespace {
-
-// Greedy insertion under the box error: every valid point's probe rendered at the scene's render
-// settings (the maps the placement judges by), then greedyBaseline through boxes fitted as it goes.
-std::vector<uint32_t> greedyPick(const Scene& scene, const EmbreeScene& embree, const ProbeRenderer& renderer,
-                                 const std::vector<glm::vec3>& points, const std::vector<uint32_t>& key,
-                                 size_t count) {
-    constexpr size_t Batch = 256;
-    EvalMaps maps;
-    const std::vector<uint64_t> ids(key.begin(), key.end());
-    renderMaps(renderer, renderOptionsFrom(scene.render), points, ids, Batch, maps, nullptr);
-    BoxFitter fitter(points, &embree);
-    fitter.lookup = LookupModel::Box;
-    return greedyBaseline(points, maps, count, key, 64, 1, 0, &fitter);
-}
-
-} // namespace
-
 ProbeSetSpec baselineSet(const Scene& scene, const EmbreeScene& embree, const ProbeRenderer& renderer,
-                         PreviewBaseline baseline, size_t count) {
+                         const std::string& baseline, size_t count) {
     const Grid grid = buildGrid(scene, embree);
     std::vector<glm::vec3> points;
     std::vector<uint32_t> key; // grid indices
     for (size_t i = 0; i < grid.size(); ++i)
         if (grid.valid(i)) points.push_back(grid.position(i)), key.push_back(uint32_t(i));
     if (points.empty())
-        throw InputError(scene.name + ": grid: no valid grid point for the " + baselineName(baseline) +
-                         " baseline");
+        throw InputError(scene.name + ": grid: no valid grid point for the " + baseline + " baseline");
+    // Only greedy reads maps: every valid point's probe at the scene's render settings (the maps
+    // the placement judges by), searched under the box error.
+    EvalMaps maps;
+    std::optional<BoxFitter> greedyBoxes;
+    if (baseline == "greedy") {
+        const std::vector<uint64_t> ids(key.begin(), key.end());
+        renderMaps(renderer, renderOptionsFrom(scene.render), points, ids, 256, maps, nullptr);
+        greedyBoxes.emplace(points, &embree).lookup = LookupModel::Box;
+    }
     const std::vector<uint32_t> pick =
-        baseline == PreviewBaseline::Uniform  ? uniformBaseline(points, grid.spacing, count)
-        : baseline == PreviewBaseline::Kmeans ? kmeansBaseline(points, count)
-                                              : greedyPick(scene, embree, renderer, points, key, count);
+        runBaseline(baseline, points, grid.spacing, maps, key, count, greedyBoxes ? &*greedyBoxes : nullptr);
     // Each valid point to its nearest probe, then the boxes around what each serves.
     std::vector<std::vector<uint32_t>> served(pick.size());
     for (uint32_t q = 0; q < points.size(); ++q) {
@@ -83,7 +60,7 @@ ProbeSetSpec baselineSet(const Scene& scene, const EmbreeScene& embree, const Pr
     }
     const BoxFitter fitter(points, &embree);
     ProbeSetSpec s;
-    s.name = baselineName(baseline);
+    s.name = baseline;
     for (size_t k = 0; k < pick.size(); ++k) {
         ProbeRecord r;
         r.position = points[pick[k]];

@@ -26,18 +26,13 @@ struct ProbeSetSpec {
 /// (output/export.hpp) and the baked EXRs beside it.
 ProbeSetSpec placementSet(const ProbesFile& file);
 
-/// The baselines a preview can show beside the placement.
-enum class PreviewBaseline : uint8_t { Uniform, Kmeans, Greedy };
-/// "uniform", "kmeans" or "greedy".
-const char* baselineName(PreviewBaseline b);
-
-/// A baseline of `count` probes among the scene's valid grid points (evaluate/baselines.hpp: a
-/// uniform sub-grid, k-means on positions, or greedy insertion under the box error, which renders
-/// every valid point's probe at the scene's render settings first, as `evaluate --baseline greedy`
-/// does); each valid point is served by its nearest probe and each box fitted around the points
-/// it serves (BoxFitter), as for every baseline.
+/// A baseline (one of baselineNames(), evaluate/baselines.hpp) of `count` probes among the scene's valid grid
+/// points (evaluate/baselines.hpp: a uniform sub-grid, k-means on positions, or greedy insertion under the
+/// box error, which renders every valid point's probe at the scene's render settings first, as `evaluate
+/// --baseline greedy` does); each valid point is served by its nearest probe and each box fitted around the
+/// points it serves (BoxFitter), as for every baseline.
 ProbeSetSpec baselineSet(const Scene& scene, const EmbreeScene& embree, const ProbeRenderer& renderer,
-                         PreviewBaseline baseline, size_t count);
+                         const std::string& baseline, size_t count);
 
 /// How the maps of a set are made.
 struct MapSettings {
