@@ -20,6 +20,7 @@ struct ClusterProbe {
     int32_t point = -1;            ///< valid index of the probe, -1 at an off-grid mean position
     glm::vec3 position{0.0f};      ///< points[point], or the mean position
     bool atMean = false;           ///< at the candidates' mean position (the paper's representative)
+    bool byRoom = false;           ///< chosen by its room's selection (place/room_probes.hpp)
     std::vector<uint32_t> members; ///< grid indices of the cluster's candidates, ascending
     std::vector<uint32_t> region;  ///< valid points whose particles ran into it, ascending
 };

@@ -519,6 +519,11 @@ std::string whyPlaced(const PlacedProbe& p) {
         return cluster + ": the mean position of the region's sinks";
     case Representative::Lloyd:
         return cluster + ", moved to the point that best matches the points it serves";
+    case Representative::Room:
+        return "room " + std::to_string(p.room) +
+               "'s probe: of the sites that serve the room nearly best, the one nearest its middle (a "
+               "further probe stands only where it lowers the room's error by the room gain)" +
+               (p.cluster >= 0 ? "; in " + cluster + "'s region" : "");
     case Representative::Refine:
         return "added where the error stayed above the refinement threshold";
     case Representative::Existing:

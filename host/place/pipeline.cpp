@@ -388,7 +388,9 @@ ProbeList probeList(const std::vector<ClusterProbe>& reps, const std::vector<glm
     for (size_t k = 0; k < reps.size(); ++k) {
         PlacedProbe p;
         p.position = reps[k].position;
-        p.representative = reps[k].atMean ? Representative::Mean : Representative::Medoid;
+        p.representative = reps[k].byRoom   ? Representative::Room
+                           : reps[k].atMean ? Representative::Mean
+                                            : Representative::Medoid;
         p.cluster = reps[k].cluster;
         p.point = reps[k].point;
         p.members = reps[k].members;

@@ -10,13 +10,14 @@ namespace {
 
 constexpr std::array<std::pair<ProbeSource, const char*>, 3> sourceNames{
     {{ProbeSource::Auto, "auto"}, {ProbeSource::Existing, "existing"}, {ProbeSource::Refine, "refine"}}};
-constexpr std::array<std::pair<Representative, const char*>, 6> representativeNames{
+constexpr std::array<std::pair<Representative, const char*>, 7> representativeNames{
     {{Representative::Medoid, "medoid"},
      {Representative::Mean, "mean"},
      {Representative::Lloyd, "lloyd"},
      {Representative::Existing, "existing"},
      {Representative::Refine, "refine"},
-     {Representative::Artist, "artist"}}};
+     {Representative::Artist, "artist"},
+     {Representative::Room, "room"}}};
 
 template <class E, size_t N> const char* nameOf(const std::array<std::pair<E, const char*>, N>& names, E e) {
     for (const auto& [v, n] : names)

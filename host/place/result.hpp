@@ -28,7 +28,7 @@ namespace pp {
 enum class ProbeSource { Auto, Existing, Refine };
 /// How a probe's position was chosen. Medoid and Mean are also the choices of
 /// PlaceOptions::representative; the others are set by the later stages.
-enum class Representative { Medoid, Mean, Lloyd, Existing, Refine, Artist };
+enum class Representative { Medoid, Mean, Lloyd, Existing, Refine, Artist, Room };
 
 /// The probes.json names ("auto", "medoid", ...).
 const char* toString(ProbeSource s);

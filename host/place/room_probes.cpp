@@ -268,6 +268,7 @@ std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, cons
             ClusterProbe p;
             p.point = int32_t(v);
             p.position = at.points[v];
+            p.byRoom = true;
             if (const int k = clusterFor(v, part.room, reps, regionOf, at, repRoom); k >= 0) {
                 p.cluster = reps[k].cluster;
                 p.members = reps[k].members;

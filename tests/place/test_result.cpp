@@ -9,11 +9,13 @@ using namespace pp;
 TEST_CASE("probe source and representative names round-trip, unknown names do not", "[output]") {
     for (ProbeSource s : {ProbeSource::Auto, ProbeSource::Existing, ProbeSource::Refine})
         CHECK(probeSourceFrom(toString(s)) == s);
-    for (Representative r : {Representative::Medoid, Representative::Mean, Representative::Lloyd,
-                             Representative::Existing, Representative::Refine, Representative::Artist})
+    for (Representative r :
+         {Representative::Medoid, Representative::Mean, Representative::Lloyd, Representative::Existing,
+          Representative::Refine, Representative::Artist, Representative::Room})
         CHECK(representativeFrom(toString(r)) == r);
     CHECK(std::string(toString(ProbeSource::Auto)) == "auto");
     CHECK(std::string(toString(Representative::Artist)) == "artist");
+    CHECK(std::string(toString(Representative::Room)) == "room");
     CHECK_FALSE(probeSourceFrom("Auto"));
     CHECK_FALSE(representativeFrom("centroid"));
 }
