@@ -336,37 +336,36 @@ void controlClusters(std::vector<ClusterProbe>& reps, const Scene& scene, size_t
     if (!scene.placement.maxProbes) r.skipped.push_back({"max_probes", "no budget set"});
 }
 
+// The clusters' own probes: the first of reps (place/room_probes.hpp puts them before the rooms').
+size_t clusterProbeCount(const std::vector<ClusterProbe>& reps) {
+    return size_t(std::count_if(reps.begin(), reps.end(), [](const ClusterProbe& p) { return !p.byRoom; }));
+}
+
 // Stage 8b (place/room_probes.hpp): each room's probes chosen on its own, in place of the
 // clusters' probes in it, unless --merge-error is off (every cluster kept) or the paper's mean
-// positions are asked for (they keep the level-wide decimation). Returns whether it ran.
-bool selectByRoom(const PlaceOptions& o, PlacementResult& r, const ValidPoints& at, const BoxFitter* boxes,
+// positions are asked for (they keep the level-wide decimation).
+void selectByRoom(const PlaceOptions& o, PlacementResult& r, const ValidPoints& at, const BoxFitter* boxes,
                   const std::vector<float>& weight, const FixedProbes& fixed,
                   std::vector<ClusterProbe>& reps) {
-    if (!o.decimate || o.representative != Representative::Medoid || r.rooms.rooms.empty()) return false;
+    if (!o.decimate || o.representative != Representative::Medoid || r.rooms.rooms.empty()) return;
     const size_t before = reps.size();
     reps = roomProbes(reps, at, r.grid, r.rooms, boxes, weight, fixed, o.roomSettings);
     r.counts.decimated = before > reps.size() ? before - reps.size() : 0;
-    // Lloyd would move them by the level's mean, across doorways and by the noise of one site
-    // against its neighbour, which the selection's tie-break is there to ignore.
-    if (o.lloyd) r.skipped.push_back({"Lloyd refinement", "the rooms' selection placed the probes"});
-    return true;
+    // Lloyd would move the rooms' probes by the level's mean, across doorways and by the noise of
+    // one site against its neighbour, which the selection's tie-break is there to ignore.
+    if (o.lloyd && clusterProbeCount(reps) == 0)
+        r.skipped.push_back({"Lloyd refinement", "the rooms' selection placed the probes"});
 }
 
 // Stage 8b: the fewest probes (evaluate/decimate.hpp): automatic probes are removed while the
 // box-projected mean error rises less than --merge-error; the budget takes the same order.
-// byRoom: the rooms have taken the threshold's part (selectByRoom), only the budget is left.
-void decimateProbes(const ValidPoints& at, const EmbreeScene& embree, const BoxFitter* boxes,
-                    const PlaceOptions& o, bool byRoom, std::optional<int> maxProbes,
-                    const std::vector<float>& weight, std::vector<ClusterProbe>& reps, ProbeList& list,
-                    PlacementResult& r) {
-    const size_t budget = maxProbes ? size_t(std::max(0, *maxProbes)) : SIZE_MAX;
-    if ((!o.decimate || byRoom) && budget >= list.probes.size()) {
-        if (!o.decimate) r.skipped.push_back({"decimation", "--merge-error off"});
-        return;
-    }
-    const DecimateSettings ds =
-        o.decimate && !byRoom ? o.decimateSettings : DecimateSettings{-1.0, o.decimateSettings.sample};
-    const DecimateResult dr = decimate(at.points, at.maps, list.positions, list.maps, reps.size(), &embree,
+
+// One decimation pass over the first `removable` automatic probes.
+void decimatePass(const ValidPoints& at, const EmbreeScene& embree, const BoxFitter* boxes,
+                  const DecimateSettings& ds, size_t removable, size_t budget,
+                  const std::vector<float>& weight, std::vector<ClusterProbe>& reps, ProbeList& list,
+                  PlacementResult& r) {
+    const DecimateResult dr = decimate(at.points, at.maps, list.positions, list.maps, removable, &embree,
                                        boxes, at.validGrid, ds, budget, weight);
     std::vector<uint32_t> gone = dr.removed;
     std::sort(gone.rbegin(), gone.rend());
@@ -375,6 +374,20 @@ void decimateProbes(const ValidPoints& at, const EmbreeScene& embree, const BoxF
         list.erase(k);
     }
     r.counts.decimated = r.counts.decimated.value_or(0) + dr.removed.size();
+}
+
+// The threshold removes the clusters' own probes (all of them unless the rooms chose some); a
+// budget then takes the same order over every automatic probe.
+void decimateProbes(const ValidPoints& at, const EmbreeScene& embree, const BoxFitter* boxes,
+                    const PlaceOptions& o, std::optional<int> maxProbes, const std::vector<float>& weight,
+                    std::vector<ClusterProbe>& reps, ProbeList& list, PlacementResult& r) {
+    const size_t budget = maxProbes ? size_t(std::max(0, *maxProbes)) : SIZE_MAX;
+    if (!o.decimate) r.skipped.push_back({"decimation", "--merge-error off"});
+    if (const size_t free = clusterProbeCount(reps); o.decimate && free > 0)
+        decimatePass(at, embree, boxes, o.decimateSettings, free, SIZE_MAX, weight, reps, list, r);
+    if (list.probes.size() > budget)
+        decimatePass(at, embree, boxes, {-1.0, o.decimateSettings.sample}, reps.size(), budget, weight, reps,
+                     list, r);
     if (list.probes.size() > budget)
         r.skipped.push_back({"max_probes " + std::to_string(budget), "the existing probes alone exceed it"});
 }
@@ -623,15 +636,15 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     timer.lap("box fit rays");
 
     // Stage 8b: the fewest probes under the error's lookup, room by room, then the budget.
-    const bool byRoom =
-        selectByRoom(o, r, at, boxes, w.weight, {scene.existingProbes, off.maps, firstExisting}, reps);
+    selectByRoom(o, r, at, boxes, w.weight, {scene.existingProbes, off.maps, firstExisting}, reps);
     ProbeList list = probeList(reps, scene.existingProbes, firstExisting, data.maps, off.maps);
     r.counts.existingProbes = scene.existingProbes.size();
-    decimateProbes(at, embree, boxes, o, byRoom, scene.placement.maxProbes, w.weight, reps, list, r);
+    decimateProbes(at, embree, boxes, o, scene.placement.maxProbes, w.weight, reps, list, r);
     timer.lap("decimation");
 
-    // Stages 9–11: Lloyd, refinement where the error stays high, the artist's edits.
-    Evaluation ev = improveProbes(at, embree, boxes, o, scene, byRoom ? 0 : reps.size(), {off.maps, editOff},
+    // Stages 9–11: Lloyd (the clusters' own probes), refinement where the error stays high, the
+    // artist's edits.
+    Evaluation ev = improveProbes(at, embree, boxes, o, scene, clusterProbeCount(reps), {off.maps, editOff},
                                   list, r, timer);
 
     // Evaluation: the exact order of the box lookup, and the raw-map error, which is reported, not

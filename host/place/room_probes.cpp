@@ -203,34 +203,38 @@ struct Part {
     glm::vec3 centre{0.0f}; ///< mean position of its clear sites (of its points where none is)
 };
 
-// Parts about `span` long: a 24 m corridor in three at 8 m, an 8 × 12 m room whole.
+// Parts about `span` long on an axis: a 24 m corridor in three at 8 m, an 8 × 12 m room whole.
 int partsAlong(float length, float span) {
     return std::max(1, int(std::lround(length / span)));
 }
 
 std::vector<Part> roomParts(const ValidPoints& at, const Grid& grid, const Rooms& rooms,
                             const FixedProbes& fixed, float span) {
-    // Along a room's longer horizontal side, in n parts; from the grid's rooms, not the rendered
-    // points, so that the parts are the same whatever was rendered.
+    // A corridor (narrower than the span) in parts along its length; any other room whole. From
+    // the grid's rooms, not the rendered points, so that the parts are the same whatever was
+    // rendered.
     auto split = [&](size_t r) {
-        const Room& room = rooms.rooms[r];
-        const glm::vec3 ext = room.max - room.min;
-        const int axis = ext.x >= ext.z ? 0 : 2;
-        return std::pair{axis, partsAlong(ext[axis], span)};
+        const glm::vec3 ext = rooms.rooms[r].max - rooms.rooms[r].min;
+        if (std::min(ext.x, ext.z) >= span) return glm::ivec2(1);
+        return ext.x >= ext.z ? glm::ivec2(partsAlong(ext.x, span), 1)
+                              : glm::ivec2(1, partsAlong(ext.z, span));
     };
     std::vector<size_t> first(rooms.rooms.size());
     std::vector<Part> parts;
     for (size_t r = 0; r < rooms.rooms.size(); ++r) {
         first[r] = parts.size();
-        for (int k = 0; k < split(r).second; ++k)
+        const glm::ivec2 n = split(r);
+        for (int k = 0; k < n.x * n.y; ++k)
             parts.push_back({int32_t(r), {}, {}, glm::vec3(0.0f)});
     }
+    auto along = [](float x, float lo, float hi, int n) {
+        return hi > lo ? std::clamp(int((x - lo) / (hi - lo) * float(n)), 0, n - 1) : 0;
+    };
     auto partOf = [&](int32_t r, const glm::vec3& x) {
         const Room& room = rooms.rooms[size_t(r)];
-        const auto [axis, n] = split(size_t(r));
-        const float ext = room.max[axis] - room.min[axis];
-        const int k = ext > 0 ? int((x[axis] - room.min[axis]) / ext * float(n)) : 0;
-        return first[size_t(r)] + size_t(std::clamp(k, 0, n - 1));
+        const glm::ivec2 n = split(size_t(r));
+        return first[size_t(r)] + size_t(along(x.z, room.min.z, room.max.z, n.y) * n.x +
+                                         along(x.x, room.min.x, room.max.x, n.x));
     };
     for (uint32_t v = 0; v < at.points.size(); ++v)
         if (at.room[v] >= 0) parts[partOf(at.room[v], at.points[v])].members.push_back(v);
@@ -261,8 +265,18 @@ std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, cons
         for (uint32_t v : reps[k].region)
             regionOf.emplace(v, k);
     }
+    // Open ground (a room of more parts than settings.openParts) keeps the clusters' probes, first.
+    std::vector<uint8_t> open(rooms.rooms.size(), 0);
+    for (size_t r = 0; r < rooms.rooms.size(); ++r) {
+        const glm::vec3 ext = rooms.rooms[r].max - rooms.rooms[r].min;
+        open[r] =
+            size_t(partsAlong(ext.x, settings.span) * partsAlong(ext.z, settings.span)) > settings.openParts;
+    }
     std::vector<ClusterProbe> out;
-    for (const Part& part : roomParts(at, grid, rooms, fixed, settings.span))
+    for (size_t k = 0; k < reps.size(); ++k)
+        if (repRoom[k] < 0 || open[size_t(repRoom[k])]) out.push_back(reps[k]);
+    for (const Part& part : roomParts(at, grid, rooms, fixed, settings.span)) {
+        if (open[size_t(part.room)]) continue;
         for (uint32_t v :
              selectInRoom(part.members, at, grid, boxes, weight, fixed, settings, part.fixed, part.centre)) {
             ClusterProbe p;
@@ -276,8 +290,7 @@ std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, cons
             }
             out.push_back(std::move(p));
         }
-    for (size_t k = 0; k < reps.size(); ++k)
-        if (repRoom[k] < 0) out.push_back(reps[k]);
+    }
     return out;
 }
 

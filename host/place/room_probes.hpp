@@ -2,8 +2,9 @@
 // where the light changes; the count and the positions an artist takes come from each room on its
 // own: a forward selection over the room's clear sites under the run's lookup. A room's first
 // probe is always placed (every room is served); each further probe only where it lowers the
-// room's own mean error by at least `gain` (--room-gain); a room longer than `span` is served as
-// equal parts along its longer side (a corridor), each a room of its own here. Each pick is, of
+// room's own mean error by at least `gain` (--room-gain); a corridor (narrower than `span`, longer
+// than it) is served as equal parts along its length, each a room of its own here; open ground
+// (larger than openParts squares of span) keeps the clusters' probes. Each pick is, of
 // the sites within RoomTolerance of the best, the one nearest the room's middle (the first probe)
 // or their middle: the error of one site against its neighbours is flat under the box lookup and
 // noisy at 2 spp, the geometry is neither, so seeds agree far more often than the least error
@@ -31,6 +32,9 @@ struct RoomSettings {
     size_t sample = 192;    ///< points of a room the errors are measured on (weighted sample)
     size_t candidates = 64; ///< clear sites tried per room at most (every 2nd, 4th… on each axis)
     size_t maxPerRoom = 12; ///< the most probes one room gets
+    /// A room larger than this many span × span squares (about 20 × 20 m) is open ground, not a
+    /// room an artist gives a probe of its own: the clusters' probes serve it, as where no room is.
+    size_t openParts = 6;
 };
 
 /// Probes the artist placed: they stand first in their room's selection and are never replaced.
@@ -42,8 +46,9 @@ struct FixedProbes {
 
 /// The automatic probes, room by room: probes in a room are replaced by that room's selection
 /// (each takes the cluster whose region holds its site, else the room's nearest cluster probe, so
-/// the report still says which light it serves); probes in no room are kept as they are. weight:
-/// per point, the importance weight (empty: 1). boxes null: the plain lookup.
+/// the report still says which light it serves; byRoom set); probes in no room or on open ground
+/// are kept as they are, and come first. weight: per point, the importance weight (empty: 1).
+/// boxes null: the plain lookup.
 std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, const ValidPoints& at,
                                      const Grid& grid, const Rooms& rooms, const BoxFitter* boxes,
                                      const std::vector<float>& weight, const FixedProbes& fixed,
