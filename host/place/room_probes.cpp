@@ -150,8 +150,12 @@ std::vector<uint32_t> selectInRoom(const std::vector<uint32_t>& members, const V
         const std::vector<double> colAll =
             columnErrors({at.maps, sites[k], at.points[sites[k]]}, all, at, boxes, box);
         const double next = meanOf(served.all, colAll, all);
-        // Placed where it lowers the room's mean by the gain (the first of a room always).
-        if (current != Unserved && !(current - next >= settings.gain)) break;
+        // Placed where it lowers the room's mean by the gain (the first of a room always), and only
+        // while the room has pointsPerProbe points for each: on a few dozen points the best of 64
+        // sites lowers the mean by the noise alone.
+        const bool roomFor =
+            members.size() >= settings.pointsPerProbe * (chosen.size() + fixedHere.size() + 1);
+        if (current != Unserved && !(current - next >= settings.gain && roomFor)) break;
         chosen.push_back(sites[k]);
         taken[k] = 1;
         served.add(cols[k], colAll);
