@@ -357,10 +357,8 @@ void selectByRoom(const PlaceOptions& o, PlacementResult& r, const ValidPoints& 
         r.skipped.push_back({"Lloyd refinement", "the rooms' selection placed the probes"});
 }
 
-// Stage 8b: the fewest probes (evaluate/decimate.hpp): automatic probes are removed while the
-// box-projected mean error rises less than --merge-error; the budget takes the same order.
-
-// One decimation pass over the first `removable` automatic probes.
+// One decimation pass (evaluate/decimate.hpp) over the first `removable` automatic probes: they are
+// removed while the box-projected mean error rises less than ds.mergeError, then down to the budget.
 void decimatePass(const ValidPoints& at, const EmbreeScene& embree, const BoxFitter* boxes,
                   const DecimateSettings& ds, size_t removable, size_t budget,
                   const std::vector<float>& weight, std::vector<ClusterProbe>& reps, ProbeList& list,
