@@ -48,7 +48,7 @@ RoomSample roomSample(const std::vector<uint32_t>& members, const ValidPoints& a
 // the rendered sites, so that the sites tried do not depend on which points the adaptive grid
 // rendered around them; through the middle, so that a room's first probe can stand there.
 std::vector<uint32_t> roomSites(const std::vector<uint32_t>& members, const ValidPoints& at, const Grid& grid,
-                                size_t cap, const glm::vec3& centre) {
+                                size_t cap, const glm::vec3& centre, int& stride) {
     const std::vector<uint32_t> sites = sitesOf(at.maps, members);
     const glm::ivec3 mid(glm::round((centre - grid.min) / grid.spacing));
     auto onLattice = [](int c, int m, int s) { return ((c - m) % s + s) % s == 0; };
@@ -58,6 +58,7 @@ std::vector<uint32_t> roomSites(const std::vector<uint32_t>& members, const Vali
             const glm::ivec3 c = grid.coords(at.validGrid[v]);
             if (onLattice(c.x, mid.x, s) && onLattice(c.z, mid.z, s)) on.push_back(v);
         }
+        stride = s;
         if (on.size() <= cap && !on.empty()) return on;
         if (on.empty()) return strideSample(sites, at.validGrid, cap);
     }
@@ -103,19 +104,91 @@ struct Served {
     }
 };
 
+// A room's sites with their neighbourhoods on the lattice (each site's own included): a pick
+// judges a site by the mean over its neighbourhood and a decision the error of a probe about
+// there, so that one site's noisy map (2 spp) moves no probe and buys none. Measured on the
+// station, seeds 1–5 (docs/decisions.md "Probes per room"): one site's own error put a room's
+// second-probe gain 0.04 apart between seeds and its probe up to 1 m; the neighbourhood's, 0.01.
+struct Lattice {
+    std::vector<uint32_t> sites;
+    std::vector<glm::vec3> position;
+    std::vector<std::vector<size_t>> around;
+
+    Lattice(std::vector<uint32_t> s, const ValidPoints& at, float reach) : sites(std::move(s)) {
+        for (uint32_t v : sites)
+            position.push_back(at.points[v]);
+        around.resize(sites.size());
+        for (size_t k = 0; k < sites.size(); ++k)
+            for (size_t j = 0; j < sites.size(); ++j)
+                if (glm::distance(position[k], position[j]) <= reach) around[k].push_back(j);
+    }
+    /// Site k's neighbours not yet taken (k itself among them while it is not).
+    std::vector<size_t> hood(size_t k, const std::vector<uint8_t>& taken) const {
+        std::vector<size_t> h;
+        for (size_t j : around[k])
+            if (!taken[j]) h.push_back(j);
+        return h;
+    }
+    /// Per site not taken, the mean of cost over its neighbourhood; taken sites Unserved.
+    std::vector<double> smoothed(const std::vector<double>& cost, const std::vector<uint8_t>& taken) const {
+        std::vector<double> out(sites.size(), Unserved);
+        for (size_t k = 0; k < sites.size(); ++k) {
+            if (taken[k]) continue;
+            double sum = 0;
+            const std::vector<size_t> h = hood(k, taken);
+            for (size_t j : h)
+                sum += cost[j];
+            out[k] = sum / double(h.size());
+        }
+        return out;
+    }
+};
+
+std::vector<size_t> indices(size_t n) {
+    std::vector<size_t> k(n);
+    for (size_t i = 0; i < n; ++i)
+        k[i] = i;
+    return k;
+}
+
+// Per point, the mean of the columns of a neighbourhood.
+std::vector<double> meanColumn(const std::vector<std::vector<double>>& cols,
+                               const std::vector<size_t>& hood) {
+    std::vector<double> m(cols[hood[0]].size(), 0.0);
+    for (size_t j : hood)
+        for (size_t i = 0; i < m.size(); ++i)
+            m[i] += cols[j][i] / double(hood.size());
+    return m;
+}
+
+// Every site's error on every point of a sample, a column per site.
+std::vector<std::vector<double>> latticeColumns(const Lattice& l, const std::vector<size_t>& which,
+                                                const RoomSample& s, const ValidPoints& at,
+                                                const BoxFitter* boxes, const ProjectionBox& box) {
+    std::vector<std::vector<double>> cols(which.size());
+    parallelFor(which.size(), 0, [&](size_t b, size_t e) {
+        for (size_t k = b; k < e; ++k)
+            cols[k] = columnErrors({at.maps, l.sites[which[k]], l.position[which[k]]}, s, at, boxes, box);
+    });
+    return cols;
+}
+
 // One room: its fixed probes first, then the forward selection over its sites. Each step picks
 // on the sample's errors (every site against the sample) and decides on the whole room's (the
-// picked site against every point): the sample is what makes trying every site affordable, and
-// its noise must not decide whether a room gets another probe.
+// picked neighbourhood against every point): the sample is what makes trying every site
+// affordable, and its noise must not decide whether a room gets another probe.
 std::vector<uint32_t> selectInRoom(const std::vector<uint32_t>& members, const ValidPoints& at,
                                    const Grid& grid, const BoxFitter* boxes, const std::vector<float>& weight,
                                    const FixedProbes& fixed, const RoomSettings& settings,
                                    const std::vector<size_t>& fixedHere, const glm::vec3& centre) {
     const RoomSample s = roomSample(members, at, weight, settings.sample);
     const RoomSample all = roomSample(members, at, weight, members.size());
-    const std::vector<uint32_t> sites = roomSites(members, at, grid, settings.candidates, centre);
-    if (s.points.empty() || sites.empty()) return {};
-    const ProjectionBox box = boxes ? boxes->fit(s.points, at.points[sites[0]]) : ProjectionBox{};
+    int stride = 1;
+    const Lattice l(roomSites(members, at, grid, settings.candidates, centre, stride), at,
+                    1.01f * grid.spacing * float(stride));
+    if (s.points.empty() || l.sites.empty()) return {};
+    // One box for every site (the room's sample; only a fixed box depends on the probe).
+    const ProjectionBox box = boxes ? boxes->fit(s.points, centre) : ProjectionBox{};
     Served served{std::vector<double>(s.points.size(), Unserved),
                   std::vector<double>(all.points.size(), Unserved)};
     for (size_t e : fixedHere) {
@@ -123,21 +196,16 @@ std::vector<uint32_t> selectInRoom(const std::vector<uint32_t>& members, const V
         const Column c{fixed.maps, fixed.first + e, fixed.positions[e]};
         served.add(columnErrors(c, s, at, boxes, own), columnErrors(c, all, at, boxes, own));
     }
-    std::vector<std::vector<double>> cols(sites.size());
-    parallelFor(sites.size(), 0, [&](size_t b, size_t e) {
-        for (size_t k = b; k < e; ++k)
-            cols[k] = columnErrors({at.maps, sites[k], at.points[sites[k]]}, s, at, boxes, box);
-    });
-    std::vector<glm::vec3> position(sites.size());
-    for (size_t k = 0; k < sites.size(); ++k)
-        position[k] = at.points[sites[k]];
+    const std::vector<std::vector<double>> cols =
+        latticeColumns(l, indices(l.sites.size()), s, at, boxes, box);
     std::vector<uint32_t> chosen;
-    std::vector<uint8_t> taken(sites.size(), 0);
+    std::vector<uint8_t> taken(l.sites.size(), 0);
     double current = fixedHere.empty() ? Unserved : meanOf(served.all, served.all, all);
-    while (chosen.size() < settings.maxPerRoom && chosen.size() < sites.size()) {
-        std::vector<double> cost(sites.size(), Unserved);
-        for (size_t k = 0; k < sites.size(); ++k)
+    while (chosen.size() < settings.maxPerRoom && chosen.size() < l.sites.size()) {
+        std::vector<double> cost(l.sites.size(), Unserved);
+        for (size_t k = 0; k < l.sites.size(); ++k)
             if (!taken[k]) cost[k] = meanOf(served.sample, cols[k], s);
+        cost = l.smoothed(cost, taken);
         // The first probe of a room without an artist's: of the sites within RoomTolerance of the
         // least error, the one nearest the room's middle; a later one: of those that buy at least
         // 1 - RoomTolerance of the best site's gain, the one nearest their middle.
@@ -146,9 +214,10 @@ std::vector<uint32_t> selectInRoom(const std::vector<uint32_t>& members, const V
         const double within = first
                                   ? least + RoomTolerance * least
                                   : least + RoomTolerance * (meanOf(served.sample, served.sample, s) - least);
-        const size_t k = pickRoomSite(cost, within, position, first ? &centre : nullptr);
+        const size_t k = pickRoomSite(cost, within, l.position, first ? &centre : nullptr);
+        const std::vector<size_t> hood = l.hood(k, taken);
         const std::vector<double> colAll =
-            columnErrors({at.maps, sites[k], at.points[sites[k]]}, all, at, boxes, box);
+            meanColumn(latticeColumns(l, hood, all, at, boxes, box), indices(hood.size()));
         const double next = meanOf(served.all, colAll, all);
         // Placed where it lowers the room's mean by the gain (the first of a room always), and only
         // while the room has pointsPerProbe points for each: on a few dozen points the best of 64
@@ -156,9 +225,9 @@ std::vector<uint32_t> selectInRoom(const std::vector<uint32_t>& members, const V
         const bool roomFor =
             members.size() >= settings.pointsPerProbe * (chosen.size() + fixedHere.size() + 1);
         if (current != Unserved && !(current - next >= settings.gain && roomFor)) break;
-        chosen.push_back(sites[k]);
+        chosen.push_back(l.sites[k]);
         taken[k] = 1;
-        served.add(cols[k], colAll);
+        served.add(meanColumn(cols, hood), colAll);
         current = next;
     }
     return chosen;
