@@ -281,8 +281,17 @@ int partsAlong(float length, float span) {
     return std::max(1, int(std::lround(length / span)));
 }
 
+// Open ground: a room of more parts than settings.openParts (pandora's 70 × 40 m hall), which
+// the clusters' probes serve.
+bool openGround(const Room& room, const RoomSettings& settings) {
+    const glm::vec3 ext = room.max - room.min;
+    return size_t(partsAlong(ext.x, settings.span) * partsAlong(ext.z, settings.span)) > settings.openParts;
+}
+
+// What the rooms' selections serve: every room but open ground, a corridor in parts.
 std::vector<Part> roomParts(const ValidPoints& at, const Grid& grid, const Rooms& rooms,
-                            const FixedProbes& fixed, float span) {
+                            const FixedProbes& fixed, const RoomSettings& settings) {
+    const float span = settings.span;
     // A corridor (narrower than the span) in parts along its length; any other room whole. From
     // the grid's rooms, not the rendered points, so that the parts are the same whatever was
     // rendered.
@@ -296,6 +305,7 @@ std::vector<Part> roomParts(const ValidPoints& at, const Grid& grid, const Rooms
     std::vector<Part> parts;
     for (size_t r = 0; r < rooms.rooms.size(); ++r) {
         first[r] = parts.size();
+        if (openGround(rooms.rooms[r], settings)) continue;
         const glm::ivec2 n = split(r);
         for (int k = 0; k < n.x * n.y; ++k)
             parts.push_back({int32_t(r), {}, {}, glm::vec3(0.0f)});
@@ -309,10 +319,11 @@ std::vector<Part> roomParts(const ValidPoints& at, const Grid& grid, const Rooms
         return first[size_t(r)] + size_t(along(x.z, room.min.z, room.max.z, n.y) * n.x +
                                          along(x.x, room.min.x, room.max.x, n.x));
     };
+    auto served = [&](int32_t r) { return r >= 0 && !openGround(rooms.rooms[size_t(r)], settings); };
     for (uint32_t v = 0; v < at.points.size(); ++v)
-        if (at.room[v] >= 0) parts[partOf(at.room[v], at.points[v])].members.push_back(v);
+        if (served(at.room[v])) parts[partOf(at.room[v], at.points[v])].members.push_back(v);
     for (size_t e = 0; e < fixed.positions.size(); ++e)
-        if (const int32_t r = rooms.at(grid, fixed.positions[e]); r >= 0)
+        if (const int32_t r = rooms.at(grid, fixed.positions[e]); served(r))
             parts[partOf(r, fixed.positions[e])].fixed.push_back(e);
     // The middle a part's first probe is drawn to: the mean of its rendered clear sites (measured
     // on the station, seeds 1–5, the grid room's own centre matched 80 % of the probes across seeds
@@ -338,18 +349,11 @@ std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, cons
         for (uint32_t v : reps[k].region)
             regionOf.emplace(v, k);
     }
-    // Open ground (a room of more parts than settings.openParts) keeps the clusters' probes, first.
-    std::vector<uint8_t> open(rooms.rooms.size(), 0);
-    for (size_t r = 0; r < rooms.rooms.size(); ++r) {
-        const glm::vec3 ext = rooms.rooms[r].max - rooms.rooms[r].min;
-        open[r] =
-            size_t(partsAlong(ext.x, settings.span) * partsAlong(ext.z, settings.span)) > settings.openParts;
-    }
+    // Probes in no room or on open ground: the clusters', first.
     std::vector<ClusterProbe> out;
     for (size_t k = 0; k < reps.size(); ++k)
-        if (repRoom[k] < 0 || open[size_t(repRoom[k])]) out.push_back(reps[k]);
-    for (const Part& part : roomParts(at, grid, rooms, fixed, settings.span)) {
-        if (open[size_t(part.room)]) continue;
+        if (repRoom[k] < 0 || openGround(rooms.rooms[size_t(repRoom[k])], settings)) out.push_back(reps[k]);
+    for (const Part& part : roomParts(at, grid, rooms, fixed, settings)) {
         for (uint32_t v :
              selectInRoom(part.members, at, grid, boxes, weight, fixed, settings, part.fixed, part.centre)) {
             ClusterProbe p;

@@ -6,9 +6,10 @@
 // than it) is served as equal parts along its length, each a room of its own here; open ground
 // (larger than openParts squares of span) keeps the clusters' probes. Each pick is, of
 // the sites within RoomTolerance of the best, the one nearest the room's middle (the first probe)
-// or their middle: the error of one site against its neighbours is flat under the box lookup and
-// noisy at 2 spp, the geometry is neither, so seeds agree far more often than the least error
-// would. Rooms never share a decision, so a change in one room moves no probe in another that
+// or their middle, each site judged by the mean over its lattice neighbours and each decision by
+// the error of a probe about there: the error of one site against its neighbours is flat under
+// the box lookup and noisy at 2 spp, the geometry is neither, so seeds agree far more often than
+// the least error would. Rooms never share a decision, so a change in one room moves no probe in another that
 // does not see it. Lloyd does not run after it (it would move probes by the level's mean, across
 // doorways).
 #pragma once
