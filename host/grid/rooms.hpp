@@ -30,8 +30,10 @@ struct Rooms {
 };
 
 /// Metres from every surface for a clear site of the room segmentation: doorways up to 1.2 m wide
-/// part rooms. Fixed, so that the rooms do not change with any placement setting.
-constexpr float RoomClearance = 0.6f;
+/// part rooms, at any grid spacing (at 0.6 the middle of a 1.2 m doorway, which a 0.25 m grid
+/// hits, was clear: the station at density 2 was three rooms). Fixed, so that the rooms do not
+/// change with any placement setting.
+constexpr float RoomClearance = 0.61f;
 
 /// The rooms of a grid; clear(g) says whether valid point g is a clear site. Groups of fewer than
 /// minSites clear sites are not rooms: their points join a neighbouring room.

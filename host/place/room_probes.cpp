@@ -175,14 +175,15 @@ std::vector<std::vector<double>> latticeColumns(const Lattice& l, const std::vec
 
 // One room: its fixed probes first, then the forward selection over its sites. Each step picks
 // on the sample's errors (every site against the sample) and decides on the whole room's (the
-// picked neighbourhood against every point): the sample is what makes trying every site
-// affordable, and its noise must not decide whether a room gets another probe.
+// picked neighbourhood against every point, or settings.decideOn of a larger room's): the sample
+// is what makes trying every site affordable, and its noise must not decide whether a room gets
+// another probe (a 256-point sample split 4 of the station's 8 rooms between seeds).
 std::vector<uint32_t> selectInRoom(const std::vector<uint32_t>& members, const ValidPoints& at,
                                    const Grid& grid, const BoxFitter* boxes, const std::vector<float>& weight,
                                    const FixedProbes& fixed, const RoomSettings& settings,
                                    const std::vector<size_t>& fixedHere, const glm::vec3& centre) {
     const RoomSample s = roomSample(members, at, weight, settings.sample);
-    const RoomSample all = roomSample(members, at, weight, members.size());
+    const RoomSample all = roomSample(members, at, weight, std::min(members.size(), settings.decideOn));
     int stride = 1;
     const Lattice l(roomSites(members, at, grid, settings.candidates, centre, stride), at,
                     1.01f * grid.spacing * float(stride));

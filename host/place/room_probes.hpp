@@ -28,11 +28,12 @@ namespace pp {
 class BoxFitter;
 
 struct RoomSettings {
-    double gain = 0.10;          ///< a room's second and later probes lower its mean e by at least this
-    float span = 8.0f;           ///< metres: a longer room is served as equal parts about this long
-    size_t sample = 192;         ///< points of a room the errors are measured on (weighted sample)
-    size_t candidates = 64;      ///< clear sites tried per room at most (every 2nd, 4th… on each axis)
-    size_t maxPerRoom = 12;      ///< the most probes one room gets
+    double gain = 0.10;     ///< a room's second and later probes lower its mean e by at least this
+    float span = 8.0f;      ///< metres: a longer room is served as equal parts about this long
+    size_t sample = 192;    ///< points of a room the picks are measured on (weighted sample)
+    size_t decideOn = 2048; ///< points a room's decisions are measured on (every point of a smaller room)
+    size_t candidates = 64; ///< clear sites tried per room at most (every 2nd, 4th… on each axis)
+    size_t maxPerRoom = 12; ///< the most probes one room gets
     size_t pointsPerProbe = 128; ///< a further probe only where the room has this many points for each
     /// A room larger than this many span × span squares (about 20 × 20 m) is open ground, not a
     /// room an artist gives a probe of its own: the clusters' probes serve it, as where no room is.

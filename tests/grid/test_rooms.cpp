@@ -47,6 +47,21 @@ TEST_CASE("rooms: doorways part the rooms of the shipped levels", "[grid][rooms]
     }
 }
 
+TEST_CASE("rooms: the station's rooms at density 2 are its rooms at density 1", "[grid][rooms]") {
+    // A 0.25 m grid has points in the middle of the station's 1.2 m doorways, 0.6 m from both jambs.
+    const Scene s = test::shipped("station");
+    const EmbreeScene embree(s);
+    GridOptions go;
+    go.densityScale = 2;
+    const Grid g = buildGrid(s, embree, go);
+    const Rooms r = roomsOf(s, embree, g);
+    CHECK(r.rooms.size() == 8);
+    size_t largest = 0;
+    for (const Room& room : r.rooms)
+        largest = std::max(largest, room.points);
+    CHECK(largest < g.validCount() / 4);
+}
+
 TEST_CASE("rooms: the side room behind a 1 m doorway is a room of its own", "[grid][rooms]") {
     const Scene s = test::shipped("side_room");
     const EmbreeScene embree(s);
