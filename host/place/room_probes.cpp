@@ -178,10 +178,15 @@ std::vector<std::vector<double>> latticeColumns(const Lattice& l, const std::vec
 // picked neighbourhood against every point, or settings.decideOn of a larger room's): the sample
 // is what makes trying every site affordable, and its noise must not decide whether a room gets
 // another probe (a 256-point sample split 4 of the station's 8 rooms between seeds).
-std::vector<uint32_t> selectInRoom(const std::vector<uint32_t>& members, const ValidPoints& at,
-                                   const Grid& grid, const BoxFitter* boxes, const std::vector<float>& weight,
-                                   const FixedProbes& fixed, const RoomSettings& settings,
-                                   const std::vector<size_t>& fixedHere, const glm::vec3& centre) {
+struct RoomChoice {
+    std::vector<uint32_t> sites; ///< the probes chosen, valid indices
+    double mean = Unserved;      ///< the room's mean error with them (its decision sample)
+};
+
+RoomChoice selectInRoom(const std::vector<uint32_t>& members, const ValidPoints& at, const Grid& grid,
+                        const BoxFitter* boxes, const std::vector<float>& weight, const FixedProbes& fixed,
+                        const RoomSettings& settings, const std::vector<size_t>& fixedHere,
+                        const glm::vec3& centre) {
     const RoomSample s = roomSample(members, at, weight, settings.sample);
     const RoomSample all = roomSample(members, at, weight, std::min(members.size(), settings.decideOn));
     int stride = 1;
@@ -231,7 +236,29 @@ std::vector<uint32_t> selectInRoom(const std::vector<uint32_t>& members, const V
         served.add(meanColumn(cols, hood), colAll);
         current = next;
     }
-    return chosen;
+    return {chosen, current};
+}
+
+// A small room's mean error on its decision sample without a probe of its own: each point takes
+// the best plain lookup of the three probes nearest it among `others` (valid indices), as a point
+// in no box takes a probe.
+double meanServedBy(const std::vector<uint32_t>& others, const std::vector<uint32_t>& members,
+                    const ValidPoints& at, const std::vector<float>& weight, const RoomSettings& settings) {
+    const RoomSample all = roomSample(members, at, weight, std::min(members.size(), settings.decideOn));
+    double m = 0;
+    for (size_t i = 0; i < all.points.size(); ++i) {
+        const glm::vec3 x = at.points[all.points[i]];
+        std::vector<std::pair<float, uint32_t>> near;
+        for (uint32_t o : others)
+            near.emplace_back(glm::distance(x, at.points[o]), o);
+        const size_t n = std::min<size_t>(3, near.size());
+        std::partial_sort(near.begin(), near.begin() + ptrdiff_t(n), near.end());
+        double best = Unserved;
+        for (size_t k = 0; k < n; ++k)
+            best = std::min(best, mapError(at.maps, all.points[i], at.maps, near[k].second));
+        m += all.w[i] * best;
+    }
+    return m;
 }
 
 // Which cluster a probe at valid point v serves: the one whose region holds v, else the nearest
@@ -354,14 +381,36 @@ std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, cons
     std::vector<ClusterProbe> out;
     for (size_t k = 0; k < reps.size(); ++k)
         if (repRoom[k] < 0 || openGround(rooms.rooms[size_t(repRoom[k])], settings)) out.push_back(reps[k]);
-    for (const Part& part : roomParts(at, grid, rooms, fixed, settings)) {
-        for (uint32_t v :
-             selectInRoom(part.members, at, grid, boxes, weight, fixed, settings, part.fixed, part.centre)) {
+    // Rooms of at least pointsPerProbe points first, each served by probes of its own; then the
+    // smaller ones (closets, and the pieces a coarse grid cuts off a room), each keeping its probe
+    // only where it lowers its mean error by the gain over the probes around it: a closet lit by
+    // its own lamp keeps one, a piece lit as the room beside it is served from there.
+    const std::vector<Part> parts = roomParts(at, grid, rooms, fixed, settings);
+    std::vector<uint32_t> placed;
+    for (const ClusterProbe& p : out)
+        if (p.point >= 0) placed.push_back(uint32_t(p.point));
+    std::vector<std::vector<uint32_t>> chosen(parts.size()); // per part, in the parts' order
+    for (bool small : {false, true}) {
+        const std::vector<uint32_t> others = placed;
+        for (size_t i = 0; i < parts.size(); ++i) {
+            const Part& part = parts[i];
+            if ((part.members.size() < settings.pointsPerProbe) != small) continue;
+            RoomChoice c =
+                selectInRoom(part.members, at, grid, boxes, weight, fixed, settings, part.fixed, part.centre);
+            if (small && part.fixed.empty() && !others.empty() && !c.sites.empty() &&
+                meanServedBy(others, part.members, at, weight, settings) - c.mean < settings.gain)
+                continue;
+            placed.insert(placed.end(), c.sites.begin(), c.sites.end());
+            chosen[i] = std::move(c.sites);
+        }
+    }
+    for (size_t i = 0; i < parts.size(); ++i) {
+        for (uint32_t v : chosen[i]) {
             ClusterProbe p;
             p.point = int32_t(v);
             p.position = at.points[v];
             p.byRoom = true;
-            if (const int k = clusterFor(v, part.room, reps, regionOf, at, repRoom); k >= 0) {
+            if (const int k = clusterFor(v, parts[i].room, reps, regionOf, at, repRoom); k >= 0) {
                 p.cluster = reps[k].cluster;
                 p.members = reps[k].members;
                 p.region = reps[k].region;

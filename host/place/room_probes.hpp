@@ -1,8 +1,11 @@
 // Stage 8b: the fewest probes, room by room (docs/design.md "Probes per room"). Clustering says
 // where the light changes; the count and the positions an artist takes come from each room on its
 // own: a forward selection over the room's clear sites under the run's lookup. A room's first
-// probe is always placed (every room is served); each further probe only where it lowers the
-// room's own mean error by at least `gain` (--room-gain); a corridor (narrower than `span`, longer
+// probe is always placed (every room is served), except in a room of fewer than pointsPerProbe
+// points, which keeps it only where it lowers the room's mean error by `gain` over the probes
+// around it (a closet with its own lamp keeps one; a piece a coarse grid cuts off a room does
+// not); each further probe only where it lowers the room's own mean error by at least `gain`
+// (--room-gain); a corridor (narrower than `span`, longer
 // than it) is served as equal parts along its length, each a room of its own here; open ground
 // (larger than openParts squares of span) keeps the clusters' probes. Each pick is, of
 // the sites within RoomTolerance of the best, the one nearest the room's middle (the first probe)

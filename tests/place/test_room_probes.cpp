@@ -58,7 +58,33 @@ const char* Corridor = R"({"name": "corridor", "materials": {"wall": {"albedo": 
   "sky": {"radiance": [0, 0, 0]}, "grid": {"min": [0.25, 0.25, 0.25], "max": [23.75, 2.25, 1.75], "spacing": 0.5},
   "render": {"resolution": [32, 16], "spp": 4, "bounces": 1, "seed": 1}})";
 
+// A 10 × 4 × 8 m room and, behind a 1 m doorway, a 4 × 4 × 4 m closet with its own orange lamp,
+// on a 1 m grid: the closet is 64 points, under RoomSettings::pointsPerProbe.
+const char* Closet = R"({"name": "closet", "materials": {"wall": {"albedo": [0.6, 0.6, 0.6]}},
+  "shapes": [{"type": "room", "min": [0, 0, 0], "max": [10, 4, 8], "material": "wall"},
+             {"type": "room", "min": [10.2, 0, 2], "max": [14.2, 4, 6], "material": "wall"},
+             {"type": "room", "min": [10, 0, 3.5], "max": [10.2, 2.2, 4.5], "material": "wall"}],
+  "lights": [{"type": "quad", "corner": [4.5, 3.99, 3.5], "u": [1, 0, 0], "v": [0, 0, 1], "radiance": [15, 15, 15]},
+             {"type": "point", "position": [12.2, 3.0, 4.0], "intensity": [24, 8, 2]}],
+  "sky": {"radiance": [0, 0, 0]}, "grid": {"min": [0.5, 0.5, 0.5], "max": [13.5, 3.5, 7.5], "spacing": 1.0},
+  "render": {"resolution": [32, 16], "spp": 8, "bounces": 1, "seed": 1}})";
+
 } // namespace
+
+TEST_CASE("a closet smaller than a probe's share of points keeps its probe where its own lamp lights it",
+          "[pipeline][rooms]") {
+    const PlacementResult r = place(loadSceneText(Closet, ".", "closet"), roomOptions(1));
+    INFO(describe(r));
+    REQUIRE(r.rooms.rooms.size() == 2);
+    const int32_t closet = r.rooms.at(r.grid, {12.5f, 2.5f, 4.0f});
+    REQUIRE(closet >= 0);
+    CHECK(r.rooms.rooms[size_t(closet)].points < RoomSettings{}.pointsPerProbe);
+    CHECK(perRoom(r) == std::vector<size_t>{1, 1});
+    size_t inside = 0;
+    for (const PlacedProbe& p : r.probes)
+        inside += p.position.x > 10.2f && p.room == closet;
+    CHECK(inside == 1);
+}
 
 TEST_CASE("a room's pick: the near-best site nearest the anchor, else nearest their middle", "[rooms]") {
     const std::vector<glm::vec3> at{{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}, {4, 0, 0}};
