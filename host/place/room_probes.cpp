@@ -383,8 +383,9 @@ std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, cons
         if (repRoom[k] < 0 || openGround(rooms.rooms[size_t(repRoom[k])], settings)) out.push_back(reps[k]);
     // Rooms of at least pointsPerProbe points first, each served by probes of its own; then the
     // smaller ones (closets, and the pieces a coarse grid cuts off a room), each keeping its probe
-    // only where it lowers its mean error by the gain over the probes around it: a closet lit by
-    // its own lamp keeps one, a piece lit as the room beside it is served from there.
+    // only where it lowers its mean error by the gain over the probes around it, the larger rooms'
+    // and the clusters' (never another small room's, so the order does not matter): a closet lit
+    // by its own lamp keeps one, a piece lit as the room beside it is served from there.
     const std::vector<Part> parts = roomParts(at, grid, rooms, fixed, settings);
     std::vector<uint32_t> placed;
     for (const ClusterProbe& p : out)
