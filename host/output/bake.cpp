@@ -195,7 +195,10 @@ uint64_t bakeProbeId(glm::vec3 p) {
     return uint64_t(1) << 40 | (h & ((uint64_t(1) << 40) - 1)); // above every grid index
 }
 
-void keepLowFrequencies(PlanarImage& denoised, const PlanarImage& noisy, int rows) {
+namespace {
+
+// One pass of keepLowFrequencies: the cells' ratios, read bilinearly.
+void scaleToCellSums(PlanarImage& denoised, const PlanarImage& noisy, int rows) {
     const int W = denoised.width, H = denoised.height;
     rows = std::clamp(rows, 1, H);
     const int cols = std::max(1, rows * W / H);
@@ -238,6 +241,15 @@ void keepLowFrequencies(PlanarImage& denoised, const PlanarImage& noisy, int row
             }
         }
     }
+}
+
+} // namespace
+
+void keepLowFrequencies(PlanarImage& denoised, const PlanarImage& noisy, int rows) {
+    // Read bilinearly, one pass leaves a cell's sum off by what its neighbours' ratios pull it;
+    // a few passes bring the cells, and so the cube's faces, to the render's sums.
+    for (int pass = 0; pass < kLowFrequencyPasses; ++pass)
+        scaleToCellSums(denoised, noisy, rows);
 }
 
 PlanarImage bakeOne(const ProbeRenderer& renderer, const RenderOptions& options, const Denoiser* denoiser,

@@ -252,3 +252,39 @@ TEST_CASE("place without the denoiser bakes and says why and --denoise on refuse
     for (const auto& s : k["skipped"])
         CHECK(s["what"] != "denoising");
 }
+
+TEST_CASE("keepLowFrequencies gives each cell back the render's sum, whatever the filter took", "[bake]") {
+    // A smooth environment with a few bright samples (what a few-spp render holds), and a
+    // "denoised" image that lost 20 % of the energy in its left half and 5 % elsewhere.
+    const int W = 128, H = 64, rows = 4, cols = 8;
+    PlanarImage noisy{W, H, std::vector<float>(size_t(3) * W * H)}, denoised = noisy;
+    uint32_t state = 12345;
+    for (int c = 0; c < 3; ++c)
+        for (int j = 0; j < H; ++j)
+            for (int i = 0; i < W; ++i) {
+                const size_t px = size_t(c) * W * H + size_t(j) * W + i;
+                const float smooth = 1.0f + 0.5f * std::sin(0.1f * float(i)) + 0.01f * float(c + j);
+                state = state * 1664525u + 1013904223u;
+                noisy.pixels[px] = smooth * ((state >> 24) == 0 ? 40.0f : 1.0f);
+                denoised.pixels[px] = smooth * (i < W / 2 ? 0.8f : 0.95f);
+            }
+    keepLowFrequencies(denoised, noisy, rows);
+    // Per cell and channel, the ΔΩ-weighted sums of both.
+    for (int c = 0; c < 3; ++c)
+        for (int cj = 0; cj < rows; ++cj)
+            for (int ci = 0; ci < cols; ++ci) {
+                double a = 0, b = 0;
+                for (int j = cj * H / rows; j < (cj + 1) * H / rows; ++j) {
+                    const double dOmega = std::cos(M_PI * j / H) - std::cos(M_PI * (j + 1) / H);
+                    for (int i = ci * W / cols; i < (ci + 1) * W / cols; ++i) {
+                        const size_t px = size_t(c) * W * H + size_t(j) * W + i;
+                        REQUIRE(std::isfinite(denoised.pixels[px]));
+                        CHECK(denoised.pixels[px] >= 0.0f);
+                        a += dOmega * denoised.pixels[px];
+                        b += dOmega * noisy.pixels[px];
+                    }
+                }
+                INFO("channel " << c << " cell " << ci << "," << cj);
+                CHECK(a == Approx(b).epsilon(0.01));
+            }
+}
