@@ -61,7 +61,7 @@ uint64_t bakeProbeId(glm::vec3 p);
 /// rows × (2·rows) grid (bounded to [1/4, 4]), read bilinearly between the cells' centres: the
 /// filter keeps what it does well, the detail, and the render keeps the means.
 void keepLowFrequencies(PlanarImage& denoised, const PlanarImage& noisy, int rows);
-inline constexpr int kLowFrequencyRows = 8;   // cells of 32x32 pixels at 512x256
+inline constexpr int kLowFrequencyRows = 8;    // cells of 32x32 pixels at 512x256
 inline constexpr int kLowFrequencyPasses = 10; // the bilinear scaling repeated until the cells' sums hold
 
 /// One probe baked: rendered with its first hit's albedo and normal, then, when denoiser is not
