@@ -106,7 +106,7 @@ struct RenderSettings {
     /// and small; the bake is what a player sees.
     int bakeSpp = kDefaultBakeSpp;
     std::optional<int> bakeBounces;
-    static constexpr int kDefaultBakeSpp = 8; // docs/benchmarks.md, "The bake"
+    static constexpr int kDefaultBakeSpp = 4; // docs/benchmarks.md, "The bake"
 };
 
 struct PlacementSettings {
