@@ -217,9 +217,11 @@ RoomChoice selectInRoom(const std::vector<uint32_t>& members, const ValidPoints&
         // 1 - RoomTolerance of the best site's gain, the one nearest their middle.
         const bool first = current == Unserved;
         const double least = *std::min_element(cost.begin(), cost.end());
-        const double within = first
-                                  ? least + RoomTolerance * least
-                                  : least + RoomTolerance * (meanOf(served.sample, served.sample, s) - least);
+        const double sampleGain = meanOf(served.sample, served.sample, s) - least;
+        // The best site's gain on the sample is the optimistic one (the best of many noisy
+        // estimates): below half the gain, the room's points would not buy the probe either.
+        if (!first && sampleGain < 0.5 * settings.gain) break;
+        const double within = first ? least + RoomTolerance * least : least + RoomTolerance * sampleGain;
         const size_t k = pickRoomSite(cost, within, l.position, first ? &centre : nullptr);
         const std::vector<size_t> hood = l.hood(k, taken);
         const std::vector<double> colAll =
