@@ -227,11 +227,12 @@ std::vector<Polygon> GeometryCut::at(float y, float wall) const {
 
 namespace {
 
-// Each room's probe count, labelled at the middle of its clear sites.
+// Each room's probe count, labelled 1 m below the middle of its clear sites on the plan (within
+// the room): a room's probe stands near its middle, and the label must not hide it.
 std::vector<PlanRoom> roomLabels(const PlacementResult& r) {
     std::vector<PlanRoom> out;
     for (const Room& room : r.rooms.rooms)
-        out.push_back({{room.centre.x, room.centre.z}, 0});
+        out.push_back({{room.centre.x, std::min(room.centre.z + 1.0f, room.max.z - 0.3f)}, 0});
     for (const PlacedProbe& p : r.probes)
         if (p.room >= 0 && size_t(p.room) < out.size()) ++out[p.room].probes;
     return out;
