@@ -180,7 +180,8 @@ std::vector<std::vector<double>> latticeColumns(const Lattice& l, const std::vec
 // another probe (a 256-point sample split 4 of the station's 8 rooms between seeds).
 struct RoomChoice {
     std::vector<uint32_t> sites; ///< the probes chosen, valid indices
-    double mean = Unserved;      ///< the room's mean error with them (its decision sample)
+    double mean = Unserved;      ///< the room's mean error with them, on `decided`
+    RoomSample decided;          ///< the points the room's decisions were measured on
 };
 
 RoomChoice selectInRoom(const std::vector<uint32_t>& members, const ValidPoints& at, const Grid& grid,
@@ -238,15 +239,13 @@ RoomChoice selectInRoom(const std::vector<uint32_t>& members, const ValidPoints&
         served.add(meanColumn(cols, hood), colAll);
         current = next;
     }
-    return {chosen, current};
+    return {chosen, current, all};
 }
 
 // A small room's mean error on its decision sample without a probe of its own: each point takes
 // the best plain lookup of the three probes nearest it among `others` (valid indices), as a point
 // in no box takes a probe.
-double meanServedBy(const std::vector<uint32_t>& others, const std::vector<uint32_t>& members,
-                    const ValidPoints& at, const std::vector<float>& weight, const RoomSettings& settings) {
-    const RoomSample all = roomSample(members, at, weight, std::min(members.size(), settings.decideOn));
+double meanServedBy(const std::vector<uint32_t>& others, const RoomSample& all, const ValidPoints& at) {
     double m = 0;
     for (size_t i = 0; i < all.points.size(); ++i) {
         const glm::vec3 x = at.points[all.points[i]];
@@ -401,7 +400,7 @@ std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, cons
             RoomChoice c =
                 selectInRoom(part.members, at, grid, boxes, weight, fixed, settings, part.fixed, part.centre);
             if (small && part.fixed.empty() && !others.empty() && !c.sites.empty() &&
-                meanServedBy(others, part.members, at, weight, settings) - c.mean < settings.gain)
+                meanServedBy(others, c.decided, at) - c.mean < settings.gain)
                 continue;
             placed.insert(placed.end(), c.sites.begin(), c.sites.end());
             chosen[i] = std::move(c.sites);

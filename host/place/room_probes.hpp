@@ -2,19 +2,19 @@
 // where the light changes; the count and the positions an artist takes come from each room on its
 // own: a forward selection over the room's clear sites under the run's lookup. A room's first
 // probe is always placed (every room is served), except in a room of fewer than pointsPerProbe
-// points, which keeps it only where it lowers the room's mean error by `gain` over the probes
-// around it (a closet with its own lamp keeps one; a piece a coarse grid cuts off a room does
-// not); each further probe only where it lowers the room's own mean error by at least `gain`
-// (--room-gain); a corridor (narrower than `span`, longer
-// than it) is served as equal parts along its length, each a room of its own here; open ground
-// (larger than openParts squares of span) keeps the clusters' probes. Each pick is, of
-// the sites within RoomTolerance of the best, the one nearest the room's middle (the first probe)
-// or their middle, each site judged by the mean over its lattice neighbours and each decision by
-// the error of a probe about there: the error of one site against its neighbours is flat under
-// the box lookup and noisy at 2 spp, the geometry is neither, so seeds agree far more often than
-// the least error would. Rooms never share a decision, so a change in one room moves no probe in another that
-// does not see it. Lloyd does not run after it (it would move probes by the level's mean, across
-// doorways).
+// points, which keeps it only where it lowers the room's mean error by `gain` over the probes of
+// the larger rooms (a closet with its own lamp keeps one; a piece a coarse grid cuts off a room
+// does not); each further probe only where it lowers the room's own mean error by at least `gain`
+// (--room-gain). A corridor (narrower than `span`, longer than it) is served as equal parts along
+// its length, each a room of its own here; open ground (larger than openParts squares of span)
+// keeps the clusters' probes. Each pick is, of the sites within RoomTolerance of the best, the one
+// nearest the room's middle (the first probe) or their middle, each site judged by the mean over
+// its lattice neighbours and each decision by the error of a probe about there: the error of one
+// site against its neighbours is flat under the box lookup and noisy at 2 spp, the geometry is
+// neither, so seeds agree far more often than the least error would. Rooms of pointsPerProbe
+// points or more never share a decision (a small room only looks at theirs), so a change in one
+// room moves no probe in another that does not see it. Lloyd does not run after it (it would move
+// probes by the level's mean, across doorways).
 #pragma once
 #include <cstddef>
 #include <vector>
