@@ -28,6 +28,7 @@ namespace {
 
 struct PreviewCommand {
     std::string scene, probes, out, resolution = "480x270", roughness = "0.2,0.5", baseline, bake = "512x256";
+    std::string seed; ///< "" = the scene's
     std::vector<std::string> cameras;
     int64_t views = 0, spp = 4;
     double coat = 0.5, fov = 75.0;
@@ -100,6 +101,7 @@ void run(const PreviewCommand& c) {
     const glm::ivec2 res = parseResolution(c.resolution, "--resolution");
     const glm::ivec2 bake = parseResolution(c.bake, "--bake-resolution");
     checkOption("--spp", c.spp, ranges::spp);
+    const uint64_t seed = c.seed.empty() ? 0 : parseSeed(c.seed, "--seed");
     if (!(c.coat >= 0.0 && c.coat <= 1.0))
         throw InputError("--coat " + std::to_string(c.coat) + ": expected 0 to 1");
     if (!(c.fov > 1.0 && c.fov < 179.0))
@@ -123,7 +125,8 @@ void run(const PreviewCommand& c) {
         cameras.push_back(parseCamera(c.cameras[k], "--camera " + std::to_string(k + 1)));
     const ProbesFile probes = readProbesFile(c.probes);
     if (probes.probes.empty()) throw InputError(c.probes + ": probes: expected at least one probe");
-    const Scene scene = loadScene(c.scene);
+    Scene scene = loadScene(c.scene);
+    if (!c.seed.empty()) scene.render.seed = seed;
     const EmbreeScene embree(scene);
     for (const Camera& cam : cameras)
         checkCamera(cam, scene, embree);
@@ -219,6 +222,9 @@ void addPreviewCommand(CLI::App& app) {
     cmd->add_option("--fov", c->fov, "horizontal field of view, degrees")->capture_default_str();
     cmd->add_option("--baseline", c->baseline,
                     "uniform, kmeans, greedy, comma-separated: also these placements of the same count");
+    cmd->add_option(
+        "--seed", c->seed,
+        "render seed of the truth, the baselines' maps and the probes baked here (overrides the scene)");
     cmd->add_option("--bake-resolution", c->bake, "WxH of probes rendered for want of a baked EXR")
         ->capture_default_str();
     cmd->add_flag("--json", c->json, "print preview.json (with the total seconds) on stdout");

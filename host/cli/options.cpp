@@ -44,6 +44,15 @@ void DeviceGroup::add(CLI::App& app) {
                    "default PROBEPLACE_DEVICE, else the first GPU, else the first device");
 }
 
+uint64_t parseSeed(const std::string& text, const std::string& option) {
+    char* end = nullptr;
+    errno = 0;
+    const bool ok = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos &&
+                    (std::strtoull(text.c_str(), &end, 10), errno == 0);
+    if (!ok) throw InputError(option + " " + text + ": expected a non-negative integer");
+    return std::strtoull(text.c_str(), nullptr, 10);
+}
+
 void RenderGroup::add(CLI::App& app, bool withBatch) {
     app.add_option("--resolution", resolution, "probe resolution WxH (overrides the scene)");
     app.add_option("--spp", spp, "samples per pixel (overrides the scene)");
@@ -63,13 +72,7 @@ void RenderGroup::validate() const {
     if (!resolution.empty()) parseResolution(resolution, "--resolution");
     if (spp) checkOption("--spp", *spp, ranges::spp);
     if (bounces) checkOption("--bounces", *bounces, ranges::bounces);
-    if (!seed.empty()) {
-        char* end = nullptr;
-        errno = 0;
-        const bool ok = seed.find_first_not_of("0123456789") == std::string::npos &&
-                        (std::strtoull(seed.c_str(), &end, 10), errno == 0);
-        if (!ok) throw InputError("--seed " + seed + ": expected a non-negative integer");
-    }
+    if (!seed.empty()) parseSeed(seed, "--seed");
     checkOption("--batch", batch, ranges::batch);
 }
 
@@ -81,7 +84,7 @@ void RenderGroup::apply(RenderSettings& s) const {
     }
     if (spp) s.spp = int(*spp);
     if (bounces) s.bounces = int(*bounces);
-    if (!seed.empty()) s.seed = std::strtoull(seed.c_str(), nullptr, 10);
+    if (!seed.empty()) s.seed = parseSeed(seed, "--seed");
 }
 
 void GridGroup::add(CLI::App& app) {

@@ -39,6 +39,10 @@ struct DeviceGroup {
 };
 
 /// --resolution, --spp, --bounces, --seed (each overrides the scene), --strict-textures and --batch.
+/// A render seed given as text (a negative one is refused, not wrapped); throws InputError naming
+/// the option.
+uint64_t parseSeed(const std::string& text, const std::string& option);
+
 struct RenderGroup {
     std::string resolution, seed; ///< seed as text: a negative one is refused, not wrapped
     std::optional<int64_t> spp, bounces;

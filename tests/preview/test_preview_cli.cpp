@@ -70,6 +70,23 @@ TEST_CASE("probeplace preview refuses bad cameras with exit 2 and renders a smal
         CHECK(r.exitCode == 2);
         CHECK(r.output.find("--baseline 'uniform,best'") != std::string::npos);
     }
+    SECTION("a negative seed") {
+        const CliResult r = runCli(base + " --camera 0.5,1.6,0.5:5.5,0.8,3.5 --seed -1");
+        CHECK(r.exitCode == 2);
+        CHECK(r.output.find("--seed -1: expected a non-negative integer") != std::string::npos);
+    }
+    SECTION("--seed replaces the scene's: the scene's own seed gives its truth, another seed other noise") {
+        const std::string view = base + " --camera 0.5,1.6,0.5:5.5,0.8,3.5 --roughness 0.3";
+        auto truth = [&](const std::string& extra) {
+            const CliResult r = runCli(view + extra);
+            INFO(r.output);
+            REQUIRE(r.exitCode == 0);
+            return readText(dir / "preview" / "v0_r0.30_truth.png");
+        };
+        const std::string scenes = truth(""), same = truth(" --seed 1"), other = truth(" --seed 2");
+        CHECK(scenes == same);
+        CHECK(scenes != other);
+    }
     SECTION("the greedy baseline beside the placement, at its count") {
         const CliResult r =
             runCli(base + " --camera 0.5,1.6,0.5:5.5,0.8,3.5 --roughness 0.3 --baseline greedy,uniform");
