@@ -101,6 +101,13 @@ uint64_t probeSeed(uint64_t renderSeed, uint64_t probeId) {
     return mix64(mix64(renderSeed) ^ (probeId * 0x9e3779b97f4a7c15ull + 0x2545f4914f6cdd1dull));
 }
 
+glm::ivec2 pixelStrata(int spp) {
+    int a = 1;
+    for (int d = 1; d * d <= spp; ++d)
+        if (spp % d == 0) a = d;
+    return {a, std::max(1, spp) / a};
+}
+
 RenderOptions renderOptionsFrom(const RenderSettings& s) {
     RenderOptions o;
     o.width = s.width;
@@ -348,7 +355,7 @@ void ProbeRenderer::buildGroupArrays() {
 // Selection weights of the lights at x: a cheap estimate of each light's unshadowed contribution,
 // exactly zero only where the light cannot reach x's hemisphere, so that picking one light by
 // them is unbiased and the light of the room one stands in wins over the lights of other rooms.
-void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights,
+void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights, bool sunsApart,
                                      Selection& sel) const {
     sel.weights.resize(lights_.size());
     float* w = sel.weights.data();
@@ -391,8 +398,8 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
             v = e.lum / d2;
             break;
         }
-        case Kind::Sun:
-            if (glm::dot(e.axis, n) > -e.sinOuter) v = e.lum * e.solidAngle;
+        case Kind::Sun: // sampled on its own when apart (tracePath)
+            if (!sunsApart && glm::dot(e.axis, n) > -e.sinOuter) v = e.lum * e.solidAngle;
             break;
         default:
             break;
@@ -468,20 +475,8 @@ glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, 
         if (embree_.occluded(o, wi, 0.0f, dist * (1.0f - 1e-4f))) return glm::vec3(0.0f);
         return e.color * (falloff * cosT * InvPi / (d2 * pSel));
     }
-    case Kind::Sun: {
-        const float cosA = 1.0f - u1 * (1.0f - e.cosOuter);
-        const float sinA = std::sqrt(std::max(0.0f, 1.0f - cosA * cosA));
-        const float phi = 2.0f * Pi * u2;
-        glm::vec3 t, b;
-        basis(e.axis, t, b);
-        const glm::vec3 wi =
-            glm::normalize(t * (sinA * std::cos(phi)) + b * (sinA * std::sin(phi)) + e.axis * cosA);
-        const float cosT = glm::dot(n, wi);
-        if (cosT <= 0.0f) return glm::vec3(0.0f);
-        ++c.rays;
-        if (embree_.occluded(o, wi, 0.0f, std::numeric_limits<float>::infinity())) return glm::vec3(0.0f);
-        return e.color * (cosT * InvPi * e.solidAngle / pSel);
-    }
+    case Kind::Sun:
+        return sunLight(o, n, e, ul, pSel, c);
     case Kind::Quad:
     case Kind::Emissive: {
         glm::vec3 y, ln, radiance;
@@ -527,6 +522,25 @@ glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, 
     }
     }
     return glm::vec3(0.0f);
+}
+
+// A direction in the sun's cone, uniform in solid angle (u), and its contribution at o: radiance
+// times cosine over π over the cone's density 1/Ω and the probability pSel of picking it, 0 where
+// occluded or below the surface.
+glm::vec3 ProbeRenderer::sunLight(const glm::vec3& o, const glm::vec3& n, const LightEntry& e, glm::vec2 u,
+                                  float pSel, Counters& c) const {
+    const float cosA = 1.0f - u.x * (1.0f - e.cosOuter);
+    const float sinA = std::sqrt(std::max(0.0f, 1.0f - cosA * cosA));
+    const float phi = 2.0f * Pi * u.y;
+    glm::vec3 t, b;
+    basis(e.axis, t, b);
+    const glm::vec3 wi =
+        glm::normalize(t * (sinA * std::cos(phi)) + b * (sinA * std::sin(phi)) + e.axis * cosA);
+    const float cosT = glm::dot(n, wi);
+    if (cosT <= 0.0f) return glm::vec3(0.0f);
+    ++c.rays;
+    if (embree_.occluded(o, wi, 0.0f, std::numeric_limits<float>::infinity())) return glm::vec3(0.0f);
+    return e.color * (cosT * InvPi * e.solidAngle / pSel);
 }
 
 glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key,
@@ -595,8 +609,19 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
             albedo *= glm::vec3(embree_.sample(m.baseColor, hit.prim, hit.u, hit.v, footprint, depth == 0));
 
         // Step 3: next-event estimation at x.
-        selectionWeights(x.p, n, areaLights, sel);
-        radiance += beta * albedo * directLight(x, n, key, dim, sel, c);
+        selectionWeights(x.p, n, areaLights, o.sunsApart, sel);
+        glm::vec3 direct = directLight(x, n, key, dim, sel, c);
+        if (o.sunsApart) {
+            // Each sun with a sample of its own (the unused second dimension of the light sample;
+            // further suns hash their index in), so that the lamps keep every picked sample.
+            const glm::vec3 origin = offsetRayOrigin(x, n, n);
+            for (size_t s = 0; s < suns_.size(); ++s) {
+                const LightEntry& e = lights_[suns_[s]];
+                if (glm::dot(e.axis, n) <= -e.sinOuter) continue;
+                direct += sunLight(origin, n, e, rnd2(key + s, dim + DimLight1), 1.0f, c);
+            }
+        }
+        radiance += beta * albedo * direct;
 
         // Step 4: continue with a cosine-weighted direction; f cos / pdf is the albedo.
         float cosT;
@@ -621,36 +646,46 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
 }
 
 void ProbeRenderer::firstHitAux(const glm::vec3& dir, const Hit& hit, float spread, glm::vec3& albedo,
-                                glm::vec3& normal) const {
+                                glm::vec3& normal, glm::vec3& emission) const {
     // A light's or the sky's colour, scaled to a largest component of 1: what OIDN asks of the
-    // albedo where the first hit emits and does not reflect.
+    // albedo where the first hit emits and does not reflect. The emission is what tracePath adds
+    // at depth 0, computed the same way.
     auto hue = [](const glm::vec3& c) {
         const float m = maxComponent(c);
         return m > 0.0f ? c / m : glm::vec3(0.0f);
     };
+    emission = glm::vec3(0.0f);
     if (!hit.valid()) {
         albedo = hue(scene_.sky);
         normal = glm::vec3(0.0f);
+        emission = scene_.sky;
+        for (uint32_t s : suns_)
+            if (glm::dot(dir, lights_[s].axis) >= lights_[s].cosOuter) emission += lights_[s].color;
         return;
     }
     if (hit.quadLight) {
         const LightEntry& e = lights_[quadEntry_[hit.prim]];
         albedo = hue(e.color);
         normal = glm::dot(e.normal, dir) < 0.0f ? e.normal : -e.normal;
+        if (-glm::dot(e.normal, dir) > 0.0f) emission = e.color;
         return;
     }
     const glm::vec3 ng = embree_.normal(hit.prim);
     normal = glm::dot(dir, ng) < 0.0f ? ng : -ng;
     const Shading& m = shading_[embree_.material(hit.prim)];
+    const float footprint = spread * hit.t / std::max(std::fabs(glm::dot(dir, ng)), 0.05f);
+    if (glm::dot(dir, ng) < 0.0f && m.emits && emissiveOfPrim_[hit.prim] >= 0) {
+        emission = m.emission;
+        if (m.emissive.used())
+            emission *= glm::vec3(embree_.sample(m.emissive, hit.prim, hit.u, hit.v, footprint, true));
+    }
     if (!m.reflects) {
         albedo = hue(m.emission);
         return;
     }
     albedo = m.albedo;
-    if (m.baseColor.used()) {
-        const float footprint = spread * hit.t / std::max(std::fabs(glm::dot(dir, ng)), 0.05f);
+    if (m.baseColor.used())
         albedo *= glm::vec3(embree_.sample(m.baseColor, hit.prim, hit.u, hit.v, footprint, true));
-    }
 }
 
 glm::vec3 ProbeRenderer::radiance(const glm::vec3& origin, const glm::vec3& dir, uint64_t key, float spread,
@@ -662,7 +697,7 @@ glm::vec3 ProbeRenderer::radiance(const glm::vec3& origin, const glm::vec3& dir,
 }
 
 void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1,
-                               float* out, float* albedoOut, float* normalOut, Counters& c) const {
+                               float* out, const AuxOut* aux, Counters& c) const {
     const int W = o.width, H = o.height;
     const size_t plane = size_t(W) * H;
     Selection sel;
@@ -670,6 +705,7 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
     Ray16Input rays;
     Hit hits[16];
     glm::vec3 dirs[16];
+    const glm::ivec2 strata = o.stratifyPixels ? pixelStrata(o.spp) : glm::ivec2(1);
     for (int j = row0; j < row1; ++j) {
         const float c0 = std::cos(Pi * float(j) / float(H)), c1 = std::cos(Pi * float(j + 1) / float(H));
         // The angular width of one sample's cone: the pixel's solid angle shared among its spp
@@ -677,16 +713,18 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
         const float spread = std::sqrt(2.0f * Pi / float(W) * (c0 - c1) / float(o.spp));
         for (int i0 = 0; i0 < W; i0 += 16) {
             const int n = std::min(16, W - i0);
-            glm::vec3 sum[16], albedoSum[16], normalSum[16];
+            glm::vec3 sum[16], albedoSum[16], normalSum[16], emissionSum[16];
             for (int k = 0; k < 16; ++k)
-                sum[k] = albedoSum[k] = normalSum[k] = glm::vec3(0.0f);
+                sum[k] = albedoSum[k] = normalSum[k] = emissionSum[k] = glm::vec3(0.0f);
             for (int s = 0; s < o.spp; ++s) {
                 // Step 1: a packet of camera rays, jittered uniformly in solid angle inside each pixel.
                 for (int k = 0; k < 16; ++k) {
                     rays.valid[k] = k < n ? -1 : 0;
                     const int i = i0 + std::min(k, n - 1);
                     const uint64_t key = pathKey(seed, uint64_t(j) * W + i, uint64_t(s));
-                    const glm::vec2 uj = rnd2(key, 0);
+                    glm::vec2 uj = rnd2(key, 0);
+                    if (o.stratifyPixels) // sample s in cell (s mod a, s div a) of the a x b grid
+                        uj = (glm::vec2(float(s % strata.x), float(s / strata.x)) + uj) / glm::vec2(strata);
                     const float phi = 2.0f * Pi * (float(i) + uj.x) / float(W);
                     const float cosT = c0 + uj.y * (c1 - c0);
                     const float sinT = std::sqrt(std::max(0.0f, 1.0f - cosT * cosT));
@@ -705,11 +743,12 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
                 // Step 2: each path on its own from its first hit.
                 for (int k = 0; k < n; ++k) {
                     const uint64_t key = pathKey(seed, uint64_t(j) * W + (i0 + k), uint64_t(s));
-                    if (albedoOut) {
-                        glm::vec3 a, nrm;
-                        firstHitAux(dirs[k], hits[k], spread, a, nrm);
+                    if (aux) {
+                        glm::vec3 a, nrm, e;
+                        firstHitAux(dirs[k], hits[k], spread, a, nrm, e);
                         albedoSum[k] += a;
                         normalSum[k] += nrm;
+                        emissionSum[k] += e;
                     }
                     const glm::vec3 v = tracePath(p, dirs[k], hits[k], key, spread, o, sel, c);
                     ++c.samples;
@@ -725,12 +764,13 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
                 out[px] = sum[k].x * inv;
                 out[plane + px] = sum[k].y * inv;
                 out[2 * plane + px] = sum[k].z * inv;
-                if (!albedoOut) continue;
+                if (!aux) continue;
                 const float len = glm::length(normalSum[k]);
                 const glm::vec3 nrm = len > 0.0f ? normalSum[k] / len : glm::vec3(0.0f);
                 for (int ch = 0; ch < 3; ++ch) {
-                    albedoOut[ch * plane + px] = albedoSum[k][ch] * inv;
-                    normalOut[ch * plane + px] = nrm[ch];
+                    aux->albedo[ch * plane + px] = albedoSum[k][ch] * inv;
+                    aux->normal[ch * plane + px] = nrm[ch];
+                    aux->emission[ch * plane + px] = emissionSum[k][ch] * inv;
                 }
             }
         }
@@ -750,11 +790,11 @@ void validate(const RenderOptions& o) {
 
 void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
                            const RenderOptions& o, float* out, RenderStats* stats) const {
-    renderBatch(positions, probeIds, o, out, nullptr, nullptr, stats);
+    renderBatch(positions, probeIds, o, out, nullptr, stats);
 }
 
 void ProbeRenderer::renderBatch(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
-                                const RenderOptions& o, float* out, float* albedo, float* normal,
+                                const RenderOptions& o, float* out, const AuxOut* aux,
                                 RenderStats* stats) const {
     validate(o);
     if (positions.size() != probeIds.size())
@@ -780,9 +820,12 @@ void ProbeRenderer::renderBatch(std::span<const glm::vec3> positions, std::span<
         for (size_t item = begin; item < end; ++item) {
             const size_t k = item / itemsPerProbe;
             const int row0 = int(item % itemsPerProbe) * rowsPerItem;
+            AuxOut at;
+            if (aux)
+                at = {aux->albedo + k * probeSize, aux->normal + k * probeSize,
+                      aux->emission + k * probeSize};
             renderRows(positions[k], seeds[k], o, row0, std::min(o.height, row0 + rowsPerItem),
-                       out + k * probeSize, albedo ? albedo + k * probeSize : nullptr,
-                       normal ? normal + k * probeSize : nullptr, c);
+                       out + k * probeSize, aux ? &at : nullptr, c);
             if (bandsDone[k].fetch_add(1) + 1 == itemsPerProbe) progress.advance(1);
         }
         rays += c.rays;
@@ -814,8 +857,10 @@ PlanarImage ProbeRenderer::renderWithAux(glm::vec3 position, uint64_t probeId, c
     PlanarImage img{o.width, o.height, std::vector<float>(n)};
     aux.albedo = {o.width, o.height, std::vector<float>(n)};
     aux.normal = {o.width, o.height, std::vector<float>(n)};
+    aux.emission = {o.width, o.height, std::vector<float>(n)};
+    const AuxOut out{aux.albedo.pixels.data(), aux.normal.pixels.data(), aux.emission.pixels.data()};
     renderBatch(std::span<const glm::vec3>(&position, 1), std::span<const uint64_t>(&probeId, 1), o,
-                img.pixels.data(), aux.albedo.pixels.data(), aux.normal.pixels.data(), stats);
+                img.pixels.data(), &out, stats);
     return img;
 }
 

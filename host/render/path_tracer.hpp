@@ -26,7 +26,18 @@ struct RenderOptions {
     int threads = 0;       ///< 0: all hardware threads
     bool progress = false; ///< a progress bar on stderr (when it is a terminal)
     bool bsdfOnly = false; ///< debug: no next-event estimation for area lights (delta lights keep it)
+    /// Every vertex samples each sun that faces it with a shadow ray of its own, and one of the
+    /// other lights by weight. Off, a sun is one of the lights picked by weight (L·Ω), which
+    /// indoors outweighs the lamps and is mostly occluded; the bake turns it on (docs/renderer.md).
+    bool sunsApart = false;
+    /// A pixel's spp samples jittered one in each cell of an a × b grid over its (φ, cos θ)
+    /// (a·b = spp, a the largest divisor of spp up to √spp), not independently: unbiased, and the
+    /// edges of small bright emitters are far less noisy. The bake turns it on.
+    bool stratifyPixels = false;
 };
+
+/// The grid of RenderOptions::stratifyPixels for spp samples: {columns, rows}, columns·rows = spp.
+glm::ivec2 pixelStrata(int spp);
 
 /// Settings of the scene file as render options.
 RenderOptions renderOptionsFrom(const RenderSettings& settings);
@@ -61,8 +72,11 @@ class ProbeRenderer {
     /// What a denoiser takes beside the colour (core/denoiser.hpp), from the camera ray's first
     /// hit, averaged over each pixel's samples: the albedo (a light or the sky: its colour scaled
     /// to a largest component of 1) and the unit normal facing the probe (0 where the ray escapes).
+    /// emission: what the camera ray itself sees emitted (a light's or emitter's front, the sky,
+    /// the sun's disc), averaged like the colour, which holds it: the part of the colour a
+    /// denoiser must leave alone (output/bake.hpp).
     struct Aux {
-        PlanarImage albedo, normal;
+        PlanarImage albedo, normal, emission;
     };
     /// One probe and its auxiliary images, in the same pass; the colour has the bits of renderOne.
     PlanarImage renderWithAux(glm::vec3 position, uint64_t probeId, const RenderOptions& options, Aux& aux,
@@ -117,18 +131,23 @@ class ProbeRenderer {
     void addEmissiveGroups(const std::vector<EmissiveRange>& ranges);
     void buildGroupArrays();
 
+    struct AuxOut {
+        float *albedo, *normal, *emission;
+    };
     void renderBatch(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
-                     const RenderOptions& options, float* out, float* albedo, float* normal,
-                     RenderStats* stats) const;
+                     const RenderOptions& options, float* out, const AuxOut* aux, RenderStats* stats) const;
     void renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1, float* out,
-                    float* albedo, float* normal, Counters& c) const;
-    void firstHitAux(const glm::vec3& dir, const Hit& hit, float spread, glm::vec3& albedo,
-                     glm::vec3& normal) const;
+                    const AuxOut* aux, Counters& c) const;
+    void firstHitAux(const glm::vec3& dir, const Hit& hit, float spread, glm::vec3& albedo, glm::vec3& normal,
+                     glm::vec3& emission) const;
     glm::vec3 tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key, float spread,
                         const RenderOptions& o, Selection& sel, Counters& c) const;
-    void selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights, Selection& sel) const;
+    void selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights, bool sunsApart,
+                          Selection& sel) const;
     glm::vec3 directLight(const SurfacePoint& x, const glm::vec3& n, uint64_t key, uint32_t dim,
                           const Selection& sel, Counters& c) const;
+    glm::vec3 sunLight(const glm::vec3& o, const glm::vec3& n, const LightEntry& e, glm::vec2 u, float pSel,
+                       Counters& c) const;
 
     const Scene& scene_;
     const EmbreeScene& embree_;

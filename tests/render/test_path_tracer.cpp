@@ -355,3 +355,89 @@ TEST_CASE("a level translated by 500 m gets the same direct light within 0.05 %"
     REQUIRE(atOrigin > 0.0);
     CHECK(std::abs(far / atOrigin - 1.0) < 5e-4);
 }
+
+namespace {
+
+// ‖a − ref‖ / ‖ref‖ over rows [j0, j1) of channel 0, ΔΩ-weighted.
+double rowsL2(const PlanarImage& a, const PlanarImage& ref, int j0, int j1) {
+    double diff = 0, norm = 0;
+    for (int j = j0; j < j1; ++j) {
+        const double dOmega = std::cos(Pi * j / a.height) - std::cos(Pi * (j + 1) / a.height);
+        for (int i = 0; i < a.width; ++i) {
+            const size_t px = size_t(j) * a.width + i;
+            diff += dOmega * std::pow(double(a.plane(0)[px]) - ref.plane(0)[px], 2);
+            norm += dOmega * std::pow(double(ref.plane(0)[px]), 2);
+        }
+    }
+    return std::sqrt(diff / norm);
+}
+
+} // namespace
+
+TEST_CASE("stratified pixels: the grid of spp, a light's solid angle kept, its edges converge faster",
+          "[render]") {
+    CHECK(pixelStrata(1) == glm::ivec2(1, 1));
+    CHECK(pixelStrata(4) == glm::ivec2(2, 2));
+    CHECK(pixelStrata(6) == glm::ivec2(2, 3));
+    CHECK(pixelStrata(7) == glm::ivec2(1, 7));
+    CHECK(pixelStrata(8) == glm::ivec2(2, 4));
+    // The quad light of the form-factor case: the upper hemisphere sees only it, so its noise
+    // is the pixels' coverage of the light's edges, which the jitter alone decides.
+    Scene s = floorScene(0.5f);
+    const float L = 5;
+    shapes::addQuadLight(s, {-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, glm::vec3(L));
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    const int W = 64, H = 32;
+    const PlanarImage ref = r.renderOne({0, 1, 0}, 3, options(W, H, 1024, 0));
+    double independent = 0, stratified = 0;
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+        RenderOptions o = options(W, H, 4, 0, seed);
+        independent += rowsL2(r.renderOne({0, 1, 0}, 3, o), ref, 0, H / 2) / 4;
+        o.stratifyPixels = true;
+        const PlanarImage img = r.renderOne({0, 1, 0}, 3, o);
+        stratified += rowsL2(img, ref, 0, H / 2) / 4;
+        // Unbiased: the light's ΔΩ-weighted sum is its solid angle times L at 4 spp.
+        const double up = weightedSum(img, 0, [](const glm::dvec3& d) { return std::max(0.0, d.y); });
+        CHECK(up == Approx(L * Pi * 4 * formFactorCorner(1, 1, 1)).epsilon(0.01));
+    }
+    // Measured: 0.068 against 0.092 (0.68).
+    INFO("rel. L2 of the upper half at 4 spp: independent " << independent << ", stratified " << stratified);
+    CHECK(stratified < 0.8 * independent);
+}
+
+TEST_CASE("suns apart: the same light under a roof, the lamp's samples kept", "[render]") {
+    // A point light under a wide roof that shades the floor from a bright sun: picked by weight,
+    // the sun takes most of the light samples and its shadow rays all hit the roof.
+    Scene s = floorScene(0.5f);
+    const uint32_t roofMaterial = shapes::addMaterial(s, "roof", glm::vec3(0.5f));
+    shapes::addBox(s, {-60, 3, -60}, {60, 3.2f, 60}, roofMaterial, false);
+    Light lamp;
+    lamp.type = LightType::Point;
+    lamp.position = {0.5f, 2, 0};
+    lamp.intensity = glm::vec3(10);
+    s.lights.push_back(lamp);
+    Light sun;
+    sun.type = LightType::Sun;
+    sun.direction = glm::normalize(glm::vec3(0.3f, -0.45f, 1.0f));
+    sun.radiance = glm::vec3(1e5f);
+    sun.angleDeg = 0.53f;
+    s.lights.push_back(sun);
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    const int W = 64, H = 32;
+    const PlanarImage ref = r.renderOne({0, 1, 0}, 3, options(W, H, 1024, 0));
+    double picked = 0, apart = 0;
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+        RenderOptions o = options(W, H, 4, 0, seed);
+        picked += rowsL2(r.renderOne({0, 1, 0}, 3, o), ref, 0, H) / 4;
+        o.sunsApart = true;
+        const PlanarImage img = r.renderOne({0, 1, 0}, 3, o);
+        apart += rowsL2(img, ref, 0, H) / 4;
+        for (int c = 0; c < 3; ++c)
+            CHECK(meanRadiance(img, c) == Approx(meanRadiance(ref, c)).epsilon(0.02));
+    }
+    // Measured: 0.060 against 0.48.
+    INFO("rel. L2 at 4 spp: the sun picked by weight " << picked << ", apart " << apart);
+    CHECK(apart < 0.3 * picked);
+}
