@@ -1,4 +1,6 @@
-// bench_bake PROBES.json REFDIR [--spp 2,4,8,16,32] [--resolution 512x256] [--csv FILE]:
+// bench_bake PROBES.json REFDIR [--spp 2,4,8,16,32] [--resolution 512x256] [--csv FILE]
+//            [--suns-apart 1|0] [--stratify 1|0] [--emission-apart 1|0] [--quality high|balanced|fast]
+//            [--refs2 DIR]:
 // the bake of docs/benchmarks.md, "The bake". For every probe of a probes.json (a run of the
 // scene it names; the embedded station when it names that) whose 1024-spp reference
 // REFDIR/ref_<id>.exr exists, bakes the probe as `place` does (seed from the position, the
@@ -8,7 +10,12 @@
 // deviation of a cube face's mean radiance from the undenoised bake's and from the reference's,
 // and the seconds per probe, wall and CPU (CPU/2 is what 2 idle cores would take; the machine
 // may be shared). The references are rendered apart (`probeplace render --spp 1024 --seed 7`,
-// another seed than any bake's), see docs/benchmarks.md.
+// another seed than any bake's), see docs/benchmarks.md. --suns-apart, --stratify,
+// --emission-apart and --quality: the renderer's RenderOptions::sunsApart and ::stratifyPixels,
+// denoiseBake's emissionApart and OIDN's quality (the bake's by default). --refs2: a
+// second reference per probe (DIR/ref_<id>.exr, another seed); where it exists the reference is
+// the mean of both, and the two references' mutual relative L2 is printed per probe (their own
+// noise: each carries about 1/√2 of it).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -98,6 +105,9 @@ int main(int argc, char** argv) {
     std::vector<int> spps{2, 4, 8, 16, 32};
     int W = 512, H = 256;
     std::string csv;
+    std::filesystem::path refDir2, dump;
+    bool sunsApart = kBakeSunsApart, stratify = kBakeStratifyPixels, emissionApart = kBakeEmissionApart;
+    DenoiseQuality quality = kBakeDenoiseQuality;
     for (int a = 3; a + 1 < argc; a += 2) {
         const std::string k = argv[a], v = argv[a + 1];
         if (k == "--spp") {
@@ -109,6 +119,20 @@ int main(int argc, char** argv) {
             std::sscanf(v.c_str(), "%dx%d", &W, &H);
         } else if (k == "--csv") {
             csv = v;
+        } else if (k == "--emission-apart") {
+            emissionApart = v != "0";
+        } else if (k == "--stratify") {
+            stratify = v != "0";
+        } else if (k == "--suns-apart") {
+            sunsApart = v != "0";
+        } else if (k == "--quality") {
+            quality = v == "fast"       ? DenoiseQuality::Fast
+                      : v == "balanced" ? DenoiseQuality::Balanced
+                                        : DenoiseQuality::High;
+        } else if (k == "--dump") {
+            dump = v;
+        } else if (k == "--refs2") {
+            refDir2 = v;
         }
     }
     const nlohmann::json j = nlohmann::json::parse(std::ifstream(probesFile));
@@ -129,11 +153,22 @@ int main(int argc, char** argv) {
         const int id = p["id"];
         const std::filesystem::path refFile = refDir / ("ref_" + std::to_string(id) + ".exr");
         if (!std::filesystem::exists(refFile)) continue;
-        const PlanarImage ref = readImage(refFile);
+        PlanarImage ref = readImage(refFile);
         if (ref.width != W || ref.height != H) {
             std::fprintf(stderr, "bench_bake: %s is %dx%d, expected %dx%d\n", refFile.c_str(), ref.width,
                          ref.height, W, H);
             return 2;
+        }
+        const std::filesystem::path refFile2 = refDir2 / ("ref_" + std::to_string(id) + ".exr");
+        if (!refDir2.empty() && std::filesystem::exists(refFile2)) {
+            const PlanarImage ref2 = readImage(refFile2);
+            if (ref2.width == W && ref2.height == H) {
+                std::printf("bench_bake: probe %d: references' mutual rel. L2 %.4f; the mean of both is "
+                            "the reference\n",
+                            id, relativeL2(ref2.pixels.data(), ref.pixels.data(), W, H));
+                for (size_t k = 0; k < ref.pixels.size(); ++k)
+                    ref.pixels[k] = 0.5f * (ref.pixels[k] + ref2.pixels[k]);
+            }
         }
         const std::vector<float> refPre = prefiltered(ref);
         const glm::vec3 pos(p["position"][0].get<float>(), p["position"][1].get<float>(),
@@ -146,6 +181,8 @@ int main(int argc, char** argv) {
             o.spp = spps[s];
             o.bounces = bake.bounces;
             o.seed = bake.seed;
+            o.sunsApart = sunsApart;
+            o.stratifyPixels = stratify;
             // One render with the auxiliary images (the colour has renderOne's bits): the raw
             // row; then the filter alone, and the filter with the low frequencies given back (the
             // bake, bakeOne). Seconds: the render for the raw row, render + filter + fix else.
@@ -172,18 +209,32 @@ int main(int argc, char** argv) {
             record(rows[kModes * s], raw, rawWall, rawCpu);
             if (!denoiser) continue;
             const Timer t;
-            PlanarImage den = raw;
-            denoiser->denoise(den, &aux.albedo, &aux.normal);
-            const double filterWall = t.wall(), filterCpu = t.cpu();
-            record(rows[kModes * s + 1], den, rawWall + filterWall, rawCpu + filterCpu);
-            keepLowFrequencies(den, raw, kLowFrequencyRows);
-            record(rows[kModes * s + 2], den, rawWall + t.wall(), rawCpu + t.cpu());
+            const PlanarImage filtered = denoiseBake(*denoiser, raw, aux, emissionApart, quality, false);
+            record(rows[kModes * s + 1], filtered, rawWall + t.wall(), rawCpu + t.cpu());
+            const Timer t2;
+            const PlanarImage den = denoiseBake(*denoiser, raw, aux, emissionApart, quality);
+            record(rows[kModes * s + 2], den, rawWall + t2.wall(), rawCpu + t2.cpu());
+            if (!dump.empty()) { // planar float32 images, for a look at where the error lies
+                auto write = [&](const char* what, const PlanarImage& img) {
+                    std::ofstream f(
+                        dump / (std::to_string(id) + "_" + std::to_string(o.spp) + "_" + what + ".f32"),
+                        std::ios::binary);
+                    f.write(reinterpret_cast<const char*>(img.pixels.data()),
+                            std::streamsize(img.pixels.size() * sizeof(float)));
+                };
+                write("raw", raw);
+                write("bake", den);
+                write("ref", ref);
+                write("albedo", aux.albedo);
+            }
         }
         std::fprintf(stderr, "bench_bake: probe %d done\n", id);
     }
-    std::printf("bench_bake: %s, %zu probes with a reference in %s, %dx%d, %d bounce(s), denoiser %s\n",
-                sceneName.c_str(), probes, refDir.c_str(), W, H, bake.bounces,
-                denoiser ? denoiser->description().c_str() : "none");
+    std::printf("bench_bake: %s, %zu probes with a reference in %s, %dx%d, %d bounce(s), suns apart %d, "
+                "stratified %d, "
+                "emission apart %d, denoiser %s, quality %d\n",
+                sceneName.c_str(), probes, refDir.c_str(), W, H, bake.bounces, int(sunsApart), int(stratify),
+                int(emissionApart), denoiser ? denoiser->description().c_str() : "none", int(quality));
     std::printf(
         "| spp | denoised | rel. L2 raw: mean, max | rel. L2 cos^8: mean, max | face mean vs undenoised: "
         "max | face mean vs reference: max | s per probe: wall, CPU/2 |\n|---|---|---|---|---|---|---|\n");

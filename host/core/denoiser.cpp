@@ -38,6 +38,7 @@ struct Denoiser::Api {
                                  size_t height, size_t byteOffset, size_t pixelByteStride,
                                  size_t rowByteStride);
     void (*setFilterBool)(Handle filter, const char* name, bool value);
+    void (*setFilterInt)(Handle filter, const char* name, int value);
     void (*commitFilter)(Handle filter);
     void (*executeFilter)(Handle filter);
     void (*releaseFilter)(Handle filter);
@@ -50,6 +51,7 @@ struct Denoiser::Filter {
     void* handle = nullptr;
     int width = 0, height = 0;
     bool aux = false;
+    DenoiseQuality quality = DenoiseQuality::High;
     std::vector<float> color, albedo, normal, output;
     std::mutex lock; // one filter at a time: OIDN's CPU device already uses every core
 };
@@ -94,6 +96,7 @@ const Denoiser* Denoiser::load(const std::filesystem::path& path, std::string* w
     bind(api->newFilter, "oidnNewFilter");
     bind(api->setSharedFilterImage, "oidnSetSharedFilterImage");
     bind(api->setFilterBool, "oidnSetFilterBool");
+    bind(api->setFilterInt, "oidnSetFilterInt");
     bind(api->commitFilter, "oidnCommitFilter");
     bind(api->executeFilter, "oidnExecuteFilter");
     bind(api->releaseFilter, "oidnReleaseFilter");
@@ -142,8 +145,8 @@ Denoiser::~Denoiser() {
     delete api_;
 }
 
-void Denoiser::denoise(PlanarImage& color, const PlanarImage* albedo, const PlanarImage* normal,
-                       int wrap) const {
+void Denoiser::denoise(PlanarImage& color, const PlanarImage* albedo, const PlanarImage* normal, int wrap,
+                       DenoiseQuality quality) const {
     const int W = color.width, H = color.height;
     for (const PlanarImage* aux : {albedo, normal})
         if (aux && (aux->width != W || aux->height != H))
@@ -157,9 +160,9 @@ void Denoiser::denoise(PlanarImage& color, const PlanarImage* albedo, const Plan
     std::lock_guard<std::mutex> guard(f.lock);
 
     // Step 1: the filter for this size, made once.
-    if (!f.handle || f.width != P || f.height != H || f.aux != aux) {
+    if (!f.handle || f.width != P || f.height != H || f.aux != aux || f.quality != quality) {
         if (f.handle) api_->releaseFilter(f.handle);
-        f.width = P, f.height = H, f.aux = aux;
+        f.width = P, f.height = H, f.aux = aux, f.quality = quality;
         for (auto* v : {&f.color, &f.albedo, &f.normal, &f.output})
             v->assign(size_t(P) * H * 3, 0.0f);
         f.handle = api_->newFilter(device_, "RT");
@@ -172,6 +175,7 @@ void Denoiser::denoise(PlanarImage& color, const PlanarImage* albedo, const Plan
         image("output", f.output);
         api_->setFilterBool(f.handle, "hdr", true);
         api_->setFilterBool(f.handle, "cleanAux", aux); // noise-free: the first hit, averaged
+        api_->setFilterInt(f.handle, "quality", int(quality));
         api_->commitFilter(f.handle);
     }
 

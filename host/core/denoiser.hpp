@@ -19,6 +19,10 @@ std::filesystem::path denoiserLibraryPath();
 /// How to get the library, for messages ("run scripts/setup, which installs ...").
 std::string denoiserInstallHint();
 
+/// OIDN's `quality` filter parameter (OIDN_QUALITY_FAST, _BALANCED, _HIGH: 4, 5, 6); High is the
+/// library's default.
+enum class DenoiseQuality { Fast = 4, Balanced = 5, High = 6 };
+
 /// OIDN's RT filter on the CPU device: HDR colour with albedo and normal images of the first hit
 /// (cleanAux: they are noise-free). Thread-safe: calls take turns on one filter.
 class Denoiser {
@@ -33,8 +37,8 @@ class Denoiser {
     /// auxiliary images. The equirect wraps around in φ: the filter sees `wrap` columns of the
     /// other side on each edge, so the seam at φ = 0 is denoised like any other column. Throws
     /// std::runtime_error with OIDN's message when the filter fails.
-    void denoise(PlanarImage& color, const PlanarImage* albedo, const PlanarImage* normal,
-                 int wrap = 16) const;
+    void denoise(PlanarImage& color, const PlanarImage* albedo, const PlanarImage* normal, int wrap = 16,
+                 DenoiseQuality quality = DenoiseQuality::High) const;
 
     /// "Open Image Denoise 2.5.1": what probes.json records (no path, so that it compares
     /// between machines).

@@ -67,7 +67,9 @@ std::filesystem::path bakeCacheFile(const std::filesystem::path& cacheFolder, co
     const uint64_t named =
         fnv1a(sceneName + "|renderer " + std::to_string(RendererRevision) + "|spp " + std::to_string(o.spp) +
                   "|bounces " + std::to_string(o.bounces) + "|seed " + std::to_string(o.seed) +
-                  (denoised ? "|oidn 2" : "") + "|" PROBEPLACE_VERSION,
+                  (o.sunsApart ? "|suns apart" : "") + (o.stratifyPixels ? "|stratified" : "") +
+                  (denoised ? "|oidn 2" + std::string(kBakeEmissionApart ? ", emission apart" : "") : "") +
+                  "|" PROBEPLACE_VERSION,
               positionHash(p));
     // ".exr.sum": an EXR with the checksum after it (earlier versions kept bare ".exr" files).
     return cacheFolder / "bake" /
@@ -252,16 +254,29 @@ void keepLowFrequencies(PlanarImage& denoised, const PlanarImage& noisy, int row
         scaleToCellSums(denoised, noisy, rows);
 }
 
+PlanarImage denoiseBake(const Denoiser& denoiser, const PlanarImage& noisy, const ProbeRenderer::Aux& aux,
+                        bool emissionApart, DenoiseQuality quality, bool lowFrequencies) {
+    const bool apart = emissionApart && aux.emission.pixels.size() == noisy.pixels.size();
+    PlanarImage rest = noisy;
+    if (apart)
+        for (size_t k = 0; k < rest.pixels.size(); ++k)
+            rest.pixels[k] = std::max(0.0f, noisy.pixels[k] - aux.emission.pixels[k]);
+    PlanarImage image = rest;
+    denoiser.denoise(image, &aux.albedo, &aux.normal, 16, quality);
+    if (lowFrequencies) keepLowFrequencies(image, rest, kLowFrequencyRows);
+    if (apart)
+        for (size_t k = 0; k < image.pixels.size(); ++k)
+            image.pixels[k] += aux.emission.pixels[k];
+    return image;
+}
+
 PlanarImage bakeOne(const ProbeRenderer& renderer, const RenderOptions& options, const Denoiser* denoiser,
                     glm::vec3 p, RenderStats* stats) {
     const uint64_t id = bakeProbeId(p);
     if (!denoiser) return renderer.renderOne(p, id, options, stats);
     ProbeRenderer::Aux aux;
     const PlanarImage noisy = renderer.renderWithAux(p, id, options, aux, stats);
-    PlanarImage image = noisy;
-    denoiser->denoise(image, &aux.albedo, &aux.normal);
-    keepLowFrequencies(image, noisy, kLowFrequencyRows);
-    return image;
+    return denoiseBake(*denoiser, noisy, aux);
 }
 
 std::vector<BakedProbe> bakeProbes(const ProbeRenderer& renderer, const RenderOptions& options,
@@ -307,6 +322,8 @@ void bakeStage(const Scene& scene, const BakeSettings& settings, PlacementResult
     o.spp = settings.spp;
     o.bounces = settings.bounces;
     o.seed = settings.seed;
+    o.sunsApart = kBakeSunsApart;
+    o.stratifyPixels = kBakeStratifyPixels;
     o.progress = settings.progress;
     r.parameters["bake_resolution"] = std::to_string(o.width) + "x" + std::to_string(o.height);
     r.parameters["bake_spp"] = std::to_string(o.spp);

@@ -19,13 +19,12 @@
 
 #include <glm/glm.hpp>
 
+#include "core/denoiser.hpp"
 #include "place/result.hpp"
 #include "render/path_tracer.hpp"
 #include "scene/scene.hpp"
 
 namespace pp {
-
-class Denoiser;
 
 /// `--denoise`: auto denoises where the library loads (else bakes without it and says why under
 /// `skipped`), on requires it, off never denoises.
@@ -61,8 +60,23 @@ uint64_t bakeProbeId(glm::vec3 p);
 /// rows × (2·rows) grid (bounded to [1/4, 4]), read bilinearly between the cells' centres: the
 /// filter keeps what it does well, the detail, and the render keeps the means.
 void keepLowFrequencies(PlanarImage& denoised, const PlanarImage& noisy, int rows);
+/// The bake's sampling and filter settings (docs/benchmarks.md, "The bake", chose them).
+inline constexpr bool kBakeSunsApart = true;
+inline constexpr bool kBakeStratifyPixels = true;
+inline constexpr bool kBakeEmissionApart = false;
+inline constexpr DenoiseQuality kBakeDenoiseQuality = DenoiseQuality::High;
+
 inline constexpr int kLowFrequencyRows = 8;    // cells of 32x32 pixels at 512x256
 inline constexpr int kLowFrequencyPasses = 10; // the bilinear scaling repeated until the cells' sums hold
+
+/// The bake's filter on one render with its auxiliary images: the colour denoised and its low
+/// frequencies given back (keepLowFrequencies). With emissionApart, what the camera rays see
+/// emitted (aux.emission: the lights, noise-free but for their edges) is taken out first and added
+/// back after, so that the filter and the cells' scaling, which would blur and rescale it, leave
+/// it alone. lowFrequencies false: the filter alone (bench/bench_bake.cpp's "OIDN only" row).
+PlanarImage denoiseBake(const Denoiser& denoiser, const PlanarImage& noisy, const ProbeRenderer::Aux& aux,
+                        bool emissionApart = kBakeEmissionApart, DenoiseQuality quality = kBakeDenoiseQuality,
+                        bool lowFrequencies = true);
 
 /// One probe baked: rendered with its first hit's albedo and normal, then, when denoiser is not
 /// null, denoised and its low frequencies given back (keepLowFrequencies). options carry the
