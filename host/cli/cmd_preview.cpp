@@ -17,6 +17,7 @@
 #include "core/atomic_file.hpp"
 #include "core/errors.hpp"
 #include "evaluate/baselines.hpp"
+#include "output/bake.hpp"
 #include "output/probes_file.hpp"
 #include "output/report_preview.hpp"
 #include "preview/preview.hpp"
@@ -165,20 +166,28 @@ void run(const PreviewCommand& c) {
     s.view.trace = renderOptionsFrom(scene.render);
     s.view.seed = scene.render.seed;
     s.coat = float(c.coat);
-    s.maps.bake = renderOptionsFrom(scene.render);
-    s.maps.bake.width = bake.x;
-    s.maps.bake.height = bake.y;
+    // A probe without its EXR (every baseline's) is baked as place bakes: the same samples, the same
+    // denoiser, so that no set's reflections are noisier than another's.
+    BakeSettings baking = bakeSettingsFrom(scene.render);
+    baking.resolution = bake;
+    std::vector<Skipped> notDenoised;
+    s.maps.bake = bakeRenderOptions(baking);
+    s.maps.denoiser = bakeDenoiser(DenoiseMode::Auto, notDenoised);
     const std::filesystem::path out = c.out.empty() ? probes.folder() : std::filesystem::path(c.out);
     const PreviewReport rep = runPreview(scene, embree, renderer, sets, cameras, s, out);
-    writeFileAtomic(out / "preview.json", reportJson(rep).dump(2) + "\n");
+    nlohmann::json report = reportJson(rep);
+    // How the probes without an EXR were baked (every baseline's): as place bakes.
+    report["baked_here"] = {{"spp", baking.spp},
+                            {"bounces", baking.bounces},
+                            {"denoiser", s.maps.denoiser ? s.maps.denoiser->name() : "none"}};
+    writeFileAtomic(out / "preview.json", report.dump(2) + "\n");
     writeFileAtomic(out / "preview.html", previewPage(rep));
     const bool spliced = addPreviewToReport(out / "report.html", rep);
     const double total = std::chrono::duration<double>(Clock::now() - t0).count();
 
     if (c.json) {
-        nlohmann::json j = reportJson(rep);
-        j["seconds"]["total"] = total;
-        std::cout << j.dump(2) << "\n";
+        report["seconds"]["total"] = total;
+        std::cout << report.dump(2) << "\n";
         return;
     }
     std::printf("probeplace preview %s  (probes: %s)\n", c.scene.c_str(), c.probes.c_str());
@@ -186,6 +195,8 @@ void run(const PreviewCommand& c) {
         "  %zu views at %dx%d, %d spp, coat %.2f; maps %.1f s (%zu rendered), views %.1f s, total %.1f s\n",
         rep.views.size(), res.x, res.y, int(c.spp), c.coat, rep.mapSeconds, rep.renderedMaps, rep.viewSeconds,
         total);
+    for (const Skipped& why : notDenoised)
+        std::printf("  probes rendered here are not denoised: %s: %s\n", why.what.c_str(), why.why.c_str());
     std::printf("  relative L2 of the reflection (heat-map mean)\n");
     for (const PreviewView& v : rep.views)
         for (const PreviewImages& im : v.images) {

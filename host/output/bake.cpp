@@ -309,13 +309,7 @@ std::vector<BakedProbe> bakeProbes(const ProbeRenderer& renderer, const RenderOp
     return baked;
 }
 
-void bakeStage(const Scene& scene, const BakeSettings& settings, PlacementResult& r) {
-    if (settings.resolution.x <= 0 || settings.resolution.y <= 0) {
-        r.skipped.push_back({"bake", "--bake-resolution 0"});
-        return;
-    }
-    StageTimer timer(r.times);
-    const Denoiser* denoiser = bakeDenoiser(settings.denoise, r.skipped);
+RenderOptions bakeRenderOptions(const BakeSettings& settings) {
     RenderOptions o;
     o.width = settings.resolution.x;
     o.height = settings.resolution.y;
@@ -325,6 +319,17 @@ void bakeStage(const Scene& scene, const BakeSettings& settings, PlacementResult
     o.sunsApart = kBakeSunsApart;
     o.stratifyPixels = kBakeStratifyPixels;
     o.progress = settings.progress;
+    return o;
+}
+
+void bakeStage(const Scene& scene, const BakeSettings& settings, PlacementResult& r) {
+    if (settings.resolution.x <= 0 || settings.resolution.y <= 0) {
+        r.skipped.push_back({"bake", "--bake-resolution 0"});
+        return;
+    }
+    StageTimer timer(r.times);
+    const Denoiser* denoiser = bakeDenoiser(settings.denoise, r.skipped);
+    const RenderOptions o = bakeRenderOptions(settings);
     r.parameters["bake_resolution"] = std::to_string(o.width) + "x" + std::to_string(o.height);
     r.parameters["bake_spp"] = std::to_string(o.spp);
     r.parameters["bake_bounces"] = std::to_string(o.bounces);

@@ -78,6 +78,10 @@ PlanarImage denoiseBake(const Denoiser& denoiser, const PlanarImage& noisy, cons
                         bool emissionApart = kBakeEmissionApart, DenoiseQuality quality = kBakeDenoiseQuality,
                         bool lowFrequencies = true);
 
+/// The renderer's options of a bake with these settings (its sampling: kBakeSunsApart,
+/// kBakeStratifyPixels), for bakeOne.
+RenderOptions bakeRenderOptions(const BakeSettings& settings);
+
 /// One probe baked: rendered with its first hit's albedo and normal, then, when denoiser is not
 /// null, denoised and its low frequencies given back (keepLowFrequencies). options carry the
 /// bake's resolution, spp, bounces and seed.

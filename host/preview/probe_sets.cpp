@@ -8,6 +8,7 @@
 #include "evaluate/baselines.hpp"
 #include "evaluate/box_fit.hpp"
 #include "grid/validity.hpp"
+#include "output/bake.hpp"
 #include "output/export.hpp"
 #include "place/probe_data.hpp"
 #include "preview/ggx.hpp"
@@ -87,12 +88,9 @@ EngineLookup buildLookup(const ProbeSetSpec& set, const ProbeRenderer& renderer,
         if (!set.baked[k].empty() && std::filesystem::exists(set.baked[k])) {
             image = readImage(set.baked[k]);
         } else {
-            // A probe id off every grid: the seed follows the position, as the bake's does.
-            const uint64_t id = std::hash<float>{}(p.position.x) ^ (std::hash<float>{}(p.position.y) << 1) ^
-                                (std::hash<float>{}(p.position.z) << 2);
             RenderOptions o = settings.bake;
             o.threads = settings.threads;
-            image = renderer.renderOne(p.position, id, o);
+            image = bakeOne(renderer, o, settings.denoiser, p.position);
             ++fresh;
         }
         p.map = EnvMap(image);

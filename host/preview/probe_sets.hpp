@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/denoiser.hpp"
 #include "output/probes_file.hpp"
 #include "preview/lookup.hpp"
 #include "render/path_tracer.hpp"
@@ -36,7 +37,11 @@ ProbeSetSpec baselineSet(const Scene& scene, const EmbreeScene& embree, const Pr
 
 /// How the maps of a set are made.
 struct MapSettings {
-    RenderOptions bake; ///< resolution, spp, bounces, seed of a probe rendered for want of its EXR
+    /// How a probe without its EXR (every baseline's) is baked: as place bakes its probes
+    /// (output/bake.hpp, bakeOne with bakeRenderOptions), so that every set's maps carry the same
+    /// noise and the same denoiser.
+    RenderOptions bake;
+    const Denoiser* denoiser = nullptr; ///< null: not denoised
     std::vector<float> roughness;
     int prefilterSamples = 32; ///< lobe samples per texel of the box-fixed maps
     int threads = 0;

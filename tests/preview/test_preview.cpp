@@ -6,10 +6,12 @@
 
 #include <catch2/catch.hpp>
 
+#include "output/bake.hpp"
 #include "preview/ggx.hpp"
 #include "preview/image_diff.hpp"
 #include "preview/lookup.hpp"
 #include "preview/preview.hpp"
+#include "preview/probe_sets.hpp"
 #include "preview/view_render.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
@@ -227,4 +229,44 @@ TEST_CASE("a view with no surface in front of the camera is the sky in every ima
     }
     for (float s : v.surface)
         CHECK(s == 0.0f);
+}
+
+// Every set's maps are made alike (a baseline's probes have no EXR): a probe rendered for want of
+// its EXR is the bake's own image of that point, bit for bit, with the bake's sampling (the suns
+// apart, stratified pixels), not the features' plain render of it.
+TEST_CASE("the preview bakes a probe without its EXR as place bakes it", "[preview]") {
+    const Scene scene = boxRoom();
+    const EmbreeScene embree(scene);
+    const ProbeRenderer renderer(scene, embree);
+    BakeSettings baking;
+    baking.resolution = {32, 16};
+    baking.spp = 4;
+    baking.seed = 5;
+    MapSettings settings;
+    settings.bake = bakeRenderOptions(baking);
+    settings.roughness = {0.3f};
+    ProbeSetSpec set;
+    set.name = "uniform";
+    set.positions = {{2.0f, 1.5f, 2.0f}};
+    set.boxes = {ProjectionBox{{0, 0, 0}, {6, 3, 4}}};
+    set.blendDistances = {0.5f};
+    set.baked = {std::filesystem::path()};
+    size_t rendered = 0;
+    const EngineLookup lookup = buildLookup(set, renderer, embree, settings, &rendered);
+    CHECK(rendered == 1);
+    const PlanarImage baked = bakeOne(renderer, settings.bake, nullptr, set.positions[0]);
+    const EnvLevel& map = lookup.probes()[0].map.level(0);
+    REQUIRE(map.width == 32);
+    REQUIRE(map.height == 16);
+    const size_t plane = size_t(32) * 16;
+    size_t same = 0;
+    for (size_t k = 0; k < plane; ++k)
+        same +=
+            map.texel[k] == glm::vec3(baked.pixels[k], baked.pixels[plane + k], baked.pixels[2 * plane + k]);
+    CHECK(same == plane);
+    // ... and not the plain render of the same point, seed and spp.
+    RenderOptions plain = settings.bake;
+    plain.sunsApart = plain.stratifyPixels = false;
+    const PlanarImage features = renderer.renderOne(set.positions[0], bakeProbeId(set.positions[0]), plain);
+    CHECK(features.pixels != baked.pixels);
 }
