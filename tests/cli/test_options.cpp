@@ -67,6 +67,13 @@ TEST_CASE("a flag means the same in every subcommand", "[cli]") {
         runCli("render " + scene + " --at 1,1,1 --bounces 65 -o /nonexistent/p.exr");
     CHECK(render.exitCode == 2);
     CHECK(render.output.find("--bounces 65: expected an integer in [0, 64]") != std::string::npos);
+    // An output OpenImageIO would pick no EXR writer for is named before anything renders.
+    const std::string notExr = (std::filesystem::temp_directory_path() / "pp_render_out.png").string();
+    const pp::test::CliResult png = runCli("render " + scene + " --at 1,1,1 --spp 1 -o " + notExr);
+    CHECK(png.exitCode == 2);
+    CHECK(png.output.find("--output '" + notExr + "': expected a file name ending in .exr") !=
+          std::string::npos);
+    CHECK(!std::filesystem::exists(notExr));
     const pp::test::CliResult distance = runCli("distance a.exr b.exr --tau-fft -1");
     CHECK(distance.exitCode == 2);
     CHECK(distance.output.find("--tau-fft -1: expected a number > 0") != std::string::npos);
