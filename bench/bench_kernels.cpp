@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/page_aligned.hpp"
 #include "device/device.hpp"
 #include "features/features.hpp"
 #include "match/distances.hpp"
@@ -79,7 +80,7 @@ void benchDevice(const DevicePtr& dev, const DevicePtr& ref, const std::string& 
     if (only != "advection") {
         // Features: a batch of probes (the pipeline feeds batches of this order).
         const int nProbe = 4096, nTwin = 64;
-        std::vector<float> images(size_t(nProbe) * 3 * W * H);
+        PixelBuffer images(size_t(nProbe) * 3 * W * H); // aligned as the pipeline's batches are
         for (int k = 0; k < nProbe; ++k)
             fillProbe(rng, images.data() + size_t(k) * 3 * W * H, W, H);
         FeatureSet fs, ft;

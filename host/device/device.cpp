@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -112,6 +113,7 @@ std::vector<Found> enumerate() {
             i.localMemory = d.getInfo<CL_DEVICE_LOCAL_MEM_SIZE>();
             i.fp64 = d.getInfo<CL_DEVICE_EXTENSIONS>().find("cl_khr_fp64") != std::string::npos;
             i.hostUnifiedMemory = d.getInfo<CL_DEVICE_HOST_UNIFIED_MEMORY>();
+            i.baseAddressAlignment = d.getInfo<CL_DEVICE_MEM_BASE_ADDR_ALIGN>() / 8; // given in bits
             // Trim the NUL that some drivers leave in strings.
             for (auto* s : {&i.platform, &i.name, &i.vendor, &i.version, &i.driver})
                 s->erase(std::find(s->begin(), s->end(), '\0'), s->end());
@@ -403,8 +405,12 @@ std::shared_ptr<detail::BufferHandle> Device::wrapBytes(const void* data, size_t
     if (bytes == 0) return allocateBytes(4);
     // CL_MEM_USE_HOST_PTR lets a driver keep its own copy and decide when to fill it, and a GPU
     // driver copies anyway (often through a staging buffer when the pointer is not aligned to its
-    // liking): there, an explicit copy now is the same work with no driver rule to rely on.
-    if (!info_.hostUnifiedMemory) return uploadBytes(data, bytes);
+    // liking), as does Intel's CPU runtime where the pointer is not aligned to
+    // CL_DEVICE_MEM_BASE_ADDR_ALIGN: there, an explicit copy now is the same work with no driver
+    // rule to rely on.
+    const size_t align = std::max<size_t>(info_.baseAddressAlignment, 1);
+    if (!info_.hostUnifiedMemory || reinterpret_cast<uintptr_t>(data) % align != 0)
+        return uploadBytes(data, bytes);
     return guarded("wrapping " + std::to_string(bytes) + " bytes of host memory for " + info_.name, [&] {
         auto h = std::make_shared<detail::BufferHandle>();
         h->buffer = cl::Buffer(impl_->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, bytes,

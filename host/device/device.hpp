@@ -27,6 +27,8 @@ struct DeviceInfo {
     bool fp64 = false;
     /// CL_DEVICE_HOST_UNIFIED_MEMORY: the device reads host memory as it is (a CPU device).
     bool hostUnifiedMemory = false;
+    /// CL_DEVICE_MEM_BASE_ADDR_ALIGN in bytes: wrap() reads host memory in place only at such an address.
+    size_t baseAddressAlignment = 0;
 };
 
 /// Every platform and device; an empty list when there is no ICD or no device.
@@ -135,8 +137,10 @@ class Device {
     template <class T> Buffer<T> allocate(size_t count) { return {allocateBytes(count * sizeof(T)), count}; }
     /// A read-only buffer of host data that must stay unchanged while kernels use it: a device
     /// that shares host memory (hostUnifiedMemory, a CPU device) reads it in place
-    /// (CL_MEM_USE_HOST_PTR); any other gets a copy written now, as upload() does, so that
-    /// no driver's cache of the host memory nor its alignment rules can matter.
+    /// (CL_MEM_USE_HOST_PTR) where data is aligned to its baseAddressAlignment (PixelBuffer's
+    /// memory is); any other case gets a copy written now, as upload() does, which is what a
+    /// driver does with such memory anyway (Intel's CPU runtime copies a misaligned host
+    /// pointer), so that no driver's cache of the host memory nor its alignment rules can matter.
     template <class T> Buffer<T> wrap(const T* data, size_t count) {
         return {wrapBytes(data, count * sizeof(T)), count};
     }

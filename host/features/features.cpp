@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <numbers>
+#include <numeric>
 #include <string>
 
 #include "core/errors.hpp"
@@ -47,6 +48,16 @@ void checkSettings(const FeatureSettings& s, int width, int height) {
         throw InputError("features: expected 2..256 luminance and 2..360 hue bins");
     if (s.fftOrder < 0 || s.fftOrder > 16) throw InputError("features: expected an FFT order K in 0..16");
     if (!(s.lumMaxLog2 > s.lumMinLog2)) throw InputError("features: expected lum_max_log2 > lum_min_log2");
+}
+
+// Probes per launch. Batches bound the device memory: about 64 MiB of pixels at a time. The
+// pixels are read in place where the device shares host memory (a CPU device) and each batch
+// starts at an address aligned as the device requires (Device::wrap), as it does in a
+// PixelBuffer when the batch is a multiple of `unit` probes; elsewhere the batch is copied.
+size_t featureBatch(size_t probeBytes, size_t alignment) {
+    const size_t unit = std::max<size_t>(alignment, 1) / std::gcd(std::max<size_t>(alignment, 1), probeBytes);
+    const size_t batch = std::max<size_t>(1, (64u << 20) / probeBytes);
+    return std::max(unit, batch / unit * unit);
 }
 
 } // namespace
@@ -204,9 +215,7 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
         kernel(device, "features.cl", path == FeaturePath::WorkGroup ? "features_wg" : "features", options);
     const Buffer<float> colBuf = device.upload(col), rowBuf = device.upload(rows);
 
-    // Batches bound the device memory: about 64 MiB of pixels at a time. The pixels are used
-    // in place where the device shares host memory (a CPU device): no copy.
-    const size_t batch = std::max<size_t>(1, (64u << 20) / (stride * sizeof(float)));
+    const size_t batch = featureBatch(stride * sizeof(float), device.info().baseAddressAlignment);
     size_t bad = 0;
     std::vector<pp_uint> badPerProbe;
     for (size_t start = 0; start < n; start += batch) {

@@ -9,6 +9,7 @@
 #include <span>
 
 #include "core/errors.hpp"
+#include "core/page_aligned.hpp"
 #include "core/parallel.hpp"
 #include "core/progress.hpp"
 #include "device/device.hpp"
@@ -158,7 +159,7 @@ ShardResult renderCacheShard(const Scene& scene, const ShardJob& job, const Shar
             positions[v] = grid.position(validGrid[b + v]);
             ids[v] = validGrid[b + v]; // the seed follows the grid point, as in place
         }
-        std::vector<float> pixels(std::min(batch, m) * stride);
+        PixelBuffer pixels(std::min(batch, m) * stride);
         for (size_t s = 0; s < m; s += batch) {
             const size_t k = std::min(batch, m - s);
             renderer.render(std::span(positions).subspan(s, k), std::span(ids).subspan(s, k), ro,

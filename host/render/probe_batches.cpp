@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <span>
 
+#include "core/page_aligned.hpp"
+
 namespace pp {
 
 size_t probesPerBatch(size_t requested, int width, int height) {
@@ -14,7 +16,7 @@ size_t probesPerBatch(size_t requested, int width, int height) {
 size_t inBatches(size_t n, int width, int height, size_t batch, const BatchFill& fill, const BatchUse& use) {
     const size_t stride = size_t(3) * width * height;
     batch = probesPerBatch(batch, width, height);
-    std::vector<float> pixels(std::min(batch, n) * stride);
+    PixelBuffer pixels(std::min(batch, n) * stride); // read in place by a CPU device (page_aligned.hpp)
     for (size_t start = 0; start < n; start += batch) {
         const size_t m = std::min(batch, n - start);
         fill(start, m, pixels.data());

@@ -9,6 +9,7 @@
 
 #include "../fixture.hpp"
 #include "core/errors.hpp"
+#include "core/page_aligned.hpp"
 #include "probeplace/shared_types.h"
 
 using namespace pp;
@@ -22,6 +23,19 @@ TEST_CASE("reference needs no OpenCL", "[device]") {
 TEST_CASE("bad selectors are device errors that say what was expected", "[device]") {
     REQUIRE_THROWS_AS(Device::open("no-such-device-name"), DeviceError);
     REQUIRE_THROWS_WITH(Device::open("9999"), Catch::Contains("expected an index below"));
+}
+
+TEST_CASE("a page boundary is aligned as every OpenCL device wants to read host memory in place",
+          "[device]") {
+    // PixelBuffer (core/page_aligned.hpp) relies on it for the probe images.
+    for (const DeviceInfo& d : listDevices()) {
+        INFO(d.name << " [" << d.platform << "]: CL_DEVICE_MEM_BASE_ADDR_ALIGN " << d.baseAddressAlignment
+                    << " bytes");
+        CHECK(d.baseAddressAlignment > 0);
+        CHECK(kPageAlignment % d.baseAddressAlignment == 0);
+    }
+    PixelBuffer pixels(3);
+    CHECK(reinterpret_cast<uintptr_t>(pixels.data()) % kPageAlignment == 0);
 }
 
 TEST_CASE("programs are built once per source, options and device", "[device]") {

@@ -9,6 +9,7 @@
 
 #include "../fixture.hpp"
 #include "core/errors.hpp"
+#include "core/page_aligned.hpp"
 #include "features/features.hpp"
 #include "match/distances.hpp"
 
@@ -105,6 +106,33 @@ TEST_CASE("features kernel agrees with its float64 twin on random probes", "[ker
     CHECK(worstHist < 1);
     CHECK(worstEmd < 1);
     CHECK(worstFft < 2e-5);
+}
+
+TEST_CASE("the features are the same bits from pixels read in place and from a copy of them",
+          "[features][device]") {
+    // A CPU device reads a PixelBuffer's batches in place (Device::wrap: aligned to its
+    // CL_DEVICE_MEM_BASE_ADDR_ALIGN) and a copy of pixels one float past an aligned address.
+    const uint64_t seed = test::freshSeed();
+    INFO("seed " << seed);
+    std::mt19937_64 rng(seed);
+    const int w = 40, h = 20, n = 6;
+    const size_t stride = size_t(3) * w * h;
+    PixelBuffer aligned(n * stride);
+    std::vector<float> shifted(n * stride + 1);
+    for (int k = 0; k < n; ++k) {
+        const Probe p = randomProbe(rng, w, h);
+        std::copy(p.px.begin(), p.px.end(), aligned.begin() + k * stride);
+        std::copy(p.px.begin(), p.px.end(), shifted.begin() + 1 + k * stride);
+    }
+    FeatureSet a, b;
+    a.resize(n);
+    b.resize(n);
+    computeFeatures(test::device(), aligned.data(), n, w, h, a);
+    computeFeatures(test::device(), shifted.data() + 1, n, w, h, b);
+    CHECK(a.light == b.light);
+    CHECK(a.lum == b.lum);
+    CHECK(a.hue == b.hue);
+    CHECK(a.fft == b.fft);
 }
 
 TEST_CASE("solid angles of an equirect probe sum to 4 pi", "[features]") {
