@@ -27,6 +27,8 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
+volatile double twinSink; // keeps the twins' results, so that their work is not optimised away
+
 double medianSeconds(int repeats, const std::function<void()>& f) {
     std::vector<double> t;
     for (int r = 0; r < repeats; ++r) {
@@ -90,7 +92,8 @@ void benchDevice(const DevicePtr& dev, const DevicePtr& ref, const std::string& 
         const double tf =
             medianSeconds(repeats, [&] { computeFeatures(*dev, images.data(), nProbe, W, H, fs); });
         const double tft = only == "features" || !twins ? 0.0 : medianSeconds(std::max(1, repeats / 2), [&] {
-            computeFeatures(*ref, images.data(), nTwin, W, H, ft);
+            for (int k = 0; k < nTwin; ++k) // on one thread (the reference device spreads probes over all)
+                twinSink = featuresTwin(images.data() + size_t(k) * 3 * W * H, W, H, ft.settings).light[3];
         });
         std::printf(
             "| features, streaming from memory | %d probes | %.1f us/probe (%.2f s for 67,980) | %s |\n",

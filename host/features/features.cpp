@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/errors.hpp"
+#include "core/parallel.hpp"
 #include "probeplace/shared_types.h"
 
 namespace pp {
@@ -58,6 +59,20 @@ size_t featureBatch(size_t probeBytes, size_t alignment) {
     const size_t unit = std::max<size_t>(alignment, 1) / std::gcd(std::max<size_t>(alignment, 1), probeBytes);
     const size_t batch = std::max<size_t>(1, (64u << 20) / probeBytes);
     return std::max(unit, batch / unit * unit);
+}
+
+// A probe's twin features, rounded to float, as entry k of out.
+void storeTwin(const FeatureTwin& t, FeatureSet& out, size_t k) {
+    const FeatureSettings& s = out.settings;
+    const int nf = s.fftCount();
+    for (int c = 0; c < 4; ++c)
+        out.light[k * 4 + c] = float(t.light[c]);
+    for (int b = 0; b < s.lumBins; ++b)
+        out.lum[k * s.lumBins + b] = float(t.lum[b]);
+    for (int b = 0; b < s.hueBins; ++b)
+        out.hue[k * s.hueBins + b] = float(t.hue[b]);
+    for (int c = 0; c < nf; ++c)
+        out.fft[k * nf + c] = float(t.fft[c]);
 }
 
 } // namespace
@@ -161,17 +176,11 @@ void computeFeatures(Device& device, const float* images, size_t n, int W, int H
                        !std::isfinite(px[2 * size_t(W) * H]);
             }
         if (bad) throw nonFiniteError(bad);
-        for (size_t k = 0; k < n; ++k) {
-            FeatureTwin t = featuresTwin(images + k * stride, W, H, s);
-            for (int c = 0; c < 4; ++c)
-                out.light[(first + k) * 4 + c] = float(t.light[c]);
-            for (int b = 0; b < s.lumBins; ++b)
-                out.lum[(first + k) * s.lumBins + b] = float(t.lum[b]);
-            for (int b = 0; b < s.hueBins; ++b)
-                out.hue[(first + k) * s.hueBins + b] = float(t.hue[b]);
-            for (int c = 0; c < nf; ++c)
-                out.fft[(first + k) * nf + c] = float(t.fft[c]);
-        }
+        // One probe's twin does not depend on another's: the probes are spread over the threads.
+        parallelFor(n, 0, [&](size_t begin, size_t end) {
+            for (size_t k = begin; k < end; ++k)
+                storeTwin(featuresTwin(images + k * stride, W, H, s), out, first + k);
+        });
         return;
     }
 
