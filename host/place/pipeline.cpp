@@ -559,7 +559,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
 
     // Stages 2–3: which points get a probe (the adaptive grid), their probes, features and
     // evaluation maps, batch by batch.
-    const ProbeRenderer renderer(scene, embree);
+    const ProbeRenderer renderer(scene, embree, o.renderMemo);
     const RenderOptions ro = renderOptionsFrom(scene.render);
     timer.lap("grid");
     size_t pixelBytes = 0;

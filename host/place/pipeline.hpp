@@ -5,6 +5,7 @@
 // is an output stage that runs on the result (output/bake.hpp).
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "place/edits.hpp"
 #include "place/result.hpp"
 #include "place/room_probes.hpp"
+#include "render/render_memo.hpp"
 #include "scene/scene.hpp"
 #include "trace/advect.hpp"
 
@@ -61,6 +63,8 @@ struct PlaceOptions {
     std::string cacheDir;       ///< feature cache folder; "" = none (host/features/feature_cache.hpp)
     std::string sceneKey;       ///< hash of what in the scene affects rendering (the CLI's textHash)
     bool shuffle = false;       ///< test hook: feed candidates to clustering in a seeded random order
+    /// Test hook: probes rendered by earlier runs on this scene, used again (render/render_memo.hpp).
+    std::shared_ptr<RenderMemo> renderMemo;
     uint64_t shuffleSeed = 0;
 };
 

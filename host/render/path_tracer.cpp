@@ -120,7 +120,8 @@ struct ProbeRenderer::EmissiveRange {
 
 // The set-up runs in the order the lights_ layout needs: analytic lights first (points and quads,
 // then spots and suns), the emissive groups after them, each block's arrays once it is complete.
-ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree) : scene_(scene), embree_(embree) {
+ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree, std::shared_ptr<RenderMemo> memo)
+    : scene_(scene), embree_(embree), memo_(std::move(memo)) {
     const std::vector<int> entryOfLight = addAnalyticLights();
     buildPointLikeArrays();
     mapQuadLights(entryOfLight);
@@ -750,7 +751,12 @@ void validate(const RenderOptions& o) {
 
 void ProbeRenderer::render(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
                            const RenderOptions& o, float* out, RenderStats* stats) const {
-    renderBatch(positions, probeIds, o, out, nullptr, nullptr, stats);
+    if (!memo_) return renderBatch(positions, probeIds, o, out, nullptr, nullptr, stats);
+    validate(o);
+    memo_->render(positions, probeIds, o, out,
+                  [&](std::span<const glm::vec3> p, std::span<const uint64_t> ids, float* fresh) {
+                      renderBatch(p, ids, o, fresh, nullptr, nullptr, stats);
+                  });
 }
 
 void ProbeRenderer::renderBatch(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,

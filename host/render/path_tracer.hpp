@@ -3,6 +3,7 @@
 // mapping of docs/design.md#conventions. docs/renderer.md explains the choices.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -10,6 +11,7 @@
 
 #include "core/image.hpp"
 #include "render/embree_scene.hpp"
+#include "render/render_memo.hpp"
 #include "scene/scene.hpp"
 
 namespace pp {
@@ -44,8 +46,9 @@ uint64_t probeSeed(uint64_t renderSeed, uint64_t probeId);
 /// Renders probes of one scene; thread-safe, holds no per-render state.
 class ProbeRenderer {
   public:
-    /// Both must outlive the renderer.
-    ProbeRenderer(const Scene& scene, const EmbreeScene& embree);
+    /// Both must outlive the renderer. With a memo, render() takes the probes it holds from it
+    /// and keeps the others there (render/render_memo.hpp); the memo must serve this scene alone.
+    ProbeRenderer(const Scene& scene, const EmbreeScene& embree, std::shared_ptr<RenderMemo> memo = nullptr);
 
     /// Renders one probe per position into out (planar, probe k at out + k*3*W*H, the layout of
     /// PlanarImage), bands of rows of all probes spread over the threads. Each probe is a pure
@@ -132,6 +135,7 @@ class ProbeRenderer {
 
     const Scene& scene_;
     const EmbreeScene& embree_;
+    std::shared_ptr<RenderMemo> memo_;
     std::vector<Shading> shading_;        ///< per Scene::materials entry
     std::vector<LightEntry> lights_;      ///< points and quads, spots, suns, then the emissive groups
     std::vector<uint32_t> quadEntry_;     ///< quad light q of EmbreeScene -> index into lights_

@@ -1,10 +1,10 @@
 // The same probes on every OpenCL platform this process can see and on the float64 reference:
-// place() on the three scenes of the golden files (tests/golden) and on a generated level with
-// textures, each device in turn, every probe's position and source compared bit for bit. Hidden
-// ([.]): ctest runs it once as "... (every platform)" with OCL_ICD_VENDORS naming build/
-// opencl-vendors (PoCL, Intel's CPU runtime where scripts/setup installed it, any other vendor's
-// ICD file in /etc/OpenCL/vendors), CMakeLists.txt. A difference names the scene, the two devices
-// and the first probe that differs.
+// place() on the three scenes of the golden files (tests/golden), on a generated level with
+// textures and on the station's defaults, each device in turn, every probe's position and source
+// compared bit for bit. Hidden ([.]): ctest runs each case once as "... (every platform)" with
+// OCL_ICD_VENDORS naming build/opencl-vendors (PoCL, Intel's CPU runtime where scripts/setup
+// installed it, any other vendor's ICD file in /etc/OpenCL/vendors), CMakeLists.txt. A difference
+// names the scene, the two devices and the first probe that differs.
 #include <sstream>
 
 #include "place/pipeline.hpp"
@@ -109,13 +109,14 @@ TEST_CASE("place gives the same probes on every OpenCL platform and on the refer
 }
 
 // The station's default placement (`probeplace place` with no scene: scenes/station.json, every
-// default) on every platform: too slow for the suite (80-85 s a device on the loaded 2-core
-// development machine, about 17 s on an idle one), so it is not registered with ctest. Run it as
-//   OCL_ICD_VENDORS=build/opencl-vendors LD_LIBRARY_PATH=build/opencl-vendors/lib \
-//     build/probeplace_tests "[station-platforms]"
+// default) on every platform. Rendering is most of a run (Embree on the CPU, the same bits on any
+// device), so the devices share one memo of the probes rendered: the first device renders them,
+// the others run only what the OpenCL device does (features, advection, distances) and the host's
+// stages after it, and render only the probes the memo lacks.
 TEST_CASE("the station's default placement is the same on every OpenCL platform and on the reference",
-          "[.][station-platforms]") {
+          "[.][platforms]") {
     REQUIRE(everyDevice().size() >= 2);
     PlaceOptions o;
+    o.renderMemo = std::make_shared<RenderMemo>();
     sameEverywhere("station", test::shipped("station"), o);
 }
