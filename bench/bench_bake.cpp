@@ -1,6 +1,6 @@
 // bench_bake PROBES.json REFDIR [--spp 2,4,8,16,32] [--resolution 512x256] [--csv FILE]
 //            [--suns-apart 1|0] [--stratify 1|0] [--emission-apart 1|0] [--quality high|balanced|fast]
-//            [--refs2 DIR]:
+//            [--stratify-paths 1|0] [--emission-spp N] [--refs2 DIR] [--dump DIR]:
 // the bake of docs/benchmarks.md, "The bake". For every probe of a probes.json (a run of the
 // scene it names; the embedded station when it names that) whose 1024-spp reference
 // REFDIR/ref_<id>.exr exists, bakes the probe as `place` does (seed from the position, the
@@ -11,8 +11,9 @@
 // and the seconds per probe, wall and CPU (CPU/2 is what 2 idle cores would take; the machine
 // may be shared). The references are rendered apart (`probeplace render --spp 1024 --seed 7`,
 // another seed than any bake's), see docs/benchmarks.md. --suns-apart, --stratify,
-// --emission-apart and --quality: the renderer's RenderOptions::sunsApart and ::stratifyPixels,
-// denoiseBake's emissionApart and OIDN's quality (the bake's by default). --refs2: a
+// --stratify-paths, --emission-spp, --emission-apart and --quality: the renderer's
+// RenderOptions::sunsApart, ::stratifyPixels, ::stratifyPaths and ::emissionSpp, denoiseBake's
+// emissionApart and OIDN's quality (the bake's by default). --refs2: a
 // second reference per probe (DIR/ref_<id>.exr, another seed); where it exists the reference is
 // the mean of both, and the two references' mutual relative L2 is printed per probe (their own
 // noise: each carries about 1/√2 of it).
@@ -107,6 +108,8 @@ int main(int argc, char** argv) {
     std::string csv;
     std::filesystem::path refDir2, dump;
     bool sunsApart = kBakeSunsApart, stratify = kBakeStratifyPixels, emissionApart = kBakeEmissionApart;
+    bool stratifyPaths = kBakeStratifyPaths;
+    int emissionSpp = kBakeEmissionSpp;
     DenoiseQuality quality = kBakeDenoiseQuality;
     for (int a = 3; a + 1 < argc; a += 2) {
         const std::string k = argv[a], v = argv[a + 1];
@@ -123,6 +126,10 @@ int main(int argc, char** argv) {
             emissionApart = v != "0";
         } else if (k == "--stratify") {
             stratify = v != "0";
+        } else if (k == "--emission-spp") {
+            emissionSpp = std::stoi(v);
+        } else if (k == "--stratify-paths") {
+            stratifyPaths = v != "0";
         } else if (k == "--suns-apart") {
             sunsApart = v != "0";
         } else if (k == "--quality") {
@@ -183,6 +190,8 @@ int main(int argc, char** argv) {
             o.seed = bake.seed;
             o.sunsApart = sunsApart;
             o.stratifyPixels = stratify;
+            o.stratifyPaths = stratifyPaths;
+            o.emissionSpp = emissionSpp;
             // One render with the auxiliary images (the colour has renderOne's bits): the raw
             // row; then the filter alone, and the filter with the low frequencies given back (the
             // bake, bakeOne). Seconds: the render for the raw row, render + filter + fix else.
@@ -232,9 +241,10 @@ int main(int argc, char** argv) {
     }
     std::printf("bench_bake: %s, %zu probes with a reference in %s, %dx%d, %d bounce(s), suns apart %d, "
                 "stratified %d, "
-                "emission apart %d, denoiser %s, quality %d\n",
+                "paths stratified %d, emission spp %d, emission apart %d, denoiser %s, quality %d\n",
                 sceneName.c_str(), probes, refDir.c_str(), W, H, bake.bounces, int(sunsApart), int(stratify),
-                int(emissionApart), denoiser ? denoiser->description().c_str() : "none", int(quality));
+                int(stratifyPaths), emissionSpp, int(emissionApart),
+                denoiser ? denoiser->description().c_str() : "none", int(quality));
     std::printf(
         "| spp | denoised | rel. L2 raw: mean, max | rel. L2 cos^8: mean, max | face mean vs undenoised: "
         "max | face mean vs reference: max | s per probe: wall, CPU/2 |\n|---|---|---|---|---|---|---|\n");

@@ -68,6 +68,8 @@ std::filesystem::path bakeCacheFile(const std::filesystem::path& cacheFolder, co
         fnv1a(sceneName + "|renderer " + std::to_string(RendererRevision) + "|spp " + std::to_string(o.spp) +
                   "|bounces " + std::to_string(o.bounces) + "|seed " + std::to_string(o.seed) +
                   (o.sunsApart ? "|suns apart" : "") + (o.stratifyPixels ? "|stratified" : "") +
+                  (o.stratifyPaths ? "|paths stratified" : "") +
+                  (o.emissionSpp > 0 ? "|emission spp " + std::to_string(o.emissionSpp) : "") +
                   (denoised ? "|oidn 2" + std::string(kBakeEmissionApart ? ", emission apart" : "") : "") +
                   "|" PROBEPLACE_VERSION,
               positionHash(p));
@@ -318,6 +320,8 @@ RenderOptions bakeRenderOptions(const BakeSettings& settings) {
     o.seed = settings.seed;
     o.sunsApart = kBakeSunsApart;
     o.stratifyPixels = kBakeStratifyPixels;
+    o.stratifyPaths = kBakeStratifyPaths;
+    o.emissionSpp = kBakeEmissionSpp;
     o.progress = settings.progress;
     return o;
 }

@@ -63,6 +63,8 @@ void keepLowFrequencies(PlanarImage& denoised, const PlanarImage& noisy, int row
 /// The bake's sampling and filter settings (docs/benchmarks.md, "The bake", chose them).
 inline constexpr bool kBakeSunsApart = true;
 inline constexpr bool kBakeStratifyPixels = true;
+inline constexpr bool kBakeStratifyPaths = false;
+inline constexpr int kBakeEmissionSpp = 0;
 inline constexpr bool kBakeEmissionApart = false;
 inline constexpr DenoiseQuality kBakeDenoiseQuality = DenoiseQuality::High;
 
@@ -79,7 +81,7 @@ PlanarImage denoiseBake(const Denoiser& denoiser, const PlanarImage& noisy, cons
                         bool lowFrequencies = true);
 
 /// The renderer's options of a bake with these settings (its sampling: kBakeSunsApart,
-/// kBakeStratifyPixels), for bakeOne.
+/// kBakeStratifyPixels, kBakeStratifyPaths), for bakeOne.
 RenderOptions bakeRenderOptions(const BakeSettings& settings);
 
 /// One probe baked: rendered with its first hit's albedo and normal, then, when denoiser is not

@@ -55,6 +55,38 @@ inline uint64_t pathKey(uint64_t seed, uint64_t pixel, uint64_t sample) {
     return mix64(seed ^ mix64((pixel << 24) ^ sample ^ 0x632be59bd9b4e019ull));
 }
 
+inline uint32_t reverseBits(uint32_t x) {
+    x = (x << 16) | (x >> 16);
+    x = ((x & 0x00ff00ffu) << 8) | ((x & 0xff00ff00u) >> 8);
+    x = ((x & 0x0f0f0f0fu) << 4) | ((x & 0xf0f0f0f0u) >> 4);
+    x = ((x & 0x33333333u) << 2) | ((x & 0xccccccccu) >> 2);
+    return ((x & 0x55555555u) << 1) | ((x & 0xaaaaaaaau) >> 1);
+}
+
+/// A hash-based Owen scramble of x's bits, most significant first (Burley 2020, "Practical
+/// Hash-based Owen Scrambling": the Laine-Karras permutation on the reversed bits). With a
+/// uniform seed its output is uniform, whatever x.
+inline uint32_t owenScramble(uint32_t x, uint32_t seed) {
+    x = reverseBits(x) + seed;
+    x ^= x * 0x6c50b47cu;
+    x ^= x * 0xb82f1e52u;
+    x ^= x * 0xc7afe638u;
+    x ^= x * 0x8d22f6e6u;
+    return reverseBits(x);
+}
+
+/// The second dimension of Sobol's sequence (the first is the bit reversal of the index).
+inline uint32_t sobol1(uint32_t i) {
+    uint32_t x = 0;
+    for (uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
+        if (i & 1) x ^= v;
+    return x;
+}
+
+inline float unitFloat(uint32_t x) {
+    return float(x >> 8) * 0x1p-24f;
+}
+
 inline float luminance(const glm::vec3& c) {
     return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z;
 }
@@ -96,6 +128,36 @@ inline float smoothstep01(float x) {
 }
 
 } // namespace
+
+/// The random numbers of one path sample, by dimension (VertexDim). Independent: hashes of the
+/// sample's key. Stratified (RenderOptions::stratifyPaths): point `index` of the pixel's
+/// Owen-scrambled Sobol (0,2)-sequence, its index shuffled and its coordinates scrambled with
+/// seeds of (pixel, dimension), so that every dimension (pair) spreads the pixel's samples over
+/// its own strata, independently of the others (padding), and each sample stays uniform.
+struct ProbeRenderer::Sampler {
+    uint64_t key;          ///< the sample's stream
+    uint64_t pixelKey = 0; ///< the pixel's, shared by its samples; 0: independent samples
+    uint32_t index = 0;    ///< the sample's index in its pixel
+
+    float get1(uint32_t dim) const {
+        if (!pixelKey) return rnd(key, dim);
+        const uint64_t h = seeds(dim, 0);
+        return unitFloat(owenScramble(reverseBits(owenScramble(index, uint32_t(h))), uint32_t(h >> 32)));
+    }
+    /// stream: further independent samples of the same dimension (the suns after the first).
+    glm::vec2 get2(uint32_t dim, uint32_t stream = 0) const {
+        if (!pixelKey) return rnd2(key + stream, dim);
+        const uint64_t h = seeds(dim, stream), g = mix64(h);
+        const uint32_t i = owenScramble(index, uint32_t(h));
+        return {unitFloat(owenScramble(reverseBits(i), uint32_t(h >> 32))),
+                unitFloat(owenScramble(sobol1(i), uint32_t(g)))};
+    }
+
+  private:
+    uint64_t seeds(uint32_t dim, uint32_t stream) const {
+        return mix64(pixelKey ^ (uint64_t(dim) * 0xd1b54a32d192ed03ull) ^ (uint64_t(stream) << 40));
+    }
+};
 
 uint64_t probeSeed(uint64_t renderSeed, uint64_t probeId) {
     return mix64(mix64(renderSeed) ^ (probeId * 0x9e3779b97f4a7c15ull + 0x2545f4914f6cdd1dull));
@@ -439,11 +501,11 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
 
 // One light sample at x (normal n facing the incoming side): radiance times cosine over π, over
 // the sampling density, MIS-weighted for area lights; the caller multiplies by the albedo.
-glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, uint64_t key, uint32_t dim,
-                                     const Selection& sel, Counters& c) const {
+glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, const Sampler& rng,
+                                     uint32_t dim, const Selection& sel, Counters& c) const {
     if (!(sel.total > 0.0f)) return glm::vec3(0.0f);
     // Step 1: pick a light by its weight.
-    const float target = rnd(key, dim + DimSelect) * sel.total;
+    const float target = rng.get1(dim + DimSelect) * sel.total;
     size_t k = size_t(std::upper_bound(sel.cdf.begin(), sel.cdf.end(), target) - sel.cdf.begin());
     if (k >= lights_.size()) k = lights_.size() - 1;
     while (sel.weights[k] <= 0.0f && k > 0)
@@ -452,7 +514,7 @@ glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, 
     if (!(pSel > 0.0f)) return glm::vec3(0.0f);
     const LightEntry& e = lights_[k];
     const glm::vec3 o = offsetRayOrigin(x, n, n);
-    const glm::vec2 ul = rnd2(key, dim + DimLight0);
+    const glm::vec2 ul = rng.get2(dim + DimLight0);
     const float u1 = ul.x, u2 = ul.y;
 
     // Step 2: a point or direction on it, and its unoccluded contribution.
@@ -487,7 +549,7 @@ glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, 
             area = e.area;
             radiance = e.color;
         } else {
-            const float ut = rnd(key, dim + DimTriangle);
+            const float ut = rng.get1(dim + DimTriangle);
             const auto first = emissiveCdf_.begin() + e.begin, last = emissiveCdf_.begin() + e.end;
             const size_t i =
                 std::min(size_t(std::upper_bound(first, last, ut) - emissiveCdf_.begin()), size_t(e.end - 1));
@@ -543,7 +605,7 @@ glm::vec3 ProbeRenderer::sunLight(const glm::vec3& o, const glm::vec3& n, const 
     return e.color * (cosT * InvPi * e.solidAngle / pSel);
 }
 
-glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key,
+glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, const Sampler& rng,
                                    float spread, const RenderOptions& o, Selection& sel, Counters& c) const {
     glm::vec3 radiance(0.0f), beta(1.0f), rayOrigin = origin;
     const bool areaLights = hasAreaLights_ && !o.bsdfOnly;
@@ -610,7 +672,7 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
 
         // Step 3: next-event estimation at x.
         selectionWeights(x.p, n, areaLights, o.sunsApart, sel);
-        glm::vec3 direct = directLight(x, n, key, dim, sel, c);
+        glm::vec3 direct = directLight(x, n, rng, dim, sel, c);
         if (o.sunsApart) {
             // Each sun with a sample of its own (the unused second dimension of the light sample;
             // further suns hash their index in), so that the lamps keep every picked sample.
@@ -618,20 +680,20 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
             for (size_t s = 0; s < suns_.size(); ++s) {
                 const LightEntry& e = lights_[suns_[s]];
                 if (glm::dot(e.axis, n) <= -e.sinOuter) continue;
-                direct += sunLight(origin, n, e, rnd2(key + s, dim + DimLight1), 1.0f, c);
+                direct += sunLight(origin, n, e, rng.get2(dim + DimLight1, uint32_t(s)), 1.0f, c);
             }
         }
         radiance += beta * albedo * direct;
 
         // Step 4: continue with a cosine-weighted direction; f cos / pdf is the albedo.
         float cosT;
-        const glm::vec2 ub = rnd2(key, dim + DimBsdf0);
+        const glm::vec2 ub = rng.get2(dim + DimBsdf0);
         const glm::vec3 wi = cosineSample(n, ub.x, ub.y, cosT);
         pdfBsdf = cosT * InvPi;
         beta *= albedo;
         if (depth >= 2) { // Russian roulette after two bounces, unbiased
             const float q = std::min(1.0f, maxComponent(beta));
-            if (rnd(key, dim + DimRoulette) >= q) break;
+            if (rng.get1(dim + DimRoulette) >= q) break;
             beta /= q;
         }
         // The last ray only looks for emitters and sky: skip it when there are none.
@@ -645,44 +707,57 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
     return radiance;
 }
 
+glm::vec3 ProbeRenderer::firstHitEmission(const glm::vec3& dir, const Hit& hit, float spread) const {
+    // What tracePath adds at depth 0, computed the same way.
+    if (!hit.valid()) {
+        glm::vec3 emission = scene_.sky;
+        for (uint32_t s : suns_)
+            if (glm::dot(dir, lights_[s].axis) >= lights_[s].cosOuter) emission += lights_[s].color;
+        return emission;
+    }
+    if (hit.quadLight) {
+        const LightEntry& e = lights_[quadEntry_[hit.prim]];
+        return -glm::dot(e.normal, dir) > 0.0f ? e.color : glm::vec3(0.0f);
+    }
+    const glm::vec3 ng = embree_.normal(hit.prim);
+    const Shading& m = shading_[embree_.material(hit.prim)];
+    if (!(glm::dot(dir, ng) < 0.0f && m.emits && emissiveOfPrim_[hit.prim] >= 0)) return glm::vec3(0.0f);
+    glm::vec3 emission = m.emission;
+    if (m.emissive.used()) {
+        const float footprint = spread * hit.t / std::max(std::fabs(glm::dot(dir, ng)), 0.05f);
+        emission *= glm::vec3(embree_.sample(m.emissive, hit.prim, hit.u, hit.v, footprint, true));
+    }
+    return emission;
+}
+
 void ProbeRenderer::firstHitAux(const glm::vec3& dir, const Hit& hit, float spread, glm::vec3& albedo,
                                 glm::vec3& normal, glm::vec3& emission) const {
     // A light's or the sky's colour, scaled to a largest component of 1: what OIDN asks of the
-    // albedo where the first hit emits and does not reflect. The emission is what tracePath adds
-    // at depth 0, computed the same way.
+    // albedo where the first hit emits and does not reflect.
     auto hue = [](const glm::vec3& c) {
         const float m = maxComponent(c);
         return m > 0.0f ? c / m : glm::vec3(0.0f);
     };
-    emission = glm::vec3(0.0f);
+    emission = firstHitEmission(dir, hit, spread);
     if (!hit.valid()) {
         albedo = hue(scene_.sky);
         normal = glm::vec3(0.0f);
-        emission = scene_.sky;
-        for (uint32_t s : suns_)
-            if (glm::dot(dir, lights_[s].axis) >= lights_[s].cosOuter) emission += lights_[s].color;
         return;
     }
     if (hit.quadLight) {
         const LightEntry& e = lights_[quadEntry_[hit.prim]];
         albedo = hue(e.color);
         normal = glm::dot(e.normal, dir) < 0.0f ? e.normal : -e.normal;
-        if (-glm::dot(e.normal, dir) > 0.0f) emission = e.color;
         return;
     }
     const glm::vec3 ng = embree_.normal(hit.prim);
     normal = glm::dot(dir, ng) < 0.0f ? ng : -ng;
     const Shading& m = shading_[embree_.material(hit.prim)];
-    const float footprint = spread * hit.t / std::max(std::fabs(glm::dot(dir, ng)), 0.05f);
-    if (glm::dot(dir, ng) < 0.0f && m.emits && emissiveOfPrim_[hit.prim] >= 0) {
-        emission = m.emission;
-        if (m.emissive.used())
-            emission *= glm::vec3(embree_.sample(m.emissive, hit.prim, hit.u, hit.v, footprint, true));
-    }
     if (!m.reflects) {
         albedo = hue(m.emission);
         return;
     }
+    const float footprint = spread * hit.t / std::max(std::fabs(glm::dot(dir, ng)), 0.05f);
     albedo = m.albedo;
     if (m.baseColor.used())
         albedo *= glm::vec3(embree_.sample(m.baseColor, hit.prim, hit.u, hit.v, footprint, true));
@@ -693,7 +768,62 @@ glm::vec3 ProbeRenderer::radiance(const glm::vec3& origin, const glm::vec3& dir,
     thread_local Selection sel;
     Counters c;
     const Hit hit = embree_.intersect(origin, dir);
-    return tracePath(origin, dir, hit, mix64(key), spread, o, sel, c);
+    return tracePath(origin, dir, hit, Sampler{mix64(key)}, spread, o, sel, c);
+}
+
+namespace {
+
+// A packet of camera rays from p through the pixels i0 .. i0+n-1 of the row between cos θ = c0
+// and c1, pixel k at jitter uj[k] (uniform in its solid angle); lanes from n on are off.
+void cameraPacket(const glm::vec3& p, int i0, int n, int W, float c0, float c1, const glm::vec2* uj,
+                  Ray16Input& rays, glm::vec3* dirs) {
+    for (int k = 0; k < 16; ++k) {
+        rays.valid[k] = k < n ? -1 : 0;
+        const glm::vec2 u = uj[std::min(k, n - 1)];
+        const float phi = 2.0f * Pi * (float(i0 + std::min(k, n - 1)) + u.x) / float(W);
+        const float cosT = c0 + u.y * (c1 - c0);
+        const float sinT = std::sqrt(std::max(0.0f, 1.0f - cosT * cosT));
+        dirs[k] = glm::vec3(sinT * std::cos(phi), cosT, sinT * std::sin(phi));
+        rays.ox[k] = p.x;
+        rays.oy[k] = p.y;
+        rays.oz[k] = p.z;
+        rays.dx[k] = dirs[k].x;
+        rays.dy[k] = dirs[k].y;
+        rays.dz[k] = dirs[k].z;
+        rays.tnear[k] = 0.0f;
+        rays.tfar[k] = std::numeric_limits<float>::infinity();
+    }
+}
+
+// Sample s's jitter in its pixel: in cell (s mod a, s div a) of the a x b grid when stratified.
+inline glm::vec2 pixelJitter(uint64_t key, int s, glm::ivec2 strata, bool stratified) {
+    const glm::vec2 uj = rnd2(key, 0);
+    if (!stratified) return uj;
+    return (glm::vec2(float(s % strata.x), float(s / strata.x)) + uj) / glm::vec2(strata);
+}
+
+} // namespace
+
+void ProbeRenderer::emissionSeen(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int j, int i0,
+                                 int n, float spread, glm::vec3* sum, Counters& c) const {
+    const int W = o.width, H = o.height;
+    const float c0 = std::cos(Pi * float(j) / float(H)), c1 = std::cos(Pi * float(j + 1) / float(H));
+    const glm::ivec2 strata = pixelStrata(o.emissionSpp);
+    Ray16Input rays;
+    Hit hits[16];
+    glm::vec3 dirs[16];
+    glm::vec2 uj[16];
+    for (int t = 0; t < o.emissionSpp; ++t) {
+        for (int k = 0; k < n; ++k)
+            uj[k] = pixelJitter(
+                mix64(pathKey(seed, uint64_t(j) * W + (i0 + k), uint64_t(t)) ^ 0x2b7e151628aed2a6ull), t,
+                strata, true);
+        cameraPacket(p, i0, n, W, c0, c1, uj, rays, dirs);
+        embree_.intersect16(rays, hits, true);
+        c.rays += uint64_t(n);
+        for (int k = 0; k < n; ++k)
+            sum[k] += firstHitEmission(dirs[k], hits[k], spread);
+    }
 }
 
 void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1,
@@ -705,7 +835,9 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
     Ray16Input rays;
     Hit hits[16];
     glm::vec3 dirs[16];
+    glm::vec2 uj[16];
     const glm::ivec2 strata = o.stratifyPixels ? pixelStrata(o.spp) : glm::ivec2(1);
+    const bool apart = o.emissionSpp > 0;
     for (int j = row0; j < row1; ++j) {
         const float c0 = std::cos(Pi * float(j) / float(H)), c1 = std::cos(Pi * float(j + 1) / float(H));
         // The angular width of one sample's cone: the pixel's solid angle shared among its spp
@@ -713,36 +845,26 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
         const float spread = std::sqrt(2.0f * Pi / float(W) * (c0 - c1) / float(o.spp));
         for (int i0 = 0; i0 < W; i0 += 16) {
             const int n = std::min(16, W - i0);
-            glm::vec3 sum[16], albedoSum[16], normalSum[16], emissionSum[16];
+            // emissionSum: what the camera rays see emitted; with emissionSpp, pathEmission is the
+            // paths' part of it, taken out of sum, and emissionSum comes from rays of its own.
+            glm::vec3 sum[16], albedoSum[16], normalSum[16], emissionSum[16], pathEmission[16];
             for (int k = 0; k < 16; ++k)
-                sum[k] = albedoSum[k] = normalSum[k] = emissionSum[k] = glm::vec3(0.0f);
+                sum[k] = albedoSum[k] = normalSum[k] = emissionSum[k] = pathEmission[k] = glm::vec3(0.0f);
             for (int s = 0; s < o.spp; ++s) {
                 // Step 1: a packet of camera rays, jittered uniformly in solid angle inside each pixel.
-                for (int k = 0; k < 16; ++k) {
-                    rays.valid[k] = k < n ? -1 : 0;
-                    const int i = i0 + std::min(k, n - 1);
-                    const uint64_t key = pathKey(seed, uint64_t(j) * W + i, uint64_t(s));
-                    glm::vec2 uj = rnd2(key, 0);
-                    if (o.stratifyPixels) // sample s in cell (s mod a, s div a) of the a x b grid
-                        uj = (glm::vec2(float(s % strata.x), float(s / strata.x)) + uj) / glm::vec2(strata);
-                    const float phi = 2.0f * Pi * (float(i) + uj.x) / float(W);
-                    const float cosT = c0 + uj.y * (c1 - c0);
-                    const float sinT = std::sqrt(std::max(0.0f, 1.0f - cosT * cosT));
-                    dirs[k] = glm::vec3(sinT * std::cos(phi), cosT, sinT * std::sin(phi));
-                    rays.ox[k] = p.x;
-                    rays.oy[k] = p.y;
-                    rays.oz[k] = p.z;
-                    rays.dx[k] = dirs[k].x;
-                    rays.dy[k] = dirs[k].y;
-                    rays.dz[k] = dirs[k].z;
-                    rays.tnear[k] = 0.0f;
-                    rays.tfar[k] = std::numeric_limits<float>::infinity();
-                }
+                for (int k = 0; k < n; ++k)
+                    uj[k] = pixelJitter(pathKey(seed, uint64_t(j) * W + (i0 + k), uint64_t(s)), s, strata,
+                                        o.stratifyPixels);
+                cameraPacket(p, i0, n, W, c0, c1, uj, rays, dirs);
                 embree_.intersect16(rays, hits, true);
                 c.rays += uint64_t(n);
                 // Step 2: each path on its own from its first hit.
                 for (int k = 0; k < n; ++k) {
-                    const uint64_t key = pathKey(seed, uint64_t(j) * W + (i0 + k), uint64_t(s));
+                    const uint64_t pixel = uint64_t(j) * W + (i0 + k);
+                    Sampler rng{pathKey(seed, pixel, uint64_t(s))};
+                    if (o.stratifyPaths)
+                        rng.pixelKey = mix64(pathKey(seed, pixel, 0) ^ 0x5851f42d4c957f2dull) | 1;
+                    rng.index = uint32_t(s);
                     if (aux) {
                         glm::vec3 a, nrm, e;
                         firstHitAux(dirs[k], hits[k], spread, a, nrm, e);
@@ -750,15 +872,26 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
                         normalSum[k] += nrm;
                         emissionSum[k] += e;
                     }
-                    const glm::vec3 v = tracePath(p, dirs[k], hits[k], key, spread, o, sel, c);
+                    const glm::vec3 v = tracePath(p, dirs[k], hits[k], rng, spread, o, sel, c);
                     ++c.samples;
-                    if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z))
+                    if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z)) {
                         sum[k] += v;
-                    else
+                        if (apart) pathEmission[k] += firstHitEmission(dirs[k], hits[k], spread);
+                    } else {
                         ++c.nonFinite;
+                    }
                 }
             }
-            const float inv = 1.0f / float(o.spp);
+            float inv = 1.0f / float(o.spp), emissionInv = inv;
+            if (apart) {
+                // Step 3: the emission seen, from emissionSpp rays of its own in place of the paths'.
+                for (int k = 0; k < 16; ++k)
+                    emissionSum[k] = glm::vec3(0.0f);
+                emissionSeen(p, seed, o, j, i0, n, spread, emissionSum, c);
+                emissionInv = 1.0f / float(o.emissionSpp);
+                for (int k = 0; k < n; ++k)
+                    sum[k] += (emissionSum[k] * emissionInv - pathEmission[k] * inv) * float(o.spp);
+            }
             for (int k = 0; k < n; ++k) {
                 const size_t px = size_t(j) * W + (i0 + k);
                 out[px] = sum[k].x * inv;
@@ -770,7 +903,7 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
                 for (int ch = 0; ch < 3; ++ch) {
                     aux->albedo[ch * plane + px] = albedoSum[k][ch] * inv;
                     aux->normal[ch * plane + px] = nrm[ch];
-                    aux->emission[ch * plane + px] = emissionSum[k][ch] * inv;
+                    aux->emission[ch * plane + px] = emissionSum[k][ch] * emissionInv;
                 }
             }
         }
@@ -783,6 +916,8 @@ void validate(const RenderOptions& o) {
         throw InputError("render: resolution " + std::to_string(o.width) + "x" + std::to_string(o.height) +
                          ": expected positive width and height");
     if (o.spp <= 0) throw InputError("render: spp " + std::to_string(o.spp) + ": expected at least 1");
+    if (o.emissionSpp < 0)
+        throw InputError("render: emission spp " + std::to_string(o.emissionSpp) + ": expected 0 or more");
     if (o.bounces < 0)
         throw InputError("render: bounces " + std::to_string(o.bounces) + ": expected 0 or more");
 }

@@ -34,6 +34,17 @@ struct RenderOptions {
     /// (a·b = spp, a the largest divisor of spp up to √spp), not independently: unbiased, and the
     /// edges of small bright emitters are far less noisy. The bake turns it on.
     bool stratifyPixels = false;
+    /// The other dimensions of a pixel's spp paths (the light picked and its point, the bounce's
+    /// direction, at every vertex) stratified too: sample s of a pixel takes point s of an
+    /// Owen-scrambled Sobol sequence per dimension pair, shuffled per pixel and pair (padding),
+    /// not independent numbers. Unbiased; the bake turns it on.
+    bool stratifyPaths = false;
+    /// What the camera rays see emitted (lights, emitters, the sky, the sun's disc: the edges of a
+    /// small light are the noisiest pixels of a few-spp probe) estimated with this many camera
+    /// rays per pixel of its own, stratified over the pixel, in place of the spp paths' share of
+    /// it; 0: from the paths. Unbiased; the aux image `emission` then holds this estimate. The
+    /// bake sets it.
+    int emissionSpp = 0;
 };
 
 /// The grid of RenderOptions::stratifyPixels for spp samples: {columns, rows}, columns·rows = spp.
@@ -120,6 +131,7 @@ class ProbeRenderer {
     };
 
     struct EmissiveRange;
+    struct Sampler;
 
     // The constructor's steps, in its order.
     std::vector<int> addAnalyticLights();
@@ -138,13 +150,16 @@ class ProbeRenderer {
                      const RenderOptions& options, float* out, const AuxOut* aux, RenderStats* stats) const;
     void renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1, float* out,
                     const AuxOut* aux, Counters& c) const;
+    void emissionSeen(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int j, int i0, int n,
+                      float spread, glm::vec3* sum, Counters& c) const;
+    glm::vec3 firstHitEmission(const glm::vec3& dir, const Hit& hit, float spread) const;
     void firstHitAux(const glm::vec3& dir, const Hit& hit, float spread, glm::vec3& albedo, glm::vec3& normal,
                      glm::vec3& emission) const;
-    glm::vec3 tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, uint64_t key, float spread,
+    glm::vec3 tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, const Sampler& rng, float spread,
                         const RenderOptions& o, Selection& sel, Counters& c) const;
     void selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights, bool sunsApart,
                           Selection& sel) const;
-    glm::vec3 directLight(const SurfacePoint& x, const glm::vec3& n, uint64_t key, uint32_t dim,
+    glm::vec3 directLight(const SurfacePoint& x, const glm::vec3& n, const Sampler& rng, uint32_t dim,
                           const Selection& sel, Counters& c) const;
     glm::vec3 sunLight(const glm::vec3& o, const glm::vec3& n, const LightEntry& e, glm::vec2 u, float pSel,
                        Counters& c) const;

@@ -1,10 +1,11 @@
 // The path tracer against analytic answers: furnace, point, spot, sun and
-// quad lights, NEE+MIS against BSDF sampling, the equirect mapping and
-// thread-count independence.
+// quad lights, NEE+MIS against BSDF sampling, the equirect mapping,
+// thread-count independence and the bake's sampling options.
 #include <cstring>
 
 #include <catch2/catch.hpp>
 
+#include "core/errors.hpp"
 #include "probe_math.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
@@ -440,4 +441,70 @@ TEST_CASE("suns apart: the same light under a roof, the lamp's samples kept", "[
     // Measured: 0.060 against 0.48.
     INFO("rel. L2 at 4 spp: the sun picked by weight " << picked << ", apart " << apart);
     CHECK(apart < 0.3 * picked);
+}
+
+TEST_CASE("stratified paths: the floor under a quad light keeps its form factor, its noise falls",
+          "[render]") {
+    // The floor's light is the light sample on the quad and the bounce towards it (MIS), the
+    // dimensions stratifyPaths spreads over a pixel's samples; the camera jitter barely matters.
+    Scene s = floorScene(0.5f);
+    const float L = 5;
+    shapes::addQuadLight(s, {-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, glm::vec3(L));
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    const int W = 64, H = 32;
+    const PlanarImage ref = r.renderOne({0, 1, 0}, 3, options(W, H, 1024, 0));
+    double independent = 0, stratified = 0;
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+        RenderOptions o = options(W, H, 4, 0, seed);
+        independent += rowsL2(r.renderOne({0, 1, 0}, 3, o), ref, H - 4, H) / 4;
+        o.stratifyPaths = true;
+        const PlanarImage img = r.renderOne({0, 1, 0}, 3, o);
+        stratified += rowsL2(img, ref, H - 4, H) / 4;
+        // Unbiased: the bottom row, straight down, is albedo L F (the test of the quad light).
+        double bottom = 0;
+        for (int i = 0; i < W; ++i)
+            bottom += img.plane(0)[(H - 1) * W + i] / W;
+        CHECK(bottom == Approx(0.5 * L * 4 * formFactorCorner(1, 1, 2)).epsilon(0.03));
+    }
+    // Measured: 0.048 against 0.100.
+    INFO("rel. L2 of the floor under the light at 4 spp: independent " << independent << ", stratified "
+                                                                       << stratified);
+    CHECK(stratified < 0.8 * independent);
+}
+
+TEST_CASE("emission spp: a quad light's solid angle kept, its edges converge faster, the aux holds it",
+          "[render]") {
+    Scene s = floorScene(0.5f);
+    const float L = 5;
+    shapes::addQuadLight(s, {-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, glm::vec3(L));
+    const EmbreeScene embree(s);
+    const ProbeRenderer r(s, embree);
+    const int W = 64, H = 32;
+    const PlanarImage ref = r.renderOne({0, 1, 0}, 3, options(W, H, 1024, 0));
+    double paths = 0, apart = 0;
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+        RenderOptions o = options(W, H, 4, 0, seed);
+        o.stratifyPixels = true;
+        paths += rowsL2(r.renderOne({0, 1, 0}, 3, o), ref, 0, H / 2) / 4;
+        o.emissionSpp = 16;
+        ProbeRenderer::Aux aux;
+        const PlanarImage img = r.renderWithAux({0, 1, 0}, 3, o, aux);
+        apart += rowsL2(img, ref, 0, H / 2) / 4;
+        // Unbiased: the light's ΔΩ-weighted sum is its solid angle times L; the upper half sees
+        // nothing but the light, so the aux emission is the colour there.
+        const double up = weightedSum(img, 0, [](const glm::dvec3& d) { return std::max(0.0, d.y); });
+        CHECK(up == Approx(L * Pi * 4 * formFactorCorner(1, 1, 1)).epsilon(0.01));
+        double worst = 0;
+        for (int c = 0; c < 3; ++c)
+            for (size_t px = 0; px < size_t(W) * H / 2; ++px)
+                worst = std::max(worst, double(std::fabs(img.plane(c)[px] - aux.emission.plane(c)[px])));
+        CHECK(worst < 1e-5);
+    }
+    // Measured: 0.023 against 0.063.
+    INFO("rel. L2 of the upper half at 4 spp: paths' emission " << paths << ", 16 rays of its own " << apart);
+    CHECK(apart < 0.6 * paths);
+    RenderOptions bad = options(W, H, 4, 0);
+    bad.emissionSpp = -1;
+    CHECK_THROWS_AS(r.renderOne({0, 1, 0}, 3, bad), InputError);
 }
