@@ -64,8 +64,8 @@ void keepLowFrequencies(PlanarImage& denoised, const PlanarImage& noisy, int row
 inline constexpr bool kBakeSunsApart = true;
 inline constexpr bool kBakeStratifyPixels = true;
 inline constexpr bool kBakeStratifyPaths = false;
-inline constexpr int kBakeEmissionSpp = 0;
-inline constexpr bool kBakeEmissionApart = false;
+inline constexpr int kBakeEmissionSpp = 16;
+inline constexpr bool kBakeEmissionApart = true;
 inline constexpr DenoiseQuality kBakeDenoiseQuality = DenoiseQuality::High;
 
 inline constexpr int kLowFrequencyRows = 8;    // cells of 32x32 pixels at 512x256
@@ -73,15 +73,16 @@ inline constexpr int kLowFrequencyPasses = 10; // the bilinear scaling repeated 
 
 /// The bake's filter on one render with its auxiliary images: the colour denoised and its low
 /// frequencies given back (keepLowFrequencies). With emissionApart, what the camera rays see
-/// emitted (aux.emission: the lights, noise-free but for their edges) is taken out first and added
-/// back after, so that the filter and the cells' scaling, which would blur and rescale it, leave
-/// it alone. lowFrequencies false: the filter alone (bench/bench_bake.cpp's "OIDN only" row).
+/// emitted (aux.emission: the lights, noise-free but for their edges, which the bake's
+/// kBakeEmissionSpp rays of their own make smooth) is taken out first and added back after, so
+/// that the filter and the cells' scaling, which would round and rescale it, leave it alone.
+/// lowFrequencies false: the filter alone (bench/bench_bake.cpp's "OIDN only" row).
 PlanarImage denoiseBake(const Denoiser& denoiser, const PlanarImage& noisy, const ProbeRenderer::Aux& aux,
                         bool emissionApart = kBakeEmissionApart, DenoiseQuality quality = kBakeDenoiseQuality,
                         bool lowFrequencies = true);
 
 /// The renderer's options of a bake with these settings (its sampling: kBakeSunsApart,
-/// kBakeStratifyPixels, kBakeStratifyPaths), for bakeOne.
+/// kBakeStratifyPixels, kBakeStratifyPaths, kBakeEmissionSpp), for bakeOne.
 RenderOptions bakeRenderOptions(const BakeSettings& settings);
 
 /// One probe baked: rendered with its first hit's albedo and normal, then, when denoiser is not
