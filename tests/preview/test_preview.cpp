@@ -267,6 +267,7 @@ TEST_CASE("the preview bakes a probe without its EXR as place bakes it", "[previ
     // ... and not the plain render of the same point, seed and spp.
     RenderOptions plain = settings.bake;
     plain.sunsApart = plain.stratifyPixels = false;
+    plain.emissionSpp = 0;
     const PlanarImage features = renderer.renderOne(set.positions[0], bakeProbeId(set.positions[0]), plain);
     CHECK(features.pixels != baked.pixels);
 }
