@@ -298,10 +298,11 @@ void scenes(const std::string& selector, const std::vector<std::string>& only) {
     std::printf("Bake off, default thresholds; each scene's render settings, except that probes larger than "
                 "32x16 are rendered at 32x16 with 1 spp (marked *). ../shared/scenes %s.\n\n",
                 shared ? "present" : "absent: scenes that read meshes from it are skipped");
-    std::printf("| scene | valid points | particles with the same end cell | candidates dev / ref | probes "
-                "dev / ref | same probes "
-                "| max probe offset (m) | mean error dev / ref | s dev / ref |\n"
-                "|---|---:|---:|---:|---:|---|---:|---:|---:|\n");
+    std::printf(
+        "| scene | rendered points | particles with the same end cell | candidates dev / ref | probes "
+        "dev / ref | same probes "
+        "| max probe offset (m) | mean error dev / ref | s dev / ref |\n"
+        "|---|---:|---:|---:|---:|---|---:|---:|---:|\n");
     for (const auto& file : files) {
         const std::string name = file.stem().string();
         if (!only.empty() && std::find(only.begin(), only.end(), name) == only.end()) continue;
@@ -326,7 +327,10 @@ void scenes(const std::string& selector, const std::vector<std::string>& only) {
         const PlacementResult b = place(scene, o);
         const double sb = since(t);
         size_t same = 0;
-        const bool sameGrid = a.validGrid == b.validGrid;
+        // Particles start at every rendered point and, on the adaptive grid, again in its particle
+        // rounds: compared one for one where both runs traced the same ones.
+        const bool sameGrid =
+            a.validGrid == b.validGrid && a.advect.endCell.size() == b.advect.endCell.size();
         if (sameGrid)
             for (size_t v = 0; v < a.advect.endCell.size(); ++v)
                 same += a.advect.endCell[v] == b.advect.endCell[v];
@@ -337,8 +341,8 @@ void scenes(const std::string& selector, const std::vector<std::string>& only) {
         sameProbes = sameProbes && off == 0.0;
         char sameStr[64];
         if (sameGrid)
-            std::snprintf(sameStr, sizeof sameStr, "%zu (%.2f %%)", same,
-                          100.0 * same / std::max<size_t>(1, a.validGrid.size()));
+            std::snprintf(sameStr, sizeof sameStr, "%zu of %zu (%.2f %%)", same, a.advect.endCell.size(),
+                          100.0 * same / std::max<size_t>(1, a.advect.endCell.size()));
         else
             std::snprintf(sameStr, sizeof sameStr, "grids differ");
         char offStr[32];

@@ -136,7 +136,8 @@ def main():
     print("| scene | probes | views | placement | grid-point e (box) | L2 box | L2 box-fixed | FLIP box | FLIP box-fixed | truth noise |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
-        probes = ms([p["probes"] for p in r["per_seed"]], 1).replace(".0 ± 0.0", "").removesuffix(".0")
+        counts = [p["probes"] for p in r["per_seed"]]
+        probes = str(counts[0]) if len(set(counts)) == 1 else ms(counts, 1)
         views = r["per_seed"][0]["views"]
         for s in SETS:
             b, f = f"{s}/box", f"{s}/box-fixed"
