@@ -39,7 +39,8 @@ struct RenderOptions {
     /// The other dimensions of a pixel's spp paths (the light picked and its point, the bounce's
     /// direction, at every vertex) stratified too: sample s of a pixel takes point s of an
     /// Owen-scrambled Sobol sequence per dimension pair, shuffled per pixel and pair (padding),
-    /// not independent numbers. Unbiased; the bake turns it on.
+    /// not independent numbers. Unbiased; off in the bake too (it lowers the prefiltered error, not
+    /// the denoised map's: docs/benchmarks.md, "The bake").
     bool stratifyPaths = false;
     /// What the camera rays see emitted (lights, emitters, the sky, the sun's disc: the edges of a
     /// small light are the noisiest pixels of a few-spp probe) estimated with this many camera
