@@ -2,6 +2,7 @@
 // quad lights, NEE+MIS against BSDF sampling, the equirect mapping,
 // thread-count independence and the bake's sampling options.
 #include <cstring>
+#include <functional>
 
 #include <catch2/catch.hpp>
 
@@ -373,6 +374,42 @@ double rowsL2(const PlanarImage& a, const PlanarImage& ref, int j0, int j1) {
     return std::sqrt(diff / norm);
 }
 
+// One sampling option against the sampling before it, at the probe {0, 1, 0} (id 3) of r's scene,
+// 64×32, 4 spp, seeds 1–4: the mean relative L2 over rows [j0, j1) against a plain 1024-spp
+// render, `before` setting up the sampling before and `after` the option; each image of the
+// option is handed to `check` with the reference and its options.
+struct Compared {
+    double before = 0, after = 0;
+};
+
+// The form-factor case's 2 × 2 m quad light of radiance L, 1 m above the probe at {0, 1, 0}.
+Scene quadOverFloor(float L) {
+    Scene s = floorScene(0.5f);
+    shapes::addQuadLight(s, {-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, glm::vec3(L));
+    return s;
+}
+constexpr int CW = 64, CH = 32;
+Compared compareSampling(const Scene& scene, int j0, int j1,
+                         const std::function<void(RenderOptions&)>& before,
+                         const std::function<void(RenderOptions&)>& after,
+                         const std::function<void(const PlanarImage&, const PlanarImage&,
+                                                  const RenderOptions&, const ProbeRenderer&)>& check) {
+    const EmbreeScene embree(scene);
+    const ProbeRenderer r(scene, embree);
+    const PlanarImage ref = r.renderOne({0, 1, 0}, 3, options(CW, CH, 1024, 0));
+    Compared out;
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+        RenderOptions o = options(CW, CH, 4, 0, seed);
+        before(o);
+        out.before += rowsL2(r.renderOne({0, 1, 0}, 3, o), ref, j0, j1) / 4;
+        after(o);
+        const PlanarImage img = r.renderOne({0, 1, 0}, 3, o);
+        out.after += rowsL2(img, ref, j0, j1) / 4;
+        check(img, ref, o, r);
+    }
+    return out;
+}
+
 } // namespace
 
 TEST_CASE("stratified pixels: the grid of spp, a light's solid angle kept, its edges converge faster",
@@ -384,27 +421,17 @@ TEST_CASE("stratified pixels: the grid of spp, a light's solid angle kept, its e
     CHECK(pixelStrata(8) == glm::ivec2(2, 4));
     // The quad light of the form-factor case: the upper hemisphere sees only it, so its noise
     // is the pixels' coverage of the light's edges, which the jitter alone decides.
-    Scene s = floorScene(0.5f);
     const float L = 5;
-    shapes::addQuadLight(s, {-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, glm::vec3(L));
-    const EmbreeScene embree(s);
-    const ProbeRenderer r(s, embree);
-    const int W = 64, H = 32;
-    const PlanarImage ref = r.renderOne({0, 1, 0}, 3, options(W, H, 1024, 0));
-    double independent = 0, stratified = 0;
-    for (uint64_t seed = 1; seed <= 4; ++seed) {
-        RenderOptions o = options(W, H, 4, 0, seed);
-        independent += rowsL2(r.renderOne({0, 1, 0}, 3, o), ref, 0, H / 2) / 4;
-        o.stratifyPixels = true;
-        const PlanarImage img = r.renderOne({0, 1, 0}, 3, o);
-        stratified += rowsL2(img, ref, 0, H / 2) / 4;
-        // Unbiased: the light's ΔΩ-weighted sum is its solid angle times L at 4 spp.
-        const double up = weightedSum(img, 0, [](const glm::dvec3& d) { return std::max(0.0, d.y); });
-        CHECK(up == Approx(L * Pi * 4 * formFactorCorner(1, 1, 1)).epsilon(0.01));
-    }
+    const Compared e = compareSampling(
+        quadOverFloor(L), 0, CH / 2, [](RenderOptions&) {}, [](RenderOptions& o) { o.stratifyPixels = true; },
+        [&](const PlanarImage& img, const PlanarImage&, const RenderOptions&, const ProbeRenderer&) {
+            // Unbiased: the light's ΔΩ-weighted sum is its solid angle times L at 4 spp.
+            const double up = weightedSum(img, 0, [](const glm::dvec3& d) { return std::max(0.0, d.y); });
+            CHECK(up == Approx(L * Pi * 4 * formFactorCorner(1, 1, 1)).epsilon(0.01));
+        });
     // Measured: 0.068 against 0.092 (0.68).
-    INFO("rel. L2 of the upper half at 4 spp: independent " << independent << ", stratified " << stratified);
-    CHECK(stratified < 0.8 * independent);
+    INFO("rel. L2 of the upper half at 4 spp: independent " << e.before << ", stratified " << e.after);
+    CHECK(e.after < 0.8 * e.before);
 }
 
 TEST_CASE("suns apart: the same light under a roof, the lamp's samples kept", "[render]") {
@@ -424,87 +451,64 @@ TEST_CASE("suns apart: the same light under a roof, the lamp's samples kept", "[
     sun.radiance = glm::vec3(1e5f);
     sun.angleDeg = 0.53f;
     s.lights.push_back(sun);
-    const EmbreeScene embree(s);
-    const ProbeRenderer r(s, embree);
-    const int W = 64, H = 32;
-    const PlanarImage ref = r.renderOne({0, 1, 0}, 3, options(W, H, 1024, 0));
-    double picked = 0, apart = 0;
-    for (uint64_t seed = 1; seed <= 4; ++seed) {
-        RenderOptions o = options(W, H, 4, 0, seed);
-        picked += rowsL2(r.renderOne({0, 1, 0}, 3, o), ref, 0, H) / 4;
-        o.sunsApart = true;
-        const PlanarImage img = r.renderOne({0, 1, 0}, 3, o);
-        apart += rowsL2(img, ref, 0, H) / 4;
-        for (int c = 0; c < 3; ++c)
-            CHECK(meanRadiance(img, c) == Approx(meanRadiance(ref, c)).epsilon(0.02));
-    }
+    const Compared e = compareSampling(
+        s, 0, CH, [](RenderOptions&) {}, [](RenderOptions& o) { o.sunsApart = true; },
+        [](const PlanarImage& img, const PlanarImage& ref, const RenderOptions&, const ProbeRenderer&) {
+            for (int c = 0; c < 3; ++c)
+                CHECK(meanRadiance(img, c) == Approx(meanRadiance(ref, c)).epsilon(0.02));
+        });
     // Measured: 0.060 against 0.48.
-    INFO("rel. L2 at 4 spp: the sun picked by weight " << picked << ", apart " << apart);
-    CHECK(apart < 0.3 * picked);
+    INFO("rel. L2 at 4 spp: the sun picked by weight " << e.before << ", apart " << e.after);
+    CHECK(e.after < 0.3 * e.before);
 }
 
 TEST_CASE("stratified paths: the floor under a quad light keeps its form factor, its noise falls",
           "[render]") {
     // The floor's light is the light sample on the quad and the bounce towards it (MIS), the
     // dimensions stratifyPaths spreads over a pixel's samples; the camera jitter barely matters.
-    Scene s = floorScene(0.5f);
     const float L = 5;
-    shapes::addQuadLight(s, {-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, glm::vec3(L));
-    const EmbreeScene embree(s);
-    const ProbeRenderer r(s, embree);
-    const int W = 64, H = 32;
-    const PlanarImage ref = r.renderOne({0, 1, 0}, 3, options(W, H, 1024, 0));
-    double independent = 0, stratified = 0;
-    for (uint64_t seed = 1; seed <= 4; ++seed) {
-        RenderOptions o = options(W, H, 4, 0, seed);
-        independent += rowsL2(r.renderOne({0, 1, 0}, 3, o), ref, H - 4, H) / 4;
-        o.stratifyPaths = true;
-        const PlanarImage img = r.renderOne({0, 1, 0}, 3, o);
-        stratified += rowsL2(img, ref, H - 4, H) / 4;
-        // Unbiased: the bottom row, straight down, is albedo L F (the test of the quad light).
-        double bottom = 0;
-        for (int i = 0; i < W; ++i)
-            bottom += img.plane(0)[(H - 1) * W + i] / W;
-        CHECK(bottom == Approx(0.5 * L * 4 * formFactorCorner(1, 1, 2)).epsilon(0.03));
-    }
+    const Compared e = compareSampling(
+        quadOverFloor(L), CH - 4, CH, [](RenderOptions&) {}, [](RenderOptions& o) { o.stratifyPaths = true; },
+        [&](const PlanarImage& img, const PlanarImage&, const RenderOptions&, const ProbeRenderer&) {
+            // Unbiased: the bottom row, straight down, is albedo L F (the test of the quad light).
+            double bottom = 0;
+            for (int i = 0; i < CW; ++i)
+                bottom += img.plane(0)[(CH - 1) * CW + i] / CW;
+            CHECK(bottom == Approx(0.5 * L * 4 * formFactorCorner(1, 1, 2)).epsilon(0.03));
+        });
     // Measured: 0.048 against 0.100.
-    INFO("rel. L2 of the floor under the light at 4 spp: independent " << independent << ", stratified "
-                                                                       << stratified);
-    CHECK(stratified < 0.8 * independent);
+    INFO("rel. L2 of the floor under the light at 4 spp: independent " << e.before << ", stratified "
+                                                                       << e.after);
+    CHECK(e.after < 0.8 * e.before);
 }
 
 TEST_CASE("emission spp: a quad light's solid angle kept, its edges converge faster, the aux holds it",
           "[render]") {
-    Scene s = floorScene(0.5f);
     const float L = 5;
-    shapes::addQuadLight(s, {-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, glm::vec3(L));
-    const EmbreeScene embree(s);
-    const ProbeRenderer r(s, embree);
-    const int W = 64, H = 32;
-    const PlanarImage ref = r.renderOne({0, 1, 0}, 3, options(W, H, 1024, 0));
-    double paths = 0, apart = 0;
-    for (uint64_t seed = 1; seed <= 4; ++seed) {
-        RenderOptions o = options(W, H, 4, 0, seed);
-        o.stratifyPixels = true;
-        paths += rowsL2(r.renderOne({0, 1, 0}, 3, o), ref, 0, H / 2) / 4;
-        o.emissionSpp = 16;
-        ProbeRenderer::Aux aux;
-        const PlanarImage img = r.renderWithAux({0, 1, 0}, 3, o, aux);
-        apart += rowsL2(img, ref, 0, H / 2) / 4;
-        // Unbiased: the light's ΔΩ-weighted sum is its solid angle times L; the upper half sees
-        // nothing but the light, so the aux emission is the colour there.
-        const double up = weightedSum(img, 0, [](const glm::dvec3& d) { return std::max(0.0, d.y); });
-        CHECK(up == Approx(L * Pi * 4 * formFactorCorner(1, 1, 1)).epsilon(0.01));
-        double worst = 0;
-        for (int c = 0; c < 3; ++c)
-            for (size_t px = 0; px < size_t(W) * H / 2; ++px)
-                worst = std::max(worst, double(std::fabs(img.plane(c)[px] - aux.emission.plane(c)[px])));
-        CHECK(worst < 1e-5);
-    }
+    const Compared e = compareSampling(
+        quadOverFloor(L), 0, CH / 2, [](RenderOptions& o) { o.stratifyPixels = true; },
+        [](RenderOptions& o) { o.emissionSpp = 16; },
+        [&](const PlanarImage& img, const PlanarImage&, const RenderOptions& o, const ProbeRenderer& r) {
+            // Unbiased: the light's ΔΩ-weighted sum is its solid angle times L; the upper half sees
+            // nothing but the light, so the aux emission is the colour there.
+            const double up = weightedSum(img, 0, [](const glm::dvec3& d) { return std::max(0.0, d.y); });
+            CHECK(up == Approx(L * Pi * 4 * formFactorCorner(1, 1, 1)).epsilon(0.01));
+            ProbeRenderer::Aux aux;
+            const PlanarImage same = r.renderWithAux({0, 1, 0}, 3, o, aux);
+            CHECK(same.pixels == img.pixels);
+            double worst = 0;
+            for (int c = 0; c < 3; ++c)
+                for (size_t px = 0; px < size_t(CW) * CH / 2; ++px)
+                    worst = std::max(worst, double(std::fabs(img.plane(c)[px] - aux.emission.plane(c)[px])));
+            CHECK(worst < 1e-5);
+        });
     // Measured: 0.023 against 0.063.
-    INFO("rel. L2 of the upper half at 4 spp: paths' emission " << paths << ", 16 rays of its own " << apart);
-    CHECK(apart < 0.6 * paths);
-    RenderOptions bad = options(W, H, 4, 0);
+    INFO("rel. L2 of the upper half at 4 spp: paths' emission " << e.before << ", 16 rays of its own "
+                                                                << e.after);
+    CHECK(e.after < 0.6 * e.before);
+    const Scene quad = quadOverFloor(L);
+    const EmbreeScene embree(quad);
+    RenderOptions bad = options(CW, CH, 4, 0);
     bad.emissionSpp = -1;
-    CHECK_THROWS_AS(r.renderOne({0, 1, 0}, 3, bad), InputError);
+    CHECK_THROWS_AS(ProbeRenderer(quad, embree).renderOne({0, 1, 0}, 3, bad), InputError);
 }
