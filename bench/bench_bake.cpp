@@ -107,9 +107,9 @@ int main(int argc, char** argv) {
     int W = 512, H = 256;
     std::string csv;
     std::filesystem::path refDir2, dump;
-    bool sunsApart = kBakeSunsApart, stratify = kBakeStratifyPixels, emissionApart = kBakeEmissionApart;
-    bool stratifyPaths = kBakeStratifyPaths;
-    int emissionSpp = kBakeEmissionSpp;
+    // The bake's own options (bakeRenderOptions); the flags below change its sampling.
+    RenderOptions sampling = bakeRenderOptions(BakeSettings{});
+    bool emissionApart = kBakeEmissionApart;
     DenoiseQuality quality = kBakeDenoiseQuality;
     for (int a = 3; a + 1 < argc; a += 2) {
         const std::string k = argv[a], v = argv[a + 1];
@@ -125,13 +125,13 @@ int main(int argc, char** argv) {
         } else if (k == "--emission-apart") {
             emissionApart = v != "0";
         } else if (k == "--stratify") {
-            stratify = v != "0";
+            sampling.stratifyPixels = v != "0";
         } else if (k == "--emission-spp") {
-            emissionSpp = std::stoi(v);
+            sampling.emissionSpp = std::stoi(v);
         } else if (k == "--stratify-paths") {
-            stratifyPaths = v != "0";
+            sampling.stratifyPaths = v != "0";
         } else if (k == "--suns-apart") {
-            sunsApart = v != "0";
+            sampling.sunsApart = v != "0";
         } else if (k == "--quality") {
             quality = v == "fast"       ? DenoiseQuality::Fast
                       : v == "balanced" ? DenoiseQuality::Balanced
@@ -154,6 +154,10 @@ int main(int argc, char** argv) {
     if (!denoiser) std::fprintf(stderr, "bench_bake: no denoiser (%s); only raw rows\n", why.c_str());
 
     const BakeSettings bake = bakeSettingsFrom(scene.render);
+    sampling.width = W;
+    sampling.height = H;
+    sampling.bounces = bake.bounces;
+    sampling.seed = bake.seed;
     std::vector<Row> rows(spps.size() * kModes); // [spp][mode]
     size_t probes = 0;
     for (const auto& p : j["probes"]) {
@@ -182,16 +186,8 @@ int main(int argc, char** argv) {
                             p["position"][2].get<float>());
         ++probes;
         for (size_t s = 0; s < spps.size(); ++s) {
-            RenderOptions o;
-            o.width = W;
-            o.height = H;
+            RenderOptions o = sampling;
             o.spp = spps[s];
-            o.bounces = bake.bounces;
-            o.seed = bake.seed;
-            o.sunsApart = sunsApart;
-            o.stratifyPixels = stratify;
-            o.stratifyPaths = stratifyPaths;
-            o.emissionSpp = emissionSpp;
             // One render with the auxiliary images (the colour has renderOne's bits): the raw
             // row; then the filter alone, and the filter with the low frequencies given back (the
             // bake, bakeOne). Seconds: the render for the raw row, render + filter + fix else.
@@ -242,9 +238,9 @@ int main(int argc, char** argv) {
     std::printf("bench_bake: %s, %zu probes with a reference in %s, %dx%d, %d bounce(s), suns apart %d, "
                 "stratified %d, "
                 "paths stratified %d, emission spp %d, emission apart %d, denoiser %s, quality %d\n",
-                sceneName.c_str(), probes, refDir.c_str(), W, H, bake.bounces, int(sunsApart), int(stratify),
-                int(stratifyPaths), emissionSpp, int(emissionApart),
-                denoiser ? denoiser->description().c_str() : "none", int(quality));
+                sceneName.c_str(), probes, refDir.c_str(), W, H, bake.bounces, int(sampling.sunsApart),
+                int(sampling.stratifyPixels), int(sampling.stratifyPaths), sampling.emissionSpp,
+                int(emissionApart), denoiser ? denoiser->description().c_str() : "none", int(quality));
     std::printf(
         "| spp | denoised | rel. L2 raw: mean, max | rel. L2 cos^8: mean, max | face mean vs undenoised: "
         "max | face mean vs reference: max | s per probe: wall, CPU/2 |\n|---|---|---|---|---|---|---|\n");
