@@ -732,14 +732,13 @@ glm::vec3 ProbeRenderer::firstHitEmission(const glm::vec3& dir, const Hit& hit, 
 }
 
 void ProbeRenderer::firstHitAux(const glm::vec3& dir, const Hit& hit, float spread, glm::vec3& albedo,
-                                glm::vec3& normal, glm::vec3& emission) const {
+                                glm::vec3& normal) const {
     // A light's or the sky's colour, scaled to a largest component of 1: what OIDN asks of the
     // albedo where the first hit emits and does not reflect.
     auto hue = [](const glm::vec3& c) {
         const float m = maxComponent(c);
         return m > 0.0f ? c / m : glm::vec3(0.0f);
     };
-    emission = firstHitEmission(dir, hit, spread);
     if (!hit.valid()) {
         albedo = hue(scene_.sky);
         normal = glm::vec3(0.0f);
@@ -758,10 +757,11 @@ void ProbeRenderer::firstHitAux(const glm::vec3& dir, const Hit& hit, float spre
         albedo = hue(m.emission);
         return;
     }
-    const float footprint = spread * hit.t / std::max(std::fabs(glm::dot(dir, ng)), 0.05f);
     albedo = m.albedo;
-    if (m.baseColor.used())
+    if (m.baseColor.used()) {
+        const float footprint = spread * hit.t / std::max(std::fabs(glm::dot(dir, ng)), 0.05f);
         albedo *= glm::vec3(embree_.sample(m.baseColor, hit.prim, hit.u, hit.v, footprint, true));
+    }
 }
 
 glm::vec3 ProbeRenderer::radiance(const glm::vec3& origin, const glm::vec3& dir, uint64_t key, float spread,
@@ -866,18 +866,22 @@ void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOp
                     if (o.stratifyPaths)
                         rng.pixelKey = mix64(pathKey(seed, pixel, 0) ^ 0x5851f42d4c957f2dull) | 1;
                     rng.index = uint32_t(s);
+                    // What the camera ray sees emitted: the aux image's, and with emissionSpp the
+                    // part of the path's value that the rays of its own replace.
+                    const glm::vec3 seen =
+                        aux || apart ? firstHitEmission(dirs[k], hits[k], spread) : glm::vec3(0.0f);
                     if (aux) {
-                        glm::vec3 a, nrm, e;
-                        firstHitAux(dirs[k], hits[k], spread, a, nrm, e);
+                        glm::vec3 a, nrm;
+                        firstHitAux(dirs[k], hits[k], spread, a, nrm);
                         albedoSum[k] += a;
                         normalSum[k] += nrm;
-                        emissionSum[k] += e;
+                        emissionSum[k] += seen;
                     }
                     const glm::vec3 v = tracePath(p, dirs[k], hits[k], rng, spread, o, sel, c);
                     ++c.samples;
                     if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z)) {
                         sum[k] += v;
-                        if (apart) pathEmission[k] += firstHitEmission(dirs[k], hits[k], spread);
+                        pathEmission[k] += seen;
                     } else {
                         ++c.nonFinite;
                     }

@@ -157,8 +157,8 @@ class ProbeRenderer {
     void emissionSeen(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int j, int i0, int n,
                       float spread, glm::vec3* sum, Counters& c) const;
     glm::vec3 firstHitEmission(const glm::vec3& dir, const Hit& hit, float spread) const;
-    void firstHitAux(const glm::vec3& dir, const Hit& hit, float spread, glm::vec3& albedo, glm::vec3& normal,
-                     glm::vec3& emission) const;
+    void firstHitAux(const glm::vec3& dir, const Hit& hit, float spread, glm::vec3& albedo,
+                     glm::vec3& normal) const;
     glm::vec3 tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, const Sampler& rng, float spread,
                         const RenderOptions& o, Selection& sel, Counters& c) const;
     void selectionWeights(const glm::vec3& x, const glm::vec3& n, bool areaLights, bool sunsApart,
