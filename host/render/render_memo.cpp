@@ -18,7 +18,11 @@ RenderMemo::Key RenderMemo::keyOf(glm::vec3 p, uint64_t id, const RenderOptions&
             o.spp,
             o.bounces,
             o.seed,
-            o.bsdfOnly};
+            o.bsdfOnly,
+            o.sunsApart,
+            o.stratifyPixels,
+            o.stratifyPaths,
+            o.emissionSpp};
 }
 
 void RenderMemo::render(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,

@@ -31,7 +31,8 @@ class RenderMemo {
 
   private:
     // The position's bits, the id, then what of the options changes pixels.
-    using Key = std::tuple<uint32_t, uint32_t, uint32_t, uint64_t, int, int, int, int, uint64_t, bool>;
+    using Key = std::tuple<uint32_t, uint32_t, uint32_t, uint64_t, int, int, int, int, uint64_t, bool, bool,
+                           bool, bool, int>;
     static Key keyOf(glm::vec3 position, uint64_t id, const RenderOptions& o);
     mutable std::mutex mutex_;
     std::map<Key, std::vector<float>> probes_;

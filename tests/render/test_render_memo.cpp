@@ -26,9 +26,7 @@ TEST_CASE("a render memo gives a render's bits and renders only the probes it la
     auto memo = std::make_shared<RenderMemo>();
     const ProbeRenderer plain(scene, embree);
     size_t rendered = 0;
-    auto viaMemo = [&](size_t first, size_t n, uint64_t seed) {
-        RenderOptions o = ro;
-        o.seed = seed;
+    auto viaMemo = [&](size_t first, size_t n, const RenderOptions& o) {
         std::vector<float> out(n * probe);
         memo->render(std::span(at).subspan(first, n), std::span(ids).subspan(first, n), o, out.data(),
                      [&](std::span<const glm::vec3> p, std::span<const uint64_t> i, float* fresh) {
@@ -37,17 +35,28 @@ TEST_CASE("a render memo gives a render's bits and renders only the probes it la
                      });
         return out;
     };
-    CHECK(viaMemo(0, 2, ro.seed) == std::vector<float>(direct.begin(), direct.begin() + 2 * probe));
+    CHECK(viaMemo(0, 2, ro) == std::vector<float>(direct.begin(), direct.begin() + 2 * probe));
     CHECK(rendered == 2);
-    CHECK(viaMemo(1, 2, ro.seed) == std::vector<float>(direct.begin() + probe, direct.end()));
+    CHECK(viaMemo(1, 2, ro) == std::vector<float>(direct.begin() + probe, direct.end()));
     CHECK(rendered == 3); // the second probe came from the memo
     CHECK(memo->size() == 3);
-    viaMemo(0, 1, ro.seed + 1); // other options: another probe
+    RenderOptions other = ro;
+    other.seed = ro.seed + 1;
+    viaMemo(0, 1, other); // other options: another probe
     CHECK(rendered == 4);
+    // The bake's sampling options change the pixels too: each is another probe.
+    for (auto set :
+         {+[](RenderOptions& o) { o.sunsApart = true; }, +[](RenderOptions& o) { o.stratifyPixels = true; },
+          +[](RenderOptions& o) { o.stratifyPaths = true; }, +[](RenderOptions& o) { o.emissionSpp = 4; }}) {
+        RenderOptions o = ro;
+        set(o);
+        viaMemo(0, 1, o);
+    }
+    CHECK(rendered == 8);
 
     // The renderer with the memo gives the same bits, rendering nothing more.
     std::vector<float> again(3 * probe);
     ProbeRenderer(scene, embree, memo).render(at, ids, ro, again.data());
     CHECK(again == direct);
-    CHECK(memo->size() == 4);
+    CHECK(memo->size() == 8);
 }
