@@ -1,17 +1,16 @@
 // `probeplace render SCENE.json --at X,Y,Z`: one probe as an EXR, in the
 // equirect mapping of docs/design.md — for looking at what the placement looks at.
-#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <memory>
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
 #include "core/bounds.hpp"
 #include "core/errors.hpp"
+#include "core/file_names.hpp"
 #include "core/image.hpp"
 #include "grid/validity.hpp"
 #include "render/embree_scene.hpp"
@@ -64,10 +63,7 @@ uint64_t probeIdAt(const Scene& scene, const glm::vec3& p) {
 
 void run(const RenderCommandOptions& opt) {
     const glm::vec3 at = parsePosition(opt.at);
-    std::string ext = std::filesystem::path(opt.output).extension().string();
-    for (char& ch : ext)
-        ch = char(std::tolower(static_cast<unsigned char>(ch)));
-    if (ext != ".exr")
+    if (lowerExtension(opt.output) != ".exr")
         throw InputError("--output '" + opt.output +
                          "': expected a file name ending in .exr (an OpenEXR image)");
     opt.render.validate();

@@ -8,6 +8,7 @@
 #include "core/atomic_file.hpp"
 #include "core/embedded.hpp"
 #include "core/errors.hpp"
+#include "core/file_names.hpp"
 
 namespace pp {
 namespace {
@@ -127,8 +128,7 @@ std::vector<std::filesystem::path> exportProbes(ExportFormat format, const Probe
         }
         break;
     case ExportFormat::Gltf: {
-        std::string ext = out.extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+        const std::string ext = lowerExtension(out);
         if (ext != ".gltf" && ext != ".glb")
             throw InputError(out.string() + ": glTF output: expected a file name ending in .gltf or .glb");
         writeFileAtomic(out, gltfFile(f, scene, out, ext == ".glb"));

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/file_names.hpp"
 #include "output/export.hpp"
 #include "output/gltf_merge.hpp"
 #include "scene/mesh_files.hpp"
@@ -100,8 +101,7 @@ json material(const Material& m) {
 const MeshFileShape* carriedFile(const TriangleMesh& m, const std::vector<MeshFileShape>& files) {
     for (const MeshFileShape& f : files) {
         if (m.source != f.field + " (" + f.file.filename().string() + ")") continue;
-        std::string ext = f.file.extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+        const std::string ext = lowerExtension(f.file);
         return (ext == ".gltf" || ext == ".glb") && !f.flipWinding ? &f : nullptr;
     }
     return nullptr;

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/errors.hpp"
+#include "core/file_names.hpp"
 #include "core/texture_io.hpp"
 
 namespace pp {
@@ -462,9 +463,7 @@ void importMesh(const MeshImport& in, Scene& scene, const MeshWarn& warn) {
     if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
         im.fail("cannot read mesh file " + file.string() + ": " + importer.GetErrorString());
 
-    std::string ext = file.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char ch) { return char(std::tolower(ch)); });
+    const std::string ext = lowerExtension(file);
     im.gltf = ext == ".gltf" || ext == ".glb";
     im.gltfJson = im.gltf ? readGltfJson(file) : json();
     im.stem = file.filename().string();
