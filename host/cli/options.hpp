@@ -38,11 +38,11 @@ struct DeviceGroup {
     std::string selector() const { return device; } ///< "": PROBEPLACE_DEVICE, else the default
 };
 
-/// --resolution, --spp, --bounces, --seed (each overrides the scene), --strict-textures and --batch.
 /// A render seed given as text (a negative one is refused, not wrapped); throws InputError naming
 /// the option.
 uint64_t parseSeed(const std::string& text, const std::string& option);
 
+/// --resolution, --spp, --bounces, --seed (each overrides the scene), --strict-textures and --batch.
 struct RenderGroup {
     std::string resolution, seed; ///< seed as text: a negative one is refused, not wrapped
     std::optional<int64_t> spp, bounces;
