@@ -7,7 +7,8 @@ package flip-evaluator on the PNGs), take the grid-point box error of each place
 
 Usage: scripts/preview_evidence.py [--no-grid] [--seeds 1,2,3] BUILD_DIR OUT_DIR SCENE.json [SCENE.json ...]
        (each seed places the level with `place --seed S` and previews it with `preview --seed S`;
-       the tables give the mean over the seeds ± half their range; FLIP needs `pip install flip-evaluator`; without it that column is left out; --no-grid
+       the tables give the mean over the seeds ± half their range; FLIP needs `pip install
+       flip-evaluator`, without it that column is left out; --no-grid
        skips `evaluate`, the grid-point errors and the correlation; a seed whose OUT_DIR/NAME/seedS
        holds a preview.json with the baselines is not previewed again)
 """
@@ -99,7 +100,9 @@ def scene_evidence(build, out, scene, seeds, with_grid=True):
     """Every seed of one level: per seed as seed_evidence, the placement and its preview in OUT/NAME/seedS."""
     name = os.path.splitext(os.path.basename(scene))[0]
     per_seed = [seed_evidence(build, os.path.join(out, name, f"seed{s}"), scene, s, with_grid) for s in seeds]
-    return {"scene": name, "seeds": seeds, "per_seed": per_seed}
+    # Spearman's rho of every view, roughness and seed, pooled.
+    rho = {m: [x for p in per_seed for x in p["rho"][m]] for m in MODELS}
+    return {"scene": name, "seeds": seeds, "per_seed": per_seed, "rho": rho}
 
 
 def mean(x):
@@ -149,8 +152,7 @@ def main():
     print("| scene | mean Spearman rho (grid-point e vs view L2, over placements, per view, roughness and seed): box | box-fixed |")
     print("|---|---|---|")
     for r in results:
-        rho = {m: [x for p in r["per_seed"] for x in p["rho"][m]] for m in MODELS}
-        print(f"| {r['scene']} | {mean(rho['box']):.2f} | {mean(rho['box-fixed']):.2f} |")
+        print(f"| {r['scene']} | {mean(r['rho']['box']):.2f} | {mean(r['rho']['box-fixed']):.2f} |")
 
 
 if __name__ == "__main__":
