@@ -139,12 +139,13 @@ struct ProbeRenderer::Sampler {
     uint64_t pixelKey = 0; ///< the pixel's, shared by its samples; 0: independent samples
     uint32_t index = 0;    ///< the sample's index in its pixel
 
-    float get1(uint32_t dim) const {
-        if (!pixelKey) return rnd(key, dim);
-        const uint64_t h = seeds(dim, 0);
+    float get1(uint32_t dim, uint32_t stream = 0) const {
+        if (!pixelKey) return rnd(key + stream, dim);
+        const uint64_t h = seeds(dim, stream);
         return unitFloat(owenScramble(reverseBits(owenScramble(index, uint32_t(h))), uint32_t(h >> 32)));
     }
-    /// stream: further independent samples of the same dimension (the suns after the first).
+    /// stream: further independent samples of the same dimension (the suns after the first, the
+    /// lights the probe does not see).
     glm::vec2 get2(uint32_t dim, uint32_t stream = 0) const {
         if (!pixelKey) return rnd2(key + stream, dim);
         const uint64_t h = seeds(dim, stream), g = mix64(h);
@@ -197,6 +198,17 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree, std:
     buildShading();
     addEmissiveGroups(splitEmissiveGroups());
     buildGroupArrays();
+    // The brightest light's selection weight at 2 m (suns aside): what a light the probe does not
+    // see is weighed against where no seen light has weight. A function of the lights' power alone.
+    allSeen_.assign(lights_.size(), 1.0f);
+    for (size_t k = 0; k < lights_.size(); ++k) // k·φ mod 1, φ the golden ratio's fraction
+        lightOffset_.push_back(float(std::fmod(double(k) * 0.6180339887498949, 1.0)));
+    for (const LightEntry& e : lights_) {
+        const bool area = e.kind == Kind::Quad || e.kind == Kind::Emissive;
+        const float power = e.kind == Kind::Quad ? e.lum * e.area : e.lum;
+        if (e.kind != Kind::Sun)
+            unseenScale_ = std::max(unseenScale_, power / (4.0f + (area ? e.area : 0.0f)));
+    }
 }
 
 // Analytic lights; points and quads first (their selection weights are one vectorised loop over
@@ -443,7 +455,7 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
     for (size_t k = 0; k < count; ++k) {
         const float dx = X[k] - px, dy = Y[k] - py, dz = Z[k] - pz;
         const float d2 = dx * dx + dy * dy + dz * dz;
-        const bool above = dx * nx + dy * ny + dz * nz > -R[k];
+        const bool above = dx * nx + dy * ny + dz * nz >= -R[k]; // n = 0: every light
         const bool front = dx * NX[k] + dy * NY[k] + dz * NZ[k] <= 0.0f;
         const float scale = 1.0f - Q[k] * (1.0f - quadScale);
         const float denom = d2 + A[k] > 1e-12f ? d2 + A[k] : 1e-12f;
@@ -456,7 +468,7 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
         case Kind::Spot: {
             const glm::vec3 d = e.position - x;
             const float d2 = glm::dot(d, d);
-            if (glm::dot(d, n) <= 0.0f || d2 <= 0.0f) break;
+            if (glm::dot(d, n) < 0.0f || d2 <= 0.0f) break;
             if (glm::dot(-d, e.axis) <= e.cosOuter * std::sqrt(d2)) break;
             v = e.lum / d2;
             break;
@@ -492,30 +504,43 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
             WG[k] = quadScale * P[k] / (dx * dx + dy * dy + dz * dz + GA[k]);
         }
     }
-    // The running sum, for picking a light by binary search.
-    sel.cdf.resize(lights_.size());
-    float total = 0.0f;
-    for (size_t k = 0; k < lights_.size(); ++k)
-        sel.cdf[k] = total += w[k];
-    sel.total = total;
+    // What the weights are measured against: the seen lights' sum here (else unseenScale_), in
+    // eight partial sums so that the loop vectorises.
+    const float* __restrict seen = sel.seen ? sel.seen : allSeen_.data();
+    float part[8] = {};
+    const size_t L = lights_.size();
+    for (size_t k = 0; k < L; ++k)
+        part[k & 7] += w[k] * seen[k];
+    const float seenSum =
+        ((part[0] + part[1]) + (part[2] + part[3])) + ((part[4] + part[5]) + (part[6] + part[7]));
+    sel.inv = 1.0f / (seenSum > 0.0f ? seenSum : unseenScale_ > 0.0f ? unseenScale_ : 1.0f);
 }
 
-// One light sample at x (normal n facing the incoming side): radiance times cosine over π, over
-// the sampling density, MIS-weighted for area lights; the caller multiplies by the albedo.
+// Next-event estimation at x: each light sampled on its own, with probability sel.prob() and from
+// numbers of its own (stream k), so that whether one light is sampled and what it gives depend on
+// no other light (docs/renderer.md). Light k is sampled where u + k·φ (mod 1) falls below its
+// probability (lightOffset_): uniform for each light, from one number (the lights' inclusions are correlated,
+// which the sum's expectation does not mind, and spread apart, which lowers its variance).
+// The caller multiplies by the albedo.
 glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, const Sampler& rng,
                                      uint32_t dim, const Selection& sel, Counters& c) const {
-    if (!(sel.total > 0.0f)) return glm::vec3(0.0f);
-    // Step 1: pick a light by its weight.
-    const float target = rng.get1(dim + DimSelect) * sel.total;
-    size_t k = size_t(std::upper_bound(sel.cdf.begin(), sel.cdf.end(), target) - sel.cdf.begin());
-    if (k >= lights_.size()) k = lights_.size() - 1;
-    while (sel.weights[k] <= 0.0f && k > 0)
-        --k; // rounding at the very end
-    const float pSel = sel.weights[k] / sel.total;
-    if (!(pSel > 0.0f)) return glm::vec3(0.0f);
+    const float u = rng.get1(dim + DimSelect);
+    glm::vec3 sum(0.0f);
+    for (size_t k = 0; k < lights_.size(); ++k) {
+        if (!(sel.weights[k] > 0.0f)) continue;
+        const float uk = u + lightOffset_[k], q = sel.prob(k);
+        if ((uk < 1.0f ? uk : uk - 1.0f) < q) sum += lightSample(k, q, x, n, rng, dim, uint32_t(k), c);
+    }
+    return sum;
+}
+
+// Light k sampled at x, picked with probability pSel: radiance times cosine over π over the
+// sampling density, MIS-weighted for area lights; its numbers from `stream`.
+glm::vec3 ProbeRenderer::lightSample(size_t k, float pSel, const SurfacePoint& x, const glm::vec3& n,
+                                     const Sampler& rng, uint32_t dim, uint32_t stream, Counters& c) const {
     const LightEntry& e = lights_[k];
     const glm::vec3 o = offsetRayOrigin(x, n, n);
-    const glm::vec2 ul = rng.get2(dim + DimLight0);
+    const glm::vec2 ul = rng.get2(dim + DimLight0, stream);
     const float u1 = ul.x, u2 = ul.y;
 
     // Step 2: a point or direction on it, and its unoccluded contribution.
@@ -550,7 +575,7 @@ glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, 
             area = e.area;
             radiance = e.color;
         } else {
-            const float ut = rng.get1(dim + DimTriangle);
+            const float ut = rng.get1(dim + DimTriangle, stream);
             const auto first = emissiveCdf_.begin() + e.begin, last = emissiveCdf_.begin() + e.end;
             const size_t i =
                 std::min(size_t(std::upper_bound(first, last, ut) - emissiveCdf_.begin()), size_t(e.end - 1));
@@ -606,6 +631,89 @@ glm::vec3 ProbeRenderer::sunLight(const glm::vec3& o, const glm::vec3& n, const 
     return e.color * (cosT * InvPi * e.solidAngle / pSel);
 }
 
+// Whether a point on light k (u, ut its sample) lights o, unoccluded, from the side n faces.
+bool ProbeRenderer::lightReaches(const glm::vec3& o, const glm::vec3& n, size_t k, glm::vec2 u,
+                                 float ut) const {
+    const LightEntry& e = lights_[k];
+    glm::vec3 y;
+    switch (e.kind) {
+    case Kind::Sun: {
+        const float cosA = 1.0f - u.x * (1.0f - e.cosOuter);
+        const float sinA = std::sqrt(std::max(0.0f, 1.0f - cosA * cosA));
+        glm::vec3 t, b;
+        basis(e.axis, t, b);
+        const float phi = 2.0f * Pi * u.y;
+        const glm::vec3 wi = t * (sinA * std::cos(phi)) + b * (sinA * std::sin(phi)) + e.axis * cosA;
+        return glm::dot(n, wi) >= 0.0f &&
+               !embree_.occluded(o, wi, 0.0f, std::numeric_limits<float>::infinity());
+    }
+    case Kind::Point:
+    case Kind::Spot:
+        y = e.position;
+        if (e.kind == Kind::Spot && glm::dot(glm::normalize(o - y), e.axis) <= e.cosOuter) return false;
+        break;
+    case Kind::Quad:
+        y = e.corner + u.x * e.u + u.y * e.v;
+        if (glm::dot(o - y, e.normal) <= 0.0f) return false;
+        break;
+    case Kind::Emissive: {
+        const auto first = emissiveCdf_.begin() + e.begin, last = emissiveCdf_.begin() + e.end;
+        const size_t i =
+            std::min(size_t(std::upper_bound(first, last, ut) - emissiveCdf_.begin()), size_t(e.end - 1));
+        const EmissiveTriangle& tri = embree_.emissiveTriangles()[emissiveOrder_[i]];
+        const float su = std::sqrt(u.x);
+        y = tri.p0 + (1.0f - su) * tri.e1 + (u.y * su) * tri.e2;
+        if (glm::dot(o - y, tri.normal) <= 0.0f) return false;
+        break;
+    }
+    }
+    const glm::vec3 d = y - o;
+    const float dist = glm::length(d);
+    if (!(dist > 0.0f) || glm::dot(n, d) < 0.0f) return false;
+    return !embree_.occluded(o, d / dist, 0.0f, dist * (1.0f - 1e-4f));
+}
+
+// The lights probe p sees: those a shadow ray reaches from p (SeenRaysToLight rays to each), or
+// from the first hit of one of SeenSide² rays from p (stratified over the sphere; one ray to each
+// light), what lights what p sees. A light behind the walls of p's room is not seen, and nothing
+// of it enters the probabilities of the others: moving it changes p's pixels only by the light it
+// brings (docs/renderer.md). The rays are the same at every seed and for every probe, so that the
+// set is a function of p alone: neighbours agree, and so do seeds (with rays of the probe's seed,
+// 74 % of the station's probes stood within a grid spacing across seeds 1–5, against 93 %).
+// Where p sees none, every light counts as seen.
+std::vector<float> ProbeRenderer::lightsSeen(const glm::vec3& p, Counters& c) const {
+    constexpr int SeenRaysToLight = 4, SeenSide = 4;
+    const size_t L = lights_.size();
+    std::vector<float> seen(L, 0.0f);
+    const uint64_t key = 0x3c6ef372fe94f82bull; // the same rays at every seed
+    auto look = [&](const glm::vec3& o, const glm::vec3& n, uint32_t point, int rays) {
+        for (size_t k = 0; k < L; ++k)
+            for (int r = 0; r < rays && seen[k] == 0.0f; ++r) {
+                const uint32_t dim =
+                    (point * uint32_t(L) + uint32_t(k)) * uint32_t(SeenRaysToLight) + uint32_t(r);
+                ++c.rays;
+                if (lightReaches(o, n, k, rnd2(key, 2 * dim), rnd(key, 2 * dim + 1))) seen[k] = 1.0f;
+            }
+    };
+    look(p, glm::vec3(0.0f), 0, SeenRaysToLight);
+    for (int r = 0; r < SeenSide * SeenSide; ++r) {
+        const glm::vec2 u =
+            (glm::vec2(float(r % SeenSide), float(r / SeenSide)) + rnd2(key ^ 0x9e37ull, uint32_t(r))) /
+            float(SeenSide);
+        const float cosT = 1.0f - 2.0f * u.y, sinT = std::sqrt(std::max(0.0f, 1.0f - cosT * cosT));
+        const glm::vec3 dir(sinT * std::cos(2.0f * Pi * u.x), cosT, sinT * std::sin(2.0f * Pi * u.x));
+        ++c.rays;
+        const Hit hit = embree_.intersect(p, dir);
+        if (!hit.valid() || hit.quadLight) continue;
+        const SurfacePoint x = embree_.surfacePoint(hit);
+        const glm::vec3 ng = embree_.normal(hit.prim);
+        const glm::vec3 n = glm::dot(dir, ng) < 0.0f ? ng : -ng;
+        look(offsetRayOrigin(x, n, n), n, uint32_t(1 + r), 1);
+    }
+    if (std::find(seen.begin(), seen.end(), 1.0f) == seen.end()) seen.assign(L, 1.0f);
+    return seen;
+}
+
 glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit hit, const Sampler& rng,
                                    float spread, const RenderOptions& o, Selection& sel, Counters& c) const {
     glm::vec3 radiance(0.0f), beta(1.0f), rayOrigin = origin;
@@ -629,10 +737,9 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
             const float cosL = -glm::dot(e.normal, dir);
             if (cosL > 0.0f) {
                 float w = 1.0f;
-                if (depth > 0 && areaLights && sel.total > 0.0f) {
-                    const float pdfLight =
-                        sel.weights[quadEntry_[hit.prim]] / sel.total * hit.t * hit.t / (cosL * e.area);
-                    w = powerHeuristic(pdfBsdf, pdfLight);
+                if (depth > 0 && areaLights) {
+                    const float pdfLight = sel.prob(quadEntry_[hit.prim]) * hit.t * hit.t / (cosL * e.area);
+                    if (pdfLight > 0.0f) w = powerHeuristic(pdfBsdf, pdfLight);
                 }
                 radiance += beta * e.color * w;
             }
@@ -658,11 +765,11 @@ glm::vec3 ProbeRenderer::tracePath(const glm::vec3& origin, glm::vec3 dir, Hit h
                     glm::vec3(embree_.sample(m.emissive, hit.prim, hit.u, hit.v, footprint, depth == 0));
             float w = 1.0f;
             const int32_t t = emissiveOfPrim_[hit.prim];
-            if (depth > 0 && areaLights && sel.total > 0.0f && emissiveGroupOf_[t] >= 0) {
+            if (depth > 0 && areaLights && emissiveGroupOf_[t] >= 0) {
                 const float cosL = -glm::dot(ng, dir);
-                const float pdfLight = sel.weights[emissiveGroupOf_[t]] / sel.total * emissiveProb_[t] *
-                                       hit.t * hit.t / (cosL * embree_.emissiveTriangles()[t].area);
-                w = powerHeuristic(pdfBsdf, pdfLight);
+                const float pdfLight = sel.prob(size_t(emissiveGroupOf_[t])) * emissiveProb_[t] * hit.t *
+                                       hit.t / (cosL * embree_.emissiveTriangles()[t].area);
+                if (pdfLight > 0.0f) w = powerHeuristic(pdfBsdf, pdfLight);
             }
             radiance += beta * emission * w;
         }
@@ -828,11 +935,12 @@ void ProbeRenderer::emissionSeen(const glm::vec3& p, uint64_t seed, const Render
 }
 
 void ProbeRenderer::renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1,
-                               float* out, const AuxOut* aux, Counters& c) const {
+                               float* out, const AuxOut* aux, const float* seen, Counters& c) const {
     const int W = o.width, H = o.height;
     const size_t plane = size_t(W) * H;
     Selection sel;
     sel.weights.reserve(lights_.size());
+    sel.seen = seen;
     Ray16Input rays;
     Hit hits[16];
     glm::vec3 dirs[16];
@@ -959,6 +1067,15 @@ void ProbeRenderer::renderBatch(std::span<const glm::vec3> positions, std::span<
     for (size_t k = 0; k < positions.size(); ++k)
         bandsDone[k] = 0;
     std::atomic<uint64_t> rays{0}, samples{0}, nonFinite{0};
+    // Step 1: the lights each probe sees.
+    std::vector<std::vector<float>> seen(positions.size());
+    parallelForDynamic(positions.size(), 1, o.threads, [&](size_t begin, size_t end) {
+        Counters c;
+        for (size_t k = begin; k < end; ++k)
+            seen[k] = lightsSeen(positions[k], c);
+        rays += c.rays;
+    });
+    // Step 2: the probes.
     Progress progress("render", positions.size(), o.progress);
     parallelForDynamic(items, 1, o.threads, [&](size_t begin, size_t end) {
         Counters c;
@@ -970,7 +1087,7 @@ void ProbeRenderer::renderBatch(std::span<const glm::vec3> positions, std::span<
                 at = {aux->albedo + k * probeSize, aux->normal + k * probeSize,
                       aux->emission + k * probeSize};
             renderRows(positions[k], seeds[k], o, row0, std::min(o.height, row0 + rowsPerItem),
-                       out + k * probeSize, aux ? &at : nullptr, c);
+                       out + k * probeSize, aux ? &at : nullptr, seen[k].data(), c);
             if (bandsDone[k].fetch_add(1) + 1 == itemsPerProbe) progress.advance(1);
         }
         rays += c.rays;

@@ -2,6 +2,7 @@
 // and multiple importance sampling that writes equirect HDR probes in the
 // mapping of docs/design.md#conventions. docs/renderer.md explains the choices.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -18,7 +19,7 @@ namespace pp {
 
 /// Bumped whenever a change makes the renderer give other pixels for the same scene, settings
 /// and seed: it is part of the feature cache's key and of baked probes' cache names.
-constexpr int RendererRevision = 3;
+constexpr int RendererRevision = 4;
 
 struct RenderOptions {
     int width = 128, height = 64;
@@ -128,10 +129,21 @@ class ProbeRenderer {
     struct Counters {
         uint64_t rays = 0, samples = 0, nonFinite = 0;
     };
-    /// Per-vertex light selection state, kept for the MIS weight of the next hit.
+    /// Per-vertex light selection state, kept for the MIS weight of the next hit: each light is
+    /// sampled on its own with probability prob(k) (docs/renderer.md).
     struct Selection {
-        std::vector<float> weights, cdf;
-        float total = 0.0f;
+        std::vector<float> weights;  ///< per light, at the vertex
+        float inv = 0.0f;            ///< 1 over what the weights are measured against
+        const float* seen = nullptr; ///< per light: 1 where the probe sees it, else 0; null: all
+        /// Light k's probability of a sample here: its weight over the seen lights' sum, capped
+        /// at 1; a light the probe does not see at UnseenShare of that, capped at UnseenMax, so
+        /// that few rays go to lights behind walls (indoors a sun outweighs the lamps tenfold),
+        /// each with a bounded weight where one does reach.
+        float prob(size_t k) const {
+            constexpr float UnseenShare = 0.05f, UnseenMax = 0.1f;
+            const float q = weights[k] * inv;
+            return seen && seen[k] == 0.0f ? std::min(UnseenMax, UnseenShare * q) : std::min(1.0f, q);
+        }
     };
 
     struct EmissiveRange;
@@ -153,7 +165,7 @@ class ProbeRenderer {
     void renderBatch(std::span<const glm::vec3> positions, std::span<const uint64_t> probeIds,
                      const RenderOptions& options, float* out, const AuxOut* aux, RenderStats* stats) const;
     void renderRows(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int row0, int row1, float* out,
-                    const AuxOut* aux, Counters& c) const;
+                    const AuxOut* aux, const float* seen, Counters& c) const;
     void emissionSeen(const glm::vec3& p, uint64_t seed, const RenderOptions& o, int j, int i0, int n,
                       float spread, glm::vec3* sum, Counters& c) const;
     glm::vec3 firstHitEmission(const glm::vec3& dir, const Hit& hit, float spread) const;
@@ -165,6 +177,12 @@ class ProbeRenderer {
                           Selection& sel) const;
     glm::vec3 directLight(const SurfacePoint& x, const glm::vec3& n, const Sampler& rng, uint32_t dim,
                           const Selection& sel, Counters& c) const;
+    glm::vec3 lightSample(size_t k, float pSel, const SurfacePoint& x, const glm::vec3& n, const Sampler& rng,
+                          uint32_t dim, uint32_t stream, Counters& c) const;
+    /// A point on light k (u, ut: its sample) and whether it lights o unoccluded from the side n
+    /// faces (n = 0: any side).
+    bool lightReaches(const glm::vec3& o, const glm::vec3& n, size_t k, glm::vec2 u, float ut) const;
+    std::vector<float> lightsSeen(const glm::vec3& p, Counters& c) const;
     glm::vec3 sunLight(const glm::vec3& o, const glm::vec3& n, const LightEntry& e, glm::vec2 u, float pSel,
                        Counters& c) const;
 
@@ -184,7 +202,10 @@ class ProbeRenderer {
     std::vector<float> plX_, plY_, plZ_, plNx_, plNy_, plNz_, plLumA_, plArea_, plReach_, plQuad_;
     size_t firstGroup_ = 0; ///< lights_[firstGroup_, end) are the emissive groups, also as arrays:
     std::vector<float> gCentre_[3], gHalf_[3], gPow_, gArea_; ///< box centre, half extent, power, area
-    std::vector<uint32_t> suns_; ///< indices into lights_ of the suns, for camera rays
+    std::vector<uint32_t> suns_;     ///< indices into lights_ of the suns, for camera rays
+    float unseenScale_ = 0.0f;       ///< a weight of the scene's lights alone (the brightest at 2 m)
+    std::vector<float> allSeen_;     ///< 1 per light: where no probe says which it sees
+    std::vector<float> lightOffset_; ///< per light k: k·φ mod 1 (directLight)
 };
 
 } // namespace pp

@@ -10,6 +10,7 @@
 #include "probe_math.hpp"
 #include "render/embree_scene.hpp"
 #include "render/path_tracer.hpp"
+#include "scene/scene_loader.hpp"
 #include "scene/shapes.hpp"
 
 using namespace pp;
@@ -195,6 +196,80 @@ TEST_CASE("NEE with MIS and BSDF-only sampling agree on area lights", "[render]"
     for (int c = 0; c < 3; ++c) {
         INFO("channel " << c);
         CHECK(meanRadiance(a, c) == Approx(meanRadiance(b, c)).epsilon(0.015));
+    }
+}
+
+// Two closed 4 × 3 × 4 m rooms side by side, each with a ceiling lamp; lamp 0 (the left room's)
+// at x0.
+Scene twoClosedRooms(float x0) {
+    Scene s;
+    const uint32_t wall = shapes::addMaterial(s, "wall", glm::vec3(0.6f));
+    shapes::addBox(s, {-4.2f, 0, 0}, {-0.2f, 3, 4}, wall, true);
+    shapes::addBox(s, {0.2f, 0, 0}, {4.2f, 3, 4}, wall, true);
+    shapes::addQuadLight(s, {x0, 2.99f, 1.5f}, {1, 0, 0}, {0, 0, 1}, glm::vec3(8, 6, 4));
+    shapes::addQuadLight(s, {1.7f, 2.99f, 1.5f}, {1, 0, 0}, {0, 0, 1}, glm::vec3(4, 6, 8));
+    return s;
+}
+
+TEST_CASE("a lamp moved behind a wall changes no pixel of a probe that does not see it", "[render]") {
+    // Each light is sampled on its own, by probabilities that the lights the probe does not see
+    // do not enter (docs/renderer.md): the right room's probe keeps its bits, the left one's not.
+    const Scene before = twoClosedRooms(-3.2f), after = twoClosedRooms(-2.2f);
+    const EmbreeScene eb(before), ea(after);
+    const ProbeRenderer rb(before, eb), ra(after, ea);
+    const RenderOptions o = options(32, 16, 4, 2);
+    const glm::vec3 right(2.2f, 1.5f, 2.0f), left(-2.2f, 1.5f, 2.0f);
+    CHECK(rb.renderOne(right, 3, o).pixels == ra.renderOne(right, 3, o).pixels);
+    CHECK(rb.renderOne(left, 4, o).pixels != ra.renderOne(left, 4, o).pixels);
+}
+
+// A 4 × 3 × 4 m room with a small lamp and, through a 1 m doorway, a room of a brighter lamp
+// (`second`: whether it is there).
+Scene doorwayRooms(bool second) {
+    const std::string opening = R"("openings": [{"min": [-0.1, 0, 1.5], "max": [0.3, 2.2, 2.5]}])";
+    std::string j = R"({"name": "doorway", "materials": {"wall": {"albedo": [0.6, 0.5, 0.4]}},
+      "shapes": [{"type": "room", "min": [-4, 0, 0], "max": [0, 3, 4], "material": "wall", )" +
+                    opening + R"(},
+                 {"type": "room", "min": [0.2, 0, 0], "max": [4.2, 3, 4], "material": "wall", )" +
+                    opening + R"(},
+                 {"type": "room", "min": [0, 0, 1.5], "max": [0.2, 2.2, 2.5], "material": "wall", )" +
+                    opening + R"(}],
+      "lights": [{"type": "quad", "corner": [-3.5, 2.99, 3.0], "u": [0.5, 0, 0], "v": [0, 0, 0.5], "radiance": [4, 6, 8]})";
+    if (second)
+        j +=
+            R"(, {"type": "quad", "corner": [2.7, 2.99, 1.5], "u": [1, 0, 0], "v": [0, 0, 1], "radiance": [16, 12, 8]})";
+    j += R"(], "sky": {"radiance": [0, 0, 0]}})";
+    return loadSceneText(j, ".", "doorway.json");
+}
+
+TEST_CASE("a probe's light from a lamp it does not see: the mean of paths that count every lamp seen",
+          "[render]") {
+    // The lamp of the room beside lights this one through its doorway; the probe in the corner
+    // does not see it, so its NEE samples that lamp rarely, each sample weighted up. radiance()
+    // paths count every light seen (no probe says otherwise): the same mean over the sphere, and
+    // it holds that lamp's light. Measured over seeds 1-4 at 32768 spp and 2^22 paths: within
+    // 1.2 % of each other, either way (at 8192 and 2^20, twice that).
+    const Scene s = doorwayRooms(true), one = doorwayRooms(false);
+    const EmbreeScene embree(s), embreeOne(one);
+    const ProbeRenderer r(s, embree), rOne(one, embreeOne);
+    const RenderOptions o = options(16, 8, 8192, 1, 3);
+    const glm::vec3 p(-3.2f, 1.2f, 0.4f);
+    const PlanarImage probe = r.renderOne(p, 5, o), alone = rOne.renderOne(p, 5, o);
+    const size_t n = size_t(1) << 20;
+    glm::dvec3 paths(0.0);
+    for (size_t k = 0; k < n; ++k) {
+        const double u = (double(k) + 0.5) / double(n), phi = 2.399963229728653 * double(k); // golden spiral
+        const double y = 1.0 - 2.0 * u, rho = std::sqrt(std::max(0.0, 1.0 - y * y));
+        const glm::vec3 d(float(rho * std::cos(phi)), float(y), float(rho * std::sin(phi)));
+        paths += glm::dvec3(r.radiance(p, d, 0x9e3779b97f4a7c15ull * (k + 1), 0.01f, o)) / double(n);
+    }
+    auto mean = [](const PlanarImage& img, int c) {
+        return weightedSum(img, c, [](const glm::dvec3&) { return 1.0; }) / (4 * Pi);
+    };
+    for (int c = 0; c < 3; ++c) {
+        INFO("channel " << c);
+        CHECK(mean(probe, c) == Approx(paths[c]).epsilon(0.03));
+        CHECK(mean(probe, c) > 1.1 * mean(alone, c)); // the second lamp's light is there
     }
 }
 
