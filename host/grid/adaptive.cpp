@@ -313,6 +313,23 @@ struct Refiner {
         hooks.render(fresh);
     }
 
+    // The points the caller requires that are not rendered yet, in grid order.
+    void renderRequired() {
+        std::vector<uint32_t> fresh;
+        for (uint32_t g : hooks.required)
+            if (grid.valid(g) && out.slotOf[g] == -1) {
+                out.slotOf[g] = -2;
+                fresh.push_back(g);
+            }
+        if (fresh.empty()) return;
+        std::sort(fresh.begin(), fresh.end());
+        for (uint32_t g : fresh) {
+            out.slotOf[g] = int32_t(out.rendered.size());
+            out.rendered.push_back(g);
+        }
+        hooks.render(fresh);
+    }
+
     // Leaves in which a particle ended are split towards that point; false when none.
     bool refineParticleEnds(const std::vector<uint32_t>& ends) {
         target.assign(grid.size(), 0);
@@ -360,6 +377,7 @@ AdaptiveGrid refineAdaptive(const Grid& grid, const AdaptiveSettings& settings, 
                 coarse.push_back(c);
             }
     r.renderCorners(coarse);
+    r.renderRequired();
 
     // Step 2: refine top-down by geometry, turn and mismatch.
     const std::vector<bool> refine = r.decide(coarse);

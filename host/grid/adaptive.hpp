@@ -65,6 +65,9 @@ struct AdaptiveHooks {
     /// point may). A leaf with no such point among its rendered ones renders the one nearest its
     /// middle, so that a room the grid leaves coarse still offers sites off its walls.
     std::function<bool(uint32_t gridPoint)> site;
+    /// Valid grid points rendered whatever the refinement decides, with the coarse lattice (the
+    /// rooms' candidate sites, place/room_probes.hpp roomLattice).
+    std::vector<uint32_t> required;
 };
 
 struct AdaptiveGrid {

@@ -93,4 +93,12 @@ Rooms findRooms(const Grid& grid, const std::function<bool(uint32_t)>& clear, si
     return out;
 }
 
+std::vector<uint32_t> RoomLattice::all() const {
+    std::vector<uint32_t> g;
+    for (const auto& s : sites)
+        g.insert(g.end(), s.begin(), s.end());
+    std::sort(g.begin(), g.end());
+    return g;
+}
+
 } // namespace pp

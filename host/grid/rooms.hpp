@@ -29,6 +29,13 @@ struct Rooms {
     int32_t at(const Grid& grid, const glm::vec3& p) const;
 };
 
+/// The candidate sites of the rooms' parts (place/room_probes.hpp roomLattice).
+struct RoomLattice {
+    std::vector<std::vector<uint32_t>> sites; ///< per part: grid indices
+    std::vector<int> stride;                  ///< per part: every stride-th grid column
+    std::vector<uint32_t> all() const;        ///< every part's, ascending
+};
+
 /// Metres from every surface for a clear site of the room segmentation: doorways up to 1.2 m wide
 /// part rooms, at any grid spacing (at 0.6 the middle of a 1.2 m doorway, which a 0.25 m grid
 /// hits, was clear: the station at density 2 was three rooms). Fixed, so that the rooms do not

@@ -50,7 +50,7 @@ AdaptiveGrid renderProbes(const Grid& grid, const PlaceOptions& o, const DeviceP
                           const ProbeRenderer& renderer, const RenderOptions& ro, bool useHue,
                           const EmbreeScene& embree, const ProbeData* cached,
                           const std::vector<uint32_t>& cachedGrid, ProbeData& data, StageTimer& timer,
-                          size_t& renderedNow, size_t& pixelBytes,
+                          size_t& renderedNow, size_t& pixelBytes, const std::vector<uint32_t>& required,
                           const std::function<void(size_t probes)>& checkMemoryFor) {
     std::vector<int32_t> cachedSlot;
     if (cached) {
@@ -111,6 +111,7 @@ AdaptiveGrid renderProbes(const Grid& grid, const PlaceOptions& o, const DeviceP
     h.blocked = [&](glm::vec3 a, glm::vec3 b) { return !embree.sees(a, b); };
     if (o.probeClearance > 0)
         h.site = [&](uint32_t g) { return !embree.surfaceWithin(grid.position(g), o.probeClearance); };
+    h.required = required;
     FieldGrid fg;
     fg.nx = grid.dims.x, fg.ny = grid.dims.y, fg.nz = grid.dims.z;
     fg.valid.resize(grid.size());
@@ -160,7 +161,8 @@ AdaptiveGrid gridProbes(const PlaceOptions& o, const DevicePtr& device, const Pr
         data = ProbeData(o.features);
         size_t renderedNow = 0;
         ag = renderProbes(r.grid, o, device, renderer, ro, useHue, embree, cached ? &*cached : nullptr,
-                          r.validGrid, data, timer, renderedNow, pixelBytes, checkMemoryFor);
+                          r.validGrid, data, timer, renderedNow, pixelBytes, r.roomLattice.all(),
+                          checkMemoryFor);
         r.counts.rendered = renderedNow;
         if (r.fromCache && renderedNow == 0)
             r.skipped.push_back({"rendering " + std::to_string(ag.rendered.size()) + " probes",

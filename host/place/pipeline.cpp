@@ -349,7 +349,7 @@ void selectByRoom(const PlaceOptions& o, PlacementResult& r, const ValidPoints& 
                   std::vector<ClusterProbe>& reps) {
     if (!o.decimate || o.representative != Representative::Medoid || r.rooms.rooms.empty()) return;
     const size_t before = reps.size();
-    reps = roomProbes(reps, at, r.grid, r.rooms, boxes, weight, fixed, o.roomSettings);
+    reps = roomProbes(reps, at, r.grid, r.rooms, r.roomLattice, boxes, weight, fixed, o.roomSettings);
     r.counts.decimated = before > reps.size() ? before - reps.size() : 0;
     // Lloyd would move the rooms' probes by the level's mean, across doorways and by the noise of
     // one site against its neighbour, which the selection's tie-break is there to ignore.
@@ -561,6 +561,11 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     // evaluation maps, batch by batch.
     const ProbeRenderer renderer(scene, embree, o.renderMemo);
     const RenderOptions ro = renderOptionsFrom(scene.render);
+    r.rooms = levelRooms(r.grid, embree); // before rendering: the rooms' sites are rendered
+    if (o.decimate && o.representative == Representative::Medoid)
+        r.roomLattice = roomLattice(r.grid, r.rooms, o.roomSettings, [&](uint32_t g) {
+            return !embree.surfaceWithin(r.grid.position(g), o.probeClearance);
+        });
     timer.lap("grid");
     size_t pixelBytes = 0;
     const AdaptiveGrid ag =
@@ -574,7 +579,6 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     lightField(data.features, o.advect.fieldEpsilon, r);
     data.maps.site = clearSites(embree, points, o.probeClearance); // where automatic probes may stand
     data.maps.clearance = surfaceDistances(embree, points, 4.0f);  // the medoids' tie-break
-    r.rooms = levelRooms(r.grid, embree); // a representative's fallback to a clear site
 
     // Stage 4: tracing.
     r.advect = traceParticles(*device, r.grid, r.validGrid, ag, o.advect);

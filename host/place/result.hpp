@@ -140,6 +140,7 @@ struct PlacementResult {
     AdvectResult advect;
     Evaluation evaluation;         ///< of the final probes
     Rooms rooms;                   ///< the level's rooms on the grid (grid/rooms.hpp)
+    RoomLattice roomLattice;       ///< the sites the rooms' selections try (place/room_probes.hpp)
     float probeClearance = 0;      ///< the clearance automatic probes kept (metres)
     double errorBeforeLloyd = -1;  ///< mean error before Lloyd (-1 when it did not run)
     double errorBeforeRefine = -1; ///< mean error before refinement (-1 when it did not run)

@@ -43,27 +43,6 @@ RoomSample roomSample(const std::vector<uint32_t>& members, const ValidPoints& a
     return s;
 }
 
-// The sites tried: the room's clear sites on every s-th grid column (x and z) counted from the
-// column of the room's middle, s doubling until at most `cap` remain. A lattice, not a stride of
-// the rendered sites, so that the sites tried do not depend on which points the adaptive grid
-// rendered around them; through the middle, so that a room's first probe can stand there.
-std::vector<uint32_t> roomSites(const std::vector<uint32_t>& members, const ValidPoints& at, const Grid& grid,
-                                size_t cap, const glm::vec3& centre, int& stride) {
-    const std::vector<uint32_t> sites = sitesOf(at.maps, members);
-    const glm::ivec3 mid(glm::round((centre - grid.min) / grid.spacing));
-    auto onLattice = [](int c, int m, int s) { return ((c - m) % s + s) % s == 0; };
-    for (int s = 1;; s *= 2) {
-        std::vector<uint32_t> on;
-        for (uint32_t v : sites) {
-            const glm::ivec3 c = grid.coords(at.validGrid[v]);
-            if (onLattice(c.x, mid.x, s) && onLattice(c.z, mid.z, s)) on.push_back(v);
-        }
-        stride = s;
-        if (on.size() <= cap && !on.empty()) return on;
-        if (on.empty()) return strideSample(sites, at.validGrid, cap);
-    }
-}
-
 // What a probe shows the sample's points: through the room's box where it holds the point (the
 // run's box order), else plainly.
 struct Column {
@@ -187,12 +166,10 @@ struct RoomChoice {
 RoomChoice selectInRoom(const std::vector<uint32_t>& members, const ValidPoints& at, const Grid& grid,
                         const BoxFitter* boxes, const std::vector<float>& weight, const FixedProbes& fixed,
                         const RoomSettings& settings, const std::vector<size_t>& fixedHere,
-                        const glm::vec3& centre) {
+                        const glm::vec3& centre, std::vector<uint32_t> sites, int stride) {
     const RoomSample s = roomSample(members, at, weight, settings.sample);
     const RoomSample all = roomSample(members, at, weight, std::min(members.size(), settings.decideOn));
-    int stride = 1;
-    const Lattice l(roomSites(members, at, grid, settings.candidates, centre, stride), at,
-                    1.01f * grid.spacing * float(stride));
+    const Lattice l(std::move(sites), at, 1.01f * grid.spacing * float(stride));
     if (s.points.empty() || l.sites.empty()) return {};
     // One box for every site (the room's sample; only a fixed box depends on the probe).
     const ProjectionBox box = boxes ? boxes->fit(s.points, centre) : ProjectionBox{};
@@ -215,14 +192,14 @@ RoomChoice selectInRoom(const std::vector<uint32_t>& members, const ValidPoints&
         cost = l.smoothed(cost, taken);
         // The first probe of a room without an artist's: of the sites within RoomTolerance of the
         // least error, the one nearest the room's middle; a later one: of those that buy at least
-        // 1 - RoomTolerance of the best site's gain, the one nearest their middle.
+        // 1 - FurtherTolerance of the best site's gain, the one nearest their middle.
         const bool first = current == Unserved;
         const double least = *std::min_element(cost.begin(), cost.end());
         const double sampleGain = meanOf(served.sample, served.sample, s) - least;
         // The best site's gain on the sample is the optimistic one (the best of many noisy
         // estimates): below half the gain, the room's points would not buy the probe either.
         if (!first && sampleGain < 0.5 * settings.gain) break;
-        const double within = first ? least + RoomTolerance * least : least + RoomTolerance * sampleGain;
+        const double within = first ? least + RoomTolerance * least : least + FurtherTolerance * sampleGain;
         const size_t k = pickRoomSite(cost, within, l.position, first ? &centre : nullptr);
         const std::vector<size_t> hood = l.hood(k, taken);
         const std::vector<double> colAll =
@@ -296,15 +273,6 @@ size_t pickRoomSite(const std::vector<double>& cost, double within, const std::v
 
 namespace {
 
-// A room, or one of the equal parts of a room longer than the span along its longer horizontal
-// axis (a corridor): what one selection serves.
-struct Part {
-    int32_t room = -1;
-    std::vector<uint32_t> members;
-    std::vector<size_t> fixed;
-    glm::vec3 centre{0.0f}; ///< mean position of its clear sites (of its points where none is)
-};
-
 // Parts about `span` long on an axis: a 24 m corridor in three at 8 m, an 8 × 12 m room whole.
 int partsAlong(float length, float span) {
     return std::max(1, int(std::lround(length / span)));
@@ -317,60 +285,133 @@ bool openGround(const Room& room, const RoomSettings& settings) {
     return size_t(partsAlong(ext.x, settings.span) * partsAlong(ext.z, settings.span)) > settings.openParts;
 }
 
-// What the rooms' selections serve: every room but open ground, a corridor in parts.
+// What the rooms' selections serve, from the grid's rooms alone (so that the parts are the same
+// whatever was rendered): every room but open ground, a corridor (narrower than the span) in
+// equal parts along its length, each with the middle its first probe is drawn to and its
+// lattice's origin: the grid room's own centre (the mean of its clear sites over the whole grid),
+// moved to the middle of the part along a corridor's length.
+struct PartLayout {
+    std::vector<size_t> first;     ///< per room: its first part
+    std::vector<glm::ivec2> split; ///< per room: parts along x and z; 0 × 0 on open ground
+    std::vector<int32_t> room;     ///< per part
+    std::vector<glm::vec3> centre; ///< per part
+    const Rooms& rooms;
+
+    PartLayout(const Rooms& rs, const RoomSettings& settings) : rooms(rs) {
+        for (size_t r = 0; r < rooms.rooms.size(); ++r) {
+            const Room& rm = rooms.rooms[r];
+            const glm::vec3 ext = rm.max - rm.min;
+            glm::ivec2 n(1);
+            if (openGround(rm, settings))
+                n = glm::ivec2(0);
+            else if (std::min(ext.x, ext.z) < settings.span)
+                n = ext.x >= ext.z ? glm::ivec2(partsAlong(ext.x, settings.span), 1)
+                                   : glm::ivec2(1, partsAlong(ext.z, settings.span));
+            first.push_back(room.size());
+            split.push_back(n);
+            for (int k = 0; k < n.x * n.y; ++k) {
+                glm::vec3 c = rm.centre;
+                if (n.x > 1) c.x = rm.min.x + ext.x * (float(k % n.x) + 0.5f) / float(n.x);
+                if (n.y > 1) c.z = rm.min.z + ext.z * (float(k / n.x) + 0.5f) / float(n.y);
+                room.push_back(int32_t(r));
+                centre.push_back(c);
+            }
+        }
+    }
+    size_t size() const { return room.size(); }
+    bool served(int32_t r) const { return r >= 0 && split[size_t(r)].x > 0; }
+    /// The part of room r (served) that holds x.
+    size_t of(int32_t r, const glm::vec3& x) const {
+        const Room& rm = rooms.rooms[size_t(r)];
+        const glm::ivec2 n = split[size_t(r)];
+        auto along = [](float v, float lo, float hi, int parts) {
+            return hi > lo ? std::clamp(int((v - lo) / (hi - lo) * float(parts)), 0, parts - 1) : 0;
+        };
+        return first[size_t(r)] +
+               size_t(along(x.z, rm.min.z, rm.max.z, n.y) * n.x + along(x.x, rm.min.x, rm.max.x, n.x));
+    }
+};
+
+// A part's lattice: its clear sites on every s-th grid column (x and z) counted from the column
+// of its middle, s doubling until at most `cap` remain (where none is left, every k-th of them).
+// Through the middle, so that a room's first probe can stand there.
+std::vector<uint32_t> onLattice(const Grid& grid, const std::vector<uint32_t>& clear, size_t cap,
+                                const glm::vec3& centre, int& stride) {
+    const glm::ivec3 mid(glm::round((centre - grid.min) / grid.spacing));
+    auto on = [](int c, int m, int s) { return ((c - m) % s + s) % s == 0; };
+    for (int s = 1;; s *= 2) {
+        std::vector<uint32_t> kept;
+        for (uint32_t g : clear) {
+            const glm::ivec3 c = grid.coords(g);
+            if (on(c.x, mid.x, s) && on(c.z, mid.z, s)) kept.push_back(g);
+        }
+        stride = s;
+        if (kept.size() <= cap && !kept.empty()) return kept;
+        if (kept.empty()) {
+            stride = 1;
+            return strideSample(clear, clear, cap);
+        }
+    }
+}
+
+// A part of a room: what one selection serves.
+struct Part {
+    int32_t room = -1;
+    std::vector<uint32_t> members, sites; ///< valid indices: its rendered points, its lattice's
+    std::vector<size_t> fixed;
+    glm::vec3 centre{0.0f};
+    int stride = 1;
+};
+
 std::vector<Part> roomParts(const ValidPoints& at, const Grid& grid, const Rooms& rooms,
-                            const FixedProbes& fixed, const RoomSettings& settings) {
-    const float span = settings.span;
-    // A corridor (narrower than the span) in parts along its length; any other room whole. From
-    // the grid's rooms, not the rendered points, so that the parts are the same whatever was
-    // rendered.
-    auto split = [&](size_t r) {
-        const glm::vec3 ext = rooms.rooms[r].max - rooms.rooms[r].min;
-        if (std::min(ext.x, ext.z) >= span) return glm::ivec2(1);
-        return ext.x >= ext.z ? glm::ivec2(partsAlong(ext.x, span), 1)
-                              : glm::ivec2(1, partsAlong(ext.z, span));
-    };
-    std::vector<size_t> first(rooms.rooms.size());
-    std::vector<Part> parts;
-    for (size_t r = 0; r < rooms.rooms.size(); ++r) {
-        first[r] = parts.size();
-        if (openGround(rooms.rooms[r], settings)) continue;
-        const glm::ivec2 n = split(r);
-        for (int k = 0; k < n.x * n.y; ++k)
-            parts.push_back({int32_t(r), {}, {}, glm::vec3(0.0f)});
+                            const RoomLattice& lattice, const FixedProbes& fixed,
+                            const RoomSettings& settings) {
+    const PartLayout layout(rooms, settings);
+    std::vector<Part> parts(layout.size());
+    std::vector<int32_t> validOf(grid.size(), -1);
+    for (size_t v = 0; v < at.validGrid.size(); ++v)
+        validOf[at.validGrid[v]] = int32_t(v);
+    for (size_t i = 0; i < parts.size(); ++i) {
+        parts[i].room = layout.room[i];
+        parts[i].centre = layout.centre[i];
+        if (i >= lattice.sites.size()) continue;
+        parts[i].stride = lattice.stride[i];
+        for (uint32_t g : lattice.sites[i]) // every one rendered, unless a cache lacks it
+            if (validOf[g] >= 0) parts[i].sites.push_back(uint32_t(validOf[g]));
     }
-    auto along = [](float x, float lo, float hi, int n) {
-        return hi > lo ? std::clamp(int((x - lo) / (hi - lo) * float(n)), 0, n - 1) : 0;
-    };
-    auto partOf = [&](int32_t r, const glm::vec3& x) {
-        const Room& room = rooms.rooms[size_t(r)];
-        const glm::ivec2 n = split(size_t(r));
-        return first[size_t(r)] + size_t(along(x.z, room.min.z, room.max.z, n.y) * n.x +
-                                         along(x.x, room.min.x, room.max.x, n.x));
-    };
-    auto served = [&](int32_t r) { return r >= 0 && !openGround(rooms.rooms[size_t(r)], settings); };
     for (uint32_t v = 0; v < at.points.size(); ++v)
-        if (served(at.room[v])) parts[partOf(at.room[v], at.points[v])].members.push_back(v);
+        if (layout.served(at.room[v])) parts[layout.of(at.room[v], at.points[v])].members.push_back(v);
     for (size_t e = 0; e < fixed.positions.size(); ++e)
-        if (const int32_t r = rooms.at(grid, fixed.positions[e]); served(r))
-            parts[partOf(r, fixed.positions[e])].fixed.push_back(e);
-    // The middle a part's first probe is drawn to: the mean of its rendered clear sites (measured
-    // on the station, seeds 1–5, the grid room's own centre matched 80 % of the probes across seeds
-    // and gave room 7 one probe or two; this, 85 % and two on every seed).
-    for (Part& p : parts) {
-        const std::vector<uint32_t> sites = sitesOf(at.maps, p.members);
-        for (uint32_t v : sites)
-            p.centre += at.points[v] / float(sites.size());
-    }
+        if (const int32_t r = rooms.at(grid, fixed.positions[e]); layout.served(r))
+            parts[layout.of(r, fixed.positions[e])].fixed.push_back(e);
+    for (Part& p : parts) // a part without a clear site: its rendered points
+        if (p.sites.empty())
+            p.sites = strideSample(sitesOf(at.maps, p.members), at.validGrid, settings.candidates);
     return parts;
 }
 
 } // namespace
 
+RoomLattice roomLattice(const Grid& grid, const Rooms& rooms, const RoomSettings& settings,
+                        const std::function<bool(uint32_t)>& site) {
+    const PartLayout layout(rooms, settings);
+    std::vector<std::vector<uint32_t>> clear(layout.size());
+    for (uint32_t g = 0; g < grid.size(); ++g) {
+        const int32_t r = g < rooms.of.size() ? rooms.of[g] : -1;
+        if (grid.valid(g) && layout.served(r) && site(g)) clear[layout.of(r, grid.position(g))].push_back(g);
+    }
+    RoomLattice out;
+    out.sites.resize(layout.size());
+    out.stride.assign(layout.size(), 1);
+    for (size_t i = 0; i < layout.size(); ++i)
+        out.sites[i] = onLattice(grid, clear[i], settings.candidates, layout.centre[i], out.stride[i]);
+    return out;
+}
+
 std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, const ValidPoints& at,
-                                     const Grid& grid, const Rooms& rooms, const BoxFitter* boxes,
-                                     const std::vector<float>& weight, const FixedProbes& fixed,
-                                     const RoomSettings& settings) {
+                                     const Grid& grid, const Rooms& rooms, const RoomLattice& lattice,
+                                     const BoxFitter* boxes, const std::vector<float>& weight,
+                                     const FixedProbes& fixed, const RoomSettings& settings) {
     std::vector<int32_t> repRoom(reps.size());
     std::map<uint32_t, size_t> regionOf;
     for (size_t k = 0; k < reps.size(); ++k) {
@@ -387,7 +428,7 @@ std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, cons
     // only where it lowers its mean error by the gain over the probes around it, the larger rooms'
     // and the clusters' (never another small room's, so the order does not matter): a closet lit
     // by its own lamp keeps one, a piece lit as the room beside it is served from there.
-    const std::vector<Part> parts = roomParts(at, grid, rooms, fixed, settings);
+    const std::vector<Part> parts = roomParts(at, grid, rooms, lattice, fixed, settings);
     std::vector<uint32_t> placed;
     for (const ClusterProbe& p : out)
         if (p.point >= 0) placed.push_back(uint32_t(p.point));
@@ -397,8 +438,8 @@ std::vector<ClusterProbe> roomProbes(const std::vector<ClusterProbe>& reps, cons
         for (size_t i = 0; i < parts.size(); ++i) {
             const Part& part = parts[i];
             if ((part.members.size() < settings.pointsPerProbe) != small) continue;
-            RoomChoice c =
-                selectInRoom(part.members, at, grid, boxes, weight, fixed, settings, part.fixed, part.centre);
+            RoomChoice c = selectInRoom(part.members, at, grid, boxes, weight, fixed, settings, part.fixed,
+                                        part.centre, part.sites, part.stride);
             if (small && part.fixed.empty() && !others.empty() && !c.sites.empty() &&
                 meanServedBy(others, c.decided, at) - c.mean < settings.gain)
                 continue;
