@@ -81,6 +81,17 @@ struct Refiner {
 
     uint32_t at(glm::ivec3 q) const { return uint32_t(grid.index(q.x, q.y, q.z)); }
 
+    // Gives points not rendered yet (marked pending) the next slots, in grid order, and renders them.
+    void renderFresh(std::vector<uint32_t> fresh) {
+        if (fresh.empty()) return;
+        std::sort(fresh.begin(), fresh.end());
+        for (uint32_t g : fresh) {
+            out.slotOf[g] = int32_t(out.rendered.size());
+            out.rendered.push_back(g);
+        }
+        hooks.render(fresh);
+    }
+
     // Renders the valid corners of the cells that have no slot yet, in grid order.
     void renderCorners(const std::vector<AdaptiveCell>& cells) {
         std::vector<uint32_t> fresh;
@@ -92,13 +103,7 @@ struct Refiner {
                     fresh.push_back(g);
                 }
             }
-        if (fresh.empty()) return;
-        std::sort(fresh.begin(), fresh.end());
-        for (uint32_t g : fresh) {
-            out.slotOf[g] = int32_t(out.rendered.size());
-            out.rendered.push_back(g);
-        }
-        hooks.render(fresh);
+        renderFresh(std::move(fresh));
     }
 
     // Geometry and particles first: they need no features. A cell is interpolated from its
@@ -303,14 +308,8 @@ struct Refiner {
                 fresh.push_back(uint32_t(best));
             }
         }
-        if (fresh.empty()) return;
-        std::sort(fresh.begin(), fresh.end());
-        for (uint32_t g : fresh) {
-            out.slotOf[g] = int32_t(out.rendered.size());
-            out.rendered.push_back(g);
-        }
         out.leafSites += fresh.size();
-        hooks.render(fresh);
+        renderFresh(std::move(fresh));
     }
 
     // The points the caller requires that are not rendered yet, in grid order.
@@ -321,13 +320,7 @@ struct Refiner {
                 out.slotOf[g] = -2;
                 fresh.push_back(g);
             }
-        if (fresh.empty()) return;
-        std::sort(fresh.begin(), fresh.end());
-        for (uint32_t g : fresh) {
-            out.slotOf[g] = int32_t(out.rendered.size());
-            out.rendered.push_back(g);
-        }
-        hooks.render(fresh);
+        renderFresh(std::move(fresh));
     }
 
     // Leaves in which a particle ended are split towards that point; false when none.

@@ -253,3 +253,23 @@ TEST_CASE("adaptive: a particle that ends in a coarse cell refines it to that po
     CHECK(traces == 2); // the second trace found every end rendered
     CHECK(a.refined[int(RefineReason::Particle)] >= 2);
 }
+
+TEST_CASE("adaptive: required points are rendered whatever the refinement decides", "[grid][adaptive]") {
+    // Smooth light leaves every cell coarse; the required points (interior ones, and a corner
+    // that is rendered anyway) are rendered once each, keep their own light, and the weights
+    // still sum to the valid volume.
+    const Grid g = openGrid({9, 5, 9});
+    Field field{g, [](glm::vec3) { return glm::vec4(1, 0, 0, 2); }};
+    AdaptiveHooks h = field.hooks();
+    h.blocked = [](glm::vec3, glm::vec3) { return false; };
+    const uint32_t inner = uint32_t(g.index(2, 1, 3)), other = uint32_t(g.index(5, 2, 6)),
+                   corner = uint32_t(g.index(0, 0, 0));
+    h.required = {other, inner, corner};
+    const AdaptiveGrid a = refineAdaptive(g, AdaptiveSettings{}, h);
+    CHECK(a.rendered.size() == 3 * 2 * 3 + 2);
+    for (uint32_t p : {inner, other, corner})
+        CHECK(a.slotOf[p] >= 0);
+    CHECK(std::set<uint32_t>(a.rendered.begin(), a.rendered.end()).size() == a.rendered.size());
+    CHECK(a.interpolated == g.size() - a.rendered.size());
+    CHECK(weightSum(a) == Approx(double(g.size())).epsilon(1e-5));
+}

@@ -111,6 +111,31 @@ TEST_CASE("a corridor three spans long gets a probe in each third", "[pipeline][
     }
 }
 
+TEST_CASE("a corridor's parts try sites of their own third, clear of the walls, and place on them",
+          "[pipeline][rooms]") {
+    const PlacementResult r = place(loadSceneText(Corridor, ".", "corridor"), roomOptions(1));
+    REQUIRE(r.roomLattice.sites.size() == 3);
+    for (size_t part = 0; part < 3; ++part) {
+        INFO("part " << part);
+        const auto& sites = r.roomLattice.sites[part];
+        CHECK(!sites.empty());
+        CHECK(sites.size() <= RoomSettings{}.candidates);
+        for (uint32_t g : sites) {
+            const glm::vec3 p = r.grid.position(g);
+            CHECK(p.x > 8.0f * float(part));
+            CHECK(p.x < 8.0f * float(part + 1));
+            CHECK(std::min({p.y, 2.5f - p.y, p.z, 2.0f - p.z}) >= r.probeClearance);
+        }
+    }
+    const std::vector<uint32_t> all = r.roomLattice.all();
+    for (const PlacedProbe& p : r.probes) {
+        bool onSite = false;
+        for (uint32_t g : all)
+            onSite = onSite || glm::distance(r.grid.position(g), p.position) < 1e-4f;
+        CHECK(onSite);
+    }
+}
+
 TEST_CASE("three_rooms on three seeds: the same probes per room, each within a grid spacing",
           "[pipeline][rooms]") {
     const Scene s = test::shipped("three_rooms");
