@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "place/pipeline.hpp"
+#include "render/embree_scene.hpp"
 #include "place/room_probes.hpp"
 #include "place_fixture.hpp"
 
@@ -61,9 +62,9 @@ const char* Corridor = R"({"name": "corridor", "materials": {"wall": {"albedo": 
 // A 10 × 4 × 8 m room and, behind a 1 m doorway, a 4 × 4 × 4 m closet with its own orange lamp,
 // on a 1 m grid: the closet is 64 points, under RoomSettings::pointsPerProbe.
 const char* Closet = R"({"name": "closet", "materials": {"wall": {"albedo": [0.6, 0.6, 0.6]}},
-  "shapes": [{"type": "room", "min": [0, 0, 0], "max": [10, 4, 8], "material": "wall"},
-             {"type": "room", "min": [10.2, 0, 2], "max": [14.2, 4, 6], "material": "wall"},
-             {"type": "room", "min": [10, 0, 3.5], "max": [10.2, 2.2, 4.5], "material": "wall"}],
+  "shapes": [{"type": "room", "min": [0, 0, 0], "max": [10, 4, 8], "material": "wall", "openings": [{"min": [9.9, 0, 3.5], "max": [10.3, 2.2, 4.5]}]},
+             {"type": "room", "min": [10.2, 0, 2], "max": [14.2, 4, 6], "material": "wall", "openings": [{"min": [9.9, 0, 3.5], "max": [10.3, 2.2, 4.5]}]},
+             {"type": "room", "min": [10, 0, 3.5], "max": [10.2, 2.2, 4.5], "material": "wall", "openings": [{"min": [9.9, 0, 3.5], "max": [10.3, 2.2, 4.5]}]}],
   "lights": [{"type": "quad", "corner": [4.5, 3.99, 3.5], "u": [1, 0, 0], "v": [0, 0, 1], "radiance": [15, 15, 15]},
              {"type": "point", "position": [12.2, 3.0, 4.0], "intensity": [24, 8, 2]}],
   "sky": {"radiance": [0, 0, 0]}, "grid": {"min": [0.5, 0.5, 0.5], "max": [13.5, 3.5, 7.5], "spacing": 1.0},
@@ -73,7 +74,9 @@ const char* Closet = R"({"name": "closet", "materials": {"wall": {"albedo": [0.6
 
 TEST_CASE("a closet smaller than a probe's share of points keeps its probe where its own lamp lights it",
           "[pipeline][rooms]") {
-    const PlacementResult r = place(loadSceneText(Closet, ".", "closet"), roomOptions(1));
+    const Scene scene = loadSceneText(Closet, ".", "closet");
+    CHECK(EmbreeScene(scene).sees({9.5f, 1.0f, 4.0f}, {10.7f, 1.0f, 4.0f})); // the doorway is open
+    const PlacementResult r = place(scene, roomOptions(1));
     INFO(describe(r));
     REQUIRE(r.rooms.rooms.size() == 2);
     const int32_t closet = r.rooms.at(r.grid, {12.5f, 2.5f, 4.0f});
