@@ -612,18 +612,22 @@ glm::vec3 ProbeRenderer::lightSample(size_t k, float pSel, const SurfacePoint& x
     return glm::vec3(0.0f);
 }
 
-// A direction in the sun's cone, uniform in solid angle (u), and its contribution at o: radiance
-// times cosine over π over the cone's density 1/Ω and the probability pSel of picking it, 0 where
-// occluded or below the surface.
-glm::vec3 ProbeRenderer::sunLight(const glm::vec3& o, const glm::vec3& n, const LightEntry& e, glm::vec2 u,
-                                  float pSel, Counters& c) const {
+// A direction in sun e's cone, uniform in solid angle (u); about unit length.
+glm::vec3 ProbeRenderer::inSunCone(const LightEntry& e, glm::vec2 u) {
     const float cosA = 1.0f - u.x * (1.0f - e.cosOuter);
     const float sinA = std::sqrt(std::max(0.0f, 1.0f - cosA * cosA));
     const float phi = 2.0f * Pi * u.y;
     glm::vec3 t, b;
     basis(e.axis, t, b);
-    const glm::vec3 wi =
-        glm::normalize(t * (sinA * std::cos(phi)) + b * (sinA * std::sin(phi)) + e.axis * cosA);
+    return t * (sinA * std::cos(phi)) + b * (sinA * std::sin(phi)) + e.axis * cosA;
+}
+
+// A direction in the sun's cone, uniform in solid angle (u), and its contribution at o: radiance
+// times cosine over π over the cone's density 1/Ω and the probability pSel of picking it, 0 where
+// occluded or below the surface.
+glm::vec3 ProbeRenderer::sunLight(const glm::vec3& o, const glm::vec3& n, const LightEntry& e, glm::vec2 u,
+                                  float pSel, Counters& c) const {
+    const glm::vec3 wi = glm::normalize(inSunCone(e, u));
     const float cosT = glm::dot(n, wi);
     if (cosT <= 0.0f) return glm::vec3(0.0f);
     ++c.rays;
@@ -638,12 +642,7 @@ bool ProbeRenderer::lightReaches(const glm::vec3& o, const glm::vec3& n, size_t 
     glm::vec3 y;
     switch (e.kind) {
     case Kind::Sun: {
-        const float cosA = 1.0f - u.x * (1.0f - e.cosOuter);
-        const float sinA = std::sqrt(std::max(0.0f, 1.0f - cosA * cosA));
-        glm::vec3 t, b;
-        basis(e.axis, t, b);
-        const float phi = 2.0f * Pi * u.y;
-        const glm::vec3 wi = t * (sinA * std::cos(phi)) + b * (sinA * std::sin(phi)) + e.axis * cosA;
+        const glm::vec3 wi = inSunCone(e, u);
         return glm::dot(n, wi) >= 0.0f &&
                !embree_.occluded(o, wi, 0.0f, std::numeric_limits<float>::infinity());
     }

@@ -185,6 +185,7 @@ class ProbeRenderer {
     std::vector<float> lightsSeen(const glm::vec3& p, Counters& c) const;
     glm::vec3 sunLight(const glm::vec3& o, const glm::vec3& n, const LightEntry& e, glm::vec2 u, float pSel,
                        Counters& c) const;
+    static glm::vec3 inSunCone(const LightEntry& e, glm::vec2 u);
 
     const Scene& scene_;
     const EmbreeScene& embree_;
