@@ -5,9 +5,9 @@
 #include <cmath>
 
 #include "place/pipeline.hpp"
-#include "render/embree_scene.hpp"
 #include "place/room_probes.hpp"
 #include "place_fixture.hpp"
+#include "render/embree_scene.hpp"
 
 using namespace pp;
 
