@@ -341,13 +341,19 @@ size_t clusterProbeCount(const std::vector<ClusterProbe>& reps) {
     return size_t(std::count_if(reps.begin(), reps.end(), [](const ClusterProbe& p) { return !p.byRoom; }));
 }
 
+// Whether the rooms choose their probes (stage 8b): not with --merge-error off (every cluster kept)
+// nor with the paper's mean positions (the level-wide decimation).
+bool roomsChoose(const PlaceOptions& o) {
+    return o.decimate && o.representative == Representative::Medoid;
+}
+
 // Stage 8b (place/room_probes.hpp): each room's probes chosen on its own, in place of the
 // clusters' probes in it, unless --merge-error is off (every cluster kept) or the paper's mean
 // positions are asked for (they keep the level-wide decimation).
 void selectByRoom(const PlaceOptions& o, PlacementResult& r, const ValidPoints& at, const BoxFitter* boxes,
                   const std::vector<float>& weight, const FixedProbes& fixed,
                   std::vector<ClusterProbe>& reps) {
-    if (!o.decimate || o.representative != Representative::Medoid || r.rooms.rooms.empty()) return;
+    if (!roomsChoose(o) || r.rooms.rooms.empty()) return;
     const size_t before = reps.size();
     reps = roomProbes(reps, at, r.grid, r.rooms, r.roomLattice, boxes, weight, fixed, o.roomSettings);
     r.counts.decimated = before > reps.size() ? before - reps.size() : 0;
@@ -562,7 +568,7 @@ PlacementResult place(const Scene& sceneIn, const PlaceOptions& o) {
     const ProbeRenderer renderer(scene, embree, o.renderMemo);
     const RenderOptions ro = renderOptionsFrom(scene.render);
     r.rooms = levelRooms(r.grid, embree); // before rendering: the rooms' sites are rendered
-    if (o.decimate && o.representative == Representative::Medoid)
+    if (roomsChoose(o))
         r.roomLattice = roomLattice(r.grid, r.rooms, o.roomSettings, [&](uint32_t g) {
             return !embree.surfaceWithin(r.grid.position(g), o.probeClearance);
         });

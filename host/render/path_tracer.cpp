@@ -198,11 +198,11 @@ ProbeRenderer::ProbeRenderer(const Scene& scene, const EmbreeScene& embree, std:
     buildShading();
     addEmissiveGroups(splitEmissiveGroups());
     buildGroupArrays();
-    // The brightest light's selection weight at 2 m (suns aside): what a light the probe does not
-    // see is weighed against where no seen light has weight. A function of the lights' power alone.
     allSeen_.assign(lights_.size(), 1.0f);
     for (size_t k = 0; k < lights_.size(); ++k) // k·φ mod 1, φ the golden ratio's fraction
         lightOffset_.push_back(float(std::fmod(double(k) * 0.6180339887498949, 1.0)));
+    // The brightest light's selection weight at 2 m (suns aside): what a light the probe does not
+    // see is weighed against where no seen light has weight. A function of the lights' power alone.
     for (const LightEntry& e : lights_) {
         const bool area = e.kind == Kind::Quad || e.kind == Kind::Emissive;
         const float power = e.kind == Kind::Quad ? e.lum * e.area : e.lum;
@@ -518,10 +518,10 @@ void ProbeRenderer::selectionWeights(const glm::vec3& x, const glm::vec3& n, boo
 
 // Next-event estimation at x: each light sampled on its own, with probability sel.prob() and from
 // numbers of its own (stream k), so that whether one light is sampled and what it gives depend on
-// no other light (docs/renderer.md). Light k is sampled where u + k·φ (mod 1) falls below its
-// probability (lightOffset_): uniform for each light, from one number (the lights' inclusions are correlated,
-// which the sum's expectation does not mind, and spread apart, which lowers its variance).
-// The caller multiplies by the albedo.
+// no other light (docs/renderer.md). Light k is sampled where u + k·φ (mod 1, lightOffset_) falls
+// below its probability: uniform for each light, from one number (the lights' inclusions are
+// correlated, which the sum's expectation does not mind, and spread apart, which lowers its
+// variance). The caller multiplies by the albedo.
 glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, const Sampler& rng,
                                      uint32_t dim, const Selection& sel, Counters& c) const {
     const float u = rng.get1(dim + DimSelect);
@@ -532,6 +532,14 @@ glm::vec3 ProbeRenderer::directLight(const SurfacePoint& x, const glm::vec3& n, 
         if ((uk < 1.0f ? uk : uk - 1.0f) < q) sum += lightSample(k, q, x, n, rng, dim, uint32_t(k), c);
     }
     return sum;
+}
+
+// The triangle of emissive group e that ut picks along the group's power (emissiveCdf_).
+uint32_t ProbeRenderer::emissiveTriangle(const LightEntry& e, float ut) const {
+    const auto first = emissiveCdf_.begin() + e.begin, last = emissiveCdf_.begin() + e.end;
+    const size_t i =
+        std::min(size_t(std::upper_bound(first, last, ut) - emissiveCdf_.begin()), size_t(e.end - 1));
+    return emissiveOrder_[i];
 }
 
 // Light k sampled at x, picked with probability pSel: radiance times cosine over π over the
@@ -575,11 +583,7 @@ glm::vec3 ProbeRenderer::lightSample(size_t k, float pSel, const SurfacePoint& x
             area = e.area;
             radiance = e.color;
         } else {
-            const float ut = rng.get1(dim + DimTriangle, stream);
-            const auto first = emissiveCdf_.begin() + e.begin, last = emissiveCdf_.begin() + e.end;
-            const size_t i =
-                std::min(size_t(std::upper_bound(first, last, ut) - emissiveCdf_.begin()), size_t(e.end - 1));
-            const uint32_t t = emissiveOrder_[i];
+            const uint32_t t = emissiveTriangle(e, rng.get1(dim + DimTriangle, stream));
             const EmissiveTriangle& tri = embree_.emissiveTriangles()[t];
             const float su = std::sqrt(u1);
             y = tri.p0 + (1.0f - su) * tri.e1 + (u2 * su) * tri.e2;
@@ -656,10 +660,7 @@ bool ProbeRenderer::lightReaches(const glm::vec3& o, const glm::vec3& n, size_t 
         if (glm::dot(o - y, e.normal) <= 0.0f) return false;
         break;
     case Kind::Emissive: {
-        const auto first = emissiveCdf_.begin() + e.begin, last = emissiveCdf_.begin() + e.end;
-        const size_t i =
-            std::min(size_t(std::upper_bound(first, last, ut) - emissiveCdf_.begin()), size_t(e.end - 1));
-        const EmissiveTriangle& tri = embree_.emissiveTriangles()[emissiveOrder_[i]];
+        const EmissiveTriangle& tri = embree_.emissiveTriangles()[emissiveTriangle(e, ut)];
         const float su = std::sqrt(u.x);
         y = tri.p0 + (1.0f - su) * tri.e1 + (u.y * su) * tri.e2;
         if (glm::dot(o - y, tri.normal) <= 0.0f) return false;

@@ -186,6 +186,7 @@ class ProbeRenderer {
     glm::vec3 sunLight(const glm::vec3& o, const glm::vec3& n, const LightEntry& e, glm::vec2 u, float pSel,
                        Counters& c) const;
     static glm::vec3 inSunCone(const LightEntry& e, glm::vec2 u);
+    uint32_t emissiveTriangle(const LightEntry& e, float ut) const;
 
     const Scene& scene_;
     const EmbreeScene& embree_;
